@@ -5,7 +5,9 @@
 //! **Frames.** The simulator's skull frame is ARKit's (x to the robot's left, y up, z forward);
 //! the recordings use ROS REP 103 (x forward, y left, z up), so a point `(x, y, z)` of the
 //! simulator is `(z, x, y)` in the recordings — a rotation (a cyclic permutation of axes), not
-//! a mirror.
+//! a mirror. A transform changes with it by conjugation: `world_from_jaw` = (t, R) becomes
+//! (P·t, P·R·Pᵀ), and since P is a proper rotation, the quaternion's vector part permutes like
+//! a point while its scalar part stays (see [`to_recording_transform`]).
 
 use lipcore::metrics::Comparison;
 use sim::geometry::{Isometry, StaticGeometry};
@@ -18,7 +20,7 @@ use lipcore::trajectory::Trajectory;
 use crate::job::{CaptureTrack, JobResult, RunMetrics};
 use crate::record::{
     ActuatorSeries, ActuatorTrack, CableInfo, CableState, CaptureMetrics, Episode, FourBar, Limit,
-    MetricSet, MouthAnimation, MouthFrame, Point3, RunRecord, Scores, Series,
+    MetricSet, MouthAnimation, MouthFrame, Point3, RigidTransform, RunRecord, Scores, Series,
 };
 
 /// What a recording is made from, borrowed.
@@ -74,26 +76,16 @@ fn to_recording_frame(p: [f64; 3]) -> Point3 {
     [z as f32, x as f32, y as f32]
 }
 
-/// `iso · p`: the rotation `q·p·q⁻¹` (as `p + 2w(u×p) + 2u×(u×p)`, `u` the quaternion's vector
-/// part), then the translation.
-fn transform(iso: &Isometry, p: [f64; 3]) -> [f64; 3] {
-    let [ux, uy, uz, w] = iso.rotation_xyzw;
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let u = [ux, uy, uz];
-    let t = cross(u, p).map(|c| 2.0 * c);
-    let ut = cross(u, t);
-    let [tx, ty, tz] = iso.translation_m;
-    [
-        p[0] + w * t[0] + ut[0] + tx,
-        p[1] + w * t[1] + ut[1] + ty,
-        p[2] + w * t[2] + ut[2] + tz,
-    ]
+/// A simulator transform in the recordings' frame: with `P` the axis permutation of
+/// [`to_recording_frame`], `P·(R·p + t) = (P·R·Pᵀ)·(P·p) + P·t`. `P·R·Pᵀ` is the rotation by the
+/// same angle about the permuted axis, so the quaternion `(u, w)` becomes `(P·u, w)`.
+fn to_recording_transform(iso: &Isometry) -> RigidTransform {
+    let [x, y, z, w] = iso.rotation_xyzw;
+    let [px, py, pz] = to_recording_frame([x, y, z]);
+    RigidTransform {
+        translation_m: to_recording_frame(iso.translation_m),
+        rotation_xyzw: [px, py, pz, w as f32],
+    }
 }
 
 impl<'a> RecordData<'a> {
@@ -224,11 +216,7 @@ fn mouth(run: &SimRun) -> MouthAnimation {
             };
             MouthFrame {
                 time_s: frame.time_s,
-                jaw_outline_m: g
-                    .jaw_outline_m
-                    .iter()
-                    .map(|p| to_recording_frame(transform(&m.world_from_jaw, *p)))
-                    .collect(),
+                world_from_jaw: to_recording_transform(&m.world_from_jaw),
                 upper_lip_m: g.upper_contour.iter().map(anchor).collect(),
                 lower_lip_m: g.lower_contour.iter().map(anchor).collect(),
                 anchors_m: m.anchors_m.iter().map(|p| to_recording_frame(*p)).collect(),
@@ -255,6 +243,11 @@ fn mouth(run: &SimRun) -> MouthAnimation {
     MouthAnimation {
         skull_outline_m: g
             .skull_outline_m
+            .iter()
+            .map(|p| to_recording_frame(*p))
+            .collect(),
+        jaw_outline_m: g
+            .jaw_outline_m
             .iter()
             .map(|p| to_recording_frame(*p))
             .collect(),
@@ -301,7 +294,35 @@ fn metric_set(c: &Comparison) -> MetricSet {
 
 #[cfg(test)]
 mod tests {
+    use proptest::prelude::*;
+
     use super::*;
+
+    /// `iso · p` through the rotation matrix of the quaternion: a reference independent of
+    /// the quaternion-product form the recordings use.
+    fn transform(iso: &Isometry, p: [f64; 3]) -> [f64; 3] {
+        let [x, y, z, w] = iso.rotation_xyzw;
+        let r = [
+            [
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y - z * w),
+                2.0 * (x * z + y * w),
+            ],
+            [
+                2.0 * (x * y + z * w),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z - x * w),
+            ],
+            [
+                2.0 * (x * z - y * w),
+                2.0 * (y * z + x * w),
+                1.0 - 2.0 * (x * x + y * y),
+            ],
+        ];
+        let row =
+            |k: usize| r[k][0] * p[0] + r[k][1] * p[1] + r[k][2] * p[2] + iso.translation_m[k];
+        [row(0), row(1), row(2)]
+    }
 
     #[test]
     fn transform_rotates_then_translates() {
@@ -319,6 +340,32 @@ mod tests {
             transform(&Isometry::IDENTITY, [4.0, 5.0, 6.0]),
             [4.0, 5.0, 6.0]
         );
+    }
+
+    /// A unit quaternion from any non-zero vector of four (normalised here).
+    fn unit(q: [f64; 4]) -> [f64; 4] {
+        let n = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+        q.map(|c| c / n)
+    }
+
+    proptest! {
+        /// The jaw drawn by the recordings — the static outline in the recordings' frame, placed
+        /// by the converted pose — is where the simulator has it, converted point by point.
+        #[test]
+        fn a_converted_pose_places_converted_points_where_the_simulator_has_them(
+            q in prop::array::uniform4(-1.0f64..1.0)
+                .prop_filter("a rotation", |q| q.iter().map(|c| c * c).sum::<f64>() > 1e-3),
+            t in prop::array::uniform3(-0.2f64..0.2),
+            p in prop::array::uniform3(-0.1f64..0.1),
+        ) {
+            let iso = Isometry { translation_m: t, rotation_xyzw: unit(q) };
+            let expected = to_recording_frame(transform(&iso, p));
+            let got = to_recording_transform(&iso).apply(to_recording_frame(p));
+            for (g, e) in got.iter().zip(expected) {
+                // f32 arithmetic on coordinates below 0.4 m: well under a micrometre.
+                prop_assert!((g - e).abs() < 1e-6, "{got:?} vs {expected:?}");
+            }
+        }
     }
 
     #[test]

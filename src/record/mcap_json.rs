@@ -9,7 +9,7 @@
 //! | `/actuators/state`  | `lipbench.ActuatorState`   | actuator frame: names + position, velocity, torque, limit, utilisation |
 //! | `/audio/rms`        | `lipbench.AudioEnergy`     | RMS envelope sample                  |
 //! | `/events`           | `foxglove.Log`             | syllable (INFO) or saturation episode (WARNING) |
-//! | `/mouth`            | `foxglove.SceneUpdate`     | mouth frame: entity `mouth` with jaw, lips, cables, four-bar, anchors |
+//! | `/mouth`            | `foxglove.SceneUpdate`     | mouth frame: entity `mouth` with jaw (its outline placed by the line's pose), lips, cables, four-bar, anchors |
 //! | `/mouth/skull`      | `foxglove.SceneUpdate`     | run: the static skull, at the first mouth frame |
 //! | `/metrics`          | `lipbench.CaptureMetrics`  | run (with a capture), at its first frame |
 //!
@@ -38,8 +38,8 @@ use serde::ser::SerializeMap as _;
 
 use super::colors::{self, Rgba};
 use super::{
-    MetricSet, MouthAnimation, MouthFrame, Point3, RecordError, RunRecord, SKULL_FRAME_ID, atomic,
-    nanos, schemas, sec_nsec,
+    MetricSet, MouthAnimation, MouthFrame, Point3, RecordError, RigidTransform, RunRecord,
+    SKULL_FRAME_ID, atomic, nanos, schemas, sec_nsec,
 };
 
 /// Line thicknesses in the Foxglove scene, metres (world units).
@@ -85,6 +85,9 @@ pub(crate) fn write_mcap(
         .profile(profile)
         .library(library())
         .compression(Some(mcap::Compression::Zstd))
+        // zstd level 1 (the library's default is 3): measured on a 30 s run, 30 % less time
+        // and a 7 % smaller file, JSON of this shape being mostly long repeated keys.
+        .compression_level(1)
         // In-thread compression: no worker threads to start for a few megabytes, and output
         // that does not depend on the machine's core count.
         .compression_threads(0)
@@ -808,6 +811,14 @@ impl FoxPose {
             ..FoxPose::IDENTITY
         }
     }
+
+    fn of(t: RigidTransform) -> FoxPose {
+        let [x, y, z, w] = t.rotation_xyzw;
+        FoxPose {
+            position: t.translation_m.into(),
+            orientation: Quaternion { x, y, z, w },
+        }
+    }
 }
 
 /// A colour in 0…1, rounded to 3 decimals: 8-bit channels are 1/255 ≈ 0.004 apart, so every
@@ -921,11 +932,12 @@ fn scene_update<'a>(mouth: &'a MouthAnimation, frame: &'a MouthFrame) -> SceneUp
     // One entity for the whole moving mouth: the primitives share frame and time, and each
     // entity costs ~300 bytes of fixed fields per frame.
     let mut entity = Entity::new(Stamp::at(frame.time_s), "mouth");
-    entity.lines.push(Line::strip(
-        &frame.jaw_outline_m,
-        JAW_THICKNESS_M,
-        colors::JAW,
-    ));
+    // The jaw's outline in the jaw frame, placed by the line's pose (a primitive's pose is
+    // relative to the entity's frame, the skull).
+    entity.lines.push(Line {
+        pose: FoxPose::of(frame.world_from_jaw),
+        ..Line::strip(&mouth.jaw_outline_m, JAW_THICKNESS_M, colors::JAW)
+    });
     entity.lines.push(Line::strip(
         &frame.upper_lip_m,
         LIP_THICKNESS_M,

@@ -33,10 +33,13 @@
 //! # Cost
 //! Measured by `cargo bench --bench record` on a synthetic 30 s run of the full size (60 FPS,
 //! 27 channels × generated/achieved/capture, 14 actuators, 13 anchors and cables, 135
-//! syllables), release build, on the shared 2-core machine: [`write_all`] ≈ 0.16 s (≈ 190× real
-//! time); `recording.rrd` ≈ 12.7 MB per minute of speech, `run.mcap` ≈ 8.7 MB/min,
-//! `run.ros2.mcap` ≈ 2 MB/min. The `.rrd` is over the 5 MB/min aim, deliberately: see
-//! [`rrd`] for why one entity per channel costs what it does and what the alternative would be.
+//! syllables), release build, on the shared 2-core machine: [`write_all`] ≈ 0.19–0.22 s
+//! (≈ 140× real time; the three files are written on three threads, and `run.mcap`, the JSON
+//! one, is the longest at ≈ 0.16 s); `recording.rrd` ≈ 11.9 MB per minute of speech,
+//! `run.mcap` ≈ 7.6 MB/min, `run.ros2.mcap` ≈ 2 MB/min. The `.rrd` is over the 5 MB/min aim:
+//! see [`rrd`] for why one entity per channel costs what it does and what the alternative
+//! would be. In a real run (`lipbench run scenarios/passage.toml`, 47 s of speech, release)
+//! the recordings take 19–22 % of the run's wall time.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -217,11 +220,60 @@ impl Episode {
 /// A point in the skull frame, metres (x forward, y left, z up).
 pub type Point3 = [f32; 3];
 
-/// The simulated mouth's geometry: a static skull and one [`MouthFrame`] per simulator frame.
+/// A rigid transform `parent_from_child`: `p_parent = R·p_child + t`, with `R` the rotation of
+/// the unit quaternion `rotation_xyzw` and `t` = `translation_m`. Named for its frames where it
+/// is used (`world_from_jaw`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RigidTransform {
+    /// Translation `t`, metres: where the child frame's origin is in the parent frame.
+    pub translation_m: Point3,
+    /// Rotation `R` as a unit quaternion `[x, y, z, w]` (the Rerun and ROS order).
+    pub rotation_xyzw: [f32; 4],
+}
+
+impl RigidTransform {
+    /// The identity.
+    pub const IDENTITY: RigidTransform = RigidTransform {
+        translation_m: [0.0; 3],
+        rotation_xyzw: [0.0, 0.0, 0.0, 1.0],
+    };
+
+    /// `R·p + t`: the point `p` of the child frame in the parent frame. The rotation is
+    /// `q·p·q⁻¹`, evaluated as `p + 2w(u×p) + 2u×(u×p)` (`u` the quaternion's vector part),
+    /// as the viewers do, in `f32`.
+    pub fn apply(&self, p: Point3) -> Point3 {
+        let [ux, uy, uz, w] = self.rotation_xyzw;
+        let cross = |a: Point3, b: Point3| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        let u = [ux, uy, uz];
+        let t = cross(u, p).map(|c| 2.0 * c);
+        let ut = cross(u, t);
+        let [tx, ty, tz] = self.translation_m;
+        [
+            p[0] + w * t[0] + ut[0] + tx,
+            p[1] + w * t[1] + ut[1] + ty,
+            p[2] + w * t[2] + ut[2] + tz,
+        ]
+    }
+}
+
+/// The simulated mouth's geometry: what does not move (the skull, the jaw's shape, names) and
+/// one [`MouthFrame`] per simulator frame.
+///
+/// The jaw is rigid, so it is its outline in its own frame, once, and a pose per frame
+/// ([`MouthFrame::world_from_jaw`]): both viewers place the outline with the pose, which costs a
+/// quarter of the bytes of the outline's points in every frame.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct MouthAnimation {
     /// The skull's outline (a polyline through the skull's profile, or several joined), static.
     pub skull_outline_m: Vec<Point3>,
+    /// The jaw's outline (a polyline) in the jaw frame; [`MouthFrame::world_from_jaw`] places it.
+    pub jaw_outline_m: Vec<Point3>,
     /// Anchor names in the order of [`MouthFrame::anchors_m`].
     pub anchor_names: Vec<String>,
     /// Cables in the order of [`MouthFrame::cables`].
@@ -244,8 +296,8 @@ pub struct CableInfo {
 pub struct MouthFrame {
     /// Time, seconds.
     pub time_s: f64,
-    /// The jaw's outline (a polyline), where the jaw is at this instant.
-    pub jaw_outline_m: Vec<Point3>,
+    /// The jaw's pose: jaw frame → skull frame, for [`MouthAnimation::jaw_outline_m`].
+    pub world_from_jaw: RigidTransform,
     /// The upper lip contour, corner to corner through the upper anchors.
     pub upper_lip_m: Vec<Point3>,
     /// The lower lip contour, corner to corner through the lower anchors.

@@ -7,7 +7,7 @@
 //! |------------------------------------------|-----------------|------------------------------------------|
 //! | `/mouth`                                 | ViewCoordinates | static: FLU (x forward, y left, z up)    |
 //! | `/mouth/skull`                           | LineStrips3D    | static skull outline                     |
-//! | `/mouth/jaw`                             | LineStrips3D    | jaw outline per frame                    |
+//! | `/mouth/jaw`                             | LineStrips3D, Transform3D | static jaw outline in the jaw frame; the jaw's pose `world_from_jaw` in time |
 //! | `/mouth/lips/upper`, `/mouth/lips/lower` | LineStrips3D    | lip contours through the anchors         |
 //! | `/mouth/anchors`                         | Points3D        | lip anchors (labels static)              |
 //! | `/mouth/cables`                          | LineStrips3D    | routing point → anchor, coloured by tension |
@@ -20,22 +20,49 @@
 //!
 //! In the jawOpen view generated is blue, achieved orange and capture green. The mouth has the
 //! colours of the Foxglove scene in `run.mcap`: cables go from dark purple (no load) to yellow
-//! (maximum tension) on viridis, pale grey when slack, red above the maximum.
+//! (maximum tension) on viridis, pale grey when slack, red above the maximum. Colours, radii and
+//! labels that never change are static; the cables' colours change with their tension and are
+//! logged with their segments.
 //!
 //! Series go through `send_columns`: one Arrow chunk per entity for the whole run, which is both
 //! the fastest path through the SDK and the most compact file.
 //!
+//! # Rows: only those the viewer needs, exactly
+//! Nothing is decimated or rounded; rows that show nothing new are left out:
+//! - a scalar series keeps its [`kept_rows`]: every sample except those inside a stretch of
+//!   equal values (bit for bit), whose first and last rows are kept. The time-series view draws
+//!   straight lines between rows, so it draws the same line; the value at any sample's time is
+//!   that sample's. A channel that never moves (`jawLeft` of most runs) is two rows;
+//! - the 3D entities keep the first frame and each frame where they change (the 3D view shows
+//!   the latest row at the time cursor, so a repeated frame would show nothing new);
+//! - the jaw is rigid: its outline is static, in the jaw frame, and it moves by a `Transform3D`
+//!   per frame (translation and quaternion, 28 bytes, where the outline's points were 84).
+//!
+//! A row of a series is then what is seen at that time, and the row count of an entity is the
+//! number of changes plus the ends, not the number of frames: readers reconstruct a series at
+//! any time as the latest row at or before it (the read-back tests do, against the input).
+//!
 //! # Size
-//! About 12.7 MB per minute of speech for a full run (bench figure), two and a half times the
-//! 5 MB/min aim. The cause is the layout the issue asks for, one entity per scalar series:
-//! every row of every entity carries a row id (16 bytes), a time (8) and a list offset (4), and
-//! the SDK compresses with LZ4, which leaves about 14 bytes of that per row even when the value
-//! is a constant zero (measured). 81 blendshape and 56 actuator series at 60 FPS are 493 000
-//! rows a minute: ≈ 7 MB/min of bookkeeping before the first value. Logging each source as one
-//! multi-instance entity (`/blendshapes/generated` with 27 scalars a row) measured 2.8× smaller
-//! for the scalars (≈ 6 MB/min in all) but loses the per-channel entity paths that make single
-//! channels selectable in the viewer, so the paths were kept. Velocity and torque limit, which
-//! would add 28 more series, stay in the MCAP only ([`ACTUATOR_FIELDS`]).
+//! Measured with `cargo run --example rrd_bytes -- recording.rrd` (bytes per entity as stored):
+//! on the `passage` scenario (47.4 s of speech, no capture) 11.5 → 10.7 MB per minute of
+//! speech; on the synthetic bench run (with a capture) 12.7 → 11.9 MB/min. The 5 MB/min aim is
+//! out of reach of this layout without losing data, for this reason: a scalar row costs
+//! 22.5 bytes on disk, of which the value is 8 (a moving `f64` does not compress) and 14.5 the
+//! bookkeeping every row of an entity carries — a row id (16 bytes, 4 after LZ4), a time (8,
+//! about 7) and a list offset (4, about 3.5). The passage run has 110 scalar series at 60 FPS
+//! (27 + 27 blendshapes, 56 actuator series); after the rows above are left out 274 000 rows
+//! remain (86 %): 6.2 MB, 7.8 MB/min before the mouth, whose 13 anchors, 15 lip points, 13
+//! cables and pose move in every frame of a simulated run (2.6 MB/min). Neither lever the SDK
+//! could offer exists in 0.36: its file sink always compresses with LZ4
+//! (`EncodingOptions::PROTOBUF_COMPRESSED`; its one option is whether to write the footer), and
+//! chunks from `send_columns` pass its batcher unchanged.
+//!
+//! What would reach the aim changes what is recorded, so it is left to a decision: logging each
+//! source as one multi-instance entity (`/blendshapes/generated` with 27 scalars a row) divides
+//! the bookkeeping by the instances (an estimate from the costs above: ≈ 6.7 MB/min for
+//! passage, still over the aim with the mouth), at the price of the per-channel entity paths
+//! that make single channels selectable in the viewer. Velocity and torque limit, which would
+//! add 28 more series, stay in the MCAP only ([`ACTUATOR_FIELDS`]).
 //!
 //! # Blueprint
 //! The layout travels in the same file, as a blueprint store plus the command that makes it the
@@ -57,12 +84,15 @@ use rerun::blueprint::{
 };
 use rerun::external::re_log_encoding::{Decodable as _, StreamFooter};
 use rerun::{
-    LineStrips3D, MediaType, Points3D, RecordingStream, RecordingStreamBuilder, Scalars,
-    SeriesLines, TextDocument, TextLog, TextLogLevel, TimeColumn, ViewCoordinates,
+    LineStrips3D, MediaType, Points3D, Quaternion, RecordingStream, RecordingStreamBuilder,
+    Scalars, SeriesLines, TextDocument, TextLog, TextLogLevel, TimeColumn, Transform3D,
+    ViewCoordinates,
 };
 
 use super::colors::{self, Rgba};
-use super::{MetricSet, RecordError, RunRecord, atomic, frame_times};
+use super::{
+    MetricSet, MouthAnimation, MouthFrame, Point3, RecordError, RunRecord, atomic, frame_times,
+};
 
 /// The Rerun application id of every lipbench recording.
 pub const APPLICATION_ID: &str = "lipbench";
@@ -183,13 +213,8 @@ fn log_run(rec: &RecordingStream, run: &RunRecord<'_>) -> SdkResult {
     log_actuators(rec, run)?;
     if let Some(energy) = run.energy {
         let dbfs: Vec<f64> = energy.values.iter().map(|&v| dbfs(v)).collect();
-        log_scalars(
-            rec,
-            "/audio/rms",
-            energy.times_s,
-            energy.values.iter().copied(),
-        )?;
-        log_scalars(rec, "/audio/rms_dbfs", energy.times_s, dbfs)?;
+        log_scalars(rec, "/audio/rms", energy.times_s, energy.values)?;
+        log_scalars(rec, "/audio/rms_dbfs", energy.times_s, &dbfs)?;
     }
     log_events(rec, run)?;
     if let Some(metrics) = run.metrics {
@@ -210,44 +235,80 @@ pub(crate) fn dbfs(rms: f64) -> f64 {
     20.0 * rms.max(1e-6).log10()
 }
 
-fn time_column(times_s: &[f64]) -> TimeColumn {
-    TimeColumn::new_duration_secs(TIMELINE, times_s.iter().copied())
+fn time_column(times_s: impl IntoIterator<Item = f64>) -> TimeColumn {
+    TimeColumn::new_duration_secs(TIMELINE, times_s)
 }
 
-fn log_scalars(
-    rec: &RecordingStream,
-    path: &str,
-    times_s: &[f64],
-    values: impl IntoIterator<Item = f64>,
-) -> SdkResult {
+/// The rows of a sampled series that draw it exactly: every row except those inside a stretch
+/// of equal values, of which the first and the last are kept. The time-series view draws a
+/// straight line between consecutive rows, so the kept rows draw the same line as all of them,
+/// and the latest-at value at any sample time is the sample's own: the series is reconstructed
+/// exactly (see the read-back tests). A constant series is two rows.
+///
+/// Equality is of the bits: `-0.0` differs from `0.0`, and a stretch of identical NaNs (drawn as
+/// a gap) is a stretch like any other.
+pub(crate) fn kept_rows(values: &[f64]) -> Vec<usize> {
+    let same = |a: Option<&f64>, b: Option<&f64>| matches!((a, b), (Some(a), Some(b)) if a.to_bits() == b.to_bits());
+    (0..values.len())
+        .filter(|&i| {
+            let value = values.get(i);
+            let previous = i.checked_sub(1).and_then(|j| values.get(j));
+            !(same(previous, value) && same(value, values.get(i + 1)))
+        })
+        .collect()
+}
+
+/// The first frame and every frame whose `key` differs from the one before: all a latest-at
+/// view (the 3D view) needs, since a dropped frame would show what the frame before it shows.
+fn changed_frames<K: PartialEq>(
+    frames: &[MouthFrame],
+    key: impl Fn(&MouthFrame) -> K,
+) -> Vec<usize> {
+    let mut previous: Option<K> = None;
+    let mut kept = Vec::new();
+    for (i, frame) in frames.iter().enumerate() {
+        let k = key(frame);
+        if previous.as_ref() != Some(&k) {
+            kept.push(i);
+            previous = Some(k);
+        }
+    }
+    kept
+}
+
+/// The bits of points, for exact comparison (`0.0` ≠ `-0.0`, a NaN equals itself).
+fn point_bits<'a>(points: impl IntoIterator<Item = &'a Point3>) -> Vec<u32> {
+    points
+        .into_iter()
+        .flat_map(|p| p.map(f32::to_bits))
+        .collect()
+}
+
+/// One scalar series, reduced to its [`kept_rows`].
+fn log_scalars(rec: &RecordingStream, path: &str, times_s: &[f64], values: &[f64]) -> SdkResult {
+    let kept = kept_rows(values);
+    let times = kept.iter().filter_map(|&i| times_s.get(i).copied());
+    let values = kept.iter().filter_map(|&i| values.get(i).copied());
     rec.send_columns(
         path,
-        [time_column(times_s)],
+        [time_column(times)],
         Scalars::new(values).columns_of_unit_batches()?,
     )?;
     Ok(())
 }
 
 fn log_trajectory(rec: &RecordingStream, source: &str, t: &Trajectory) -> SdkResult {
-    let times = time_column(&frame_times(t));
+    let times = frame_times(t);
     for channel in Channel::ALL {
         let path = format!("/blendshapes/{source}/{}", channel.arkit_name());
-        let values = t.frames.iter().map(|p| p.get(channel));
-        rec.send_columns(
-            path.as_str(),
-            [times.clone()],
-            Scalars::new(values).columns_of_unit_batches()?,
-        )?;
+        let values: Vec<f64> = t.frames.iter().map(|p| p.get(channel)).collect();
+        log_scalars(rec, &path, &times, &values)?;
     }
     Ok(())
 }
 
 fn log_actuators(rec: &RecordingStream, run: &RunRecord<'_>) -> SdkResult {
     let track = run.actuators;
-    if track.series.is_empty() {
-        return Ok(());
-    }
-    let times = time_column(track.times_s);
     for a in track.series {
         for (field, values) in ACTUATOR_FIELDS.iter().zip([
             &a.command_rad,
@@ -255,11 +316,11 @@ fn log_actuators(rec: &RecordingStream, run: &RunRecord<'_>) -> SdkResult {
             &a.torque_nm,
             &a.utilisation,
         ]) {
-            let path = format!("/actuators/{}/{field}", a.name);
-            rec.send_columns(
-                path.as_str(),
-                [times.clone()],
-                Scalars::new(values.iter().copied()).columns_of_unit_batches()?,
+            log_scalars(
+                rec,
+                &format!("/actuators/{}/{field}", a.name),
+                track.times_s,
+                values,
             )?;
         }
     }
@@ -282,7 +343,7 @@ fn log_events(rec: &RecordingStream, run: &RunRecord<'_>) -> SdkResult {
     let texts = events.iter().map(|e| e.text.as_str());
     rec.send_columns(
         "/events",
-        [time_column(&times)],
+        [time_column(times)],
         TextLog::update_fields()
             .with_many_text(texts)
             .with_many_level(levels)
@@ -291,7 +352,7 @@ fn log_events(rec: &RecordingStream, run: &RunRecord<'_>) -> SdkResult {
     Ok(())
 }
 
-fn log_mouth(rec: &RecordingStream, mouth: &super::MouthAnimation) -> SdkResult {
+fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
     rec.log_static("/mouth", &ViewCoordinates::FLU())?;
     if !mouth.skull_outline_m.is_empty() {
         rec.log_static(
@@ -305,18 +366,59 @@ fn log_mouth(rec: &RecordingStream, mouth: &super::MouthAnimation) -> SdkResult 
     if frames.is_empty() {
         return Ok(());
     }
-    let times: Vec<f64> = frames.iter().map(|f| f.time_s).collect();
-    let time = time_column(&times);
+    // Each entity (each component of the cables) keeps the frames where it changes.
+    let times = |kept: &[usize]| {
+        time_column(
+            kept.iter()
+                .filter_map(|&i| frames.get(i).map(|f| f.time_s))
+                .collect::<Vec<f64>>(),
+        )
+    };
+    let kept_frames = |kept: &[usize]| -> Vec<&MouthFrame> {
+        kept.iter().filter_map(|&i| frames.get(i)).collect()
+    };
+
+    // The jaw: its outline once, in the jaw frame, and its pose in time.
+    if !mouth.jaw_outline_m.is_empty() {
+        rec.log_static(
+            "/mouth/jaw",
+            &LineStrips3D::new([mouth.jaw_outline_m.iter().copied()])
+                .with_radii([JAW_RADIUS_M])
+                .with_colors([colors::JAW]),
+        )?;
+        let kept = changed_frames(frames, |f| {
+            let pose = f.world_from_jaw;
+            point_bits([&pose.translation_m])
+                .into_iter()
+                .chain(pose.rotation_xyzw.map(f32::to_bits))
+                .collect::<Vec<u32>>()
+        });
+        let poses = kept_frames(&kept);
+        rec.send_columns(
+            "/mouth/jaw",
+            [times(&kept)],
+            Transform3D::update_fields()
+                .with_many_translation(poses.iter().map(|f| f.world_from_jaw.translation_m))
+                .with_many_quaternion(
+                    poses
+                        .iter()
+                        .map(|f| Quaternion::from_xyzw(f.world_from_jaw.rotation_xyzw)),
+                )
+                .columns_of_unit_batches()?,
+        )?;
+    }
 
     let strips = |path: &str,
-                  strip: &dyn Fn(&super::MouthFrame) -> Vec<[f32; 3]>,
+                  strip: &dyn Fn(&MouthFrame) -> Vec<Point3>,
                   radius: f32,
                   color: Rgba|
      -> SdkResult {
+        let kept = changed_frames(frames, |f| point_bits(&strip(f)));
         rec.send_columns(
             path,
-            [time.clone()],
-            LineStrips3D::new(frames.iter().map(strip)).columns_of_unit_batches()?,
+            [times(&kept)],
+            LineStrips3D::new(kept_frames(&kept).into_iter().map(strip))
+                .columns_of_unit_batches()?,
         )?;
         rec.log_static(
             path,
@@ -326,12 +428,6 @@ fn log_mouth(rec: &RecordingStream, mouth: &super::MouthAnimation) -> SdkResult 
         )?;
         Ok(())
     };
-    strips(
-        "/mouth/jaw",
-        &|f| f.jaw_outline_m.clone(),
-        JAW_RADIUS_M,
-        colors::JAW,
-    )?;
     strips(
         "/mouth/lips/upper",
         &|f| f.upper_lip_m.clone(),
@@ -359,11 +455,13 @@ fn log_mouth(rec: &RecordingStream, mouth: &super::MouthAnimation) -> SdkResult 
 
     let anchors_per_frame = mouth.anchor_names.len();
     if anchors_per_frame > 0 {
+        let kept = changed_frames(frames, |f| point_bits(&f.anchors_m));
+        let anchors = kept_frames(&kept);
         rec.send_columns(
             "/mouth/anchors",
-            [time.clone()],
-            Points3D::new(frames.iter().flat_map(|f| f.anchors_m.iter().copied()))
-                .columns(std::iter::repeat_n(anchors_per_frame, frames.len()))?,
+            [times(&kept)],
+            Points3D::new(anchors.iter().flat_map(|f| f.anchors_m.iter().copied()))
+                .columns(std::iter::repeat_n(anchors_per_frame, anchors.len()))?,
         )?;
         rec.log_static(
             "/mouth/anchors",
@@ -377,21 +475,29 @@ fn log_mouth(rec: &RecordingStream, mouth: &super::MouthAnimation) -> SdkResult 
 
     let cables_per_frame = mouth.cables.len();
     if cables_per_frame > 0 {
-        let segments = frames
-            .iter()
-            .flat_map(|f| f.cables.iter().map(|c| [c.routing_m, c.anchor_m]));
-        let cable_colors = frames.iter().flat_map(|f| {
+        // Segments and colours in one chunk, with the frames where either changes: colours
+        // alone would change nearly as often (measured: 81 % of the frames of the passage
+        // scenario), and two chunks cost more than the rows they save.
+        let segments = |f: &MouthFrame| -> Vec<[Point3; 2]> {
+            f.cables.iter().map(|c| [c.routing_m, c.anchor_m]).collect()
+        };
+        let cable_colors = |f: &MouthFrame| -> Vec<Rgba> {
             f.cables
                 .iter()
                 .zip(&mouth.cables)
                 .map(|(c, info)| colors::cable(c.tension_n, info.max_tension_n, c.slack))
+                .collect()
+        };
+        let kept = changed_frames(frames, |f| {
+            (point_bits(segments(f).iter().flatten()), cable_colors(f))
         });
+        let cables = kept_frames(&kept);
         rec.send_columns(
             "/mouth/cables",
-            [time],
-            LineStrips3D::new(segments)
-                .with_colors(cable_colors)
-                .columns(std::iter::repeat_n(cables_per_frame, frames.len()))?,
+            [times(&kept)],
+            LineStrips3D::new(cables.iter().flat_map(|f| segments(f)))
+                .with_colors(cables.iter().flat_map(|f| cable_colors(f)))
+                .columns(std::iter::repeat_n(cables_per_frame, cables.len()))?,
         )?;
         rec.log_static(
             "/mouth/cables",

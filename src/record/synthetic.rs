@@ -10,7 +10,7 @@ use lipcore::viseme::VisemeId;
 
 use crate::record::{
     ActuatorSeries, ActuatorTrack, CableInfo, CableState, CaptureMetrics, Episode, FourBar, Limit,
-    MetricSet, MouthAnimation, MouthFrame, Point3, RunRecord, Scores, Series,
+    MetricSet, MouthAnimation, MouthFrame, Point3, RigidTransform, RunRecord, Scores, Series,
 };
 
 /// The owned data a [`RunRecord`] borrows.
@@ -295,6 +295,37 @@ pub fn run(duration_s: f64) -> SyntheticRun {
     }
 }
 
+/// Point `j` of the jaw's outline in the skull frame with the jaw closed.
+fn jaw_world_point_closed(j: usize) -> Point3 {
+    let x = j as f32 / 19.0;
+    [0.07 * x - 0.06, 0.04 * (x * 3.0).sin(), -0.03 - 0.01 * x]
+}
+
+/// Point `j` of the jaw's outline in the jaw frame (origin at the hinge, axes of the skull's).
+fn jaw_point(j: usize, hinge: Point3) -> Point3 {
+    let p = jaw_world_point_closed(j);
+    [p[0] - hinge[0], p[1] - hinge[1], p[2] - hinge[2]]
+}
+
+/// Where point `j` of the jaw's outline is at frame `frame` of `run`, computed the way the
+/// synthetic motion is defined (a turn about the hinge), for tests of the pose's use.
+pub fn jaw_outline_world(run: &SyntheticRun, frame: usize) -> Vec<Point3> {
+    let hinge = HINGE_M;
+    let angle = run
+        .actuators
+        .first()
+        .and_then(|a| a.position_rad.get(frame))
+        .copied()
+        .unwrap_or(0.0) as f32
+        * 0.5;
+    (0..run.mouth.jaw_outline_m.len())
+        .map(|j| rotate_about_y(jaw_world_point_closed(j), hinge, angle))
+        .collect()
+}
+
+/// The jaw's hinge in the skull frame.
+const HINGE_M: Point3 = [-0.06, 0.0, 0.0];
+
 fn rotate_about_y(p: Point3, pivot: Point3, angle_rad: f32) -> Point3 {
     let (s, c) = angle_rad.sin_cos();
     let (dx, dz) = (p[0] - pivot[0], p[2] - pivot[2]);
@@ -309,7 +340,9 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
             [0.09 * a.cos() - 0.02, 0.0, 0.11 * a.sin() + 0.06]
         })
         .collect();
-    let hinge: Point3 = [-0.06, 0.0, 0.0];
+    let hinge = HINGE_M;
+    // The jaw's outline in the jaw frame (origin at the hinge), 20 points.
+    let jaw_outline_m: Vec<Point3> = (0..20).map(|j| jaw_point(j, hinge)).collect();
     // 13 anchors: 2 corners, 6 upper, 5 lower.
     let upper_y = [-0.02, -0.012, -0.004, 0.004, 0.012, 0.02];
     let lower_y = [-0.016, -0.008, 0.0, 0.008, 0.016];
@@ -332,13 +365,12 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
         .enumerate()
         .map(|(i, &t)| {
             let angle = jaw.get(i).copied().unwrap_or(0.0) as f32 * 0.5;
-            let jaw_outline_m: Vec<Point3> = (0..20)
-                .map(|j| {
-                    let x = j as f32 / 19.0;
-                    let p = [0.07 * x - 0.06, 0.04 * (x * 3.0).sin(), -0.03 - 0.01 * x];
-                    rotate_about_y(p, hinge, angle)
-                })
-                .collect();
+            // The jaw frame: origin at the hinge, turned by `angle` about y.
+            let (s, c) = (0.5 * angle).sin_cos();
+            let world_from_jaw = RigidTransform {
+                translation_m: hinge,
+                rotation_xyzw: [0.0, s, 0.0, c],
+            };
             let open = angle * 0.05;
             let corner_l: Point3 = [0.075, -0.025, -0.005 - open * 0.5];
             let corner_r: Point3 = [0.075, 0.025, -0.005 - open * 0.5];
@@ -376,7 +408,7 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
             let rod_jaw_end_m = rotate_about_y([-0.01, 0.03, -0.035], hinge, angle);
             MouthFrame {
                 time_s: t,
-                jaw_outline_m,
+                world_from_jaw,
                 upper_lip_m,
                 lower_lip_m,
                 anchors_m,
@@ -392,6 +424,7 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
         .collect();
     MouthAnimation {
         skull_outline_m,
+        jaw_outline_m,
         anchor_names,
         cables,
         frames,

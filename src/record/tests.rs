@@ -130,27 +130,235 @@ fn read_rrd(path: &Path) -> Rrd {
     out
 }
 
+/// Temporal rows of one component of one entity, in time order: (time on `time` in ns, the
+/// row's values).
+fn component_rows<C: rerun::Component>(
+    path: &Path,
+    entity: &str,
+    component: rerun::ComponentIdentifier,
+) -> Vec<(i64, Vec<C>)> {
+    let file = fs::File::open(path).unwrap();
+    let timeline = rerun::TimelineName::from(rrd::TIMELINE);
+    let mut rows = Vec::new();
+    for msg in re_log_encoding::DecoderApp::decode_lazy(BufReader::new(file)) {
+        let LogMsg::ArrowMsg(store_id, arrow) = msg.unwrap() else {
+            continue;
+        };
+        let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
+        if store_id.kind() != StoreKind::Recording
+            || chunk.is_static()
+            || chunk.entity_path().to_string() != entity
+        {
+            continue;
+        }
+        let times = chunk.iter_component_indices(timeline, component);
+        let values = chunk.iter_component::<C>(component);
+        rows.extend(
+            times
+                .zip(values)
+                .map(|((t, _), v)| (t.as_i64(), v.to_vec())),
+        );
+    }
+    rows.sort_by_key(|(t, _)| *t);
+    rows
+}
+
+/// The static value of one component of one entity.
+fn static_component<C: rerun::Component>(
+    path: &Path,
+    entity: &str,
+    component: rerun::ComponentIdentifier,
+) -> Option<Vec<C>> {
+    let file = fs::File::open(path).unwrap();
+    let mut found = None;
+    for msg in re_log_encoding::DecoderApp::decode_lazy(BufReader::new(file)) {
+        let LogMsg::ArrowMsg(_, arrow) = msg.unwrap() else {
+            continue;
+        };
+        let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
+        if chunk.is_static()
+            && chunk.entity_path().to_string() == entity
+            && let Some(v) = chunk.iter_component::<C>(component).next()
+        {
+            found = Some(v.to_vec());
+        }
+    }
+    found
+}
+
+/// The row the viewer shows at `t_ns` (latest at): the last one at or before it.
+fn latest_at<T>(rows: &[(i64, T)], t_ns: i64) -> Option<&T> {
+    let i = rows.partition_point(|(t, _)| *t <= t_ns);
+    i.checked_sub(1).and_then(|i| rows.get(i)).map(|(_, v)| v)
+}
+
+fn ns(t_s: f64) -> i64 {
+    (t_s * 1e9).round() as i64
+}
+
+/// A scalar series as read back (`rows`: time ns, value) against the input it was made from:
+/// - every row is an input sample, value for value (bits);
+/// - the first and the last samples are rows;
+/// - the latest-at value at every sample's time is that sample's value, exactly;
+/// - where samples were left out between two rows, the two rows are equal (so the line drawn
+///   between them is the line through the samples left out);
+/// - minimal: no three consecutive rows are equal (the middle one would add nothing).
+fn check_series(entity: &str, rows: &[(i64, f64)], times_s: &[f64], values: &[f64]) {
+    assert_eq!(times_s.len(), values.len());
+    let bits = |v: f64| v.to_bits();
+    let times_ns: Vec<i64> = times_s.iter().map(|&t| ns(t)).collect();
+    let index: Vec<usize> = rows
+        .iter()
+        .map(|(t, v)| {
+            let i = times_ns
+                .iter()
+                .position(|s| s == t)
+                .unwrap_or_else(|| panic!("{entity}: row at {t} ns is no sample"));
+            assert_eq!(bits(*v), bits(values[i]), "{entity}: row {i}");
+            i
+        })
+        .collect();
+    assert_eq!(index.first(), Some(&0), "{entity}: first sample");
+    assert_eq!(
+        index.last(),
+        Some(&(values.len() - 1)),
+        "{entity}: last sample"
+    );
+    for (t, v) in times_ns.iter().zip(values) {
+        let shown = latest_at(rows, *t).copied();
+        assert_eq!(shown.map(bits), Some(bits(*v)), "{entity} at {t} ns");
+    }
+    for (w, r) in index.windows(2).zip(rows.windows(2)) {
+        assert!(w[0] < w[1], "{entity}: rows in time order");
+        if w[1] > w[0] + 1 {
+            assert_eq!(
+                bits(r[0].1),
+                bits(r[1].1),
+                "{entity}: samples {w:?} left out"
+            );
+        }
+    }
+    for r in rows.windows(3) {
+        assert!(
+            !(bits(r[0].1) == bits(r[1].1) && bits(r[1].1) == bits(r[2].1)),
+            "{entity}: redundant row at {} ns",
+            r[1].0
+        );
+    }
+}
+
+/// A 3D component as read back (`rows`) against what each frame has (`frames`: time ns, value),
+/// as bits: at every frame's time the viewer shows that frame's value, and no row repeats the
+/// one before it (it would show nothing new). Together: the rows are exactly the first frame
+/// and the frames that change.
+fn check_latest_at(entity: &str, rows: &[(i64, Vec<u32>)], frames: &[(i64, Vec<u32>)]) {
+    for (t, expected) in frames {
+        assert_eq!(latest_at(rows, *t), Some(expected), "{entity} at {t} ns");
+    }
+    for r in rows.windows(2) {
+        assert!(r[0].0 < r[1].0, "{entity}: rows in time order");
+        assert_ne!(r[0].1, r[1].1, "{entity}: row at {} ns repeats", r[1].0);
+    }
+}
+
+fn f32_bits<'a>(values: impl IntoIterator<Item = &'a f32>) -> Vec<u32> {
+    values.into_iter().map(|v| v.to_bits()).collect()
+}
+
+fn strip_bits(strips: &[rerun::components::LineStrip3D]) -> Vec<u32> {
+    strips
+        .iter()
+        .flat_map(|s| s.0.iter().flat_map(|p| p.0))
+        .map(f32::to_bits)
+        .collect()
+}
+
+/// A run whose mouth holds still for a while (frames 100–130 repeat frame 100, cable colours
+/// included) and whose generated `jawLeft` is identically zero, as in real runs.
+fn run_with_still_stretches(duration_s: f64) -> SyntheticRun {
+    let mut run = synthetic::run(duration_s);
+    let still = run.mouth.frames[100].clone();
+    for frame in &mut run.mouth.frames[101..=130] {
+        *frame = MouthFrame {
+            time_s: frame.time_s,
+            ..still.clone()
+        };
+    }
+    // The jaw actuator, which the synthetic jaw follows, holds still with it.
+    let jaw = &mut run.actuators[0].position_rad;
+    let held = jaw[100];
+    jaw[101..=130].fill(held);
+    for pose in &mut run.generated.frames {
+        pose.set(Channel::JawLeft, 0.0);
+    }
+    run
+}
+
 #[test]
-fn rrd_holds_every_entity_with_one_row_per_frame_and_a_blueprint() {
-    let run = synthetic::run(10.0);
+fn rrd_holds_every_entity_exactly_and_a_blueprint() {
+    let run = run_with_still_stretches(10.0);
     let dir = scratch("rrd-content");
     let path = dir.join(RRD_FILE);
     rrd::write(&path, &run.record()).unwrap();
     assert!(temporaries(&dir).is_empty());
     let rrd = read_rrd(&path);
 
+    // Every scalar series: its kept rows reproduce it exactly.
     let frames = run.generated.len();
-    let mut expected: BTreeMap<String, usize> = BTreeMap::new();
-    for source in ["generated", "achieved", "capture"] {
+    let frame_times: Vec<f64> = (0..frames).map(|i| run.generated.time_s(i)).collect();
+    let mut series: BTreeMap<String, (&[f64], Vec<f64>)> = BTreeMap::new();
+    for (source, t) in [
+        ("generated", &run.generated),
+        ("achieved", &run.achieved),
+        ("capture", &run.capture),
+    ] {
         for c in Channel::ALL {
-            expected.insert(format!("/blendshapes/{source}/{}", c.arkit_name()), frames);
+            series.insert(
+                format!("/blendshapes/{source}/{}", c.arkit_name()),
+                (&frame_times, t.channel(c)),
+            );
         }
     }
     for a in &run.actuators {
-        for field in rrd::ACTUATOR_FIELDS {
-            expected.insert(format!("/actuators/{}/{field}", a.name), frames);
+        for (field, values) in rrd::ACTUATOR_FIELDS.iter().zip([
+            &a.command_rad,
+            &a.position_rad,
+            &a.torque_nm,
+            &a.utilisation,
+        ]) {
+            series.insert(
+                format!("/actuators/{}/{field}", a.name),
+                (&run.actuator_times_s, values.clone()),
+            );
         }
     }
+    let dbfs: Vec<f64> = run.energy.iter().map(|&v| rrd::dbfs(v)).collect();
+    series.insert(
+        "/audio/rms".to_string(),
+        (&run.energy_times_s, run.energy.clone()),
+    );
+    series.insert("/audio/rms_dbfs".to_string(), (&run.energy_times_s, dbfs));
+    for (entity, (times_s, values)) in &series {
+        let rows: Vec<(i64, f64)> = rrd.times_ns[entity]
+            .iter()
+            .copied()
+            .zip(rrd.scalars[entity].iter().copied())
+            .collect();
+        assert_eq!(rows.len(), rrd.rows[entity], "{entity}");
+        check_series(entity, &rows, times_s, values);
+    }
+    // A constant series is two rows.
+    assert_eq!(rrd.rows["/blendshapes/generated/jawLeft"], 2);
+    // Fewer rows than samples: the synthetic speech has pauses, where the generated motion and
+    // the commands rest (about 8 % of the samples).
+    let all_rows: usize = series.keys().map(|e| rrd.rows[e]).sum();
+    let all_samples: usize = series.values().map(|(t, _)| t.len()).sum();
+    assert!(
+        all_rows * 100 < all_samples * 95,
+        "{all_rows} of {all_samples}"
+    );
+
+    let mut entities: BTreeSet<String> = series.keys().cloned().collect();
     for entity in [
         "/mouth/jaw",
         "/mouth/lips/upper",
@@ -158,20 +366,21 @@ fn rrd_holds_every_entity_with_one_row_per_frame_and_a_blueprint() {
         "/mouth/anchors",
         "/mouth/cables",
         "/mouth/four_bar",
+        "/events",
     ] {
-        expected.insert(entity.to_string(), run.mouth.frames.len());
+        entities.insert(entity.to_string());
     }
-    expected.insert("/audio/rms".to_string(), run.energy.len());
-    expected.insert("/audio/rms_dbfs".to_string(), run.energy.len());
-    expected.insert(
-        "/events".to_string(),
-        run.syllables.len() + run.episodes.len(),
+    assert_eq!(rrd.rows.keys().cloned().collect::<BTreeSet<_>>(), entities);
+    assert_eq!(
+        rrd.rows["/events"],
+        run.syllables.len() + run.episodes.len()
     );
-    assert_eq!(rrd.rows, expected);
 
     for path in [
         "/mouth",
         "/mouth/skull",
+        "/mouth/jaw",
+        "/mouth/lips/upper",
         "/mouth/cables",
         "/mouth/anchors",
         "/metrics",
@@ -186,15 +395,8 @@ fn rrd_holds_every_entity_with_one_row_per_frame_and_a_blueprint() {
 
     // Values and times survive: jawOpen generated, frame by frame, on the `time` timeline.
     let jaw = "/blendshapes/generated/jawOpen";
-    assert_eq!(rrd.scalars[jaw], run.generated.channel(Channel::JawOpen));
-    let expected_ns: Vec<i64> = (0..frames)
-        .map(|i| (run.generated.time_s(i) * 1e9).round() as i64)
-        .collect();
-    assert_eq!(rrd.times_ns[jaw], expected_ns);
-    assert_eq!(
-        rrd.scalars["/actuators/jaw/utilisation"],
-        run.actuators[0].utilisation
-    );
+    assert_eq!(rrd.scalars[jaw].len(), rrd.times_ns[jaw].len());
+    assert_eq!(rrd.times_ns[jaw][0], 0);
 
     // Events: syllables with pinyin, episodes with subject and limit, in time order.
     assert!(
@@ -234,6 +436,189 @@ fn rrd_holds_every_entity_with_one_row_per_frame_and_a_blueprint() {
         "{:?}",
         rrd.blueprint_paths
     );
+}
+
+#[test]
+fn rrd_mouth_shows_every_frame_exactly() {
+    let run = run_with_still_stretches(10.0);
+    let dir = scratch("rrd-mouth");
+    let path = dir.join(RRD_FILE);
+    rrd::write(&path, &run.record()).unwrap();
+    let frames = &run.mouth.frames;
+    let frame_ns: Vec<i64> = frames.iter().map(|f| ns(f.time_s)).collect();
+    let expected = |value: &dyn Fn(&MouthFrame) -> Vec<u32>| -> Vec<(i64, Vec<u32>)> {
+        frame_ns
+            .iter()
+            .copied()
+            .zip(frames.iter().map(value))
+            .collect()
+    };
+
+    // The jaw: a static outline placed by a pose per frame lands where the jaw is.
+    use rerun::components::{Color, LineStrip3D, Position3D, RotationQuat, Translation3D};
+    use rerun::{LineStrips3D, Points3D, Transform3D};
+    let outline = static_component::<LineStrip3D>(
+        &path,
+        "/mouth/jaw",
+        LineStrips3D::descriptor_strips().component,
+    )
+    .unwrap();
+    assert_eq!(outline.len(), 1);
+    let outline: Vec<Point3> = outline[0].0.iter().map(|p| p.0).collect();
+    assert_eq!(outline, run.mouth.jaw_outline_m);
+    let translations = component_rows::<Translation3D>(
+        &path,
+        "/mouth/jaw",
+        Transform3D::descriptor_translation().component,
+    );
+    let rotations = component_rows::<RotationQuat>(
+        &path,
+        "/mouth/jaw",
+        Transform3D::descriptor_quaternion().component,
+    );
+    assert_eq!(translations.len(), rotations.len());
+    assert!(
+        translations.len() < frames.len(),
+        "still frames are left out"
+    );
+    let poses: Vec<(i64, Vec<u32>)> = translations
+        .iter()
+        .zip(&rotations)
+        .map(|((t, tr), (t2, q))| {
+            assert_eq!(t, t2);
+            assert_eq!((tr.len(), q.len()), (1, 1));
+            (*t, f32_bits(tr[0].0.0.iter().chain(&q[0].0.0)))
+        })
+        .collect();
+    check_latest_at(
+        "/mouth/jaw pose",
+        &poses,
+        &expected(&|f| {
+            let p = f.world_from_jaw;
+            f32_bits(p.translation_m.iter().chain(&p.rotation_xyzw))
+        }),
+    );
+    for (i, frame) in frames.iter().enumerate() {
+        let world = synthetic::jaw_outline_world(&run, i);
+        let pose = frame.world_from_jaw;
+        for (p, w) in outline.iter().zip(&world) {
+            let placed = pose.apply(*p);
+            for (a, b) in placed.iter().zip(w) {
+                assert!((a - b).abs() < 1e-6, "frame {i}: {placed:?} vs {w:?}");
+            }
+        }
+    }
+
+    // Lips, anchors, the linkage and the cables (their segments and colours apart): at every
+    // frame the viewer shows that frame.
+    let strips = |entity: &str| -> Vec<(i64, Vec<u32>)> {
+        component_rows::<LineStrip3D>(&path, entity, LineStrips3D::descriptor_strips().component)
+            .into_iter()
+            .map(|(t, s)| (t, strip_bits(&s)))
+            .collect()
+    };
+    let points = |p: &[Point3]| f32_bits(p.iter().flatten());
+    check_latest_at(
+        "/mouth/lips/upper",
+        &strips("/mouth/lips/upper"),
+        &expected(&|f| points(&f.upper_lip_m)),
+    );
+    check_latest_at(
+        "/mouth/lips/lower",
+        &strips("/mouth/lips/lower"),
+        &expected(&|f| points(&f.lower_lip_m)),
+    );
+    let four_bar = |f: &MouthFrame| {
+        let l = f.four_bar.unwrap();
+        points(&[l.horn_pivot_m, l.horn_tip_m, l.rod_jaw_end_m, l.jaw_hinge_m])
+    };
+    check_latest_at(
+        "/mouth/four_bar",
+        &strips("/mouth/four_bar"),
+        &expected(&four_bar),
+    );
+    let anchors: Vec<(i64, Vec<u32>)> = component_rows::<Position3D>(
+        &path,
+        "/mouth/anchors",
+        Points3D::descriptor_positions().component,
+    )
+    .into_iter()
+    .map(|(t, p)| (t, f32_bits(p.iter().flat_map(|p| &p.0.0))))
+    .collect();
+    assert!(anchors.len() <= frames.len() - 30, "{}", anchors.len());
+    check_latest_at(
+        "/mouth/anchors",
+        &anchors,
+        &expected(&|f| points(&f.anchors_m)),
+    );
+    // The cables: segments and their colours, which change together in one row.
+    let cable_strips = strips("/mouth/cables");
+    let cable_colors = component_rows::<Color>(
+        &path,
+        "/mouth/cables",
+        LineStrips3D::descriptor_colors().component,
+    );
+    assert_eq!(cable_strips.len(), cable_colors.len());
+    let cables: Vec<(i64, Vec<u32>)> = cable_strips
+        .into_iter()
+        .zip(cable_colors)
+        .map(|((t, mut bits), (t2, c))| {
+            assert_eq!(t, t2);
+            bits.extend(c.iter().map(|c| c.0.0));
+            (t, bits)
+        })
+        .collect();
+    check_latest_at(
+        "/mouth/cables",
+        &cables,
+        &expected(&|f| {
+            let mut bits = points(
+                &f.cables
+                    .iter()
+                    .flat_map(|c| [c.routing_m, c.anchor_m])
+                    .collect::<Vec<_>>(),
+            );
+            bits.extend(f.cables.iter().zip(&run.mouth.cables).map(|(c, info)| {
+                u32::from_be_bytes(colors::cable(c.tension_n, info.max_tension_n, c.slack))
+            }));
+            bits
+        }),
+    );
+}
+
+proptest::proptest! {
+    /// The kept rows of any series — drawn from a few values so that stretches of equal values
+    /// are common, NaN and both zeros included — reproduce it exactly, and are the fewest that
+    /// do (see `check_series`).
+    #[test]
+    fn kept_rows_reproduce_any_series_exactly(
+        picks in proptest::collection::vec(0usize..5, 0..60),
+    ) {
+        let palette = [0.0, -0.0, 1.0, f64::NAN, 0.25];
+        let values: Vec<f64> = picks.iter().map(|&k| palette[k]).collect();
+        let times_s: Vec<f64> = (0..values.len()).map(|i| i as f64 / 60.0).collect();
+        let kept = rrd::kept_rows(&values);
+        let rows: Vec<(i64, f64)> = kept.iter().map(|&i| (ns(times_s[i]), values[i])).collect();
+        if values.is_empty() {
+            proptest::prop_assert!(kept.is_empty());
+        } else {
+            check_series("series", &rows, &times_s, &values);
+        }
+    }
+}
+
+#[test]
+fn kept_rows_of_simple_series() {
+    let check = |values: &[f64], expected: &[usize]| {
+        assert_eq!(rrd::kept_rows(values), expected, "{values:?}");
+    };
+    check(&[], &[]);
+    check(&[3.0], &[0]);
+    check(&[0.0; 10], &[0, 9]);
+    check(&[0.0, 0.0, 0.0, 1.0, 2.0, 2.0, 2.0, 2.0], &[0, 2, 3, 4, 7]);
+    check(&[1.0, 2.0, 3.0], &[0, 1, 2]);
+    check(&[0.0, -0.0, 0.0], &[0, 1, 2]);
+    check(&[f64::NAN; 4], &[0, 3]);
 }
 
 #[test]
@@ -564,6 +949,24 @@ fn mcap_has_every_topic_with_schemas_and_one_message_per_frame() {
     for (got, want) in upper.iter().zip(expected_upper) {
         for (g, w) in got.iter().zip(want) {
             assert!((g - f64::from(*w)).abs() <= 0.5e-5 + 1e-9, "{g} vs {w}");
+        }
+    }
+    // The jaw: its outline in the jaw frame, placed by the line's pose where the jaw is.
+    let jaw = &lines[0];
+    let position = &jaw["pose"]["position"];
+    let orientation = &jaw["pose"]["orientation"];
+    let pose = RigidTransform {
+        translation_m: ["x", "y", "z"].map(|k| position[k].as_f64().unwrap() as f32),
+        rotation_xyzw: ["x", "y", "z", "w"].map(|k| orientation[k].as_f64().unwrap() as f32),
+    };
+    let outline = jaw["points"].as_array().unwrap();
+    let world = synthetic::jaw_outline_world(&run, frame);
+    assert_eq!(outline.len(), world.len());
+    for (p, w) in outline.iter().zip(&world) {
+        let placed = pose.apply(["x", "y", "z"].map(|k| p[k].as_f64().unwrap() as f32));
+        for (a, b) in placed.iter().zip(w) {
+            // Points and position each rounded to 10 µm.
+            assert!((a - b).abs() < 3e-5, "{placed:?} vs {w:?}");
         }
     }
     let cables = &lines[3];

@@ -204,21 +204,84 @@ fn shards_split_the_suite_and_ablation_runs_every_method() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Entity paths of a `.rrd` with their row counts (static rows excluded).
-fn rrd_rows(path: &Path) -> BTreeMap<String, usize> {
+/// A `.rrd`'s rows per entity path (static rows left out), and its scalar rows in time order:
+/// (time on `time` in ns, value).
+type RrdRows = (BTreeMap<String, usize>, BTreeMap<String, Vec<(i64, f64)>>);
+
+fn rrd_series(path: &Path) -> RrdRows {
     use re_log_encoding::DecoderApp;
     use rerun::log::{Chunk, LogMsg};
     let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
-    let mut rows = BTreeMap::new();
+    let timeline = rerun::TimelineName::from("time");
+    let scalars = rerun::Scalars::descriptor_scalars().component;
+    let mut rows: BTreeMap<String, usize> = BTreeMap::new();
+    let mut series: BTreeMap<String, Vec<(i64, f64)>> = BTreeMap::new();
     for msg in DecoderApp::decode_lazy(file) {
         if let LogMsg::ArrowMsg(_, arrow) = msg.unwrap() {
             let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
-            if !chunk.is_static() {
-                *rows.entry(chunk.entity_path().to_string()).or_default() += chunk.num_rows();
+            if chunk.is_static() {
+                continue;
             }
+            let entity = chunk.entity_path().to_string();
+            *rows.entry(entity.clone()).or_default() += chunk.num_rows();
+            let times = chunk.iter_component_indices(timeline, scalars);
+            let values = chunk.iter_slices::<f64>(scalars);
+            let scalar_rows = times.zip(values).map(|((t, _), v)| (t.as_i64(), v[0]));
+            series.entry(entity).or_default().extend(scalar_rows);
         }
     }
-    rows
+    for rows in series.values_mut() {
+        rows.sort_by_key(|(t, _)| *t);
+    }
+    (rows, series)
+}
+
+/// Column `name` of a CSV file, parsed, in row order (`filter`: only rows whose column
+/// `key.0` is `key.1`).
+fn csv_column(path: &Path, name: &str, key: Option<(&str, &str)>) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at = |column: &str| header.iter().position(|h| *h == column).unwrap();
+    let value = at(name);
+    let key = key.map(|(column, wanted)| (at(column), wanted));
+    lines
+        .map(|l| l.split(',').collect::<Vec<&str>>())
+        .filter(|cells| key.is_none_or(|(k, wanted)| cells[k] == wanted))
+        .map(|cells| cells[value].parse().unwrap())
+        .collect()
+}
+
+/// A series of the `.rrd` against the samples it was made from (`times_s`, `values`, as the run's
+/// CSV files have them, to the last bit): the first and last samples are rows, no more rows than
+/// samples, and at every sample's time the viewer shows (latest at) that sample's value.
+fn check_series(entity: &str, rows: &[(i64, f64)], times_s: &[f64], values: &[f64]) {
+    let ns = |t: f64| (t * 1e9).round() as i64;
+    assert_eq!(times_s.len(), values.len(), "{entity}");
+    assert!(
+        rows.len() >= 2 && rows.len() <= values.len(),
+        "{entity}: {} rows",
+        rows.len()
+    );
+    assert_eq!(
+        rows.first().map(|r| r.0),
+        times_s.first().map(|&t| ns(t)),
+        "{entity}"
+    );
+    assert_eq!(
+        rows.last().map(|r| r.0),
+        times_s.last().map(|&t| ns(t)),
+        "{entity}"
+    );
+    for (&t, &v) in times_s.iter().zip(values) {
+        let shown = rows.partition_point(|(r, _)| *r <= ns(t));
+        assert_eq!(
+            rows[shown - 1].1.to_bits(),
+            v.to_bits(),
+            "{entity} at {t} s: {} shown, {v} sampled",
+            rows[shown - 1].1
+        );
+    }
 }
 
 #[test]
@@ -267,16 +330,63 @@ fn runs_are_deterministic_and_their_recordings_read_back() {
         1
     );
 
-    let rows = rrd_rows(&one.join("with_capture/recording.rrd"));
+    // The .rrd reproduces the run's own CSVs exactly: generated and achieved blendshapes, the
+    // jaw's torque and the pucker's utilisation. A series keeps only the rows the view needs
+    // (a stretch of equal values is its first and last row), so a series that never changes
+    // is two rows, while one that moves keeps (nearly) every frame.
+    let out = one.join("with_capture");
+    let (rows, series) = rrd_series(&out.join("recording.rrd"));
     let frames = 106;
-    for (entity, expected) in [
-        ("/blendshapes/generated/jawOpen", frames),
-        ("/blendshapes/achieved/jawOpen", frames),
-        ("/blendshapes/capture/jawOpen", frames),
-        ("/actuators/jaw/torque", frames),
-        ("/actuators/lip_pucker/utilisation", frames),
+    let blendshape_times: Vec<f64> = (0..frames).map(|i| i as f64 / 60.0).collect();
+    let mut constant = 0;
+    for (source, csv) in [
+        ("generated", "blendshapes.csv"),
+        ("achieved", "achieved.csv"),
     ] {
-        assert_eq!(rows.get(entity), Some(&expected), "{entity} in {rows:?}");
+        for channel in ["JawOpen", "JawLeft", "MouthClose", "MouthPucker"] {
+            let values = csv_column(&out.join(csv), channel, None);
+            assert_eq!(values.len(), frames, "{csv}");
+            let mut arkit = channel.to_string();
+            arkit[..1].make_ascii_lowercase();
+            let entity = format!("/blendshapes/{source}/{arkit}");
+            let rows = &series[&entity];
+            check_series(&entity, rows, &blendshape_times, &values);
+            if values.iter().all(|v| v.to_bits() == values[0].to_bits()) {
+                assert_eq!(rows.len(), 2, "{entity} is constant");
+                constant += 1;
+            }
+        }
+    }
+    assert!(
+        constant > 0,
+        "a real run has channels that never move (jawLeft)"
+    );
+    let jaw_open = &series["/blendshapes/achieved/jawOpen"];
+    assert!(jaw_open.len() > frames * 3 / 4, "{} rows", jaw_open.len());
+    let capture = &series["/blendshapes/capture/jawOpen"];
+    assert!(
+        (2..=frames).contains(&capture.len()),
+        "{} rows",
+        capture.len()
+    );
+    let actuators = out.join("actuators.csv");
+    for (actuator, field, column) in [
+        ("jaw", "torque", "torque_nm"),
+        ("lip_pucker", "utilisation", "utilisation"),
+    ] {
+        let key = Some(("actuator", actuator));
+        let times = csv_column(&actuators, "time_s", key);
+        let values = csv_column(&actuators, column, key);
+        let entity = format!("/actuators/{actuator}/{field}");
+        check_series(&entity, &series[&entity], &times, &values);
+    }
+    for (entity, n) in &rows {
+        if ["/blendshapes/", "/actuators/", "/audio/"]
+            .iter()
+            .any(|prefix| entity.starts_with(prefix))
+        {
+            assert_eq!(series[entity].len(), *n, "{entity}: a scalar in every row");
+        }
     }
     assert!(
         rows.get("/events").is_some_and(|&n| n >= 5),
