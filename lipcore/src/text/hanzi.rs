@@ -23,7 +23,7 @@ pub(crate) fn is_han(c: char) -> bool {
 
 /// True if a digit at `i` starts a number (a minus sign counts when a digit follows and no
 /// digit or Latin letter precedes: `-5`, `是-3`, but not `3-5` or `A-1`).
-pub(crate) fn starts_number(chars: &[char], i: usize) -> bool {
+fn starts_number(chars: &[char], i: usize) -> bool {
     let Some(&c) = chars.get(i) else { return false };
     if numerals::digit_value(c).is_some() {
         return true;
@@ -40,12 +40,7 @@ pub(crate) fn starts_number(chars: &[char], i: usize) -> bool {
 }
 
 /// Reads a number token at `i`; returns the index after it.
-pub(crate) fn read_number(
-    chars: &[char],
-    i: usize,
-    config: &TextConfig,
-    out: &mut Output,
-) -> usize {
+fn read_number(chars: &[char], i: usize, config: &TextConfig, out: &mut Output) -> usize {
     let Some(token) = numerals::scan(chars, i) else {
         return i + 1;
     };
@@ -58,7 +53,7 @@ pub(crate) fn read_number(
 }
 
 /// Symbols read as words: the temperature units.
-pub(crate) fn symbol_words(c: char) -> Option<&'static str> {
+fn symbol_words(c: char) -> Option<&'static str> {
     match c {
         '℃' => Some("摄氏度"),
         '℉' => Some("华氏度"),
@@ -67,10 +62,45 @@ pub(crate) fn symbol_words(c: char) -> Option<&'static str> {
 }
 
 /// Reads a symbol as its words, each syllable with the symbol as its text.
-pub(crate) fn read_symbol(c: char, words: &str, position: usize, out: &mut Output) {
+fn read_symbol(c: char, words: &str, position: usize, out: &mut Output) {
     for reading in words.chars().filter_map(polyphone::char_default) {
         out.syllable(c.to_string(), position, reading);
     }
+}
+
+/// Reads what Hanzi and pinyin text read alike at character `i`: a number, a symbol read as
+/// words, a pause, a silent character. Returns the index after it, or `None` (nothing read)
+/// when character `i` is none of these.
+pub(crate) fn read_shared(
+    chars: &[char],
+    i: usize,
+    config: &TextConfig,
+    out: &mut Output,
+) -> Option<usize> {
+    let &c = chars.get(i)?;
+    if starts_number(chars, i) {
+        Some(read_number(chars, i, config, out))
+    } else if let Some(words) = symbol_words(c) {
+        read_symbol(c, words, i, out);
+        Some(i + 1)
+    } else if let Some(kind) = pause_kind(c) {
+        out.pause(kind, i);
+        Some(i + 1)
+    } else if is_silent(c) {
+        Some(i + 1) // Nothing to say.
+    } else {
+        None
+    }
+}
+
+/// True if [`read_shared`] reads character `i`.
+pub(crate) fn is_shared(chars: &[char], i: usize) -> bool {
+    chars.get(i).is_some_and(|&c| {
+        starts_number(chars, i)
+            || symbol_words(c).is_some()
+            || pause_kind(c).is_some()
+            || is_silent(c)
+    })
 }
 
 /// Reads the whole text as Hanzi.
@@ -94,16 +124,8 @@ pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) {
             }
             read_run(chars, i, &defaults, config, out);
             i = end;
-        } else if starts_number(chars, i) {
-            i = read_number(chars, i, config, out);
-        } else if let Some(words) = symbol_words(c) {
-            read_symbol(c, words, i, out);
-            i += 1;
-        } else if let Some(kind) = pause_kind(c) {
-            out.pause(kind, i);
-            i += 1;
-        } else if is_silent(c) {
-            i += 1; // Nothing to say.
+        } else if let Some(next) = read_shared(chars, i, config, out) {
+            i = next;
         } else {
             i = out.skip_run(chars, i, |j| skipped(chars, j));
         }
@@ -113,11 +135,7 @@ pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) {
 /// The kind of character `i` and why it is skipped, if Hanzi reading skips it.
 fn skipped(chars: &[char], i: usize) -> Option<(SkipKind, &'static str)> {
     let &c = chars.get(i)?;
-    let read = (is_han(c) && polyphone::char_default(c).is_some())
-        || starts_number(chars, i)
-        || symbol_words(c).is_some()
-        || pause_kind(c).is_some()
-        || is_silent(c);
+    let read = (is_han(c) && polyphone::char_default(c).is_some()) || is_shared(chars, i);
     if read {
         None
     } else if is_han(c) {

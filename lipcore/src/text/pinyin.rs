@@ -1,10 +1,8 @@
 //! Reading pinyin text: tone digits, tone marks (precomposed or combining), no tones; ü as
 //! `ü`, `v` or `u:`; words written together split into syllables.
 
-use super::hanzi::{read_number, read_symbol, starts_number, symbol_words};
-use super::{
-    Output, PinyinProblem, Reading, SkipKind, TextConfig, TextError, is_silent, pause_kind,
-};
+use super::hanzi::{is_shared, read_shared};
+use super::{Output, PinyinProblem, Reading, SkipKind, TextConfig, TextError};
 use crate::phonology::{PlainSyllable, Tone};
 
 /// One normalized letter of a pinyin word: `a`–`z`, `v` for ü, `ê`; with a tone mark if it
@@ -36,16 +34,8 @@ pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) -> Res
             let end = word_end(chars, i);
             read_word(chars, i, end, out)?;
             i = end;
-        } else if starts_number(chars, i) {
-            i = read_number(chars, i, config, out);
-        } else if let Some(words) = symbol_words(c) {
-            read_symbol(c, words, i, out);
-            i += 1;
-        } else if let Some(kind) = pause_kind(c) {
-            out.pause(kind, i);
-            i += 1;
-        } else if is_silent(c) {
-            i += 1;
+        } else if let Some(next) = read_shared(chars, i, config, out) {
+            i = next;
         } else {
             i = out.skip_run(chars, i, |j| skipped(chars, j));
         }
@@ -56,11 +46,7 @@ pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) -> Res
 /// The kind of character `i` and why it is skipped, if pinyin reading skips it.
 fn skipped(chars: &[char], i: usize) -> Option<(SkipKind, &'static str)> {
     let &c = chars.get(i)?;
-    let read = is_word_start(c)
-        || starts_number(chars, i)
-        || symbol_words(c).is_some()
-        || pause_kind(c).is_some()
-        || is_silent(c);
+    let read = is_word_start(c) || is_shared(chars, i);
     (!read).then(|| {
         (
             SkipKind::of(c),
