@@ -235,6 +235,24 @@ impl Topic {
         })
     }
 
+    /// Adds a JSON channel for `name` with its `jsonschema` schema (name, JSON bytes) and no
+    /// channel metadata: every topic of `run.mcap`.
+    fn json(
+        w: &mut McapWriter,
+        path: &Path,
+        name: &'static str,
+        (schema_name, schema): (&str, &[u8]),
+    ) -> Result<Topic, RecordError> {
+        Topic::add(
+            w,
+            path,
+            name,
+            (schema_name, "jsonschema", schema),
+            "json",
+            &BTreeMap::new(),
+        )
+    }
+
     /// Writes one message at `time_s` (log time = publish time).
     pub(crate) fn write(
         &mut self,
@@ -281,10 +299,9 @@ fn json_schema(value: &serde_json::Value) -> Vec<u8> {
 }
 
 fn write_messages(w: &mut McapWriter, path: &Path, run: &RunRecord<'_>) -> Result<(), RecordError> {
-    let no_metadata = BTreeMap::new();
     let channel_names: Vec<&str> = Channel::ALL.iter().map(|c| c.arkit_name()).collect();
     let blendshape_schema = json_schema(&schemas::blendshapes(&channel_names));
-    let blendshapes = ("lipbench.Blendshapes", "jsonschema", &blendshape_schema[..]);
+    let blendshapes = ("lipbench.Blendshapes", &blendshape_schema[..]);
 
     w.write_metadata(&mcap::records::Metadata {
         name: "lipbench".to_string(),
@@ -313,14 +330,7 @@ fn write_messages(w: &mut McapWriter, path: &Path, run: &RunRecord<'_>) -> Resul
     .collect();
     let mut lip_topics = Vec::new();
     for (name, _) in &sources {
-        lip_topics.push(Topic::add(
-            w,
-            path,
-            name,
-            blendshapes,
-            "json",
-            &no_metadata,
-        )?);
+        lip_topics.push(Topic::json(w, path, name, blendshapes)?);
     }
     let track = run.actuators;
     let has_actuators = !track.series.is_empty();
@@ -328,112 +338,59 @@ fn write_messages(w: &mut McapWriter, path: &Path, run: &RunRecord<'_>) -> Resul
         let command = json_schema(&schemas::actuator_command());
         let state = json_schema(&schemas::actuator_state());
         Some((
-            Topic::add(
+            Topic::json(
                 w,
                 path,
                 "/actuators/command",
-                ("lipbench.ActuatorCommand", "jsonschema", &command),
-                "json",
-                &no_metadata,
+                ("lipbench.ActuatorCommand", &command),
             )?,
-            Topic::add(
+            Topic::json(
                 w,
                 path,
                 "/actuators/state",
-                ("lipbench.ActuatorState", "jsonschema", &state),
-                "json",
-                &no_metadata,
+                ("lipbench.ActuatorState", &state),
             )?,
         ))
     } else {
         None
     };
-    let mut energy_topic = match run.energy {
-        Some(_) => Some(Topic::add(
-            w,
-            path,
-            "/audio/rms",
-            (
-                "lipbench.AudioEnergy",
-                "jsonschema",
-                &json_schema(&schemas::audio_energy()),
-            ),
-            "json",
-            &no_metadata,
-        )?),
-        None => None,
-    };
+    let mut energy_topic = run
+        .energy
+        .map(|_| {
+            let schema = json_schema(&schemas::audio_energy());
+            Topic::json(w, path, "/audio/rms", ("lipbench.AudioEnergy", &schema))
+        })
+        .transpose()?;
     let events = super::events(run);
-    let mut event_topic = if events.is_empty() {
-        None
-    } else {
-        Some(Topic::add(
-            w,
-            path,
-            "/events",
-            (
-                "foxglove.Log",
-                "jsonschema",
-                &json_schema(&schemas::foxglove_log()),
-            ),
-            "json",
-            &no_metadata,
-        )?)
-    };
+    let mut event_topic = (!events.is_empty())
+        .then(|| {
+            let schema = json_schema(&schemas::foxglove_log());
+            Topic::json(w, path, "/events", ("foxglove.Log", &schema))
+        })
+        .transpose()?;
     let mouth = run.mouth.filter(|m| !m.frames.is_empty());
-    let mut mouth_topic = match mouth {
-        Some(_) => Some(Topic::add(
-            w,
-            path,
-            "/mouth",
-            (
-                "foxglove.SceneUpdate",
-                "jsonschema",
-                &json_schema(&schemas::foxglove_scene_update()),
-            ),
-            "json",
-            &no_metadata,
-        )?),
-        None => None,
-    };
-    let mut skull_topic = match mouth {
-        Some(m) if !m.skull_outline_m.is_empty() => Some(Topic::add(
-            w,
-            path,
-            "/mouth/skull",
-            (
-                "foxglove.SceneUpdate",
-                "jsonschema",
-                &json_schema(&schemas::foxglove_scene_update()),
-            ),
-            "json",
-            &no_metadata,
-        )?),
-        _ => None,
-    };
-    let mut metrics_topic = match run.metrics {
-        Some(m) => {
+    let scene_schema = mouth.map(|_| json_schema(&schemas::foxglove_scene_update()));
+    let scene = scene_schema.as_deref().map(|s| ("foxglove.SceneUpdate", s));
+    let mut mouth_topic = scene
+        .map(|scene| Topic::json(w, path, "/mouth", scene))
+        .transpose()?;
+    let mut skull_topic = scene
+        .filter(|_| mouth.is_some_and(|m| !m.skull_outline_m.is_empty()))
+        .map(|scene| Topic::json(w, path, "/mouth/skull", scene))
+        .transpose()?;
+    let mut metrics_topic = run
+        .metrics
+        .map(|m| {
             let names: Vec<String> = m
                 .generated
                 .channels
                 .iter()
                 .map(|(n, _)| n.clone())
                 .collect();
-            Some(Topic::add(
-                w,
-                path,
-                "/metrics",
-                (
-                    "lipbench.CaptureMetrics",
-                    "jsonschema",
-                    &json_schema(&schemas::capture_metrics(&names)),
-                ),
-                "json",
-                &no_metadata,
-            )?)
-        }
-        None => None,
-    };
+            let schema = json_schema(&schemas::capture_metrics(&names));
+            Topic::json(w, path, "/metrics", ("lipbench.CaptureMetrics", &schema))
+        })
+        .transpose()?;
 
     // Every message with its time, then in time order.
     let mut items: Vec<(u64, Item)> = Vec::new();
