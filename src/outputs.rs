@@ -8,6 +8,15 @@ use lipcore::livelink;
 use lipcore::syllable::Utterance;
 use serde::Serialize;
 
+/// The line every command prints after writing recordings into `dir`: how to open them.
+pub fn how_to_open_recordings(dir: &Path) -> String {
+    format!(
+        "open a recording: rerun {}   (Foxglove: {})",
+        dir.join(crate::record::RRD_FILE).display(),
+        dir.join(crate::record::MCAP_FILE).display()
+    )
+}
+
 /// Every file a run may write into its output directory.
 pub const FILES: [&str; 15] = [
     "blendshapes.csv",

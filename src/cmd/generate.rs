@@ -131,11 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     println!("wrote {}", args.out.join("blendshapes.csv").display());
     if !args.no_record {
-        println!(
-            "recording: rerun {}  (Foxglove: open {})",
-            args.out.join(crate::record::RRD_FILE).display(),
-            args.out.join(crate::record::MCAP_FILE).display()
-        );
+        println!("{}", crate::outputs::how_to_open_recordings(&args.out));
     }
     Ok(ExitCode::SUCCESS)
 }

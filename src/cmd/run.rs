@@ -255,11 +255,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             .map(Path::to_path_buf)
             .unwrap_or_default();
         if record {
-            println!(
-                "open a recording: rerun {}   (Foxglove: {})",
-                dir.join(crate::record::RRD_FILE).display(),
-                dir.join(crate::record::MCAP_FILE).display()
-            );
+            println!("{}", crate::outputs::how_to_open_recordings(&dir));
         }
     }
 

@@ -123,11 +123,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         args.out.display()
     );
     if !args.no_record {
-        println!(
-            "recording: rerun {}  (Foxglove: open {})",
-            args.out.join(crate::record::RRD_FILE).display(),
-            args.out.join(crate::record::MCAP_FILE).display()
-        );
+        println!("{}", crate::outputs::how_to_open_recordings(&args.out));
     }
     Ok(ExitCode::SUCCESS)
 }
