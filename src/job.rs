@@ -256,7 +256,7 @@ pub fn write_outputs(
     inputs: &[&Path],
     set: OutputSet,
 ) -> anyhow::Result<f64> {
-    crate::io::refuse_to_overwrite(dir, &crate::outputs::FILES, inputs)?;
+    crate::io::refuse_to_overwrite(dir, &crate::outputs::files(), inputs)?;
     crate::outputs::write_blendshapes(dir, &result.generated, &result.front.utterance)?;
     if let Some(run) = &result.sim {
         crate::cmd::simulate::write_run(dir, run, inputs)?;

@@ -17,24 +17,23 @@ pub fn how_to_open_recordings(dir: &Path) -> String {
     )
 }
 
-/// Every file a run may write into its output directory.
-pub const FILES: [&str; 15] = [
-    "blendshapes.csv",
-    "blendshapes.json",
-    "sim.json",
-    "commands.csv",
-    "actuators.csv",
-    "cables.csv",
-    "achieved.csv",
-    crate::record::RRD_FILE,
-    crate::record::MCAP_FILE,
-    crate::record::ROS2_MCAP_FILE,
-    "report.json",
-    "report.md",
-    "jaw_open.svg",
-    "utilisation.svg",
-    "saturation.svg",
-];
+/// Every file a run may write into its output directory: the trajectory's, the twin's
+/// ([`crate::cmd::simulate::OUTPUT_FILES`]), the recordings, the report and its plots
+/// ([`crate::report::PLOT_FILES`]).
+pub fn files() -> Vec<&'static str> {
+    ["blendshapes.csv", "blendshapes.json"]
+        .into_iter()
+        .chain(crate::cmd::simulate::OUTPUT_FILES)
+        .chain([
+            crate::record::RRD_FILE,
+            crate::record::MCAP_FILE,
+            crate::record::ROS2_MCAP_FILE,
+            "report.json",
+            "report.md",
+        ])
+        .chain(crate::report::PLOT_FILES)
+        .collect()
+}
 
 /// `blendshapes.json`: the generated trajectory with its timing, for programs (version 1).
 ///

@@ -94,7 +94,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     .flatten()
     .map(PathBuf::as_path)
     .collect();
-    io::refuse_to_overwrite(&args.out, &crate::outputs::FILES, &inputs)?;
+    io::refuse_to_overwrite(&args.out, &crate::outputs::files(), &inputs)?;
     write_run(&args.out, &run, &inputs)?;
     if !args.no_record {
         let sources = crate::recording::Sources {
