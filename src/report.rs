@@ -230,7 +230,7 @@ pub fn markdown(report: &ScenarioReport<'_>, recordings: bool) -> String {
     }
     md.push('\n');
     for d in y.diagnostics {
-        let _ = writeln!(md, "- note: character {}: {}", d.position, d.message);
+        let _ = writeln!(md, "- note: {}", d.message);
     }
 
     if !report.checks.is_empty() {

@@ -54,7 +54,8 @@ pub enum TranscriptItem {
 pub struct Diagnostic {
     /// 0-based `char` position in the input text.
     pub position: usize,
-    /// What was found and what was done about it.
+    /// What was found, where (the message names its character or characters), and what was
+    /// done about it.
     pub message: String,
 }
 

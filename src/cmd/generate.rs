@@ -85,7 +85,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     };
     let result = job::execute(&job)?;
     for d in &result.front.utterance.diagnostics {
-        eprintln!("warning: character {}: {}", d.position, d.message);
+        eprintln!("warning: {}", d.message);
     }
     for note in &result.generated.notes {
         eprintln!("note: {note}");

@@ -62,7 +62,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     for d in &utterance.diagnostics {
-        eprintln!("warning: character {}: {}", d.position, d.message);
+        eprintln!("warning: {}", d.message);
     }
     let mut out = String::new();
     let _ = writeln!(

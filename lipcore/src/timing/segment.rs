@@ -1258,8 +1258,9 @@ pub(crate) fn timeline(
             Some(Diagnostic {
                 position,
                 message: format!(
-                    "{source_name}: no pause found in the audio at the {mark}; the syllables \
-                     around it are cut at the likeliest boundary instead"
+                    "{source_name}: no pause found in the audio at the {mark} (character \
+                     {position}); the syllables around it are cut at the likeliest boundary \
+                     instead"
                 ),
             })
         })
