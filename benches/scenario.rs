@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 use criterion::{Criterion, criterion_group, criterion_main};
 use lipbench::config::PipelineConfig;
 use lipbench::job::{self, Job, OutputSet};
-use lipbench::pipeline::Inputs;
+use lipbench::run_dir::{self, Manifest, OutputFile};
+use lipbench::run_record::Sources;
 use lipbench::scenario::Scenario;
 
 fn repo(relative: &str) -> PathBuf {
@@ -22,19 +23,7 @@ fn bench(c: &mut Criterion) {
         Scenario::load(&path, &PipelineConfig::default()).unwrap_or_else(|e| panic!("{e:#}"));
     let library = lipcore::library::VisemeLibrary::embedded().unwrap_or_else(|e| panic!("{e}"));
     let model = sim::model::HeadModel::embedded_default().unwrap_or_else(|e| panic!("{e}"));
-    let job = Job {
-        name: &scenario.name,
-        inputs: Inputs {
-            text: &scenario.text,
-            wav: scenario.audio.as_deref(),
-            timing: scenario.timing.as_deref(),
-        },
-        capture: None,
-        library: &library,
-        model: Some(&model),
-        method: lipcore::generate::Method::D,
-        config: &scenario.config,
-    };
+    let job = Job::of_scenario(&scenario, &library, &model, lipcore::generate::Method::D);
     let result = job::execute(&job).unwrap_or_else(|e| panic!("{e:#}"));
     let speech_s = result.front.utterance.duration_s;
     let dir = std::env::temp_dir().join(format!("lipbench-bench-scenario-{}", std::process::id()));
@@ -60,16 +49,18 @@ fn bench(c: &mut Criterion) {
     });
     group.bench_function("recordings (rrd, mcap, ros2 mcap)", |b| {
         b.iter(|| {
-            let data = lipbench::recording::RecordData::of(result.sources("passage"));
-            lipbench::record::write_all(&dir, &data.record()).unwrap_or_else(|e| panic!("{e}"))
+            let sources = Sources::of_job(&result, "passage");
+            run_dir::write_recordings(&dir, sources, &mut Manifest::default())
+                .unwrap_or_else(|e| panic!("{e:#}"))
         })
     });
     group.finish();
     for file in [
-        lipbench::record::RRD_FILE,
-        lipbench::record::MCAP_FILE,
-        lipbench::record::ROS2_MCAP_FILE,
+        OutputFile::Recording,
+        OutputFile::Mcap,
+        OutputFile::Ros2Mcap,
     ] {
+        let file = file.name();
         let bytes = std::fs::metadata(dir.join(file)).map_or(0, |m| m.len());
         eprintln!(
             "{file}: {:.2} MB, {:.2} MB per minute of speech",

@@ -1,23 +1,26 @@
 //! One run of the whole pipeline — text (+ audio, + timing) → timed syllables → trajectory →
-//! retargeting and the digital twin → metrics — and the files it writes. `lipbench generate`
-//! and every scenario of `lipbench run` go through [`execute`] and [`write_outputs`].
+//! retargeting and the digital twin → metrics — and the files it writes; and one scenario run,
+//! which adds its checks, verdict and report. `lipbench generate`, `lipbench run` and the
+//! benchmarks go through [`execute`] and [`write_outputs`], or [`run_scenario`].
+//!
+//! The orchestrating layer: it uses the pipeline, the loaders, the results, the output
+//! directory, scenarios and reports, and nothing below it uses it.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
-use lipcore::blendshape::Channel;
-use lipcore::generate::{Generated, Method};
+use lipcore::generate::Method;
 use lipcore::library::VisemeLibrary;
-use lipcore::livelink::{self, ParseOptions};
-use lipcore::metrics::{self, CompareOptions, Comparison};
-use lipcore::trajectory::Trajectory;
-use serde::Serialize;
 use sim::model::HeadModel;
-use sim::run::SimRun;
 
+use crate::check::{self, CheckResult, Verdict};
 use crate::config::PipelineConfig;
-use crate::pipeline::{self, FrontEnd, Inputs};
+use crate::pipeline::{self, Inputs};
+use crate::results::{self, JobResult, StageTimes};
+use crate::run_dir::{self, Manifest};
+use crate::run_record::Sources;
+use crate::scenario::Scenario;
 
 /// What to run.
 #[derive(Debug, Clone, Copy)]
@@ -38,154 +41,33 @@ pub struct Job<'a> {
     pub config: &'a PipelineConfig,
 }
 
-/// A capture, read and put on the generation frame grid (its timecodes relative to its first
-/// row, so it starts at 0 s like the audio).
-#[derive(Debug, Clone)]
-pub struct CaptureTrack {
-    /// The file it came from.
-    pub source: PathBuf,
-    /// The capture at the generation frame rate, from 0 s.
-    pub trajectory: Trajectory,
-    /// What reading it found (clamped values, repeated timecodes).
-    pub warnings: Vec<String>,
-}
-
-/// The paper's metrics of a run.
-///
-/// **MAJ rule:** the mean absolute jerk of a trajectory is averaged over the nine most active
-/// channels of the reference — the capture when there is one, else the generated trajectory —
-/// so generated and achieved motion are measured on the same channels.
-#[derive(Debug, Clone, Serialize)]
-pub struct RunMetrics {
-    /// The channels MAJ is averaged over.
-    pub maj_channels: Vec<Channel>,
-    /// Mean absolute jerk of the generated motion over `maj_channels`, 10³/s³.
-    pub generated_maj_1e3_per_s3: f64,
-    /// The same for the achieved (simulated) motion.
-    pub achieved_maj_1e3_per_s3: Option<f64>,
-    /// Generated motion against the capture.
-    pub generated_vs_capture: Option<Comparison>,
-    /// Achieved motion against the capture.
-    pub achieved_vs_capture: Option<Comparison>,
-    /// Achieved motion against the generated (how faithfully the robot plays it; no lag
-    /// search).
-    pub achieved_vs_generated: Option<Comparison>,
-}
-
-/// Wall time of each stage.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
-pub struct StageTimes {
-    /// Text and timing, seconds.
-    pub front_end_s: f64,
-    /// Trajectory generation, seconds.
-    pub generate_s: f64,
-    /// Retargeting and physics, seconds.
-    pub simulate_s: f64,
-    /// Metrics, seconds.
-    pub metrics_s: f64,
-    /// Writing every output file, recordings included, seconds.
-    pub outputs_s: f64,
-    /// Of which the three recordings, seconds.
-    pub recordings_s: f64,
-}
-
-/// Everything a run produced.
-#[derive(Debug, Clone)]
-pub struct JobResult {
-    /// Timed syllables (and the decoded audio).
-    pub front: FrontEnd,
-    /// The audio's RMS envelope on the generation frame grid, when there is audio.
-    pub energy: Option<Vec<f64>>,
-    /// The generated trajectory.
-    pub generated: Generated,
-    /// The twin's run, when a model was given.
-    pub sim: Option<SimRun>,
-    /// The capture, when one was given.
-    pub capture: Option<CaptureTrack>,
-    /// Metrics.
-    pub metrics: RunMetrics,
-    /// Stage timings (not part of any deterministic output).
-    pub times: StageTimes,
+impl<'a> Job<'a> {
+    /// The job of `scenario` run with `method` on `library` and `model` (loaded from the
+    /// scenario's `visemes` and `model`).
+    pub fn of_scenario(
+        scenario: &'a Scenario,
+        library: &'a VisemeLibrary,
+        model: &'a HeadModel,
+        method: Method,
+    ) -> Job<'a> {
+        Job {
+            name: &scenario.name,
+            inputs: Inputs {
+                text: &scenario.text,
+                wav: scenario.audio.as_deref(),
+                timing: scenario.timing.as_deref(),
+            },
+            capture: scenario.capture.as_deref(),
+            library,
+            model: Some(model),
+            method,
+            config: &scenario.config,
+        }
+    }
 }
 
 fn seconds(since: Instant) -> f64 {
     Duration::as_secs_f64(&since.elapsed())
-}
-
-/// Reads a Live Link Face capture and resamples it to `frame_rate_hz` from 0 s.
-pub fn read_capture(path: &Path, frame_rate_hz: f64) -> anyhow::Result<CaptureTrack> {
-    let text = crate::io::read_text(path)?;
-    let capture = livelink::parse(&path.display().to_string(), &text, &ParseOptions::default())?;
-    Ok(CaptureTrack {
-        source: path.to_path_buf(),
-        trajectory: capture.resample(frame_rate_hz),
-        warnings: capture.warnings,
-    })
-}
-
-/// Mean absolute jerk of `trajectory` over `channels`, 10³/s³.
-fn mean_maj_1e3(trajectory: &Trajectory, channels: &[Channel]) -> f64 {
-    let values: Vec<f64> = channels
-        .iter()
-        .filter_map(|&c| metrics::mean_abs_jerk(&trajectory.channel(c), trajectory.frame_rate_hz))
-        .collect();
-    if values.is_empty() {
-        0.0
-    } else {
-        metrics::per_s3_to_1e3(values.iter().sum::<f64>() / values.len() as f64)
-    }
-}
-
-/// The metrics of a run: MAJ of generated and achieved motion, both against the capture, and
-/// achieved against generated.
-pub fn run_metrics(
-    generated: &Trajectory,
-    achieved: Option<&Trajectory>,
-    capture: Option<&CaptureTrack>,
-) -> anyhow::Result<RunMetrics> {
-    let options = CompareOptions::default();
-    let against_capture = |candidate: &Trajectory| -> anyhow::Result<Option<Comparison>> {
-        capture
-            .map(|c| {
-                metrics::compare(candidate, &c.trajectory, &options).with_context(|| {
-                    format!("cannot compare with the capture {}", c.source.display())
-                })
-            })
-            .transpose()
-    };
-    let reference = capture.map_or(generated, |c| &c.trajectory);
-    let maj_channels = metrics::most_active_channels(reference, options.active_channels);
-    Ok(RunMetrics {
-        generated_maj_1e3_per_s3: mean_maj_1e3(generated, &maj_channels),
-        achieved_maj_1e3_per_s3: achieved.map(|a| mean_maj_1e3(a, &maj_channels)),
-        generated_vs_capture: against_capture(generated)?,
-        achieved_vs_capture: achieved.map(against_capture).transpose()?.flatten(),
-        achieved_vs_generated: achieved
-            .map(|a| {
-                let exact = CompareOptions {
-                    max_lag_s: 0.0,
-                    ..options
-                };
-                metrics::compare(a, generated, &exact)
-                    .context("cannot compare the achieved with the generated motion")
-            })
-            .transpose()?,
-        maj_channels,
-    })
-}
-
-/// One line on a comparison: `WHAT: mean PCC 0.812 and RMSE 0.0412 over the 9 most active
-/// channels (lag 17 ms)`.
-pub fn describe_comparison(what: &str, c: &Comparison) -> String {
-    format!(
-        "{what}: mean PCC {} and RMSE {:.4} over the {} most active channels (lag {:.0} ms)",
-        c.active
-            .mean_pcc
-            .map_or("undefined".to_string(), |p| format!("{p:.3}")),
-        c.active.mean_rmse,
-        c.active.channels.len(),
-        c.lag_ms
-    )
 }
 
 /// Runs the pipeline.
@@ -218,9 +100,9 @@ pub fn execute(job: &Job<'_>) -> anyhow::Result<JobResult> {
     let t = Instant::now();
     let capture = job
         .capture
-        .map(|path| read_capture(path, generated.trajectory.frame_rate_hz))
+        .map(|path| crate::load::capture(path, generated.trajectory.frame_rate_hz))
         .transpose()?;
-    let metrics = run_metrics(
+    let metrics = results::run_metrics(
         &generated.trajectory,
         sim.as_ref().map(|s| &s.achieved),
         capture.as_ref(),
@@ -245,29 +127,82 @@ pub struct OutputSet {
     pub recordings: bool,
 }
 
+/// What [`write_outputs`] wrote, and how long the recordings took.
+#[derive(Debug, Clone)]
+pub struct Written {
+    /// The files, in writing order.
+    pub manifest: Manifest,
+    /// The recordings' wall time, seconds (0 without recordings).
+    pub recordings_s: f64,
+}
+
 /// Writes a run's files into `dir`, each atomically: `blendshapes.csv` and `.json`; with a
-/// simulation `sim.json`, `commands.csv`, `actuators.csv`, `cables.csv`, `achieved.csv`; and the
-/// recordings. Refuses, before writing anything, to replace one of `inputs`. Returns the
-/// recordings' wall time, seconds.
+/// simulation the twin's files; and the recordings. Refuses, before writing anything, to
+/// replace one of `inputs`.
 pub fn write_outputs(
     dir: &Path,
     name: &str,
     result: &JobResult,
     inputs: &[&Path],
     set: OutputSet,
-) -> anyhow::Result<f64> {
-    crate::io::refuse_to_overwrite(dir, &crate::outputs::files(), inputs)?;
-    crate::outputs::write_blendshapes(dir, &result.generated, &result.front.utterance)?;
+) -> anyhow::Result<Written> {
+    run_dir::refuse_to_overwrite(dir, inputs)?;
+    let mut manifest = Manifest::default();
+    run_dir::write_blendshapes(
+        dir,
+        &result.generated,
+        &result.front.utterance,
+        &mut manifest,
+    )?;
     if let Some(run) = &result.sim {
-        crate::cmd::simulate::write_run(dir, run, inputs)?;
+        run_dir::write_sim(dir, run, &mut manifest)?;
     }
     let mut recordings_s = 0.0;
     if set.recordings {
         let t = Instant::now();
-        let data = crate::recording::RecordData::of(result.sources(name));
-        crate::record::write_all(dir, &data.record())
-            .with_context(|| format!("cannot write the recordings in {}", dir.display()))?;
+        run_dir::write_recordings(dir, Sources::of_job(result, name), &mut manifest)?;
         recordings_s = seconds(t);
     }
-    Ok(recordings_s)
+    Ok(Written {
+        manifest,
+        recordings_s,
+    })
+}
+
+/// A scenario run: the pipeline's result, the checks, the verdict, what was written.
+#[derive(Debug, Clone)]
+pub struct ScenarioRun {
+    /// The pipeline's result.
+    pub result: JobResult,
+    /// Every check, in evaluation order.
+    pub checks: Vec<CheckResult>,
+    /// Whether the run met the scenario's expectation.
+    pub verdict: Verdict,
+    /// The files written, the report's included.
+    pub written: Written,
+}
+
+/// Runs `scenario` with `method` into `dir`: the pipeline, its outputs, the checks and the
+/// verdict, and the report.
+pub fn run_scenario(
+    scenario: &Scenario,
+    library: &VisemeLibrary,
+    model: &HeadModel,
+    method: Method,
+    dir: &Path,
+    set: OutputSet,
+) -> anyhow::Result<ScenarioRun> {
+    let job = Job::of_scenario(scenario, library, model, method);
+    let result = execute(&job).with_context(|| scenario.path.display().to_string())?;
+    let checks = check::evaluate(&scenario.checks, &result);
+    let verdict = check::judge(&scenario.expect, &checks);
+    let mut written = write_outputs(dir, &scenario.name, &result, &scenario.inputs(), set)?;
+    written.manifest =
+        crate::report::write(dir, scenario, &result, &checks, &verdict, &written.manifest)?;
+    Ok(ScenarioRun {
+        result,
+        checks,
+        verdict,
+        written,
+    })
 }

@@ -14,17 +14,16 @@ use lipcore::trajectory::Trajectory;
 use serde::Serialize;
 use sim::report::SimReport;
 
-use crate::job::{JobResult, RunMetrics};
+use crate::check::{CheckPattern, CheckResult, Outcome, Problem, Verdict};
 use crate::plot::{self, Figure, Panel, Series, Timeline, TimelineRow};
 use crate::record::Limit;
-use crate::recording::episodes;
-use crate::scenario::{CheckResult, Outcome, Scenario};
+use crate::results::{JobResult, RunMetrics};
+use crate::run_dir::{self, Manifest, OutputFile};
+use crate::run_record::episodes;
+use crate::scenario::Scenario;
 
 /// Version of the `report.json` layout; it changes whenever a field changes meaning or goes.
 pub const REPORT_VERSION: u32 = 1;
-
-/// The plot files a scenario run writes.
-pub const PLOT_FILES: [&str; 3] = ["jaw_open.svg", "utilisation.svg", "saturation.svg"];
 
 /// What the scenario was.
 #[derive(Debug, Serialize)]
@@ -57,11 +56,11 @@ pub struct OutcomeInfo<'a> {
     /// `pass` or `fail`.
     pub expected: Outcome,
     /// With `fail`: the checks that had to fail.
-    pub expected_failures: &'a [String],
+    pub expected_failures: &'a [CheckPattern],
     /// True when the run met its expectation.
     pub met: bool,
     /// Why not, one entry per problem (empty when met).
-    pub problems: Vec<String>,
+    pub problems: &'a [Problem],
 }
 
 /// The front end's result, in brief.
@@ -111,8 +110,8 @@ pub struct ScenarioReport<'a> {
     pub metrics: &'a RunMetrics,
     /// The twin's report (the same as `sim.json`).
     pub simulation: Option<&'a SimReport>,
-    /// The files written beside this report.
-    pub files: Vec<&'a str>,
+    /// The files written beside this report (and the report's own), by name.
+    pub files: Vec<OutputFile>,
 }
 
 /// Builds the report of one run.
@@ -120,8 +119,8 @@ pub fn build<'a>(
     scenario: &'a Scenario,
     result: &'a JobResult,
     checks: &'a [CheckResult],
-    verdict: &Result<(), String>,
-    files: Vec<&'a str>,
+    verdict: &'a Verdict,
+    files: Vec<OutputFile>,
 ) -> ScenarioReport<'a> {
     let shown = |p: &Option<std::path::PathBuf>| p.as_ref().map(|p| p.display().to_string());
     let utterance = &result.front.utterance;
@@ -142,11 +141,8 @@ pub fn build<'a>(
         outcome: OutcomeInfo {
             expected: scenario.expect.outcome,
             expected_failures: &scenario.expect.checks,
-            met: verdict.is_ok(),
-            problems: match verdict {
-                Ok(()) => Vec::new(),
-                Err(why) => why.split("; ").map(str::to_string).collect(),
-            },
+            met: verdict.met(),
+            problems: &verdict.problems,
         },
         checks,
         syllables: SyllableInfo {
@@ -185,8 +181,16 @@ fn opt(value: Option<f64>, decimals: usize) -> String {
 }
 
 /// `report.md`.
-pub fn markdown(report: &ScenarioReport<'_>, recordings: bool) -> String {
+pub fn markdown(report: &ScenarioReport<'_>) -> String {
     let mut md = String::new();
+    for section in [md_outcome, md_checks, md_actuators, md_metrics, md_files] {
+        section(&mut md, report);
+    }
+    md
+}
+
+/// The title, the outcome and what was run.
+fn md_outcome(md: &mut String, report: &ScenarioReport<'_>) {
     let s = &report.scenario;
     let _ = writeln!(md, "# Scenario {}\n", s.name);
     if !s.description.is_empty() {
@@ -195,13 +199,16 @@ pub fn markdown(report: &ScenarioReport<'_>, recordings: bool) -> String {
     let o = &report.outcome;
     let expected = match o.expected {
         Outcome::Pass => "pass".to_string(),
-        Outcome::Fail => format!("fail on {}", o.expected_failures.join(", ")),
+        Outcome::Fail => {
+            let checks: Vec<String> = o.expected_failures.iter().map(|p| p.to_string()).collect();
+            format!("fail on {}", checks.join(", "))
+        }
     };
     if o.met {
         let _ = writeln!(md, "**Outcome: as expected** ({expected}).\n");
     } else {
         let _ = writeln!(md, "**Outcome: NOT as expected** (expected {expected}):\n");
-        for p in &o.problems {
+        for p in o.problems {
             let _ = writeln!(md, "- {p}");
         }
         md.push('\n');
@@ -232,7 +239,10 @@ pub fn markdown(report: &ScenarioReport<'_>, recordings: bool) -> String {
     for d in y.diagnostics {
         let _ = writeln!(md, "- note: {}", d.message);
     }
+}
 
+/// Every check with its value and threshold.
+fn md_checks(md: &mut String, report: &ScenarioReport<'_>) {
     if !report.checks.is_empty() {
         let _ = writeln!(
             md,
@@ -244,18 +254,17 @@ pub fn markdown(report: &ScenarioReport<'_>, recordings: bool) -> String {
                 "| {} | {} | {} {} | {} |",
                 c.id,
                 opt(c.value, 4),
-                if c.key.starts_with("min_") {
-                    "≥"
-                } else {
-                    "≤"
-                },
+                c.kind.direction().symbol(),
                 c.threshold,
                 if c.passed { "pass" } else { "**fail**" }
             );
         }
         md.push('\n');
     }
+}
 
+/// The twin's flag fractions, tracking and peaks per actuator and cable.
+fn md_actuators(md: &mut String, report: &ScenarioReport<'_>) {
     if let Some(sim) = report.simulation {
         let _ = writeln!(
             md,
@@ -298,7 +307,10 @@ pub fn markdown(report: &ScenarioReport<'_>, recordings: bool) -> String {
         }
         md.push('\n');
     }
+}
 
+/// MAJ and the comparisons.
+fn md_metrics(md: &mut String, report: &ScenarioReport<'_>) {
     let m = report.metrics;
     let _ = writeln!(
         md,
@@ -333,24 +345,21 @@ pub fn markdown(report: &ScenarioReport<'_>, recordings: bool) -> String {
         }
     }
     md.push('\n');
+}
 
+/// The files of the run.
+fn md_files(md: &mut String, report: &ScenarioReport<'_>) {
     let _ = writeln!(md, "## Files\n");
     for f in &report.files {
-        let note = match *f {
-            "recording.rrd" => " — `rerun recording.rrd` (Rerun viewer 0.36)",
-            "run.mcap" => " — open in Foxglove",
-            "run.ros2.mcap" => " — `ros2 bag play run.ros2.mcap`",
-            "jaw_open.svg" => " — jawOpen generated vs achieved vs capture",
-            "utilisation.svg" => " — actuator utilisation against the torque limit",
-            "saturation.svg" => " — when each actuator and cable was at a limit",
-            _ => "",
+        let name = f.name();
+        let _ = match f.how_to_open() {
+            "" => writeln!(md, "- [{name}]({name})"),
+            how => writeln!(md, "- [{name}]({name}) — {how}"),
         };
-        let _ = writeln!(md, "- [{f}]({f}){note}");
     }
-    if !recordings {
+    if !report.files.contains(&OutputFile::Recording) {
         let _ = writeln!(md, "\n(Recordings were not written: --no-record.)");
     }
-    md
 }
 
 /// Values of `channel` of `trajectory` sampled on `grid`'s frame times.
@@ -552,42 +561,38 @@ pub fn saturation_plot(name: &str, result: &JobResult) -> Option<String> {
     }))
 }
 
-/// Writes `report.json`, `report.md` and the plots into `dir`, atomically.
+/// Writes the plots, `report.json` and `report.md` into `dir`, atomically, beside the run's
+/// outputs listed in `outputs`. Returns every file of the run: the report's, the plots, then
+/// `outputs` — the list `report.json` gives.
 pub fn write(
     dir: &Path,
     scenario: &Scenario,
     result: &JobResult,
     checks: &[CheckResult],
-    verdict: &Result<(), String>,
-    recordings: bool,
-) -> anyhow::Result<()> {
-    let mut files: Vec<&str> = vec!["report.json", "report.md"];
+    verdict: &Verdict,
+    outputs: &Manifest,
+) -> anyhow::Result<Manifest> {
     let plots = [
         Some(jaw_open_plot(&scenario.name, result)),
         utilisation_plot(&scenario.name, result),
         saturation_plot(&scenario.name, result),
     ];
-    for (file, svg) in PLOT_FILES.iter().zip(&plots) {
+    let mut plotted = Manifest::default();
+    for (file, svg) in OutputFile::PLOTS.into_iter().zip(&plots) {
         if let Some(svg) = svg {
-            crate::io::write_atomic(&dir.join(file), svg.as_bytes())?;
-            files.push(file);
+            run_dir::write(dir, file, svg.as_bytes(), &mut plotted)?;
         }
     }
-    files.extend(["blendshapes.csv", "blendshapes.json"]);
-    if result.sim.is_some() {
-        files.extend(crate::cmd::simulate::OUTPUT_FILES);
-    }
-    if recordings {
-        files.extend([crate::record::RRD_FILE, crate::record::MCAP_FILE]);
-        if result.sim.is_some() {
-            files.push(crate::record::ROS2_MCAP_FILE);
-        }
-    }
-    let report = build(scenario, result, checks, verdict, files);
+    let mut files = vec![OutputFile::ReportJson, OutputFile::ReportMd];
+    files.extend(plotted.files());
+    files.extend(outputs.files());
+    let report = build(scenario, result, checks, verdict, files.clone());
     let json = serde_json::to_string_pretty(&report)? + "\n";
-    crate::io::write_atomic(&dir.join("report.json"), json.as_bytes())?;
-    crate::io::write_atomic(
-        &dir.join("report.md"),
-        markdown(&report, recordings).as_bytes(),
-    )
+    let mut written = Manifest::default();
+    run_dir::write(dir, OutputFile::ReportJson, json.as_bytes(), &mut written)?;
+    let md = markdown(&report);
+    run_dir::write(dir, OutputFile::ReportMd, md.as_bytes(), &mut written)?;
+    written.extend(&plotted);
+    written.extend(outputs);
+    Ok(written)
 }

@@ -10,9 +10,10 @@ use std::process::ExitCode;
 
 use lipcore::generate::Method;
 
-use crate::cmd::syllables::ConfigArgs;
+use super::ConfigArgs;
 use crate::job::{self, Job, OutputSet};
 use crate::pipeline::{self, Inputs};
+use crate::run_dir::{self, OutputFile};
 
 /// Arguments of `lipbench generate`.
 #[derive(Debug, clap::Args)]
@@ -57,12 +58,12 @@ pub struct Args {
 /// Runs `lipbench generate`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let config = args.config.load()?;
-    let library = crate::cmd::visemes::load_library(args.visemes.as_deref())?;
+    let library = crate::load::library(args.visemes.as_deref())?;
     for warning in library.warnings() {
         eprintln!("warning: {}", warning.message);
     }
     let model = match args.simulate {
-        true => Some(crate::cmd::simulate::load_model(args.model.as_deref())?),
+        true => Some(crate::load::model(args.model.as_deref())?),
         false => None,
     };
     let (method, note) =
@@ -98,7 +99,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .flatten()
         .map(PathBuf::as_path)
         .collect();
-    job::write_outputs(
+    let written = job::write_outputs(
         &args.out,
         job.name,
         &result,
@@ -118,7 +119,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         result.front.timing_source,
     );
     if let Some(run) = &result.sim {
-        print!("{}", crate::cmd::simulate::summary(run));
+        print!("{}", super::sim_summary(run));
     }
     let m = &result.metrics;
     for (what, c) in [
@@ -126,12 +127,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         ("achieved vs the capture", &m.achieved_vs_capture),
     ] {
         if let Some(c) = c {
-            println!("{}", job::describe_comparison(what, c));
+            println!("{}", crate::results::describe_comparison(what, c));
         }
     }
-    println!("wrote {}", args.out.join("blendshapes.csv").display());
-    if !args.no_record {
-        println!("{}", crate::outputs::how_to_open_recordings(&args.out));
+    let csv = OutputFile::BlendshapesCsv.name();
+    println!("wrote {}", args.out.join(csv).display());
+    if written.manifest.contains(OutputFile::Recording) {
+        println!("{}", run_dir::how_to_open_recordings(&args.out));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -14,7 +14,6 @@ use std::fmt::Write as _;
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -24,10 +23,10 @@ use lipcore::library::VisemeLibrary;
 use serde::Serialize;
 use sim::model::HeadModel;
 
-use crate::cmd::syllables::ConfigArgs;
-use crate::job::{self, Job, JobResult, OutputSet};
-use crate::pipeline::Inputs;
-use crate::scenario::{self, Scenario};
+use super::ConfigArgs;
+use crate::config::PipelineConfig;
+use crate::job::{self, OutputSet, ScenarioRun};
+use crate::scenario::Scenario;
 use crate::suite::{self, Shard};
 
 /// Arguments of `lipbench run`.
@@ -62,12 +61,46 @@ pub struct Args {
 
 /// One run of one scenario with one method.
 #[derive(Debug, Clone)]
-struct Task {
-    scenario: usize,
+struct Task<'a> {
+    scenario: &'a Scenario,
     method: Method,
     /// Whether this run's outcome is judged (with --ablation only the scenario's own method).
     judged: bool,
     dir: PathBuf,
+}
+
+/// How a task ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Status {
+    /// It ran and met the scenario's expectation.
+    AsExpected,
+    /// It ran and did not.
+    Unexpected,
+    /// It could not run (bad input).
+    Error,
+}
+
+impl Status {
+    /// The word in the summaries: `as expected`, `UNEXPECTED`, `ERROR`.
+    const fn label(self) -> &'static str {
+        match self {
+            Status::AsExpected => "as expected",
+            Status::Unexpected => "UNEXPECTED",
+            Status::Error => "ERROR",
+        }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.label())
+    }
+}
+
+impl Serialize for Status {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.label())
+    }
 }
 
 /// What a task produced, for the summary.
@@ -76,8 +109,7 @@ struct TaskSummary {
     scenario: String,
     method: String,
     judged: bool,
-    /// `as expected`, `UNEXPECTED` or `ERROR`.
-    status: &'static str,
+    status: Status,
     problems: Vec<String>,
     syllables: usize,
     duration_s: f64,
@@ -106,12 +138,12 @@ impl Resources {
         let mut libraries = BTreeMap::new();
         for s in scenarios {
             if !models.contains_key(&s.model) {
-                let model = crate::cmd::simulate::load_model(s.model.as_deref())
+                let model = crate::load::model(s.model.as_deref())
                     .with_context(|| format!("{}: `model`", s.path.display()))?;
                 models.insert(s.model.clone(), model);
             }
             if !libraries.contains_key(&s.visemes) {
-                let library = crate::cmd::visemes::load_library(s.visemes.as_deref())
+                let library = crate::load::library(s.visemes.as_deref())
                     .with_context(|| format!("{}: `visemes`", s.path.display()))?;
                 for w in library.warnings() {
                     eprintln!("warning: {}", w.message);
@@ -140,89 +172,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         println!("shard {shard} of {total} scenario(s) is empty: nothing to run");
         return Ok(ExitCode::SUCCESS);
     }
-    let scenarios = files
-        .iter()
-        .map(|f| Scenario::load(f, &base))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let mut seen: BTreeMap<&str, &Path> = BTreeMap::new();
-    for s in &scenarios {
-        if let Some(other) = seen.insert(&s.name, &s.path) {
-            bail!(
-                "{}: `name` = \"{}\" is also the name of {}; names must be unique (they name the \
-                 output directories)",
-                s.path.display(),
-                s.name,
-                other.display()
-            );
-        }
-    }
+    let scenarios = load_scenarios(&files, &base)?;
     let resources = Resources::load(&scenarios)?;
-
-    let mut tasks = Vec::new();
-    for (i, s) in scenarios.iter().enumerate() {
-        let (own, _) = crate::pipeline::choose_method(
-            args.method.or(s.method),
-            s.config.generation.method,
-            s.audio.is_some(),
-        );
-        if args.ablation {
-            for m in Method::ALL {
-                if m == Method::D && s.audio.is_none() {
-                    continue;
-                }
-                tasks.push(Task {
-                    scenario: i,
-                    method: m,
-                    judged: m == own,
-                    dir: args.out.join(&s.name).join(m.name()),
-                });
-            }
-        } else {
-            tasks.push(Task {
-                scenario: i,
-                method: own,
-                judged: true,
-                dir: args.out.join(&s.name),
-            });
-        }
-    }
-
+    let tasks = plan(&args, &scenarios);
     let workers = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, tasks.len().max(1));
     let started = Instant::now();
-    let progress = Progress::new(tasks.len());
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<TaskSummary>>> = Mutex::new(vec![None; tasks.len()]);
     let record = !args.no_record;
-    std::thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(task) = tasks.get(k) else { break };
-                    let Some(s) = scenarios.get(task.scenario) else {
-                        break;
-                    };
-                    let summary = run_task(s, task, &resources, record);
-                    progress.done(&summary);
-                    if let Ok(mut all) = results.lock()
-                        && let Some(slot) = all.get_mut(k)
-                    {
-                        *slot = Some(summary);
-                    }
-                }
-            });
-        }
-    });
-    progress.finish();
-    let summaries: Vec<TaskSummary> = results
-        .into_inner()
-        .unwrap_or_default()
-        .into_iter()
-        .flatten()
-        .collect();
+    let summaries = run_tasks(&tasks, &resources, record, workers);
 
     let table = summary_table(&summaries);
     print!("{table}");
@@ -240,31 +199,141 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             0.0
         }
     );
-    crate::io::write_atomic(&args.out.join("summary.md"), table.as_bytes())?;
-    let json = serde_json::to_string_pretty(&summaries)? + "\n";
-    crate::io::write_atomic(&args.out.join("summary.json"), json.as_bytes())?;
-    if args.ablation {
-        let (md, json) = ablation_table(&scenarios, &summaries);
-        crate::io::write_atomic(&args.out.join("ablation.md"), md.as_bytes())?;
-        crate::io::write_atomic(&args.out.join("ablation.json"), json.as_bytes())?;
-        println!("ablation table: {}", args.out.join("ablation.md").display());
-    }
+    write_suite_files(&args, &scenarios, &summaries, &table)?;
     if let Some(first) = summaries.iter().find(|s| s.judged) {
         let dir = Path::new(&first.report)
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default();
         if record {
-            println!("{}", crate::outputs::how_to_open_recordings(&dir));
+            println!("{}", crate::run_dir::how_to_open_recordings(&dir));
         }
     }
+    Ok(exit_code(&summaries))
+}
 
-    let errors = summaries.iter().filter(|s| s.status == "ERROR").count();
+/// Loads every scenario file, refusing two scenarios of one name (they name the output
+/// directories).
+fn load_scenarios(files: &[PathBuf], base: &PipelineConfig) -> anyhow::Result<Vec<Scenario>> {
+    let scenarios = files
+        .iter()
+        .map(|f| Scenario::load(f, base))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut seen: BTreeMap<&str, &Path> = BTreeMap::new();
+    for s in &scenarios {
+        if let Some(other) = seen.insert(&s.name, &s.path) {
+            bail!(
+                "{}: `name` = \"{}\" is also the name of {}; names must be unique (they name the \
+                 output directories)",
+                s.path.display(),
+                s.name,
+                other.display()
+            );
+        }
+    }
+    Ok(scenarios)
+}
+
+/// The runs to make: each scenario with its own method, or with `--ablation` with every method
+/// (D only with audio), judged on its own.
+fn plan<'a>(args: &Args, scenarios: &'a [Scenario]) -> Vec<Task<'a>> {
+    let mut tasks = Vec::new();
+    for s in scenarios {
+        let (own, _) = crate::pipeline::choose_method(
+            args.method.or(s.method),
+            s.config.generation.method,
+            s.audio.is_some(),
+        );
+        if args.ablation {
+            for m in Method::ALL {
+                if m == Method::D && s.audio.is_none() {
+                    continue;
+                }
+                tasks.push(Task {
+                    scenario: s,
+                    method: m,
+                    judged: m == own,
+                    dir: args.out.join(&s.name).join(m.name()),
+                });
+            }
+        } else {
+            tasks.push(Task {
+                scenario: s,
+                method: own,
+                judged: true,
+                dir: args.out.join(&s.name),
+            });
+        }
+    }
+    tasks
+}
+
+/// Runs `tasks` on `workers` threads, each taking the next task; the summaries come back in
+/// task order.
+fn run_tasks(
+    tasks: &[Task<'_>],
+    resources: &Resources,
+    record: bool,
+    workers: usize,
+) -> Vec<TaskSummary> {
+    let progress = Progress::new(tasks.len());
+    let next = AtomicUsize::new(0);
+    let mut done: Vec<(usize, TaskSummary)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(task) = tasks.get(k) else { break };
+                        let summary = run_task(task, resources, record);
+                        progress.done(&summary);
+                        mine.push((k, summary));
+                    }
+                    mine
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    progress.finish();
+    done.sort_by_key(|(k, _)| *k);
+    done.into_iter().map(|(_, s)| s).collect()
+}
+
+/// `summary.md`, `summary.json` and, with `--ablation`, `ablation.md` and `ablation.json`.
+fn write_suite_files(
+    args: &Args,
+    scenarios: &[Scenario],
+    summaries: &[TaskSummary],
+    table: &str,
+) -> anyhow::Result<()> {
+    crate::io::write_atomic(&args.out.join("summary.md"), table.as_bytes())?;
+    let json = serde_json::to_string_pretty(summaries)? + "\n";
+    crate::io::write_atomic(&args.out.join("summary.json"), json.as_bytes())?;
+    if args.ablation {
+        let (md, json) = ablation_table(scenarios, summaries);
+        crate::io::write_atomic(&args.out.join("ablation.md"), md.as_bytes())?;
+        crate::io::write_atomic(&args.out.join("ablation.json"), json.as_bytes())?;
+        println!("ablation table: {}", args.out.join("ablation.md").display());
+    }
+    Ok(())
+}
+
+/// 2 when a run could not be carried out, 1 when a judged run missed its expectation, else 0.
+fn exit_code(summaries: &[TaskSummary]) -> ExitCode {
+    let errors = summaries
+        .iter()
+        .filter(|s| s.status == Status::Error)
+        .count();
     let unexpected = summaries
         .iter()
-        .filter(|s| s.judged && s.status == "UNEXPECTED")
+        .filter(|s| s.judged && s.status == Status::Unexpected)
         .count();
-    Ok(if errors > 0 {
+    if errors > 0 {
         eprintln!("error: {errors} run(s) could not be carried out (bad input; see above)");
         ExitCode::from(2)
     } else if unexpected > 0 {
@@ -272,16 +341,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
-    })
+    }
 }
 
-fn run_task(s: &Scenario, task: &Task, resources: &Resources, record: bool) -> TaskSummary {
+fn run_task(task: &Task<'_>, resources: &Resources, record: bool) -> TaskSummary {
+    let s = task.scenario;
     let started = Instant::now();
     let mut summary = TaskSummary {
         scenario: s.name.clone(),
         method: task.method.to_string(),
         judged: task.judged,
-        status: "ERROR",
+        status: Status::Error,
         problems: Vec::new(),
         syllables: 0,
         duration_s: 0.0,
@@ -295,16 +365,19 @@ fn run_task(s: &Scenario, task: &Task, resources: &Resources, record: bool) -> T
         wall_s: 0.0,
         recordings_s: 0.0,
     };
-    match execute_task(s, task, resources, record) {
-        Ok((result, verdict, recordings_s)) => {
-            summary.status = if verdict.is_ok() {
-                "as expected"
+    match execute_task(task, resources, record) {
+        Ok(ScenarioRun {
+            result,
+            verdict,
+            written,
+            ..
+        }) => {
+            summary.status = if verdict.met() {
+                Status::AsExpected
             } else {
-                "UNEXPECTED"
+                Status::Unexpected
             };
-            if let Err(why) = verdict {
-                summary.problems = why.split("; ").map(str::to_string).collect();
-            }
+            summary.problems = verdict.problems.iter().map(|p| p.to_string()).collect();
             summary.syllables = result.front.utterance.syllables.len();
             summary.duration_s = result.front.utterance.duration_s;
             summary.worst_saturation = result.sim.as_ref().and_then(|run| {
@@ -330,7 +403,7 @@ fn run_task(s: &Scenario, task: &Task, resources: &Resources, record: bool) -> T
                 .achieved_vs_generated
                 .as_ref()
                 .and_then(|c| c.active.mean_pcc);
-            summary.recordings_s = recordings_s;
+            summary.recordings_s = written.recordings_s;
         }
         Err(e) => summary.problems = vec![format!("{e:#}")],
     }
@@ -338,53 +411,20 @@ fn run_task(s: &Scenario, task: &Task, resources: &Resources, record: bool) -> T
     summary
 }
 
-type Executed = (JobResult, Result<(), String>, f64);
-
 fn execute_task(
-    s: &Scenario,
-    task: &Task,
+    task: &Task<'_>,
     resources: &Resources,
     record: bool,
-) -> anyhow::Result<Executed> {
+) -> anyhow::Result<ScenarioRun> {
+    let s = task.scenario;
     let (Some(model), Some(library)) = (
         resources.models.get(&s.model),
         resources.libraries.get(&s.visemes),
     ) else {
         bail!("{}: model or viseme library not loaded", s.path.display());
     };
-    let job = Job {
-        name: &s.name,
-        inputs: Inputs {
-            text: &s.text,
-            wav: s.audio.as_deref(),
-            timing: s.timing.as_deref(),
-        },
-        capture: s.capture.as_deref(),
-        library,
-        model: Some(model),
-        method: task.method,
-        config: &s.config,
-    };
-    let result = job::execute(&job).with_context(|| s.path.display().to_string())?;
-    let checks = scenario::evaluate(s, &result);
-    let verdict = scenario::judge(&s.expect, &checks);
-    let inputs: Vec<&Path> = std::iter::once(s.path.as_path())
-        .chain(
-            [&s.audio, &s.timing, &s.capture, &s.model]
-                .into_iter()
-                .flatten()
-                .map(PathBuf::as_path),
-        )
-        .collect();
-    let recordings_s = job::write_outputs(
-        &task.dir,
-        &s.name,
-        &result,
-        &inputs,
-        OutputSet { recordings: record },
-    )?;
-    crate::report::write(&task.dir, s, &result, &checks, &verdict, record)?;
-    Ok((result, verdict, recordings_s))
+    let set = OutputSet { recordings: record };
+    job::run_scenario(s, library, model, task.method, &task.dir, set)
 }
 
 /// A progress bar on a terminal, plain lines otherwise.

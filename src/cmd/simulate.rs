@@ -5,18 +5,16 @@
 //! `actuators.csv`, `cables.csv` and `achieved.csv` (the achieved-blendshape estimate in Live
 //! Link Face layout) into the output directory, atomically. Never overwrites an input.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context as _;
 use lipcore::livelink;
-use sim::model::HeadModel;
-use sim::report::Episode;
-use sim::run::SimRun;
 
-use crate::cmd::syllables::ConfigArgs;
+use super::ConfigArgs;
 use crate::io;
+use crate::run_dir::{self, Manifest, OutputFile};
+use crate::run_record::Sources;
 
 /// Arguments of `lipbench simulate`.
 #[derive(Debug, clap::Args)]
@@ -48,21 +46,12 @@ pub struct Args {
     pub config: ConfigArgs,
 }
 
-/// The files [`write_run`] writes into its directory.
-pub const OUTPUT_FILES: [&str; 5] = [
-    "sim.json",
-    "commands.csv",
-    "actuators.csv",
-    "cables.csv",
-    "achieved.csv",
-];
-
 /// Runs `lipbench simulate`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if !(args.fps.is_finite() && args.fps > 0.0) {
         anyhow::bail!("--fps must be a positive number, got {}", args.fps);
     }
-    let model = load_model(args.model.as_deref())?;
+    let model = crate::load::model(args.model.as_deref())?;
     let source = args.blendshapes.display().to_string();
     let text = io::read_text(&args.blendshapes)?;
     let capture = livelink::parse(&source, &text, &livelink::ParseOptions::default())?;
@@ -79,12 +68,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let reference = args
         .capture
         .as_deref()
-        .map(|p| crate::job::read_capture(p, args.fps))
+        .map(|p| crate::load::capture(p, args.fps))
         .transpose()?;
     for warning in reference.iter().flat_map(|c| &c.warnings) {
         eprintln!("warning: {warning}");
     }
-    let metrics = crate::job::run_metrics(&trajectory, Some(&run.achieved), reference.as_ref())?;
+    let metrics =
+        crate::results::run_metrics(&trajectory, Some(&run.achieved), reference.as_ref())?;
     let inputs: Vec<&Path> = [
         Some(&args.blendshapes),
         args.model.as_ref(),
@@ -94,10 +84,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     .flatten()
     .map(PathBuf::as_path)
     .collect();
-    io::refuse_to_overwrite(&args.out, &crate::outputs::files(), &inputs)?;
-    write_run(&args.out, &run, &inputs)?;
+    run_dir::refuse_to_overwrite(&args.out, &inputs)?;
+    let mut manifest = Manifest::default();
+    run_dir::write_sim(&args.out, &run, &mut manifest)?;
     if !args.no_record {
-        let sources = crate::recording::Sources {
+        let sources = Sources {
             name: "simulate",
             generated: &trajectory,
             syllables: &[],
@@ -106,154 +97,22 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             capture: reference.as_ref(),
             metrics: &metrics,
         };
-        let data = crate::recording::RecordData::of(sources);
-        crate::record::write_all(&args.out, &data.record())
-            .with_context(|| format!("cannot write the recordings in {}", args.out.display()))?;
+        run_dir::write_recordings(&args.out, sources, &mut manifest)?;
     }
-    print!("{}", summary(&run));
+    print!("{}", super::sim_summary(&run));
     if let Some(c) = &metrics.achieved_vs_capture {
         println!(
             "{}",
-            crate::job::describe_comparison("achieved vs the capture", c)
+            crate::results::describe_comparison("achieved vs the capture", c)
         );
     }
     println!(
         "wrote {} in {}",
-        OUTPUT_FILES.join(", "),
+        OutputFile::names(&OutputFile::SIM).join(", "),
         args.out.display()
     );
-    if !args.no_record {
-        println!("{}", crate::outputs::how_to_open_recordings(&args.out));
+    if manifest.contains(OutputFile::Recording) {
+        println!("{}", run_dir::how_to_open_recordings(&args.out));
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// The model at `path`, or the embedded default.
-pub fn load_model(path: Option<&Path>) -> anyhow::Result<HeadModel> {
-    match path {
-        Some(p) => {
-            let text = io::read_text(p)?;
-            Ok(HeadModel::from_toml_str(&p.display().to_string(), &text)?)
-        }
-        None => Ok(HeadModel::embedded_default()?),
-    }
-}
-
-/// Writes a run's outputs ([`OUTPUT_FILES`]) into `dir`, each atomically. Refuses (before
-/// writing anything) when an output would replace one of `inputs`.
-pub fn write_run(dir: &Path, run: &SimRun, inputs: &[&Path]) -> anyhow::Result<()> {
-    io::refuse_to_overwrite(dir, &OUTPUT_FILES, inputs)?;
-    let targets: Vec<PathBuf> = OUTPUT_FILES.iter().map(|f| dir.join(f)).collect();
-    let json = serde_json::to_string_pretty(&run.report).context("cannot encode the report")?;
-    let contents = [
-        json + "\n",
-        sim::csv::commands_csv(run),
-        sim::csv::actuators_csv(run),
-        sim::csv::cables_csv(run),
-        livelink::write(&run.achieved),
-    ];
-    for (target, text) in targets.iter().zip(contents) {
-        io::write_atomic(target, text.as_bytes())?;
-    }
-    Ok(())
-}
-
-fn episode(e: &Option<Episode>) -> String {
-    match e {
-        Some(e) => format!(
-            "longest {:.3} s at {:.3}–{:.3} s",
-            e.duration_s, e.start_s, e.end_s
-        ),
-        None => String::new(),
-    }
-}
-
-/// A short human summary: which actuators and cables hit a limit, and for how long.
-pub fn summary(run: &SimRun) -> String {
-    let r = &run.report;
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "simulated {:.2} s ({} frames) on {} at {} Hz; jaw {:.3}..{:.3} rad",
-        r.duration_s, r.frames, r.model, r.step_hz, r.jaw.min_angle_rad, r.jaw.max_angle_rad
-    );
-    let mut clean = Vec::new();
-    for a in &r.actuators {
-        if !a.saturated() {
-            clean.push(a.name.as_str());
-            continue;
-        }
-        let mut parts = Vec::new();
-        for (label, fraction, longest) in [
-            (
-                "torque",
-                a.fractions.torque_saturated,
-                &a.longest.torque_saturated,
-            ),
-            (
-                "speed",
-                a.fractions.speed_saturated,
-                &a.longest.speed_saturated,
-            ),
-            (
-                "travel limit",
-                a.fractions.travel_limit,
-                &a.longest.travel_limit,
-            ),
-            (
-                "command clamp",
-                a.fractions.command_clamped,
-                &a.longest.command_clamped,
-            ),
-        ] {
-            if fraction > 0.0 {
-                parts.push(format!(
-                    "{label} {:.1} % ({})",
-                    100.0 * fraction,
-                    episode(longest)
-                ));
-            }
-        }
-        let _ = writeln!(
-            out,
-            "  {}: {}; peak utilisation {:.2}",
-            a.name,
-            parts.join(", "),
-            a.peaks.utilisation.value
-        );
-    }
-    for c in &r.cables {
-        let mut parts = Vec::new();
-        for (label, fraction, longest) in [
-            ("slack", c.fractions.slack, &c.longest.slack),
-            (
-                "over-tension",
-                c.fractions.over_tension,
-                &c.longest.over_tension,
-            ),
-        ] {
-            if fraction > 0.0 {
-                parts.push(format!(
-                    "{label} {:.1} % ({})",
-                    100.0 * fraction,
-                    episode(longest)
-                ));
-            }
-        }
-        if !parts.is_empty() {
-            let _ = writeln!(
-                out,
-                "  cable {}: {}; peak tension {:.2} N",
-                c.name,
-                parts.join(", "),
-                c.peak_tension.value
-            );
-        }
-    }
-    if clean.is_empty() {
-        let _ = writeln!(out, "  every actuator reached a limit");
-    } else {
-        let _ = writeln!(out, "  within limits: {}", clean.join(", "));
-    }
-    out
 }

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use crate::config::PipelineConfig;
+use super::ConfigArgs;
 use crate::pipeline::{self, Inputs};
 
 /// Arguments of `lipbench syllables`.
@@ -25,24 +25,6 @@ pub struct Args {
     /// Configuration file and overrides.
     #[command(flatten)]
     pub config: ConfigArgs,
-}
-
-/// The configuration options every pipeline command takes.
-#[derive(Debug, Clone, Default, clap::Args)]
-pub struct ConfigArgs {
-    /// A configuration file (TOML with [text], [timing], [generation], [simulation] sections).
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// Override one setting, e.g. `--set timing.speaking_rate_syl_per_s=5` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
-}
-
-impl ConfigArgs {
-    /// The configuration these options describe.
-    pub fn load(&self) -> anyhow::Result<PipelineConfig> {
-        PipelineConfig::from_args(self.config.as_deref(), &self.sets)
-    }
 }
 
 /// Runs `lipbench syllables`.

@@ -1,12 +1,11 @@
 //! `lipbench visemes …`: look at and check a viseme library (ours, built in, or a directory of
 //! Live Link Face CSVs such as the paper's).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context as _;
 use lipcore::blendshape::Channel;
-use lipcore::library::{LibraryOptions, LibraryWarningKind, VisemeLibrary};
+use lipcore::library::{LibraryWarningKind, VisemeLibrary};
 
 use crate::plot::{self, Figure, Panel, Series};
 
@@ -48,41 +47,8 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// Loads a library from a directory: every `*.csv` in it (not recursively) is passed to the
-/// loader, which ignores — with a warning — names that are not viseme files. `None` gives the
-/// built-in library.
-pub fn load_library(dir: Option<&Path>) -> anyhow::Result<VisemeLibrary> {
-    let Some(dir) = dir else {
-        return Ok(VisemeLibrary::embedded()?);
-    };
-    let entries = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot read viseme directory {}", dir.display()))?;
-    let mut files: Vec<(String, Vec<u8>)> = Vec::new();
-    for entry in entries {
-        let entry = entry.with_context(|| format!("cannot read directory {}", dir.display()))?;
-        let path = entry.path();
-        let is_csv = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-        if is_csv && path.is_file() {
-            let bytes = crate::io::read_bytes(&path)?;
-            files.push((path.display().to_string(), bytes));
-        }
-    }
-    files.sort();
-    let named: Vec<(&str, &[u8])> = files
-        .iter()
-        .map(|(n, b)| (n.as_str(), b.as_slice()))
-        .collect();
-    Ok(VisemeLibrary::load(
-        &dir.display().to_string(),
-        &named,
-        &LibraryOptions::default(),
-    )?)
-}
-
 fn plot_cmd(args: PlotArgs) -> anyhow::Result<ExitCode> {
-    let library = load_library(args.dir.as_deref())?;
+    let library = crate::load::library(args.dir.as_deref())?;
     for warning in library.warnings() {
         eprintln!("warning: {warning}");
     }
@@ -93,7 +59,7 @@ fn plot_cmd(args: PlotArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn check_cmd(args: CheckArgs) -> anyhow::Result<ExitCode> {
-    let library = load_library(args.dir.as_deref())?;
+    let library = crate::load::library(args.dir.as_deref())?;
     println!("{}: 14 visemes loaded", library.name());
     for v in library.visemes() {
         let (channel, range) = Channel::ALL.into_iter().map(|c| (c, v.range(c))).fold(

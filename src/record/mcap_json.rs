@@ -38,9 +38,10 @@ use serde::ser::SerializeMap as _;
 
 use super::colors::{self, Rgba};
 use super::{
-    MetricSet, MouthAnimation, MouthFrame, Point3, RecordError, RigidTransform, RunRecord,
-    SKULL_FRAME_ID, atomic, nanos, schemas, sec_nsec,
+    CaptureMetrics, MetricSet, MouthAnimation, MouthFrame, Point3, RecordError, RigidTransform,
+    RunRecord, SKULL_FRAME_ID, nanos, schemas, sec_nsec,
 };
+use crate::io::FsError;
 
 /// Line thicknesses in the Foxglove scene, metres (world units).
 const SKULL_THICKNESS_M: f64 = 0.0008;
@@ -100,12 +101,9 @@ pub(crate) fn write_mcap(
         path: path.to_path_buf(),
         problem,
     })?;
-    atomic::replace(path, |tmp| {
-        fs::write(tmp, &bytes).map_err(|source| RecordError::Io {
-            path: tmp.to_path_buf(),
-            action: "write".to_string(),
-            source,
-        })
+    crate::io::replace(path, |tmp| {
+        fs::write(tmp, &bytes).map_err(FsError::on(tmp, "write"))?;
+        Ok(())
     })
 }
 
@@ -200,11 +198,12 @@ pub(crate) fn canonical_summary(bytes: &mut [u8]) -> Result<(), String> {
     Ok(())
 }
 
-/// One channel of an MCAP file being written: its id and next sequence number.
+/// One channel of an MCAP file being written: its id and next sequence number (a `Cell`, so
+/// the messages scheduled for a topic can share it while the file is written).
 pub(crate) struct Topic {
     pub(crate) name: &'static str,
     id: u16,
-    sequence: u32,
+    sequence: std::cell::Cell<u32>,
 }
 
 impl Topic {
@@ -231,7 +230,7 @@ impl Topic {
         Ok(Topic {
             name,
             id,
-            sequence: 0,
+            sequence: std::cell::Cell::new(0),
         })
     }
 
@@ -255,7 +254,7 @@ impl Topic {
 
     /// Writes one message at `time_s` (log time = publish time).
     pub(crate) fn write(
-        &mut self,
+        &self,
         w: &mut McapWriter,
         path: &Path,
         time_s: f64,
@@ -265,7 +264,7 @@ impl Topic {
         w.write_to_known_channel(
             &mcap::records::MessageHeader {
                 channel_id: self.id,
-                sequence: self.sequence,
+                sequence: self.sequence.get(),
                 log_time: time_ns,
                 publish_time: time_ns,
             },
@@ -275,22 +274,55 @@ impl Topic {
             path: path.to_path_buf(),
             source,
         })?;
-        self.sequence = self.sequence.wrapping_add(1);
+        self.sequence.set(self.sequence.get().wrapping_add(1));
         Ok(())
     }
 }
 
-/// A message to write, in the order of the module's table; sorted by `(time, kind)`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-enum Item {
-    Lip(u8, usize),
-    Command(usize),
-    State(usize),
-    Energy(usize),
-    Event(usize),
-    Mouth(usize),
-    Skull,
-    Metrics,
+/// What one message of `run.mcap` carries, borrowed from the record.
+#[derive(Clone, Copy)]
+enum Payload<'r> {
+    /// One frame of a lip trajectory.
+    Lip { frame: usize, pose: &'r Pose },
+    /// Every actuator's command at one frame.
+    Command { frame: usize },
+    /// Every actuator's state at one frame.
+    State { frame: usize },
+    /// The audio's RMS at one frame.
+    Energy { rms: f64 },
+    /// A syllable or a saturation episode.
+    Event(&'r super::Event),
+    /// The mouth at one instant.
+    Mouth(&'r MouthAnimation, &'r MouthFrame),
+    /// The skull, once.
+    Skull(&'r MouthAnimation),
+    /// The capture metrics, once.
+    Metrics(&'r CaptureMetrics),
+}
+
+/// A message scheduled for writing: its topic, its time, its place among messages of the same
+/// time, and its payload.
+struct Message<'r, 't> {
+    topic: &'t Topic,
+    time_s: f64,
+    /// `(time in ns, kind, source, index)`: the file's order. At equal times kinds follow the
+    /// module's table (lips by source, commands, states, energy, events, mouth, skull,
+    /// metrics), then sources (the lip trajectories), then indices.
+    order: (u64, u8, usize, usize),
+    /// The message's index on its topic (for errors).
+    index: usize,
+    payload: Payload<'r>,
+}
+
+/// Every topic of `run.mcap`; `None` where the record has nothing for it.
+struct Topics {
+    lips: Vec<(Topic, &'static str)>,
+    actuators: Option<(Topic, Topic)>,
+    energy: Option<Topic>,
+    events: Option<Topic>,
+    mouth: Option<Topic>,
+    skull: Option<Topic>,
+    metrics: Option<Topic>,
 }
 
 fn json_schema(value: &serde_json::Value) -> Vec<u8> {
@@ -298,11 +330,49 @@ fn json_schema(value: &serde_json::Value) -> Vec<u8> {
     serde_json::to_vec_pretty(value).unwrap_or_default()
 }
 
-fn write_messages(w: &mut McapWriter, path: &Path, run: &RunRecord<'_>) -> Result<(), RecordError> {
-    let channel_names: Vec<&str> = Channel::ALL.iter().map(|c| c.arkit_name()).collect();
-    let blendshape_schema = json_schema(&schemas::blendshapes(&channel_names));
-    let blendshapes = ("lipbench.Blendshapes", &blendshape_schema[..]);
+/// The lip trajectories of `run` with their topic names, in a fixed order.
+fn lip_sources<'r>(run: &RunRecord<'r>) -> Vec<(&'static str, &'r Trajectory)> {
+    [
+        Some(("/lip/generated", run.generated)),
+        run.achieved.map(|t| ("/lip/achieved", t)),
+        run.capture.map(|t| ("/lip/capture", t)),
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
+}
 
+fn write_messages(w: &mut McapWriter, path: &Path, run: &RunRecord<'_>) -> Result<(), RecordError> {
+    write_run_metadata(w, path, run)?;
+    let events = super::events(run);
+    let topics = Topics::open(w, path, run, !events.is_empty())?;
+    let messages = schedule(run, &topics, &events);
+    let names: Vec<&str> = run
+        .actuators
+        .series
+        .iter()
+        .map(|a| a.name.as_str())
+        .collect();
+    let mut buf = Vec::with_capacity(64 * 1024);
+    for message in &messages {
+        buf.clear();
+        encode_message(run, &names, message, &mut buf).map_err(|e| RecordError::Encode {
+            path: path.to_path_buf(),
+            topic: message.topic.name.to_string(),
+            index: message.index,
+            message: e.to_string(),
+        })?;
+        message.topic.write(w, path, message.time_s, &buf)?;
+    }
+    Ok(())
+}
+
+/// The file's metadata record: the run's name, lipbench's version, the skull frame.
+fn write_run_metadata(
+    w: &mut McapWriter,
+    path: &Path,
+    run: &RunRecord<'_>,
+) -> Result<(), RecordError> {
     w.write_metadata(&mcap::records::Metadata {
         name: "lipbench".to_string(),
         metadata: BTreeMap::from([
@@ -317,271 +387,257 @@ fn write_messages(w: &mut McapWriter, path: &Path, run: &RunRecord<'_>) -> Resul
     .map_err(|source| RecordError::Mcap {
         path: path.to_path_buf(),
         source,
-    })?;
+    })
+}
 
-    // Sources and their topics, in a fixed order: channel ids are deterministic too.
-    let sources: Vec<(&'static str, &Trajectory)> = [
-        Some(("/lip/generated", run.generated)),
-        run.achieved.map(|t| ("/lip/achieved", t)),
-        run.capture.map(|t| ("/lip/capture", t)),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
-    let mut lip_topics = Vec::new();
-    for (name, _) in &sources {
-        lip_topics.push(Topic::json(w, path, name, blendshapes)?);
-    }
-    let track = run.actuators;
-    let has_actuators = !track.series.is_empty();
-    let mut actuator_topics = if has_actuators {
-        let command = json_schema(&schemas::actuator_command());
-        let state = json_schema(&schemas::actuator_state());
-        Some((
-            Topic::json(
-                w,
-                path,
-                "/actuators/command",
-                ("lipbench.ActuatorCommand", &command),
-            )?,
-            Topic::json(
-                w,
-                path,
-                "/actuators/state",
-                ("lipbench.ActuatorState", &state),
-            )?,
-        ))
-    } else {
-        None
-    };
-    let mut energy_topic = run
-        .energy
-        .map(|_| {
-            let schema = json_schema(&schemas::audio_energy());
-            Topic::json(w, path, "/audio/rms", ("lipbench.AudioEnergy", &schema))
-        })
-        .transpose()?;
-    let events = super::events(run);
-    let mut event_topic = (!events.is_empty())
-        .then(|| {
-            let schema = json_schema(&schemas::foxglove_log());
-            Topic::json(w, path, "/events", ("foxglove.Log", &schema))
-        })
-        .transpose()?;
-    let mouth = run.mouth.filter(|m| !m.frames.is_empty());
-    let scene_schema = mouth.map(|_| json_schema(&schemas::foxglove_scene_update()));
-    let scene = scene_schema.as_deref().map(|s| ("foxglove.SceneUpdate", s));
-    let mut mouth_topic = scene
-        .map(|scene| Topic::json(w, path, "/mouth", scene))
-        .transpose()?;
-    let mut skull_topic = scene
-        .filter(|_| mouth.is_some_and(|m| !m.skull_outline_m.is_empty()))
-        .map(|scene| Topic::json(w, path, "/mouth/skull", scene))
-        .transpose()?;
-    let mut metrics_topic = run
-        .metrics
-        .map(|m| {
-            let names: Vec<String> = m
-                .generated
-                .channels
-                .iter()
-                .map(|(n, _)| n.clone())
-                .collect();
-            let schema = json_schema(&schemas::capture_metrics(&names));
-            Topic::json(w, path, "/metrics", ("lipbench.CaptureMetrics", &schema))
-        })
-        .transpose()?;
-
-    // Every message with its time, then in time order.
-    let mut items: Vec<(u64, Item)> = Vec::new();
-    for (k, (_, t)) in sources.iter().enumerate() {
-        let k = k as u8;
-        items.extend((0..t.len()).map(|i| (nanos(t.time_s(i)), Item::Lip(k, i))));
-    }
-    if has_actuators {
-        for (i, &t) in track.times_s.iter().enumerate() {
-            items.push((nanos(t), Item::Command(i)));
-            items.push((nanos(t), Item::State(i)));
+impl Topics {
+    /// Adds the schema and channel of every topic `run` has data for, in a fixed order (so
+    /// channel ids are deterministic too).
+    fn open(
+        w: &mut McapWriter,
+        path: &Path,
+        run: &RunRecord<'_>,
+        has_events: bool,
+    ) -> Result<Topics, RecordError> {
+        let channel_names: Vec<&str> = Channel::ALL.iter().map(|c| c.arkit_name()).collect();
+        let blendshape_schema = json_schema(&schemas::blendshapes(&channel_names));
+        let blendshapes = ("lipbench.Blendshapes", &blendshape_schema[..]);
+        let mut lips = Vec::new();
+        for (name, _) in lip_sources(run) {
+            lips.push((Topic::json(w, path, name, blendshapes)?, name));
         }
-    }
-    if let Some(energy) = run.energy {
-        items.extend(
-            energy
-                .times_s
-                .iter()
-                .enumerate()
-                .map(|(i, &t)| (nanos(t), Item::Energy(i))),
-        );
-    }
-    items.extend(
-        events
-            .iter()
-            .enumerate()
-            .map(|(i, e)| (nanos(e.time_s), Item::Event(i))),
-    );
-    if let Some(m) = mouth {
-        items.extend(
-            m.frames
-                .iter()
-                .enumerate()
-                .map(|(i, f)| (nanos(f.time_s), Item::Mouth(i))),
-        );
-        if let (Some(first), Some(_)) = (m.frames.first(), &skull_topic) {
-            items.push((nanos(first.time_s), Item::Skull));
-        }
-    }
-    let metrics_time_s = run.generated.start_s;
-    if run.metrics.is_some() {
-        items.push((nanos(metrics_time_s), Item::Metrics));
-    }
-    items.sort_unstable();
-
-    let names: Vec<&str> = track.series.iter().map(|a| a.name.as_str()).collect();
-    let mut buf = Vec::with_capacity(64 * 1024);
-    for (_, item) in items {
-        buf.clear();
-        let encode = |result: serde_json::Result<()>, topic: &str, index: usize| {
-            result.map_err(|e| RecordError::Encode {
-                path: path.to_path_buf(),
-                topic: topic.to_string(),
-                index,
-                message: e.to_string(),
-            })
+        let actuators = if run.actuators.series.is_empty() {
+            None
+        } else {
+            let command = json_schema(&schemas::actuator_command());
+            let state = json_schema(&schemas::actuator_state());
+            Some((
+                Topic::json(
+                    w,
+                    path,
+                    "/actuators/command",
+                    ("lipbench.ActuatorCommand", &command),
+                )?,
+                Topic::json(
+                    w,
+                    path,
+                    "/actuators/state",
+                    ("lipbench.ActuatorState", &state),
+                )?,
+            ))
         };
-        match item {
-            Item::Lip(k, i) => {
-                let (Some((_, t)), Some(topic)) = (
-                    sources.get(usize::from(k)),
-                    lip_topics.get_mut(usize::from(k)),
-                ) else {
-                    continue;
-                };
-                let Some(pose) = t.frames.get(i) else {
-                    continue;
-                };
-                let time_s = t.time_s(i);
-                let msg = BlendshapeMsg {
-                    timestamp: Stamp::at(time_s),
-                    frame: i,
-                    pose,
-                };
-                encode(serde_json::to_writer(&mut buf, &msg), topic.name, i)?;
-                topic.write(w, path, time_s, &buf)?;
-            }
-            Item::Command(i) | Item::State(i) => {
-                let (Some((command_topic, state_topic)), Some(&time_s)) =
-                    (actuator_topics.as_mut(), track.times_s.get(i))
-                else {
-                    continue;
-                };
-                let at = |values: fn(&super::ActuatorSeries) -> &Vec<f64>| -> Vec<f64> {
-                    track
-                        .series
-                        .iter()
-                        .map(|a| values(a).get(i).copied().unwrap_or(f64::NAN))
-                        .collect()
-                };
-                let timestamp = Stamp::at(time_s);
-                if matches!(item, Item::Command(_)) {
-                    let msg = CommandMsg {
-                        timestamp,
-                        name: &names,
-                        command_rad: at(|a| &a.command_rad),
-                    };
-                    encode(serde_json::to_writer(&mut buf, &msg), command_topic.name, i)?;
-                    command_topic.write(w, path, time_s, &buf)?;
-                } else {
-                    let msg = StateMsg {
-                        timestamp,
-                        name: &names,
-                        position_rad: at(|a| &a.position_rad),
-                        velocity_rad_s: at(|a| &a.velocity_rad_s),
-                        torque_nm: at(|a| &a.torque_nm),
-                        torque_limit_nm: at(|a| &a.torque_limit_nm),
-                        utilisation: at(|a| &a.utilisation),
-                    };
-                    encode(serde_json::to_writer(&mut buf, &msg), state_topic.name, i)?;
-                    state_topic.write(w, path, time_s, &buf)?;
-                }
-            }
-            Item::Energy(i) => {
-                let (Some(energy), Some(topic)) = (run.energy, energy_topic.as_mut()) else {
-                    continue;
-                };
-                let (Some(&time_s), Some(&rms)) = (energy.times_s.get(i), energy.values.get(i))
-                else {
-                    continue;
-                };
-                let msg = EnergyMsg {
-                    timestamp: Stamp::at(time_s),
-                    rms,
-                    rms_dbfs: super::rrd::dbfs(rms),
-                };
-                encode(serde_json::to_writer(&mut buf, &msg), topic.name, i)?;
-                topic.write(w, path, time_s, &buf)?;
-            }
-            Item::Event(i) => {
-                let (Some(event), Some(topic)) = (events.get(i), event_topic.as_mut()) else {
-                    continue;
-                };
-                let msg = LogMsg {
-                    timestamp: Stamp::at(event.time_s),
-                    level: if event.warning { LOG_WARNING } else { LOG_INFO },
-                    message: &event.text,
-                    name: run.name,
-                    file: "",
-                    line: 0,
-                };
-                encode(serde_json::to_writer(&mut buf, &msg), topic.name, i)?;
-                topic.write(w, path, event.time_s, &buf)?;
-            }
-            Item::Mouth(i) => {
-                let (Some(m), Some(topic)) = (mouth, mouth_topic.as_mut()) else {
-                    continue;
-                };
-                let Some(frame) = m.frames.get(i) else {
-                    continue;
-                };
-                let msg = scene_update(m, frame);
-                encode(serde_json::to_writer(&mut buf, &msg), topic.name, i)?;
-                topic.write(w, path, frame.time_s, &buf)?;
-            }
-            Item::Skull => {
-                let (Some(m), Some(topic)) = (mouth, skull_topic.as_mut()) else {
-                    continue;
-                };
-                let Some(first) = m.frames.first() else {
-                    continue;
-                };
-                let mut skull = Entity::new(Stamp::at(first.time_s), "skull");
-                skull.lines.push(Line::strip(
-                    &m.skull_outline_m,
-                    SKULL_THICKNESS_M,
-                    colors::SKULL,
-                ));
-                let msg = SceneUpdate {
-                    deletions: [],
-                    entities: vec![skull],
-                };
-                encode(serde_json::to_writer(&mut buf, &msg), topic.name, 0)?;
-                topic.write(w, path, first.time_s, &buf)?;
-            }
-            Item::Metrics => {
-                let (Some(m), Some(topic)) = (run.metrics, metrics_topic.as_mut()) else {
-                    continue;
-                };
-                let msg = MetricsMsg {
-                    timestamp: Stamp::at(metrics_time_s),
-                    capture_source: &m.capture_source,
-                    generated: SetMsg(&m.generated),
-                    achieved: m.achieved.as_ref().map(SetMsg),
-                };
-                encode(serde_json::to_writer(&mut buf, &msg), topic.name, 0)?;
-                topic.write(w, path, metrics_time_s, &buf)?;
-            }
+        let energy = run
+            .energy
+            .map(|_| {
+                let schema = json_schema(&schemas::audio_energy());
+                Topic::json(w, path, "/audio/rms", ("lipbench.AudioEnergy", &schema))
+            })
+            .transpose()?;
+        let events = has_events
+            .then(|| {
+                let schema = json_schema(&schemas::foxglove_log());
+                Topic::json(w, path, "/events", ("foxglove.Log", &schema))
+            })
+            .transpose()?;
+        let mouth = run.mouth.filter(|m| !m.frames.is_empty());
+        let scene_schema = mouth.map(|_| json_schema(&schemas::foxglove_scene_update()));
+        let scene = scene_schema.as_deref().map(|s| ("foxglove.SceneUpdate", s));
+        let mouth_topic = scene
+            .map(|scene| Topic::json(w, path, "/mouth", scene))
+            .transpose()?;
+        let skull = scene
+            .filter(|_| mouth.is_some_and(|m| !m.skull_outline_m.is_empty()))
+            .map(|scene| Topic::json(w, path, "/mouth/skull", scene))
+            .transpose()?;
+        let metrics = run
+            .metrics
+            .map(|m| {
+                let names: Vec<String> = m
+                    .generated
+                    .channels
+                    .iter()
+                    .map(|(n, _)| n.clone())
+                    .collect();
+                let schema = json_schema(&schemas::capture_metrics(&names));
+                Topic::json(w, path, "/metrics", ("lipbench.CaptureMetrics", &schema))
+            })
+            .transpose()?;
+        Ok(Topics {
+            lips,
+            actuators,
+            energy,
+            events,
+            mouth: mouth_topic,
+            skull,
+            metrics,
+        })
+    }
+}
+
+/// Every message of the file with its topic and payload, in the file's order.
+fn schedule<'r, 't>(
+    run: &RunRecord<'r>,
+    topics: &'t Topics,
+    events: &'r [super::Event],
+) -> Vec<Message<'r, 't>> {
+    let mut out: Vec<Message<'r, 't>> = Vec::new();
+    let mut push =
+        |topic: &'t Topic, time_s: f64, kind: u8, source: usize, index: usize, payload| {
+            out.push(Message {
+                topic,
+                time_s,
+                order: (nanos(time_s), kind, source, index),
+                index,
+                payload,
+            });
+        };
+    for (source, ((topic, _), (_, t))) in topics.lips.iter().zip(lip_sources(run)).enumerate() {
+        for (frame, pose) in t.frames.iter().enumerate() {
+            push(
+                topic,
+                t.time_s(frame),
+                0,
+                source,
+                frame,
+                Payload::Lip { frame, pose },
+            );
         }
     }
-    Ok(())
+    if let Some((command, state)) = &topics.actuators {
+        for (frame, &time_s) in run.actuators.times_s.iter().enumerate() {
+            push(command, time_s, 1, 0, frame, Payload::Command { frame });
+            push(state, time_s, 2, 0, frame, Payload::State { frame });
+        }
+    }
+    if let (Some(topic), Some(energy)) = (&topics.energy, run.energy) {
+        let samples = energy.times_s.iter().zip(energy.values).enumerate();
+        for (i, (&time_s, &rms)) in samples {
+            push(topic, time_s, 3, 0, i, Payload::Energy { rms });
+        }
+    }
+    if let Some(topic) = &topics.events {
+        for (i, event) in events.iter().enumerate() {
+            push(topic, event.time_s, 4, 0, i, Payload::Event(event));
+        }
+    }
+    if let Some(m) = run.mouth.filter(|m| !m.frames.is_empty()) {
+        if let Some(topic) = &topics.mouth {
+            for (i, frame) in m.frames.iter().enumerate() {
+                push(topic, frame.time_s, 5, 0, i, Payload::Mouth(m, frame));
+            }
+        }
+        if let (Some(topic), Some(first)) = (&topics.skull, m.frames.first()) {
+            push(topic, first.time_s, 6, 0, 0, Payload::Skull(m));
+        }
+    }
+    if let (Some(topic), Some(metrics)) = (&topics.metrics, run.metrics) {
+        push(
+            topic,
+            run.generated.start_s,
+            7,
+            0,
+            0,
+            Payload::Metrics(metrics),
+        );
+    }
+    out.sort_unstable_by_key(|m| m.order);
+    out
+}
+
+/// Encodes `message` as JSON into `buf`.
+fn encode_message(
+    run: &RunRecord<'_>,
+    names: &[&str],
+    message: &Message<'_, '_>,
+    buf: &mut Vec<u8>,
+) -> serde_json::Result<()> {
+    let timestamp = Stamp::at(message.time_s);
+    let track = run.actuators;
+    // Validation checked every series against the time base: a missing value is a bug, drawn
+    // as NaN (null) rather than hidden as a number.
+    let at = |frame: usize, values: fn(&super::ActuatorSeries) -> &Vec<f64>| -> Vec<f64> {
+        track
+            .series
+            .iter()
+            .map(|a| {
+                let value = values(a).get(frame).copied();
+                debug_assert!(value.is_some(), "{}: no value at frame {frame}", a.name);
+                value.unwrap_or(f64::NAN)
+            })
+            .collect()
+    };
+    match message.payload {
+        Payload::Lip { frame, pose } => serde_json::to_writer(
+            buf,
+            &BlendshapeMsg {
+                timestamp,
+                frame,
+                pose,
+            },
+        ),
+        Payload::Command { frame } => serde_json::to_writer(
+            buf,
+            &CommandMsg {
+                timestamp,
+                name: names,
+                command_rad: at(frame, |a| &a.command_rad),
+            },
+        ),
+        Payload::State { frame } => serde_json::to_writer(
+            buf,
+            &StateMsg {
+                timestamp,
+                name: names,
+                position_rad: at(frame, |a| &a.position_rad),
+                velocity_rad_s: at(frame, |a| &a.velocity_rad_s),
+                torque_nm: at(frame, |a| &a.torque_nm),
+                torque_limit_nm: at(frame, |a| &a.torque_limit_nm),
+                utilisation: at(frame, |a| &a.utilisation),
+            },
+        ),
+        Payload::Energy { rms } => serde_json::to_writer(
+            buf,
+            &EnergyMsg {
+                timestamp,
+                rms,
+                rms_dbfs: super::rrd::dbfs(rms),
+            },
+        ),
+        Payload::Event(event) => serde_json::to_writer(
+            buf,
+            &LogMsg {
+                timestamp,
+                level: if event.warning { LOG_WARNING } else { LOG_INFO },
+                message: &event.text,
+                name: run.name,
+                file: "",
+                line: 0,
+            },
+        ),
+        Payload::Mouth(m, frame) => serde_json::to_writer(buf, &scene_update(m, frame)),
+        Payload::Skull(m) => {
+            let mut skull = Entity::new(timestamp, "skull");
+            skull.lines.push(Line::strip(
+                &m.skull_outline_m,
+                SKULL_THICKNESS_M,
+                colors::SKULL,
+            ));
+            let msg = SceneUpdate {
+                deletions: [],
+                entities: vec![skull],
+            };
+            serde_json::to_writer(buf, &msg)
+        }
+        Payload::Metrics(m) => serde_json::to_writer(
+            buf,
+            &MetricsMsg {
+                timestamp,
+                capture_source: &m.capture_source,
+                generated: SetMsg(&m.generated),
+                achieved: m.achieved.as_ref().map(SetMsg),
+            },
+        ),
+    }
 }
 
 /// Foxglove's `time`.

@@ -13,7 +13,7 @@
 //! plain data (slices of numbers and points); it never reads the simulator's or the generator's
 //! internals, so either can change without touching the recordings.
 //!
-//! Every file is written atomically: to a temporary sibling (see [`crate::io::temporary_sibling`]),
+//! Every file is written atomically: to a temporary sibling (see [`crate::io::replace`]),
 //! completed and synced, then renamed over the final name. A failed writer removes its temporary
 //! and leaves an existing file untouched.
 //!
@@ -47,7 +47,6 @@ use std::path::{Path, PathBuf};
 use lipcore::syllable::TimedSyllable;
 use lipcore::trajectory::Trajectory;
 
-mod atomic;
 mod colors;
 pub mod mcap_json;
 pub mod ros2;
@@ -379,15 +378,8 @@ pub enum RecordError {
         problem: String,
     },
     /// A file-system operation failed.
-    #[error("{}: cannot {action}: {source}", path.display())]
-    Io {
-        /// The file concerned.
-        path: PathBuf,
-        /// What was being done (`create`, `rename to recording.rrd`, …).
-        action: String,
-        /// The OS error.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] crate::io::FsError),
     /// The Rerun SDK reported an error.
     #[error("{}: rerun: {message}", path.display())]
     Rerun {

@@ -93,8 +93,8 @@ pub(crate) fn write_unchecked(path: &Path, run: &RunRecord<'_>) -> Result<(), Re
             "offered_qos_profiles".to_string(),
             schemas::RELIABLE_VOLATILE_QOS.to_string(),
         )]);
-        let mut commands = Topic::add(w, path, COMMANDS_TOPIC, schema, "cdr", &metadata)?;
-        let mut states = Topic::add(w, path, STATES_TOPIC, schema, "cdr", &metadata)?;
+        let commands = Topic::add(w, path, COMMANDS_TOPIC, schema, "cdr", &metadata)?;
+        let states = Topic::add(w, path, STATES_TOPIC, schema, "cdr", &metadata)?;
 
         let track = run.actuators;
         let names: Vec<String> = track.series.iter().map(|a| a.name.clone()).collect();
@@ -128,7 +128,7 @@ pub(crate) fn write_unchecked(path: &Path, run: &RunRecord<'_>) -> Result<(), Re
                 nanosec,
             };
             let series = track.series;
-            for (topic, is_command) in [(&mut commands, true), (&mut states, false)] {
+            for (topic, is_command) in [(&commands, true), (&states, false)] {
                 if is_command {
                     msg.position = column(&|k| series.get(k)?.command_rad.get(i).copied());
                     msg.velocity = column(&|k| rates.get(k)?.get(i).copied());

@@ -91,8 +91,9 @@ use rerun::{
 
 use super::colors::{self, Rgba};
 use super::{
-    MetricSet, MouthAnimation, MouthFrame, Point3, RecordError, RunRecord, atomic, frame_times,
+    CableInfo, MetricSet, MouthAnimation, MouthFrame, Point3, RecordError, RunRecord, frame_times,
 };
+use crate::io::FsError;
 
 /// The Rerun application id of every lipbench recording.
 pub const APPLICATION_ID: &str = "lipbench";
@@ -125,7 +126,7 @@ pub(crate) fn write_unchecked(path: &Path, run: &RunRecord<'_>) -> Result<(), Re
         path: path.to_path_buf(),
         message,
     };
-    atomic::replace(path, |tmp| {
+    crate::io::replace(path, |tmp| {
         let rec = RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_name(run.name)
             // The caller asked for a file: the `RERUN` environment variable must not turn it off.
@@ -151,11 +152,7 @@ pub(crate) fn check_footer(path: &Path) -> Result<(), RecordError> {
         path: path.to_path_buf(),
         problem,
     };
-    let io_error = |source| RecordError::Io {
-        path: path.to_path_buf(),
-        action: "read back".to_string(),
-        source,
-    };
+    let io_error = |source| RecordError::from(FsError::on(path, "read back")(source));
     let mut file = fs::File::open(path).map_err(io_error)?;
     let len = file.metadata().map_err(io_error)?.len();
     let footer_len = StreamFooter::ENCODED_SIZE_BYTES as u64;
@@ -362,86 +359,30 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
                 .with_colors([colors::SKULL]),
         )?;
     }
-    let frames = &mouth.frames;
-    if frames.is_empty() {
+    if mouth.frames.is_empty() {
         return Ok(());
     }
-    // Each entity (each component of the cables) keeps the frames where it changes.
-    let times = |kept: &[usize]| {
-        time_column(
-            kept.iter()
-                .filter_map(|&i| frames.get(i).map(|f| f.time_s))
-                .collect::<Vec<f64>>(),
-        )
+    let log = MouthLog {
+        rec,
+        frames: &mouth.frames,
     };
-    let kept_frames = |kept: &[usize]| -> Vec<&MouthFrame> {
-        kept.iter().filter_map(|&i| frames.get(i)).collect()
-    };
-
-    // The jaw: its outline once, in the jaw frame, and its pose in time.
     if !mouth.jaw_outline_m.is_empty() {
-        rec.log_static(
-            "/mouth/jaw",
-            &LineStrips3D::new([mouth.jaw_outline_m.iter().copied()])
-                .with_radii([JAW_RADIUS_M])
-                .with_colors([colors::JAW]),
-        )?;
-        let kept = changed_frames(frames, |f| {
-            let pose = f.world_from_jaw;
-            point_bits([&pose.translation_m])
-                .into_iter()
-                .chain(pose.rotation_xyzw.map(f32::to_bits))
-                .collect::<Vec<u32>>()
-        });
-        let poses = kept_frames(&kept);
-        rec.send_columns(
-            "/mouth/jaw",
-            [times(&kept)],
-            Transform3D::update_fields()
-                .with_many_translation(poses.iter().map(|f| f.world_from_jaw.translation_m))
-                .with_many_quaternion(
-                    poses
-                        .iter()
-                        .map(|f| Quaternion::from_xyzw(f.world_from_jaw.rotation_xyzw)),
-                )
-                .columns_of_unit_batches()?,
-        )?;
+        log.jaw(&mouth.jaw_outline_m)?;
     }
-
-    let strips = |path: &str,
-                  strip: &dyn Fn(&MouthFrame) -> Vec<Point3>,
-                  radius: f32,
-                  color: Rgba|
-     -> SdkResult {
-        let kept = changed_frames(frames, |f| point_bits(&strip(f)));
-        rec.send_columns(
-            path,
-            [times(&kept)],
-            LineStrips3D::new(kept_frames(&kept).into_iter().map(strip))
-                .columns_of_unit_batches()?,
-        )?;
-        rec.log_static(
-            path,
-            &LineStrips3D::update_fields()
-                .with_radii([radius])
-                .with_colors([color]),
-        )?;
-        Ok(())
-    };
-    strips(
+    log.strips(
         "/mouth/lips/upper",
         &|f| f.upper_lip_m.clone(),
         LIP_RADIUS_M,
         colors::LIPS,
     )?;
-    strips(
+    log.strips(
         "/mouth/lips/lower",
         &|f| f.lower_lip_m.clone(),
         LIP_RADIUS_M,
         colors::LIPS,
     )?;
-    if frames.iter().any(|f| f.four_bar.is_some()) {
-        strips(
+    if mouth.frames.iter().any(|f| f.four_bar.is_some()) {
+        log.strips(
             "/mouth/four_bar",
             &|f| {
                 f.four_bar
@@ -452,62 +393,147 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
             colors::LINKAGE,
         )?;
     }
+    if !mouth.anchor_names.is_empty() {
+        log.anchors(&mouth.anchor_names)?;
+    }
+    if !mouth.cables.is_empty() {
+        log.cables(&mouth.cables)?;
+    }
+    Ok(())
+}
 
-    let anchors_per_frame = mouth.anchor_names.len();
-    if anchors_per_frame > 0 {
-        let kept = changed_frames(frames, |f| point_bits(&f.anchors_m));
-        let anchors = kept_frames(&kept);
-        rec.send_columns(
-            "/mouth/anchors",
-            [times(&kept)],
-            Points3D::new(anchors.iter().flat_map(|f| f.anchors_m.iter().copied()))
-                .columns(std::iter::repeat_n(anchors_per_frame, anchors.len()))?,
+/// The mouth's frames and the recording they go to. Each entity (each component of the
+/// cables) keeps only the frames where it changes.
+struct MouthLog<'a> {
+    rec: &'a RecordingStream,
+    frames: &'a [MouthFrame],
+}
+
+impl MouthLog<'_> {
+    /// The times of the `kept` frames.
+    fn times(&self, kept: &[usize]) -> TimeColumn {
+        time_column(
+            kept.iter()
+                .filter_map(|&i| self.frames.get(i).map(|f| f.time_s))
+                .collect::<Vec<f64>>(),
+        )
+    }
+
+    /// The `kept` frames.
+    fn kept(&self, kept: &[usize]) -> Vec<&MouthFrame> {
+        kept.iter().filter_map(|&i| self.frames.get(i)).collect()
+    }
+
+    /// The jaw: its outline once, in the jaw frame, and its pose in time.
+    fn jaw(&self, outline_m: &[Point3]) -> SdkResult {
+        self.rec.log_static(
+            "/mouth/jaw",
+            &LineStrips3D::new([outline_m.iter().copied()])
+                .with_radii([JAW_RADIUS_M])
+                .with_colors([colors::JAW]),
         )?;
-        rec.log_static(
+        let kept = changed_frames(self.frames, |f| {
+            let pose = f.world_from_jaw;
+            point_bits([&pose.translation_m])
+                .into_iter()
+                .chain(pose.rotation_xyzw.map(f32::to_bits))
+                .collect::<Vec<u32>>()
+        });
+        let poses = self.kept(&kept);
+        self.rec.send_columns(
+            "/mouth/jaw",
+            [self.times(&kept)],
+            Transform3D::update_fields()
+                .with_many_translation(poses.iter().map(|f| f.world_from_jaw.translation_m))
+                .with_many_quaternion(
+                    poses
+                        .iter()
+                        .map(|f| Quaternion::from_xyzw(f.world_from_jaw.rotation_xyzw)),
+                )
+                .columns_of_unit_batches()?,
+        )?;
+        Ok(())
+    }
+
+    /// One line strip per frame at `path`, drawn with `radius` and `color`.
+    fn strips(
+        &self,
+        path: &str,
+        strip: &dyn Fn(&MouthFrame) -> Vec<Point3>,
+        radius: f32,
+        color: Rgba,
+    ) -> SdkResult {
+        let kept = changed_frames(self.frames, |f| point_bits(&strip(f)));
+        self.rec.send_columns(
+            path,
+            [self.times(&kept)],
+            LineStrips3D::new(self.kept(&kept).into_iter().map(strip)).columns_of_unit_batches()?,
+        )?;
+        self.rec.log_static(
+            path,
+            &LineStrips3D::update_fields()
+                .with_radii([radius])
+                .with_colors([color]),
+        )?;
+        Ok(())
+    }
+
+    /// The lip anchors as labelled points.
+    fn anchors(&self, names: &[String]) -> SdkResult {
+        let kept = changed_frames(self.frames, |f| point_bits(&f.anchors_m));
+        let anchors = self.kept(&kept);
+        self.rec.send_columns(
+            "/mouth/anchors",
+            [self.times(&kept)],
+            Points3D::new(anchors.iter().flat_map(|f| f.anchors_m.iter().copied()))
+                .columns(std::iter::repeat_n(names.len(), anchors.len()))?,
+        )?;
+        self.rec.log_static(
             "/mouth/anchors",
             &Points3D::update_fields()
                 .with_radii([ANCHOR_RADIUS_M])
                 .with_colors([colors::ANCHOR])
-                .with_labels(mouth.anchor_names.iter().map(String::as_str))
+                .with_labels(names.iter().map(String::as_str))
                 .with_show_labels(false),
         )?;
+        Ok(())
     }
 
-    let cables_per_frame = mouth.cables.len();
-    if cables_per_frame > 0 {
-        // Segments and colours in one chunk, with the frames where either changes: colours
-        // alone would change nearly as often (measured: 81 % of the frames of the passage
-        // scenario), and two chunks cost more than the rows they save.
+    /// The cables as segments coloured by tension. Segments and colours go in one chunk, with
+    /// the frames where either changes: colours alone would change nearly as often (measured:
+    /// 81 % of the frames of the passage scenario), and two chunks cost more than the rows
+    /// they save.
+    fn cables(&self, cables: &[CableInfo]) -> SdkResult {
         let segments = |f: &MouthFrame| -> Vec<[Point3; 2]> {
             f.cables.iter().map(|c| [c.routing_m, c.anchor_m]).collect()
         };
         let cable_colors = |f: &MouthFrame| -> Vec<Rgba> {
             f.cables
                 .iter()
-                .zip(&mouth.cables)
+                .zip(cables)
                 .map(|(c, info)| colors::cable(c.tension_n, info.max_tension_n, c.slack))
                 .collect()
         };
-        let kept = changed_frames(frames, |f| {
+        let kept = changed_frames(self.frames, |f| {
             (point_bits(segments(f).iter().flatten()), cable_colors(f))
         });
-        let cables = kept_frames(&kept);
-        rec.send_columns(
+        let kept_frames = self.kept(&kept);
+        self.rec.send_columns(
             "/mouth/cables",
-            [times(&kept)],
-            LineStrips3D::new(cables.iter().flat_map(|f| segments(f)))
-                .with_colors(cables.iter().flat_map(|f| cable_colors(f)))
-                .columns(std::iter::repeat_n(cables_per_frame, cables.len()))?,
+            [self.times(&kept)],
+            LineStrips3D::new(kept_frames.iter().flat_map(|f| segments(f)))
+                .with_colors(kept_frames.iter().flat_map(|f| cable_colors(f)))
+                .columns(std::iter::repeat_n(cables.len(), kept_frames.len()))?,
         )?;
-        rec.log_static(
+        self.rec.log_static(
             "/mouth/cables",
             &LineStrips3D::update_fields()
                 .with_radii([CABLE_RADIUS_M])
-                .with_labels(mouth.cables.iter().map(|c| c.name.as_str()))
+                .with_labels(cables.iter().map(|c| c.name.as_str()))
                 .with_show_labels(false),
         )?;
+        Ok(())
     }
-    Ok(())
 }
 
 /// The viewer layout for `run`; see the module docs.

@@ -1222,14 +1222,14 @@ fn a_failing_writer_leaves_the_existing_file_and_no_temporary() {
     let dir = scratch("atomic");
     let path = dir.join("out.bin");
     fs::write(&path, b"complete").unwrap();
-    let result = atomic::replace(&path, |tmp| {
+    let result = crate::io::replace(&path, |tmp| {
         fs::write(tmp, b"partial").unwrap();
         Err(input("test", "interrupted".to_string()))
     });
     assert!(result.is_err());
     assert_eq!(fs::read(&path).unwrap(), b"complete");
     assert!(temporaries(&dir).is_empty());
-    atomic::replace(&path, |tmp| {
+    crate::io::replace(&path, |tmp| {
         fs::write(tmp, b"replaced").unwrap();
         Ok(())
     })
@@ -1436,7 +1436,7 @@ fn concurrent_writers_of_one_file_use_separate_temporaries() {
         .map(|k| {
             let path = path.clone();
             std::thread::spawn(move || {
-                atomic::replace(&path, |tmp| {
+                crate::io::replace(&path, |tmp| {
                     fs::write(tmp, vec![k; 100_000]).unwrap();
                     Ok(())
                 })

@@ -1,4 +1,5 @@
-//! The adapter from a pipeline run ([`JobResult`]) to what the recorders draw ([`RunRecord`]):
+//! The adapter from a run ([`JobResult`], or a simulated trajectory) to what the recorders
+//! draw ([`RunRecord`]):
 //! actuator series, saturation episodes, the mouth's geometry in the recordings' frame, the
 //! energy envelope and the capture metrics, owned here so the record can borrow them.
 //!
@@ -17,11 +18,11 @@ use sim::run::SimRun;
 use lipcore::syllable::TimedSyllable;
 use lipcore::trajectory::Trajectory;
 
-use crate::job::{CaptureTrack, JobResult, RunMetrics};
 use crate::record::{
     ActuatorSeries, ActuatorTrack, CableInfo, CableState, CaptureMetrics, Episode, FourBar, Limit,
     MetricSet, MouthAnimation, MouthFrame, Point3, RigidTransform, RunRecord, Scores, Series,
 };
+use crate::results::{CaptureTrack, JobResult, RunMetrics};
 
 /// What a recording is made from, borrowed.
 #[derive(Debug, Clone, Copy)]
@@ -42,17 +43,17 @@ pub struct Sources<'a> {
     pub metrics: &'a RunMetrics,
 }
 
-impl JobResult {
-    /// The sources of this run's recordings.
-    pub fn sources<'a>(&'a self, name: &'a str) -> Sources<'a> {
+impl<'a> Sources<'a> {
+    /// The sources of the recordings of a pipeline run named `name`.
+    pub fn of_job(result: &'a JobResult, name: &'a str) -> Sources<'a> {
         Sources {
             name,
-            generated: &self.generated.trajectory,
-            syllables: &self.front.utterance.syllables,
-            energy: self.energy.as_deref(),
-            sim: self.sim.as_ref(),
-            capture: self.capture.as_ref(),
-            metrics: &self.metrics,
+            generated: &result.generated.trajectory,
+            syllables: &result.front.utterance.syllables,
+            energy: result.energy.as_deref(),
+            sim: result.sim.as_ref(),
+            capture: result.capture.as_ref(),
+            metrics: &result.metrics,
         }
     }
 }
@@ -147,29 +148,37 @@ impl<'a> RecordData<'a> {
     }
 }
 
+/// One series per actuator, transposed from the run's frames (every frame has every actuator,
+/// in model order: the simulator's invariant; a shorter frame would leave a shorter series,
+/// which the recorders' validation refuses).
 fn actuator_series(run: &SimRun) -> Vec<ActuatorSeries> {
-    let names = &run.static_geometry.actuator_names;
-    names
+    let n = run.frames.len();
+    let mut out: Vec<ActuatorSeries> = run
+        .static_geometry
+        .actuator_names
         .iter()
-        .enumerate()
-        .map(|(k, name)| {
-            let column = |f: &dyn Fn(&sim::run::ActuatorFrame) -> f64| -> Vec<f64> {
-                run.frames
-                    .iter()
-                    .map(|frame| frame.actuators.get(k).map_or(f64::NAN, f))
-                    .collect()
-            };
-            ActuatorSeries {
-                name: name.clone(),
-                command_rad: column(&|a| a.command_rad),
-                position_rad: column(&|a| a.position_rad),
-                velocity_rad_s: column(&|a| a.velocity_rad_s),
-                torque_nm: column(&|a| a.torque_nm),
-                torque_limit_nm: column(&|a| a.torque_limit_nm),
-                utilisation: column(&|a| a.utilisation),
-            }
+        .map(|name| ActuatorSeries {
+            name: name.clone(),
+            command_rad: Vec::with_capacity(n),
+            position_rad: Vec::with_capacity(n),
+            velocity_rad_s: Vec::with_capacity(n),
+            torque_nm: Vec::with_capacity(n),
+            torque_limit_nm: Vec::with_capacity(n),
+            utilisation: Vec::with_capacity(n),
         })
-        .collect()
+        .collect();
+    for frame in &run.frames {
+        debug_assert_eq!(frame.actuators.len(), out.len(), "actuators in a frame");
+        for (series, a) in out.iter_mut().zip(&frame.actuators) {
+            series.command_rad.push(a.command_rad);
+            series.position_rad.push(a.position_rad);
+            series.velocity_rad_s.push(a.velocity_rad_s);
+            series.torque_nm.push(a.torque_nm);
+            series.torque_limit_nm.push(a.torque_limit_nm);
+            series.utilisation.push(a.utilisation);
+        }
+    }
+    out
 }
 
 /// Every saturation episode of the run, in time order.
@@ -209,10 +218,12 @@ fn mouth(run: &SimRun) -> MouthAnimation {
         .iter()
         .map(|frame| {
             let m = &frame.geometry;
+            // Contours index the anchors (validated with the model); a bad index would be a
+            // simulator bug, drawn as a NaN point rather than hidden at the origin.
             let anchor = |i: &usize| {
-                m.anchors_m
-                    .get(*i)
-                    .map_or([0.0; 3], |p| to_recording_frame(*p))
+                let point = m.anchors_m.get(*i);
+                debug_assert!(point.is_some(), "contour index {i} past the anchors");
+                point.map_or([f32::NAN; 3], |p| to_recording_frame(*p))
             };
             MouthFrame {
                 time_s: frame.time_s,

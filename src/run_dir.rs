@@ -1,0 +1,284 @@
+//! A run's output directory: the name of every file lipbench writes into it, the writer of each,
+//! and the [`Manifest`] of what one run actually wrote (which `report.json` lists, so no other
+//! module restates which files exist under which conditions).
+//!
+//! Every file is written atomically through [`crate::io`]; before anything is written, a run
+//! refuses ([`refuse_to_overwrite`]) when one of its outputs would replace an input.
+
+use std::path::Path;
+
+use anyhow::Context as _;
+use lipcore::blendshape::Channel;
+use lipcore::generate::Generated;
+use lipcore::livelink;
+use lipcore::syllable::Utterance;
+use serde::Serialize;
+use sim::run::SimRun;
+
+use crate::record;
+use crate::run_record::{RecordData, Sources};
+
+/// A file of a run's output directory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum OutputFile {
+    /// The generated trajectory, Live Link Face CSV layout.
+    BlendshapesCsv,
+    /// The generated trajectory with its timing, for programs ([`write_blendshapes`]).
+    BlendshapesJson,
+    /// The twin's report (`sim/REPORT.md`).
+    SimJson,
+    /// The actuator commands the twin received.
+    CommandsCsv,
+    /// The actuators' simulated state.
+    ActuatorsCsv,
+    /// The cables' simulated state.
+    CablesCsv,
+    /// The achieved-blendshape estimate, Live Link Face CSV layout.
+    AchievedCsv,
+    /// The Rerun recording.
+    Recording,
+    /// The Foxglove MCAP.
+    Mcap,
+    /// The ROS 2 MCAP (only with actuators: there is nothing to replay otherwise).
+    Ros2Mcap,
+    /// A scenario's report for programs.
+    ReportJson,
+    /// A scenario's report for people.
+    ReportMd,
+    /// jawOpen generated vs achieved vs capture.
+    JawOpenSvg,
+    /// Actuator utilisation against the torque limit.
+    UtilisationSvg,
+    /// When each actuator and cable was at a limit.
+    SaturationSvg,
+}
+
+impl OutputFile {
+    /// Every file a run may write.
+    pub const ALL: [OutputFile; 15] = [
+        OutputFile::BlendshapesCsv,
+        OutputFile::BlendshapesJson,
+        OutputFile::SimJson,
+        OutputFile::CommandsCsv,
+        OutputFile::ActuatorsCsv,
+        OutputFile::CablesCsv,
+        OutputFile::AchievedCsv,
+        OutputFile::Recording,
+        OutputFile::Mcap,
+        OutputFile::Ros2Mcap,
+        OutputFile::ReportJson,
+        OutputFile::ReportMd,
+        OutputFile::JawOpenSvg,
+        OutputFile::UtilisationSvg,
+        OutputFile::SaturationSvg,
+    ];
+
+    /// The twin's files ([`write_sim`]).
+    pub const SIM: [OutputFile; 5] = [
+        OutputFile::SimJson,
+        OutputFile::CommandsCsv,
+        OutputFile::ActuatorsCsv,
+        OutputFile::CablesCsv,
+        OutputFile::AchievedCsv,
+    ];
+
+    /// A scenario report's plots, in the order the report lists them.
+    pub const PLOTS: [OutputFile; 3] = [
+        OutputFile::JawOpenSvg,
+        OutputFile::UtilisationSvg,
+        OutputFile::SaturationSvg,
+    ];
+
+    /// The file's name in the output directory.
+    pub const fn name(self) -> &'static str {
+        match self {
+            OutputFile::BlendshapesCsv => "blendshapes.csv",
+            OutputFile::BlendshapesJson => "blendshapes.json",
+            OutputFile::SimJson => "sim.json",
+            OutputFile::CommandsCsv => "commands.csv",
+            OutputFile::ActuatorsCsv => "actuators.csv",
+            OutputFile::CablesCsv => "cables.csv",
+            OutputFile::AchievedCsv => "achieved.csv",
+            OutputFile::Recording => record::RRD_FILE,
+            OutputFile::Mcap => record::MCAP_FILE,
+            OutputFile::Ros2Mcap => record::ROS2_MCAP_FILE,
+            OutputFile::ReportJson => "report.json",
+            OutputFile::ReportMd => "report.md",
+            OutputFile::JawOpenSvg => "jaw_open.svg",
+            OutputFile::UtilisationSvg => "utilisation.svg",
+            OutputFile::SaturationSvg => "saturation.svg",
+        }
+    }
+
+    /// How to open it or what it shows, for `report.md`'s file list (empty where the name says
+    /// enough).
+    pub const fn how_to_open(self) -> &'static str {
+        match self {
+            OutputFile::Recording => "`rerun recording.rrd` (Rerun viewer 0.36)",
+            OutputFile::Mcap => "open in Foxglove",
+            OutputFile::Ros2Mcap => "`ros2 bag play run.ros2.mcap`",
+            OutputFile::JawOpenSvg => "jawOpen generated vs achieved vs capture",
+            OutputFile::UtilisationSvg => "actuator utilisation against the torque limit",
+            OutputFile::SaturationSvg => "when each actuator and cable was at a limit",
+            _ => "",
+        }
+    }
+
+    /// The names of `files`.
+    ///
+    /// (An [`OutputFile`] serialises as its name.)
+    pub fn names(files: &[OutputFile]) -> Vec<&'static str> {
+        files.iter().map(|f| f.name()).collect()
+    }
+}
+
+impl Serialize for OutputFile {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+/// The files one run wrote, in the order it wrote them.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Manifest(Vec<OutputFile>);
+
+impl Manifest {
+    /// The files, in writing order.
+    pub fn files(&self) -> &[OutputFile] {
+        &self.0
+    }
+
+    /// Whether `file` was written.
+    pub fn contains(&self, file: OutputFile) -> bool {
+        self.0.contains(&file)
+    }
+
+    /// Adds the files of `other` after this manifest's.
+    pub fn extend(&mut self, other: &Manifest) {
+        self.0.extend_from_slice(&other.0);
+    }
+}
+
+/// Writes `bytes` as `file` in `dir`, atomically, and records it in `manifest`.
+pub fn write(
+    dir: &Path,
+    file: OutputFile,
+    bytes: &[u8],
+    manifest: &mut Manifest,
+) -> anyhow::Result<()> {
+    crate::io::write_atomic(&dir.join(file.name()), bytes)?;
+    manifest.0.push(file);
+    Ok(())
+}
+
+/// Refuses, before anything is written, when any file a run may write into `dir` would replace
+/// one of `inputs`.
+pub fn refuse_to_overwrite(dir: &Path, inputs: &[&Path]) -> anyhow::Result<()> {
+    crate::io::refuse_to_overwrite(dir, &OutputFile::names(&OutputFile::ALL), inputs)
+}
+
+/// The line every command prints after writing recordings into `dir`: how to open them.
+pub fn how_to_open_recordings(dir: &Path) -> String {
+    format!(
+        "open a recording: rerun {}   (Foxglove: {})",
+        dir.join(OutputFile::Recording.name()).display(),
+        dir.join(OutputFile::Mcap.name()).display()
+    )
+}
+
+/// `blendshapes.json`: the generated trajectory with its timing, for programs (version 1).
+///
+/// ```json
+/// {"version": 1, "method": "D", "frame_rate_hz": 60.0,
+///  "channels": ["jawForward", …27 ARKit names],
+///  "frames": [[…27 values…], …], "gain": [1.0, …],
+///  "syllables": [{"text": "一", "pinyin": "yi2", "visemes": […], "start_s": …, …}, …],
+///  "pauses": [{"start_s": …, "end_s": …}], "duration_s": …}
+/// ```
+/// Frame `i` is at `i / frame_rate_hz` seconds.
+#[derive(Debug, Serialize)]
+struct BlendshapesJson<'a> {
+    version: u32,
+    method: String,
+    frame_rate_hz: f64,
+    channels: Vec<&'static str>,
+    frames: Vec<&'a [f64; 27]>,
+    gain: Vec<f64>,
+    syllables: &'a [lipcore::syllable::TimedSyllable],
+    pauses: &'a [lipcore::syllable::Pause],
+    duration_s: f64,
+}
+
+/// Writes `blendshapes.csv` (Live Link Face layout) and `blendshapes.json` into `dir`.
+pub fn write_blendshapes(
+    dir: &Path,
+    generated: &Generated,
+    utterance: &Utterance,
+    manifest: &mut Manifest,
+) -> anyhow::Result<()> {
+    let csv = livelink::write(&generated.trajectory);
+    write(dir, OutputFile::BlendshapesCsv, csv.as_bytes(), manifest)?;
+    let json = BlendshapesJson {
+        version: 1,
+        method: generated.method.to_string(),
+        frame_rate_hz: generated.trajectory.frame_rate_hz,
+        channels: Channel::ALL.iter().map(|c| c.arkit_name()).collect(),
+        frames: generated.trajectory.frames.iter().map(|p| &p.0).collect(),
+        gain: generated.frame_info.iter().map(|f| f.gain).collect(),
+        syllables: &utterance.syllables,
+        pauses: &utterance.pauses,
+        duration_s: utterance.duration_s,
+    };
+    let text = serde_json::to_string(&json)?;
+    write(dir, OutputFile::BlendshapesJson, text.as_bytes(), manifest)
+}
+
+/// Writes the twin's files ([`OutputFile::SIM`]) into `dir`: `sim.json` (the report, see
+/// `sim/REPORT.md`), `commands.csv`, `actuators.csv`, `cables.csv` and `achieved.csv`.
+pub fn write_sim(dir: &Path, run: &SimRun, manifest: &mut Manifest) -> anyhow::Result<()> {
+    let json = serde_json::to_string_pretty(&run.report).context("cannot encode the report")?;
+    let contents = [
+        json + "\n",
+        sim::csv::commands_csv(run),
+        sim::csv::actuators_csv(run),
+        sim::csv::cables_csv(run),
+        livelink::write(&run.achieved),
+    ];
+    for (file, text) in OutputFile::SIM.into_iter().zip(contents) {
+        write(dir, file, text.as_bytes(), manifest)?;
+    }
+    Ok(())
+}
+
+/// Writes the recordings of `sources` into `dir`: `recording.rrd`, `run.mcap` and, with
+/// actuators, `run.ros2.mcap`.
+pub fn write_recordings(
+    dir: &Path,
+    sources: Sources<'_>,
+    manifest: &mut Manifest,
+) -> anyhow::Result<()> {
+    let data = RecordData::of(sources);
+    let written = record::write_all(dir, &data.record())
+        .with_context(|| format!("cannot write the recordings in {}", dir.display()))?;
+    manifest.0.extend([OutputFile::Recording, OutputFile::Mcap]);
+    if written.ros2_mcap.is_some() {
+        manifest.0.push(OutputFile::Ros2Mcap);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_output_has_its_own_name() {
+        let mut names = OutputFile::names(&OutputFile::ALL);
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), OutputFile::ALL.len());
+        for group in [&OutputFile::SIM[..], &OutputFile::PLOTS[..]] {
+            assert!(group.iter().all(|f| OutputFile::ALL.contains(f)));
+        }
+    }
+}
