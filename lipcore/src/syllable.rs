@@ -101,6 +101,11 @@ pub struct TimedSyllable {
     pub end_s: f64,
     /// The visemes' spans, contiguous from `start_s` to `end_s`.
     pub slots: Vec<VisemeSlot>,
+    /// How sure the timing stage is of this span, 0–1: 1 for times from a timing file, 0 for
+    /// times from the text alone (a speaking rate), and for times found in the audio the
+    /// strength of the evidence for its boundaries and its voiced nucleus.
+    #[serde(default)]
+    pub confidence: f64,
 }
 
 /// A silent span on the utterance's timeline: leading or trailing silence, a pause from

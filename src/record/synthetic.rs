@@ -137,6 +137,7 @@ pub fn run(duration_s: f64) -> SyntheticRun {
             start_s: t,
             end_s: t + 0.18,
             slots: rule.slots(visemes, t, t + 0.18),
+            confidence: 1.0,
         });
         t += 0.18;
         k += 1;

@@ -303,12 +303,23 @@ pub fn time(
     if syllables.is_empty() {
         return Err(TimingError::NoSyllables);
     }
-    let timeline = match source {
-        TimingSource::File { file, audio } => file::timeline(file, &syllables, audio, config)?,
-        TimingSource::Audio(audio) => segment::timeline(transcript, &syllables, audio, config)?,
-        TimingSource::Text => text::timeline(transcript, &syllables, config),
+    // Confidence: a timing file's times are taken as given (1), the text's are a guess (0),
+    // the audio's carry the segmenter's own per-syllable figure.
+    let (timeline, confidence) = match source {
+        TimingSource::File { file, audio } => (
+            file::timeline(file, &syllables, audio, config)?,
+            Confidence::All(1.0),
+        ),
+        TimingSource::Audio(audio) => {
+            let (timeline, each) = segment::timeline(transcript, &syllables, audio, config)?;
+            (timeline, Confidence::Each(each))
+        }
+        TimingSource::Text => (
+            text::timeline(transcript, &syllables, config),
+            Confidence::All(0.0),
+        ),
     };
-    Ok(assemble(transcript, &syllables, timeline, config))
+    Ok(assemble(transcript, &syllables, timeline, &confidence, config))
 }
 
 /// A source's result before slots are cut: one span per syllable, the pauses, the total length
@@ -325,20 +336,34 @@ pub(crate) struct Timeline {
     pub diagnostics: Vec<Diagnostic>,
 }
 
+/// The confidence of every syllable of a timeline.
+enum Confidence {
+    /// The same for all.
+    All(f64),
+    /// One per syllable.
+    Each(Vec<f64>),
+}
+
 fn assemble(
     transcript: &Transcript,
     syllables: &[&Syllable],
     timeline: Timeline,
+    confidence: &Confidence,
     config: &TimingConfig,
 ) -> Utterance {
     let timed = syllables
         .iter()
         .zip(&timeline.spans)
-        .map(|(syllable, &(start_s, end_s))| TimedSyllable {
+        .enumerate()
+        .map(|(i, (syllable, &(start_s, end_s)))| TimedSyllable {
             syllable: (*syllable).clone(),
             start_s,
             end_s,
             slots: config.slot_rule.slots(&syllable.visemes, start_s, end_s),
+            confidence: match confidence {
+                Confidence::All(c) => *c,
+                Confidence::Each(each) => each.get(i).copied().unwrap_or(0.0),
+            },
         })
         .collect();
     let mut diagnostics = transcript.diagnostics.clone();

@@ -71,6 +71,7 @@ pub fn timed(specs: &[Spec], durations_s: &[f64], lead_s: f64, tail_s: f64) -> U
             start_s: t,
             end_s: t + d,
             slots: rule.slots(visemes, t, t + d),
+            confidence: 1.0,
         });
         t += d;
     }

@@ -1,0 +1,325 @@
+//! Boundary candidates: gaps, valleys, voicing changes and evenly spaced fallbacks.
+
+use super::SegmentationConfig;
+use super::features::{Features, percentile};
+use super::speech::SpeechMap;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Evidence {
+    /// A silent gap, taken as a pause (the next syllable starts at its end) or, when
+    /// `as_pause` is false, as a stop closure inside speech (the next syllable starts at its
+    /// start). A gap shorter than [`SegmentationConfig::pause_min_s`] is offered both ways.
+    Gap {
+        /// Whether this reading of the gap is a pause.
+        as_pause: bool,
+    },
+    /// A valley of the low-band energy.
+    Valley,
+    /// No evidence: a fallback position.
+    Fallback,
+}
+
+/// A place a syllable boundary may go.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Candidate {
+    /// Where the candidate is, for ordering and for telling which syllable swallows it
+    /// (a gap's middle, a valley's lowest point), seconds.
+    pub at_s: f64,
+    /// Where a syllable ending here ends when it has no nasal coda: a gap's start, or where
+    /// the energy falls fastest into the valley (the next consonant begins), seconds.
+    pub end_s: f64,
+    /// Where a syllable with a nasal coda (-n, -ng) ending here ends: a gap's start, or where
+    /// the energy or spectrum rises fastest out of the valley (the coda is part of the
+    /// valley; the next syllable begins where it ends), seconds.
+    pub coda_end_s: f64,
+    /// A gap's end: where the next syllable starts after a pause, seconds.
+    pub gap_end_s: f64,
+    /// Penalty for a syllable that swallows this candidate.
+    pub swallow_penalty: f64,
+    /// How clearly the audio marks a boundary here, 0–1 (for the syllables' confidence).
+    pub strength: f64,
+    /// Kind of evidence.
+    pub evidence: Evidence,
+}
+
+impl Candidate {
+    fn at(t: f64, evidence: Evidence, swallow_penalty: f64) -> Candidate {
+        Candidate {
+            at_s: t,
+            end_s: t,
+            coda_end_s: t,
+            gap_end_s: t,
+            swallow_penalty,
+            strength: super::assess::NO_EVIDENCE,
+            evidence,
+        }
+    }
+}
+
+/// Alternating peaks and valleys of `values[from..to]` with swings of at least `min_swing`
+/// (a zig-zag filter): `(frame, is_peak)` in order.
+fn extrema(values: &[f64], from: usize, to: usize, min_swing: f64) -> Vec<(usize, bool)> {
+    let mut out = Vec::new();
+    let Some(&first) = values.get(from) else {
+        return out;
+    };
+    // Direction unknown at first: track both the running max and min.
+    let (mut hi, mut hi_k, mut lo, mut lo_k) = (first, from, first, from);
+    let mut rising: Option<bool> = None;
+    for k in from + 1..to.min(values.len()) {
+        let Some(&v) = values.get(k) else { break };
+        match rising {
+            None => {
+                if v > hi {
+                    (hi, hi_k) = (v, k);
+                }
+                if v < lo {
+                    (lo, lo_k) = (v, k);
+                }
+                if hi - lo >= min_swing {
+                    if hi_k > lo_k {
+                        out.push((lo_k, false));
+                        rising = Some(true);
+                    } else {
+                        out.push((hi_k, true));
+                        rising = Some(false);
+                    }
+                    (hi, hi_k, lo, lo_k) = (v, k, v, k);
+                }
+            }
+            Some(true) => {
+                if v > hi {
+                    (hi, hi_k) = (v, k);
+                } else if hi - v >= min_swing {
+                    out.push((hi_k, true));
+                    rising = Some(false);
+                    (lo, lo_k) = (v, k);
+                }
+            }
+            Some(false) => {
+                if v < lo {
+                    (lo, lo_k) = (v, k);
+                } else if v - lo >= min_swing {
+                    out.push((lo_k, false));
+                    rising = Some(true);
+                    (hi, hi_k) = (v, k);
+                }
+            }
+        }
+    }
+    match rising {
+        Some(true) => out.push((hi_k, true)),
+        Some(false) => out.push((lo_k, false)),
+        None => {}
+    }
+    out
+}
+
+pub(super) fn candidates(
+    features: &Features,
+    map: &SpeechMap,
+    mean_s: f64,
+    config: &SegmentationConfig,
+) -> Vec<Candidate> {
+    let hop = features.hop_s;
+    let time = |frame: usize| frame as f64 * hop;
+    let mut out: Vec<Candidate> = Vec::new();
+    for &(gs, ge) in &map.gaps {
+        let length_s = time(ge) - time(gs);
+        let penalty = if length_s >= config.pause_min_s {
+            config.pause_penalty
+        } else {
+            config.gap_penalty
+        };
+        let readings: &[bool] = if length_s >= config.pause_min_s {
+            &[true]
+        } else {
+            &[false, true]
+        };
+        for &as_pause in readings {
+            out.push(Candidate {
+                at_s: 0.5 * (time(gs) + time(ge)),
+                end_s: time(gs),
+                coda_end_s: time(gs),
+                gap_end_s: time(ge),
+                swallow_penalty: penalty,
+                strength: 1.0,
+                evidence: Evidence::Gap { as_pause },
+            });
+        }
+    }
+
+    // Valleys of the low band inside each stretch of speech between gaps.
+    let low = &features.low_db;
+    let high = &features.high_db;
+    let slope = |v: &[f64], k: usize| match (v.get(k + 1), k.checked_sub(1).and_then(|j| v.get(j)))
+    {
+        (Some(a), Some(b)) => a - b,
+        _ => 0.0,
+    };
+    let lowest = |v: &[f64], range: std::ops::Range<usize>| {
+        range.min_by(|&a, &b| {
+            let va = v.get(a).copied().unwrap_or(f64::INFINITY);
+            let vb = v.get(b).copied().unwrap_or(f64::INFINITY);
+            va.total_cmp(&vb)
+        })
+    };
+    let mut stretches = Vec::with_capacity(map.gaps.len() + 1);
+    let mut from = map.start;
+    for &(gs, ge) in &map.gaps {
+        stretches.push((from, gs));
+        from = ge;
+    }
+    stretches.push((from, map.end));
+    // A valley lies between two vowel-like peaks, within `nucleus_margin_db` of the speech's
+    // median low-band level: the frication or aspiration after a closure is not one.
+    let nucleus_db =
+        percentile(low.get(map.start..map.end).unwrap_or_default(), 0.5) - config.nucleus_margin_db;
+    for (from, to) in stretches {
+        let peaks: Vec<usize> = extrema(low, from, to, config.valley_min_db)
+            .into_iter()
+            .filter(|&(k, is_peak)| is_peak && low.get(k).is_some_and(|&v| v >= nucleus_db))
+            .map(|(k, _)| k)
+            .collect();
+        for pair in peaks.windows(2) {
+            let [left, right] = *pair else {
+                continue;
+            };
+            let Some(k) = lowest(low, left + 1..right) else {
+                continue;
+            };
+            let (Some(&l), Some(&v), Some(&r)) = (low.get(left), low.get(k), low.get(right)) else {
+                continue;
+            };
+            let depth = l.min(r) - v;
+            if depth < config.valley_min_db {
+                continue;
+            }
+            // The next consonant begins where the energy falls fastest into the valley.
+            let descent = (left + 1..=k)
+                .min_by(|&a, &b| slope(low, a).total_cmp(&slope(low, b)))
+                .unwrap_or(k);
+            // After a nasal coda the fall is the coda's, not the next syllable's. A nasal
+            // murmur is dark, its high band the quietest of the valley, and whatever follows it
+            // (vowel, glide, liquid, fricative) brings high-band energy: the coda ends at the
+            // first strong high-band rise after that lowest point.
+            let murmur = lowest(high, descent..right).unwrap_or(k);
+            let rise_db = |j: usize| slope(high, j).max(0.0);
+            let strongest = (murmur..right).map(rise_db).fold(0.0, f64::max);
+            let rise = (murmur..right)
+                .find(|&j| rise_db(j) >= config.rise_fraction * strongest)
+                .unwrap_or(k);
+            out.push(Candidate {
+                at_s: time(k),
+                end_s: time(descent),
+                coda_end_s: time(rise),
+                gap_end_s: time(descent),
+                swallow_penalty: config.valley_penalty_per_db * depth,
+                strength: (depth / super::assess::CLEAR_VALLEY_DB).clamp(0.3, 1.0),
+                evidence: Evidence::Valley,
+            });
+        }
+    }
+    out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    let voicing = voicing_breaks(features, map, &out, config);
+    out.extend(voicing);
+    out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    let fallbacks = fallbacks(&out, time(map.start), time(map.end), mean_s, hop, config);
+    out.extend(fallbacks);
+    out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    out
+}
+
+/// A voiceless stretch between two voiced ones inside the speech: a voiceless initial (the
+/// stops b d g p t k, the fricatives and affricates f s sh x h z zh j c ch q), which begins
+/// where the voicing of the vowel before it stops. Robust where noise fills the energy
+/// valleys; skipped where a gap or valley already marks the boundary nearby.
+fn voicing_breaks(
+    features: &Features,
+    map: &SpeechMap,
+    existing: &[Candidate],
+    config: &SegmentationConfig,
+) -> Vec<Candidate> {
+    let hop = features.hop_s;
+    let voiced = |k: usize| {
+        features
+            .voicing
+            .get(k)
+            .is_some_and(|&v| v >= config.voicing_threshold)
+    };
+    let min_run = ((config.min_voiced_s / hop).round() as usize).max(1);
+    let min_break = ((config.min_voicing_break_s / hop).round() as usize).max(1);
+    let near = |t: f64| {
+        existing
+            .iter()
+            .any(|c| (c.end_s - t).abs() <= config.voicing_merge_s)
+    };
+    let mut out = Vec::new();
+    // Voiced runs of at least `min_run` frames, in order.
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut open: Option<usize> = None;
+    for k in map.start..=map.end {
+        match (k < map.end && voiced(k), open) {
+            (true, None) => open = Some(k),
+            (false, Some(s)) => {
+                if k - s >= min_run {
+                    runs.push((s, k));
+                }
+                open = None;
+            }
+            _ => {}
+        }
+    }
+    for pair in runs.windows(2) {
+        let [(_, offset), (onset, _)] = *pair else {
+            continue;
+        };
+        if onset - offset < min_break {
+            continue;
+        }
+        let end_s = offset as f64 * hop;
+        if near(end_s) {
+            continue;
+        }
+        out.push(Candidate {
+            at_s: 0.5 * (offset + onset) as f64 * hop,
+            end_s,
+            coda_end_s: end_s,
+            gap_end_s: end_s,
+            swallow_penalty: config.voicing_break_penalty,
+            strength: 0.8,
+            evidence: Evidence::Valley,
+        });
+    }
+    out
+}
+
+/// Evenly spaced fallback candidates where there is no candidate for a while.
+fn fallbacks(
+    out: &[Candidate],
+    start_s: f64,
+    end_s: f64,
+    mean_s: f64,
+    hop: f64,
+    config: &SegmentationConfig,
+) -> Vec<Candidate> {
+    let spacing = (config.fallback_spacing_fraction * mean_s).max(hop);
+    let mut fallbacks = Vec::new();
+    let mut previous = start_s;
+    let bounds: Vec<(f64, f64)> = out
+        .iter()
+        .map(|c| (c.end_s.min(c.coda_end_s), c.gap_end_s.max(c.coda_end_s)))
+        .chain(std::iter::once((end_s, end_s)))
+        .collect();
+    for (end_s, restart_s) in bounds {
+        let span = end_s - previous;
+        let count = (span / spacing).floor() as usize;
+        for m in 1..count {
+            let t = previous + span * m as f64 / count as f64;
+            fallbacks.push(Candidate::at(t, Evidence::Fallback, 0.0));
+        }
+        previous = previous.max(restart_s);
+    }
+    fallbacks
+}
+

@@ -1,0 +1,329 @@
+//! Frame features: band energies, voicing and the adaptive noise floor.
+
+use super::SegmentationConfig;
+use crate::audio::Audio;
+
+/// Frame features of a clip (see the module documentation), one value per hop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Features {
+    /// Hop between frames, seconds; frame `k` covers `[k·hop_s, (k+1)·hop_s)`.
+    pub hop_s: f64,
+    /// Mean-square energy of each frame, dBFS.
+    pub total_db: Vec<f64>,
+    /// Low-band energy, smoothed over [`SegmentationConfig::valley_window_s`], dBFS.
+    pub low_db: Vec<f64>,
+    /// High-band energy, smoothed like `low_db`, dBFS.
+    pub high_db: Vec<f64>,
+    /// Periodicity (0–1) of the low band: near 1 in voiced speech, low in noise, breaths,
+    /// clicks and voiceless consonants.
+    pub voicing: Vec<f64>,
+    /// The local noise floor of `total_db`, dBFS.
+    pub floor_db: Vec<f64>,
+}
+
+/// The energy floor of the dB features (digital silence), dBFS.
+pub(super) const FLOOR_DB: f64 = -120.0;
+
+/// A second-order section (RBJ cookbook, Butterworth Q), in transposed direct form II, `f64`.
+#[derive(Debug, Clone, Copy)]
+struct Biquad {
+    b0: f64,
+    b1: f64,
+    b2: f64,
+    a1: f64,
+    a2: f64,
+    s1: f64,
+    s2: f64,
+}
+
+impl Biquad {
+    fn new(sample_rate_hz: f64, corner_hz: f64, high_pass: bool) -> Biquad {
+        let corner = corner_hz.clamp(1.0, 0.45 * sample_rate_hz);
+        let w0 = 2.0 * std::f64::consts::PI * corner / sample_rate_hz;
+        let (sin, cos) = w0.sin_cos();
+        let alpha = sin / (2.0 * std::f64::consts::FRAC_1_SQRT_2);
+        let a0 = 1.0 + alpha;
+        let (b0, b1) = if high_pass {
+            ((1.0 + cos) / 2.0, -(1.0 + cos))
+        } else {
+            ((1.0 - cos) / 2.0, 1.0 - cos)
+        };
+        Biquad {
+            b0: b0 / a0,
+            b1: b1 / a0,
+            b2: b0 / a0,
+            a1: -2.0 * cos / a0,
+            a2: (1.0 - alpha) / a0,
+            s1: 0.0,
+            s2: 0.0,
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, x: f64) -> f64 {
+        let y = self.b0 * x + self.s1;
+        self.s1 = self.b1 * x - self.a1 * y + self.s2;
+        self.s2 = self.b2 * x - self.a2 * y;
+        y
+    }
+
+    /// Zeroes a state that has decayed to nothing: in digital silence it would otherwise
+    /// sink into subnormal numbers, which are two orders of magnitude slower to compute with.
+    #[inline]
+    fn flush(&mut self) {
+        if self.s1.abs() < 1e-30 {
+            self.s1 = 0.0;
+        }
+        if self.s2.abs() < 1e-30 {
+            self.s2 = 0.0;
+        }
+    }
+}
+
+/// A one-pole low-pass, `f64`.
+#[derive(Debug, Clone, Copy)]
+struct OnePole {
+    a: f64,
+    y: f64,
+}
+
+impl OnePole {
+    fn new(sample_rate_hz: f64, corner_hz: f64) -> OnePole {
+        OnePole {
+            a: 1.0 - (-2.0 * std::f64::consts::PI * corner_hz / sample_rate_hz).exp(),
+            y: 0.0,
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, x: f64) -> f64 {
+        self.y += self.a * (x - self.y);
+        self.y
+    }
+
+    #[inline]
+    fn flush(&mut self) {
+        if self.y.abs() < 1e-30 {
+            self.y = 0.0;
+        }
+    }
+}
+
+pub(super) fn to_db(mean_square: f64) -> f64 {
+    if mean_square > 0.0 {
+        (10.0 * mean_square.log10()).max(FLOOR_DB)
+    } else {
+        FLOOR_DB
+    }
+}
+
+/// Centred moving average over `width` frames (odd), shrinking at the ends.
+pub(super) fn smooth(values: &[f64], width: usize) -> Vec<f64> {
+    let half = width / 2;
+    let mut prefix = Vec::with_capacity(values.len() + 1);
+    let mut acc = 0.0;
+    prefix.push(acc);
+    for v in values {
+        acc += v;
+        prefix.push(acc);
+    }
+    (0..values.len())
+        .map(|k| {
+            let lo = k.saturating_sub(half);
+            let hi = (k + half + 1).min(values.len());
+            match (prefix.get(lo), prefix.get(hi)) {
+                (Some(a), Some(b)) if hi > lo => (b - a) / (hi - lo) as f64,
+                _ => 0.0,
+            }
+        })
+        .collect()
+}
+
+/// Computes the frame features of `audio` (see [`Features`]).
+pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
+    let rate = f64::from(audio.sample_rate_hz.max(1));
+    let hop = ((config.hop_s * rate).round() as usize).max(1);
+    let hop_s = hop as f64 / rate;
+    let n_frames = audio.samples.len().div_ceil(hop);
+    // The low band is a low-pass minus a 60 Hz one-pole (DC and rumble), computed side by
+    // side rather than in series so the filters' latencies overlap. The total energy is each
+    // frame's variance: a DC offset is not speech (and a filter for it would ring into the
+    // silence after the speech).
+    let mut low = Biquad::new(rate, config.low_band_hz, false);
+    let mut rumble = OnePole::new(rate, 60.0);
+    let mut high = Biquad::new(rate, config.high_band_hz, true);
+    // The F0 track's input: the low band under 600 Hz (F0 and its first harmonics; the
+    // first formant above would pull the correlation at the pitch period down).
+    let mut pitch_band = Biquad::new(rate, 600.0, false);
+    // The low band, decimated by block means to about 2 kHz, for the F0 track.
+    let factor = ((rate / VOICING_RATE_HZ).floor() as usize).max(1);
+    let mut decimated = Vec::with_capacity(audio.samples.len() / factor + 1);
+    let (mut acc, mut filled) = (0.0f64, 0usize);
+    let mut total_ms = Vec::with_capacity(n_frames);
+    let mut low_ms = Vec::with_capacity(n_frames);
+    let mut high_ms = Vec::with_capacity(n_frames);
+    for chunk in audio.samples.chunks(hop) {
+        let (mut t, mut sum, mut l, mut h) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for &s in chunk {
+            let x = f64::from(s);
+            let y = low.step(x) - rumble.step(x);
+            let z = high.step(x);
+            t += x * x;
+            sum += x;
+            l += y * y;
+            h += z * z;
+            acc += pitch_band.step(y);
+            filled += 1;
+            if filled == factor {
+                decimated.push(acc / factor as f64);
+                (acc, filled) = (0.0, 0);
+            }
+        }
+        low.flush();
+        rumble.flush();
+        high.flush();
+        pitch_band.flush();
+        let n = chunk.len() as f64;
+        total_ms.push((t / n - (sum / n) * (sum / n)).max(0.0));
+        low_ms.push(l / n);
+        high_ms.push(h / n);
+    }
+    let width = ((config.valley_window_s / hop_s).round() as usize).max(1) | 1;
+    let total_db: Vec<f64> = total_ms.iter().map(|&v| to_db(v)).collect();
+    let voicing = voicing(&decimated, rate / factor as f64, hop as f64 / factor as f64, n_frames);
+    let floor_db = adaptive_floor(&total_ms, hop_s, config);
+    Features {
+        hop_s,
+        total_db,
+        low_db: smooth(&low_ms, width).into_iter().map(to_db).collect(),
+        high_db: smooth(&high_ms, width).into_iter().map(to_db).collect(),
+        voicing,
+        floor_db,
+    }
+}
+
+/// The rate the F0 track works at, Hz (F0 up to 420 Hz, the first formant's low part).
+const VOICING_RATE_HZ: f64 = 2000.0;
+/// F0 search range, Hz: a low male voice to a child's.
+const F0_MIN_HZ: f64 = 65.0;
+const F0_MAX_HZ: f64 = 420.0;
+/// Analysis window of the F0 track, seconds (two periods of the lowest F0).
+const VOICING_WINDOW_S: f64 = 0.032;
+
+/// Periodicity of each frame, 0–1: the peak of the normalised autocorrelation of the low band
+/// over lags from the first zero crossing (past the main lobe, so low-pass noise does not
+/// pass for a pitch) to the longest F0 period. Computed every second frame (10 ms).
+fn voicing(x: &[f64], rate: f64, hop: f64, n_frames: usize) -> Vec<f64> {
+    let window = (VOICING_WINDOW_S * rate).round() as usize;
+    let min_lag = ((rate / F0_MAX_HZ).floor() as usize).max(1);
+    let max_lag = ((rate / F0_MIN_HZ).ceil() as usize).max(min_lag + 1);
+    let mut out = vec![0.0; n_frames];
+    let mut k = 0;
+    while k < n_frames {
+        let centre = ((k as f64 + 1.0) * hop) as usize;
+        let from = centre.saturating_sub(window / 2);
+        let value = x
+            .get(from..from + window + max_lag)
+            .map_or(0.0, |seg| periodicity(seg, window, min_lag, max_lag));
+        for v in out.iter_mut().skip(k).take(2) {
+            *v = value;
+        }
+        k += 2;
+    }
+    out
+}
+
+/// The normalised autocorrelation peak of `seg[..window]` against `seg[lag..lag + window]`.
+fn periodicity(seg: &[f64], window: usize, min_lag: usize, max_lag: usize) -> f64 {
+    let mean = seg.iter().sum::<f64>() / seg.len().max(1) as f64;
+    let Some(head) = seg.get(..window) else {
+        return 0.0;
+    };
+    let e0: f64 = head.iter().map(|v| (v - mean) * (v - mean)).sum();
+    if e0 <= 1e-20 {
+        return 0.0;
+    }
+    let mut best = 0.0f64;
+    let mut past_zero = false;
+    for lag in 1..=max_lag {
+        let Some(tail) = seg.get(lag..lag + window) else {
+            break;
+        };
+        let (mut xy, mut e1) = (0.0, 0.0);
+        for (a, b) in head.iter().zip(tail) {
+            let (a, b) = (a - mean, b - mean);
+            xy += a * b;
+            e1 += b * b;
+        }
+        let r = xy / (e0 * e1).sqrt().max(1e-30);
+        if r < 0.0 {
+            past_zero = true;
+        }
+        if past_zero && lag >= min_lag {
+            best = best.max(r);
+        }
+    }
+    best
+}
+
+/// The noise floor at each frame, dBFS: the quietest 20 ms of the surrounding
+/// [`SegmentationConfig::floor_window_s`] (minimum statistics, so the floor follows hum, hiss
+/// and level drift), but no higher than the clip's quiet frames
+/// ([`SegmentationConfig::noise_percentile`]) plus [`SegmentationConfig::floor_rise_db`], so a
+/// stretch of dense speech does not become its own floor.
+fn adaptive_floor(mean_square: &[f64], hop_s: f64, config: &SegmentationConfig) -> Vec<f64> {
+    let width = ((0.02 / hop_s).round() as usize).max(1) | 1;
+    let smoothed: Vec<f64> = smooth(mean_square, width).into_iter().map(to_db).collect();
+    let global = percentile(&smoothed, config.noise_percentile);
+    let cap = global + config.floor_rise_db;
+    let half = ((config.floor_window_s / 2.0 / hop_s).round() as usize).max(1);
+    sliding_min(&smoothed, half)
+        .into_iter()
+        .map(|v| v.min(cap))
+        .collect()
+}
+
+/// The minimum of `values[k − half ..= k + half]` for every `k` (a monotonic deque: linear).
+fn sliding_min(values: &[f64], half: usize) -> Vec<f64> {
+    let n = values.len();
+    let mut out = Vec::with_capacity(n);
+    let mut deque: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
+    let mut next = 0;
+    for k in 0..n {
+        let hi = (k + half).min(n - 1);
+        while next <= hi {
+            let v = values.get(next).copied().unwrap_or(f64::INFINITY);
+            while deque
+                .back()
+                .is_some_and(|&b| values.get(b).copied().unwrap_or(f64::INFINITY) >= v)
+            {
+                deque.pop_back();
+            }
+            deque.push_back(next);
+            next += 1;
+        }
+        while deque.front().is_some_and(|&f| f + half < k) {
+            deque.pop_front();
+        }
+        out.push(
+            deque
+                .front()
+                .and_then(|&f| values.get(f).copied())
+                .unwrap_or(FLOOR_DB),
+        );
+    }
+    out
+}
+
+/// The `q`-quantile of `values` (nearest rank), or [`FLOOR_DB`] when empty.
+pub(super) fn percentile(values: &[f64], q: f64) -> f64 {
+    let mut scratch: Vec<f64> = values.to_vec();
+    if scratch.is_empty() {
+        return FLOOR_DB;
+    }
+    let rank = ((scratch.len() as f64 - 1.0) * q.clamp(0.0, 1.0)).round() as usize;
+    let rank = rank.min(scratch.len() - 1);
+    let (_, value, _) = scratch.select_nth_unstable_by(rank, f64::total_cmp);
+    *value
+}
+

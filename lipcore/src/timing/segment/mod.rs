@@ -1,0 +1,608 @@
+//! Audio segmentation: cutting speech into a known number of syllables.
+//!
+//! The transcript says how many syllables there are, which end in a nasal, which start with a
+//! sonorant, and after which the text asks for a pause; the audio says where the speech is.
+//!
+//! 1. **Features** ([`analyze`]), every [`SegmentationConfig::hop_s`] (5 ms): the energy of the
+//!    whole signal; of a low band (60 Hz – [`SegmentationConfig::low_band_hz`], where vowels and
+//!    sonorants are loud and fricatives and closures are not); and of a high band (above
+//!    [`SegmentationConfig::high_band_hz`]: frication, and the upper formants that glides and
+//!    vowels have and nasal murmurs lack), the two bands smoothed over 25 ms; all in dB.
+//! 2. **Speech and silence**: a noise floor (a low percentile of the frame energies) and two
+//!    thresholds above it. Speech is a stretch above the *edge* threshold (4 dB over the floor)
+//!    that somewhere exceeds the *core* one (8 dB, or 15 % of the floor-to-peak range, whichever
+//!    is larger); bursts under 25 ms are clicks. The first and last speech frames bound the
+//!    utterance (before and after is leading and trailing silence); silent stretches inside it
+//!    are *gaps*.
+//! 3. **Boundary candidates**:
+//!    - every gap, read as a pause (the syllable before ends at its start, the next starts at
+//!      its end) and, when shorter than [`SegmentationConfig::pause_min_s`], also as a stop
+//!      closure inside speech (the next syllable starts at its start: the closure belongs to
+//!      the stop that follows, as in forced alignment);
+//!    - every valley of the low band between two vowel-like peaks (a consonant between two
+//!      nuclei), placed where the energy falls fastest into it — where the consonant begins;
+//!      after a nasal coda followed by a sonorant, glide or vowel, where the high band first
+//!      rises out of the dark nasal murmur instead;
+//!    - evenly spaced fallbacks in stretches with neither, so any syllable count can be placed.
+//! 4. **Dynamic programming** chooses the `N − 1` boundaries in order, minimising a log-normal
+//!    duration prior around each syllable's expected length (the speech's length shared by
+//!    weight, neutral tones shorter), plus a penalty for each candidate a syllable swallows
+//!    (in proportion to a valley's depth; more for a gap; a pause-length gap inside a syllable
+//!    is effectively forbidden), plus a cost for a punctuation boundary that is not a pause and
+//!    for a pause where the text has none. Punctuation pauses thus land on silent stretches
+//!    when there are any (a comma with no pause in the audio is reported as a diagnostic), and
+//!    long unpunctuated silences become pauses. Boundary `j` is only looked for within a band
+//!    of syllables around where the mean rate puts it, and a syllable within
+//!    [`SegmentationConfig::max_duration_factor`] mean lengths.
+//!
+//! A syllable after a pause or the leading silence starts when the sound resumes: a stop's
+//! closure after silence is itself silence. When the programme has no solution (far more
+//! syllables than the speech can hold) the speech is split in proportion to the weights.
+//!
+//! The work is linear in the audio (three filters per sample) plus the banded programme over
+//! a few candidates per syllable; a 47 s passage takes a few milliseconds.
+//!
+//! **Accuracy** on espeak-ng Mandarin (`tests/data/speech`, exact boundaries from the
+//! synthesizer; see its README): median absolute onset error about 4 ms and 90th percentile
+//! about 9 ms on both the development and the held-out set. The hard cases are a nasal coda
+//! before a nasal onset (`zen3 me5`), where nothing in the energy marks the boundary.
+
+mod assess;
+mod candidates;
+mod features;
+mod programme;
+mod speech;
+
+use serde::{Deserialize, Serialize};
+
+use candidates::{Candidate, Evidence, candidates};
+pub use features::{Features, analyze};
+use programme::Problem;
+use speech::speech_map;
+
+use super::{SourceAudio, Timeline, TimingConfig, TimingError, push_pause, syllable_weight};
+use crate::audio::Audio;
+use crate::syllable::{Diagnostic, PauseKind, Syllable, Transcript};
+
+/// Tunables of audio segmentation. Tuned on the development half of `tests/data/speech` only.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SegmentationConfig {
+    /// Feature frame hop, seconds.
+    pub hop_s: f64,
+    /// Smoothing window of the low-band energy used for valleys, seconds.
+    pub valley_window_s: f64,
+    /// Upper edge of the low (vowel) band, Hz.
+    pub low_band_hz: f64,
+    /// Lower edge of the high (frication) band, Hz.
+    pub high_band_hz: f64,
+    /// Percentile (0–1) of frame energies taken as the noise floor.
+    pub noise_percentile: f64,
+    /// Window of the adaptive noise floor (the quietest 20 ms within it), seconds.
+    pub floor_window_s: f64,
+    /// The adaptive floor rises at most this far above the clip's quiet frames, dB.
+    pub floor_rise_db: f64,
+    /// Periodicity (0–1) above which a frame is voiced.
+    pub voicing_threshold: f64,
+    /// A stretch of sound is speech only if it holds this much voicing, seconds (every
+    /// Mandarin syllable has a voiced nucleus; breaths, clicks and noise have none).
+    pub min_voiced_s: f64,
+    /// … or lies within this of voiced speech (a voiceless initial or a devoiced syllable),
+    /// seconds.
+    pub attach_s: f64,
+    /// A voiceless stretch this long between voiced ones is a boundary candidate, seconds.
+    pub min_voicing_break_s: f64,
+    /// … unless a gap or valley candidate ends within this of it, seconds.
+    pub voicing_merge_s: f64,
+    /// Penalty for a syllable containing a voiceless break.
+    pub voicing_break_penalty: f64,
+    /// Speech reaches at least within this of the clip's speech peak level somewhere in
+    /// every stretch, dB (quieter voiced sound is background: other talkers, a television).
+    pub background_db: f64,
+    /// Percentile (0–1) of frame energies taken as the speech peak level.
+    pub peak_percentile: f64,
+    /// The speech threshold is at least this far above the noise floor, dB.
+    pub speech_margin_db: f64,
+    /// … and at least this fraction of the floor-to-peak range above the floor.
+    pub speech_fraction: f64,
+    /// Speech extends from its loud core while the energy stays this far above the floor, dB.
+    pub edge_margin_db: f64,
+    /// Speech bursts shorter than this are clicks, not speech, seconds.
+    pub min_speech_s: f64,
+    /// Silent stretches shorter than this inside speech are ignored, seconds.
+    pub min_gap_s: f64,
+    /// A gap at least this long is a pause that no syllable may contain, seconds.
+    pub pause_min_s: f64,
+    /// Shallowest low-band valley (and smallest swing between peaks and valleys) taken as a
+    /// boundary candidate, dB.
+    pub valley_min_db: f64,
+    /// A nasal coda ends at the first high-band rise at least this fraction (0–1) of the
+    /// strongest rise out of its valley.
+    pub rise_fraction: f64,
+    /// The peaks around a valley must be within this much of the median low-band level of
+    /// the speech (vowels), dB.
+    pub nucleus_margin_db: f64,
+    /// Weight of the squared log-ratio of a syllable's duration to its expected duration.
+    pub duration_weight: f64,
+    /// Penalty for a syllable containing a short gap.
+    pub gap_penalty: f64,
+    /// Penalty for a syllable containing a gap of [`Self::pause_min_s`] or more.
+    pub pause_penalty: f64,
+    /// Penalty per dB of valley depth for a syllable containing a valley.
+    pub valley_penalty_per_db: f64,
+    /// Cost of a punctuation boundary that is not on a gap.
+    pub missing_pause_cost: f64,
+    /// Cost of a pause where the text has no punctuation.
+    pub unexpected_pause_cost: f64,
+    /// Shortest syllable, as a fraction of the mean syllable duration.
+    pub min_duration_fraction: f64,
+    /// Longest syllable, as a multiple of the mean syllable duration.
+    pub max_duration_factor: f64,
+    /// Fallback candidates are spaced at this fraction of the mean syllable duration.
+    pub fallback_spacing_fraction: f64,
+    /// A boundary may be placed this fraction of the syllable count away from where the mean
+    /// rate puts it (the programme's band) …
+    pub band_fraction: f64,
+    /// … but at least this many syllables …
+    pub band_min_syllables: f64,
+    /// … and at most this many (which bounds the work on long passages).
+    pub band_max_syllables: f64,
+}
+
+impl Default for SegmentationConfig {
+    /// Chosen on the development set only (see `tests/data/speech/README.md`); accuracy is
+    /// flat around each value (halving or doubling any weight moves the development p90 by at
+    /// most a few ms). Why each:
+    /// - 5 ms hops resolve boundaries well inside the 30 ms target; a 25 ms smoothing window
+    ///   spans two or three pitch periods (shorter windows track the periods, longer blur
+    ///   consonants).
+    /// - A 1 kHz low band holds F0 and F1 of every vowel; 2.5 kHz and up is frication and the
+    ///   upper formants.
+    /// - The 10th percentile is silence in any clip with a little lead-in, closures or pauses;
+    ///   the 95th is the vowels. An edge 4 dB over the floor keeps weak onsets (h, f, s) down to
+    ///   a −40 dBFS noise floor; a core 8 dB over it (or 15 % of the range) rejects noise.
+    /// - 25 ms bursts are clicks and 10 ms gaps flicker, both shorter than any syllable or
+    ///   closure; 150 ms of silence is a pause (closures are 30–100 ms).
+    /// - Valleys of 2 dB between peaks within 20 dB of the median level catch sonorant onsets
+    ///   (m, l, w) but not the aspiration after a closure.
+    /// - The weights: a gap inside a syllable (6) costs about as much as a syllable twice its
+    ///   expected length (4 · ln²2 ≈ 1.9) three times over; a valley 0.4 per dB; a missed comma
+    ///   pause (4) more than an unpunctuated one (2).
+    /// - Syllables between 0.2 and 3.5 mean lengths; fallbacks every 0.75 mean lengths; a band
+    ///   of ±25 % of the syllables, at least 12 and at most 40, around the mean-rate position
+    ///   (a 1,000-syllable espeak-ng passage needs ±20; 40 leaves room for a human speaker's
+    ///   drift in rate and bounds the work on long passages).
+    fn default() -> Self {
+        SegmentationConfig {
+            hop_s: 0.005,
+            valley_window_s: 0.025,
+            low_band_hz: 1000.0,
+            high_band_hz: 2500.0,
+            noise_percentile: 0.1,
+            peak_percentile: 0.95,
+            min_voicing_break_s: 0.02,
+            voicing_merge_s: 0.04,
+            voicing_break_penalty: 2.0,
+            background_db: 18.0,
+            floor_window_s: 2.0,
+            floor_rise_db: 12.0,
+            voicing_threshold: 0.6,
+            min_voiced_s: 0.03,
+            attach_s: 0.08,
+            speech_margin_db: 8.0,
+            speech_fraction: 0.15,
+            edge_margin_db: 4.0,
+            min_speech_s: 0.025,
+            min_gap_s: 0.01,
+            pause_min_s: 0.15,
+            valley_min_db: 2.0,
+            rise_fraction: 0.5,
+            nucleus_margin_db: 20.0,
+            duration_weight: 4.0,
+            gap_penalty: 6.0,
+            pause_penalty: 1000.0,
+            valley_penalty_per_db: 0.4,
+            missing_pause_cost: 4.0,
+            unexpected_pause_cost: 2.0,
+            min_duration_fraction: 0.2,
+            max_duration_factor: 3.5,
+            fallback_spacing_fraction: 0.75,
+            band_fraction: 0.25,
+            band_min_syllables: 12.0,
+            band_max_syllables: 40.0,
+        }
+    }
+}
+
+impl SegmentationConfig {
+    /// Checks every field is finite and in range; the error names the field.
+    pub fn validate(&self) -> Result<(), TimingError> {
+        let check = |field: &str, value: f64, ok: bool, rule: &str| {
+            if value.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(TimingError::Config {
+                    field: format!("segmentation.{field}"),
+                    message: format!("{value} {rule}"),
+                })
+            }
+        };
+        check(
+            "hop_s",
+            self.hop_s,
+            (0.001..=0.05).contains(&self.hop_s),
+            "must be in 0.001–0.05 s",
+        )?;
+        let positive = [
+            ("valley_window_s", self.valley_window_s),
+            ("low_band_hz", self.low_band_hz),
+            ("high_band_hz", self.high_band_hz),
+            ("duration_weight", self.duration_weight),
+            ("min_duration_fraction", self.min_duration_fraction),
+            ("max_duration_factor", self.max_duration_factor),
+            ("fallback_spacing_fraction", self.fallback_spacing_fraction),
+            ("band_fraction", self.band_fraction),
+            ("band_min_syllables", self.band_min_syllables),
+            ("band_max_syllables", self.band_max_syllables),
+            ("floor_window_s", self.floor_window_s),
+        ];
+        for (field, value) in positive {
+            check(field, value, value > 0.0, "must be > 0")?;
+        }
+        let non_negative = [
+            ("speech_margin_db", self.speech_margin_db),
+            ("edge_margin_db", self.edge_margin_db),
+            ("min_speech_s", self.min_speech_s),
+            ("min_gap_s", self.min_gap_s),
+            ("pause_min_s", self.pause_min_s),
+            ("valley_min_db", self.valley_min_db),
+            ("nucleus_margin_db", self.nucleus_margin_db),
+            ("gap_penalty", self.gap_penalty),
+            ("pause_penalty", self.pause_penalty),
+            ("valley_penalty_per_db", self.valley_penalty_per_db),
+            ("missing_pause_cost", self.missing_pause_cost),
+            ("unexpected_pause_cost", self.unexpected_pause_cost),
+            ("floor_rise_db", self.floor_rise_db),
+            ("min_voiced_s", self.min_voiced_s),
+            ("attach_s", self.attach_s),
+            ("min_voicing_break_s", self.min_voicing_break_s),
+            ("voicing_merge_s", self.voicing_merge_s),
+            ("voicing_break_penalty", self.voicing_break_penalty),
+            ("background_db", self.background_db),
+        ];
+        for (field, value) in non_negative {
+            check(field, value, value >= 0.0, "must be ≥ 0")?;
+        }
+        for (field, value) in [
+            ("noise_percentile", self.noise_percentile),
+            ("peak_percentile", self.peak_percentile),
+            ("speech_fraction", self.speech_fraction),
+            ("rise_fraction", self.rise_fraction),
+            ("voicing_threshold", self.voicing_threshold),
+        ] {
+            check(field, value, (0.0..=1.0).contains(&value), "must be in 0–1")?;
+        }
+        check(
+            "max_duration_factor",
+            self.max_duration_factor,
+            self.max_duration_factor > 1.0 && self.min_duration_fraction < 1.0,
+            "must be > 1 (and min_duration_fraction < 1)",
+        )
+    }
+}
+
+/// The result of segmenting one clip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segmentation {
+    /// `(start_s, end_s)` per syllable.
+    pub spans: Vec<(f64, f64)>,
+    /// Silent spans: leading and trailing silence, and the gaps chosen as pauses.
+    pub pauses: Vec<(f64, f64)>,
+    /// Indices (0-based) of the syllables after which the text asked for a pause but no
+    /// silent gap was found.
+    pub missing_pauses: Vec<usize>,
+    /// Confidence (0–1) of each syllable's span: the strength of the evidence for its two
+    /// boundaries, whether it holds a voiced nucleus, and how far its length is from the
+    /// expected one.
+    pub confidence: Vec<f64>,
+    /// Where the audio and the text disagree: `(syllable index, message)`, in time order;
+    /// each message names the time.
+    pub findings: Vec<(usize, String)>,
+}
+
+/// What the segmenter needs to know of the text, per syllable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SyllablePlan {
+    /// Relative expected duration (1 for a full tone).
+    pub weight: f64,
+    /// The syllable ends in a nasal (-n, -ng): its end is where the valley after it rises,
+    /// not where it falls.
+    pub nasal_coda: bool,
+    /// The syllable starts with a sonorant, a glide or its vowel (m n l r, y w, zero initial):
+    /// after a nasal coda there is no fall in energy where it begins.
+    pub sonorant_onset: bool,
+    /// The text has punctuation after this syllable.
+    pub pause_after: bool,
+}
+
+/// How boundary `j` (after syllable `j`) uses candidate `c`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Placement {
+    /// Syllable `j` ends here.
+    end_s: f64,
+    /// Syllable `j + 1` starts here.
+    next_start_s: f64,
+    /// The boundary is a pause.
+    pause: bool,
+    /// Cost of the boundary itself.
+    cost: f64,
+}
+
+fn placement(
+    c: &Candidate,
+    p: &SyllablePlan,
+    next_sonorant: bool,
+    config: &SegmentationConfig,
+) -> Placement {
+    let end_s = if p.nasal_coda && next_sonorant {
+        c.coda_end_s
+    } else {
+        c.end_s
+    };
+    let (pause, cost) = match (c.evidence, p.pause_after) {
+        (Evidence::Gap { as_pause: true }, true) => (true, 0.0),
+        (Evidence::Gap { as_pause: true }, false) => (true, config.unexpected_pause_cost),
+        (_, true) => (false, config.missing_pause_cost),
+        (_, false) => (false, 0.0),
+    };
+    Placement {
+        end_s,
+        next_start_s: if pause { c.gap_end_s } else { end_s },
+        pause,
+        cost,
+    }
+}
+
+/// Segments `audio` into `plan.len()` syllables. `None` when the audio holds no speech or
+/// `plan` is empty.
+pub fn segment(
+    audio: &Audio,
+    plan: &[SyllablePlan],
+    config: &SegmentationConfig,
+) -> Option<Segmentation> {
+    let n = plan.len();
+    if n == 0 || audio.sample_rate_hz == 0 {
+        return None;
+    }
+    let features = analyze(audio, config);
+    let map = speech_map(&features, config)?;
+    let hop = features.hop_s;
+    let start_s = map.start as f64 * hop;
+    let end_s = (map.end as f64 * hop).min(audio.duration_s());
+    let long_gaps_s: f64 = map
+        .gaps
+        .iter()
+        .map(|&(gs, ge)| (ge - gs) as f64 * hop)
+        .filter(|&g| g >= config.pause_min_s)
+        .sum();
+    let speech_s = (end_s - start_s - long_gaps_s).max(hop * n as f64);
+    let mean_s = speech_s / n as f64;
+    let cands = candidates(&features, &map, mean_s, config);
+
+    let total_weight: f64 = plan.iter().map(|p| p.weight).sum();
+    let expected_s: Vec<f64> = plan
+        .iter()
+        .map(|p| (speech_s * p.weight / total_weight.max(f64::MIN_POSITIVE)).max(hop))
+        .collect();
+    let expected_ln: Vec<f64> = expected_s.iter().map(|e| e.ln()).collect();
+    let problem = Problem {
+        cands: &cands,
+        plan,
+        expected_ln: &expected_ln,
+        start_s,
+        end_s,
+        mean_s,
+        config,
+    };
+    // The boundary placements and the strength of their evidence: from the programme, or
+    // (when it has no solution, as when the text has far more syllables than the speech can
+    // hold) a proportional split.
+    let from_programme = problem.solve().and_then(|chosen| {
+        chosen
+            .iter()
+            .zip(plan)
+            .take(n - 1)
+            .enumerate()
+            .map(|(j, (c, p))| {
+                let c = cands.get((*c)?)?;
+                let next_sonorant = plan.get(j + 1).is_some_and(|q| q.sonorant_onset);
+                Some((placement(c, p, next_sonorant, config), c.strength))
+            })
+            .collect::<Option<Vec<(Placement, f64)>>>()
+    });
+    let fitted = from_programme.is_some();
+    let (placements, strengths): (Vec<Placement>, Vec<f64>) = from_programme
+        .unwrap_or_else(|| {
+            proportional(plan, start_s, end_s, config)
+                .into_iter()
+                .map(|p| (p, assess::NO_EVIDENCE))
+                .collect()
+        })
+        .into_iter()
+        .unzip();
+    let mut seg = spans_and_pauses(plan, &placements, start_s, end_s, audio.duration_s());
+    let assessment = assess::Assessment {
+        features: &features,
+        map: &map,
+        strengths: &strengths,
+        expected_s: &expected_s,
+        fitted,
+        config,
+    };
+    seg.confidence = assessment.confidence(&seg.spans);
+    seg.findings = assessment.findings(&seg.spans);
+    Some(seg)
+}
+
+/// Turns boundary placements into syllable spans and pauses (leading and trailing silence
+/// included).
+fn spans_and_pauses(
+    plan: &[SyllablePlan],
+    placements: &[Placement],
+    start_s: f64,
+    end_s: f64,
+    duration_s: f64,
+) -> Segmentation {
+    let n = plan.len();
+    let mut spans = Vec::with_capacity(n);
+    let mut pauses = Vec::new();
+    let mut missing_pauses = Vec::new();
+    if start_s > 0.0 {
+        pauses.push((0.0, start_s));
+    }
+    let mut t = start_s;
+    for (j, p) in plan.iter().enumerate() {
+        let Some(place) = placements.get(j).filter(|_| j + 1 < n) else {
+            spans.push((t, end_s.max(t)));
+            continue;
+        };
+        let end = place.end_s.max(t);
+        spans.push((t, end));
+        if place.pause && place.next_start_s > end {
+            pauses.push((end, place.next_start_s));
+        }
+        if p.pause_after && !place.pause {
+            missing_pauses.push(j);
+        }
+        t = place.next_start_s.max(end);
+    }
+    if duration_s > end_s {
+        pauses.push((end_s, duration_s));
+    }
+    Segmentation {
+        spans,
+        pauses,
+        missing_pauses,
+        confidence: Vec::new(),
+        findings: Vec::new(),
+    }
+}
+
+/// When the programme has no solution: boundaries at a split of the speech in proportion
+/// to the syllables' weights, none of them a pause.
+fn proportional(
+    plan: &[SyllablePlan],
+    start_s: f64,
+    end_s: f64,
+    config: &SegmentationConfig,
+) -> Vec<Placement> {
+    let total: f64 = plan.iter().map(|p| p.weight).sum();
+    let mut acc = 0.0;
+    plan.iter()
+        .take(plan.len().saturating_sub(1))
+        .map(|p| {
+            acc += p.weight;
+            let t = start_s + (end_s - start_s) * acc / total.max(f64::MIN_POSITIVE);
+            Placement {
+                end_s: t,
+                next_start_s: t,
+                pause: false,
+                cost: if p.pause_after {
+                    config.missing_pause_cost
+                } else {
+                    0.0
+                },
+            }
+        })
+        .collect()
+}
+
+/// Times the syllables from the audio alone; also each syllable's confidence.
+pub(crate) fn timeline(
+    transcript: &Transcript,
+    syllables: &[&Syllable],
+    audio: SourceAudio<'_>,
+    config: &TimingConfig,
+) -> Result<(Timeline, Vec<f64>), TimingError> {
+    let source_name = audio.source_name;
+    let a = audio.audio;
+    let audio_error = |message: String| TimingError::Audio {
+        source_name: source_name.to_string(),
+        message,
+    };
+    if a.sample_rate_hz == 0 {
+        return Err(audio_error("the sample rate is 0 Hz".to_string()));
+    }
+    if a.samples.is_empty() {
+        return Err(audio_error("the audio holds no samples".to_string()));
+    }
+    if let Some(k) = a.samples.iter().position(|s| !s.is_finite()) {
+        return Err(audio_error(format!("sample {k} is not a finite number")));
+    }
+    let (_, after) = super::pauses_after_syllables(transcript);
+    let last = syllables.len().saturating_sub(1);
+    let plan: Vec<SyllablePlan> = syllables
+        .iter()
+        .enumerate()
+        .map(|(i, s)| SyllablePlan {
+            weight: syllable_weight(s, config),
+            nasal_coda: {
+                let toneless = s.pinyin.trim_end_matches(|c: char| c.is_ascii_digit());
+                toneless.ends_with('n') || toneless.ends_with("ng")
+            },
+            sonorant_onset: matches!(s.initial.as_str(), "" | "m" | "n" | "l" | "r")
+                || s.pinyin.starts_with(['y', 'w']),
+            pause_after: i < last && after.get(i).is_some_and(Option::is_some),
+        })
+        .collect();
+    let Some(seg) = segment(a, &plan, &config.segmentation) else {
+        let peak = a.samples.iter().fold(0.0f32, |m, s| m.max(s.abs()));
+        let peak_db = 20.0 * f64::from(peak).max(1e-10).log10();
+        return Err(audio_error(if peak_db < -90.0 {
+            format!("no speech found: the audio is silent (peak {peak_db:.0} dBFS)")
+        } else {
+            format!(
+                "no speech found: the audio (peak {peak_db:.0} dBFS) holds no voiced sound \
+                 above its noise floor: noise, hum, breaths or clicks only"
+            )
+        }));
+    };
+    let mut pauses = Vec::new();
+    for &(s, e) in &seg.pauses {
+        push_pause(&mut pauses, s, e);
+    }
+    let position_of = |j: usize| syllables.get(j).map_or(0, |s| s.position);
+    let findings = seg.findings.iter().map(|(j, message)| Diagnostic {
+        position: position_of(*j),
+        message: format!("{source_name}: {message}"),
+    });
+    let diagnostics = seg
+        .missing_pauses
+        .iter()
+        .filter_map(|&j| {
+            let (kind, position) = after.get(j).copied().flatten()?;
+            let mark = match kind {
+                PauseKind::Short => "comma",
+                PauseKind::Long => "sentence end",
+            };
+            Some(Diagnostic {
+                position,
+                message: format!(
+                    "{source_name}: no pause found in the audio at the {mark} (character \
+                     {position}); the syllables around it are cut at the likeliest boundary \
+                     instead"
+                ),
+            })
+        })
+        .chain(findings)
+        .collect();
+    Ok((
+        Timeline {
+            spans: seg.spans,
+            pauses,
+            duration_s: a.duration_s(),
+            diagnostics,
+        },
+        seg.confidence,
+    ))
+}

@@ -1,0 +1,120 @@
+//! Where the speech is: the utterance's extent and the silent gaps inside it.
+
+use super::SegmentationConfig;
+use super::features::{Features, percentile, smooth, to_db};
+
+/// Where the speech is: its first and last frames (inclusive-exclusive) and the silent gaps
+/// inside, as frame ranges; also the stretches of sound rejected as non-speech.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct SpeechMap {
+    pub start: usize,
+    pub end: usize,
+    pub gaps: Vec<(usize, usize)>,
+    /// Sound above the floor that is not speech (no voicing, not next to any): breaths,
+    /// clicks, keyboard and mouse noise, as frame ranges.
+    pub rejected: Vec<(usize, usize)>,
+}
+
+/// Stretches of frames above the edge threshold (from a 3-frame smoothed energy, so
+/// pitch-period ripple and noise flicker do not cut them), tightened to their own frames
+/// above it, kept when somewhere above the core threshold.
+fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize, usize)> {
+    let energy = &features.total_db;
+    let peak = percentile(energy, config.peak_percentile);
+    let floor = |k: usize| features.floor_db.get(k).copied().unwrap_or(peak);
+    let edge = |k: usize| floor(k) + config.edge_margin_db;
+    let core = |k: usize| {
+        let f = floor(k);
+        (f + config
+            .speech_margin_db
+            .max(config.speech_fraction * (peak - f)))
+        .max(peak - config.background_db)
+    };
+    let mean_square: Vec<f64> = energy.iter().map(|&db| 10f64.powf(db / 10.0)).collect();
+    let smoothed: Vec<f64> = smooth(&mean_square, 3).into_iter().map(to_db).collect();
+    let mut regions: Vec<(usize, usize)> = Vec::new();
+    let mut open: Option<usize> = None;
+    for (k, &e) in smoothed.iter().enumerate() {
+        match (e > edge(k), open) {
+            (true, None) => open = Some(k),
+            (false, Some(s)) => {
+                regions.push((s, k));
+                open = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = open {
+        regions.push((s, smoothed.len()));
+    }
+    let above = |k: usize, level: f64| energy.get(k).is_some_and(|&v| v > level);
+    regions
+        .into_iter()
+        .filter(|&(s, e)| (s..e).any(|k| above(k, core(k))))
+        .filter_map(|(s, e)| {
+            let first = (s..e).find(|&k| above(k, edge(k)))?;
+            let last = (s..e).rev().find(|&k| above(k, edge(k)))?;
+            Some((first, last + 1))
+        })
+        .collect()
+}
+
+pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Option<SpeechMap> {
+    let frames = |s: f64| ((s / features.hop_s).round() as usize).max(1);
+    let min_speech = frames(config.min_speech_s);
+    let min_gap = frames(config.min_gap_s);
+    let min_voiced = frames(config.min_voiced_s);
+    let attach = frames(config.attach_s);
+    let mut merged: Vec<(usize, usize)> = Vec::new();
+    for run in loud_regions(features, config) {
+        match merged.last_mut() {
+            Some(last) if run.0.saturating_sub(last.1) < min_gap => last.1 = run.1,
+            _ => merged.push(run),
+        }
+    }
+    merged.retain(|&(s, e)| e - s >= min_speech);
+    // Speech holds voicing: a Mandarin syllable's nucleus is voiced. A stretch without is
+    // speech only next to one with (a voiceless initial cut off by a closure, a devoiced
+    // syllable); otherwise it is a breath, a click or noise.
+    let voiced = |&(s, e): &(usize, usize)| {
+        let mut run = 0;
+        features.voicing.get(s..e).is_some_and(|v| {
+            v.iter().any(|&x| {
+                run = if x >= config.voicing_threshold { run + 1 } else { 0 };
+                run >= min_voiced
+            })
+        })
+    };
+    let is_voiced: Vec<bool> = merged.iter().map(voiced).collect();
+    let near_voiced = |i: usize| {
+        let Some(&(s, e)) = merged.get(i) else {
+            return false;
+        };
+        let before = i
+            .checked_sub(1)
+            .is_some_and(|j| is_voiced.get(j) == Some(&true) && merged.get(j).is_some_and(|p| s - p.1 <= attach));
+        let after = is_voiced.get(i + 1) == Some(&true)
+            && merged.get(i + 1).is_some_and(|n| n.0 - e <= attach);
+        before || after
+    };
+    let mut speech = Vec::with_capacity(merged.len());
+    let mut rejected = Vec::new();
+    for (i, &run) in merged.iter().enumerate() {
+        if is_voiced.get(i) == Some(&true) || near_voiced(i) {
+            speech.push(run);
+        } else {
+            rejected.push(run);
+        }
+    }
+    let (&(start, _), &(_, end)) = speech.first().zip(speech.last())?;
+    let gaps = speech.windows(2).filter_map(|w| match w {
+        [a, b] => Some((a.1, b.0)),
+        _ => None,
+    });
+    Some(SpeechMap {
+        start,
+        end,
+        gaps: gaps.collect(),
+        rejected,
+    })
+}

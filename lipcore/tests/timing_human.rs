@@ -1,0 +1,280 @@
+//! Audio-only syllable timing on real human recordings.
+//!
+//! 1. `../shared/data/human-speech/chao1922/` (Y. R. Chao's 1922 phonograph records, one male
+//!    voice reading words, with hand-placed syllable intervals; see its README). Skipped, with
+//!    a printed reason, when `../shared` is absent. Each word (the syllables between two `sil`
+//!    intervals) is one comma-separated item of the text. A syllable's true onset is its
+//!    label's start, or the start of the unlabelled interval right before it inside a word (a
+//!    stop closure or weak initial): forced aligners count those with the syllable, and so
+//!    does the segmenter. Asserted: every syllable inside its recording's speech, and a median
+//!    and p90 onset error that would catch a regression (the figures are printed).
+//! 2. `LIPBENCH_REAL_DIR=DIR` (optional, for development): every `DIR/ID.wav` with a
+//!    `DIR/ID.lab` of tone-numbered pinyin (THCHS-30 style, words separated by spaces).
+//!    No boundaries, so only what the text and the audio alone can tell: that the first
+//!    syllable starts and the last ends inside the speech (printed, with the syllable
+//!    confidences and the run's diagnostics).
+
+mod common;
+
+use lipcore::audio::decode_wav;
+use lipcore::syllable::{PauseKind, Syllable, Transcript, TranscriptItem};
+use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
+
+/// An interval of a TextGrid's first tier.
+#[derive(Debug, Clone)]
+struct Interval {
+    start_s: f64,
+    end_s: f64,
+    text: String,
+}
+
+fn intervals(textgrid: &str) -> Vec<Interval> {
+    let mut out = Vec::new();
+    let mut cur: (Option<f64>, Option<f64>) = (None, None);
+    for line in textgrid.lines().map(str::trim) {
+        let value = |l: &str| l.split('=').nth(1).map(|v| v.trim().to_string());
+        if line.starts_with("xmin") {
+            cur.0 = value(line).and_then(|v| v.parse().ok());
+        } else if line.starts_with("xmax") {
+            cur.1 = value(line).and_then(|v| v.parse().ok());
+        } else if line.starts_with("text") {
+            if let (Some(a), Some(b)) = cur {
+                let t = value(line).unwrap_or_default();
+                out.push(Interval {
+                    start_s: a,
+                    end_s: b,
+                    text: t.trim_matches('"').to_string(),
+                });
+            }
+        }
+    }
+    out
+}
+
+const INITIALS: [&str; 21] = [
+    "zh", "ch", "sh", "b", "p", "m", "f", "d", "t", "n", "l", "g", "k", "h", "j", "q", "x", "r",
+    "z", "c", "s",
+];
+
+fn syllable(pinyin: &str, position: usize) -> Syllable {
+    let initial = INITIALS
+        .into_iter()
+        .find(|i| pinyin.starts_with(i))
+        .unwrap_or("");
+    let toneless = pinyin.trim_end_matches(|c: char| c.is_ascii_digit());
+    Syllable {
+        text: pinyin.to_string(),
+        position,
+        pinyin: pinyin.to_string(),
+        initial: initial.to_string(),
+        final_: toneless.get(initial.len()..).unwrap_or("").to_string(),
+        visemes: vec![lipcore::viseme::VisemeId::V8A],
+    }
+}
+
+/// A transcript of words, each a list of pinyin syllables, separated by commas.
+fn transcript(words: &[Vec<String>]) -> Transcript {
+    let mut items = Vec::new();
+    let mut position = 0;
+    for (w, word) in words.iter().enumerate() {
+        if w > 0 {
+            items.push(TranscriptItem::Pause {
+                kind: PauseKind::Short,
+                position,
+            });
+            position += 1;
+        }
+        for s in word {
+            items.push(TranscriptItem::Syllable(syllable(s, position)));
+            position += 1;
+        }
+    }
+    Transcript {
+        items,
+        diagnostics: vec![],
+    }
+}
+
+/// The labeller's tones: 6 is the neutral tone (5 for lipbench), 5 the old entering tone
+/// (a full tone).
+fn modern(label: &str) -> String {
+    if let Some(stem) = label.strip_suffix('6') {
+        format!("{stem}5")
+    } else if let Some(stem) = label.strip_suffix('5') {
+        format!("{stem}4")
+    } else {
+        label.to_string()
+    }
+}
+
+#[test]
+fn chao1922_onsets() {
+    let Some(shared) = common::shared_dir("chao1922_onsets") else {
+        return;
+    };
+    let dir = shared.join("data/human-speech/chao1922");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "wav").then_some(p)
+        })
+        .collect();
+    names.sort();
+    let config = TimingConfig::default();
+    let mut all = Vec::new();
+    for wav in names {
+        let name = wav.file_name().unwrap().to_string_lossy().to_string();
+        let grid = std::fs::read_to_string(wav.with_extension("TextGrid")).unwrap();
+        let ivs = intervals(&grid);
+        let mut words: Vec<Vec<String>> = vec![vec![]];
+        let mut onsets = Vec::new();
+        for (k, iv) in ivs.iter().enumerate() {
+            match iv.text.as_str() {
+                "sil" => {
+                    if !words.last().unwrap().is_empty() {
+                        words.push(vec![]);
+                    }
+                }
+                "" => {}
+                label => {
+                    words.last_mut().unwrap().push(modern(label));
+                    let closure = k
+                        .checked_sub(1)
+                        .map(|j| &ivs[j])
+                        .filter(|p| p.text.is_empty() && k >= 2 && ivs[k - 2].text != "sil");
+                    onsets.push(closure.map_or(iv.start_s, |p| p.start_s));
+                }
+            }
+        }
+        words.retain(|w| !w.is_empty());
+        let spoken: Vec<&Interval> = ivs
+            .iter()
+            .filter(|i| !i.text.is_empty() && i.text != "sil")
+            .collect();
+        let first_s = spoken.first().unwrap().start_s;
+        let last_end_s = spoken.last().unwrap().end_s;
+        let audio = decode_wav(&name, &std::fs::read(&wav).unwrap()).unwrap();
+        let u = time(
+            &transcript(&words),
+            TimingSource::Audio(SourceAudio {
+                source_name: &name,
+                audio: &audio,
+            }),
+            &config,
+        )
+        .unwrap();
+        assert_eq!(u.syllables.len(), onsets.len(), "{name}");
+        let errors: Vec<f64> = u
+            .syllables
+            .iter()
+            .zip(&onsets)
+            .map(|(s, t)| (s.start_s - t).abs() * 1000.0)
+            .collect();
+        if std::env::var_os("LIPBENCH_SEG_DETAIL").is_some() {
+            for ((s, t), e) in u.syllables.iter().zip(&onsets).zip(&errors) {
+                println!(
+                    "  {:<8} true {t:7.3}  got {:7.3}–{:7.3}  error {e:6.0} ms  confidence {:.2}",
+                    s.syllable.pinyin, s.start_s, s.end_s, s.confidence
+                );
+            }
+            for d in &u.diagnostics {
+                println!("  diagnostic: {}", d.message);
+            }
+        }
+        let (median, p90) = common::median_p90(&errors);
+        println!(
+            "{name:<40} {:>3} syl  median {median:6.1} ms  p90 {p90:6.1} ms  worst {:6.0} ms",
+            errors.len(),
+            errors.iter().copied().fold(0.0, f64::max)
+        );
+        let first = u.syllables.first().unwrap();
+        let last = u.syllables.last().unwrap();
+        assert!(
+            first.start_s > first_s - 0.1 && last.end_s < last_end_s + 0.3,
+            "{name}: syllables outside the speech"
+        );
+        all.extend(errors);
+    }
+    let (median, p90) = common::median_p90(&all);
+    println!(
+        "chao1922 overall {} syllables  median {median:.1} ms  p90 {p90:.1} ms",
+        all.len()
+    );
+    assert!(median <= 30.0 && p90 <= 80.0, "median {median:.1} p90 {p90:.1}");
+}
+
+#[test]
+fn real_continuous_speech_counts_and_edges() {
+    let Some(dir) = std::env::var_os("LIPBENCH_REAL_DIR").map(std::path::PathBuf::from) else {
+        println!("skipping real_continuous_speech_counts_and_edges: LIPBENCH_REAL_DIR not set");
+        return;
+    };
+    let config = TimingConfig::default();
+    let mut labs: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "lab").then_some(p)
+        })
+        .collect();
+    labs.sort();
+    for lab in labs {
+        let text = std::fs::read_to_string(&lab).unwrap();
+        let words: Vec<Vec<String>> = text
+            .split_whitespace()
+            .map(|w| {
+                let mut out = Vec::new();
+                let mut cur = String::new();
+                for c in w.chars() {
+                    cur.push(c);
+                    if c.is_ascii_digit() {
+                        out.push(std::mem::take(&mut cur));
+                    }
+                }
+                out
+            })
+            .collect();
+        let flat: Vec<Vec<String>> = vec![words.concat()];
+        let wav = lab.with_extension("wav");
+        let name = wav.file_name().unwrap().to_string_lossy().to_string();
+        let audio = decode_wav(&name, &std::fs::read(&wav).unwrap()).unwrap();
+        let u = time(
+            &transcript(&flat),
+            TimingSource::Audio(SourceAudio {
+                source_name: &name,
+                audio: &audio,
+            }),
+            &config,
+        )
+        .unwrap();
+        let first = u.syllables.first().unwrap();
+        let last = u.syllables.last().unwrap();
+        let low: Vec<String> = u
+            .syllables
+            .iter()
+            .filter(|s| s.confidence < 0.5)
+            .map(|s| format!("{}@{:.2}", s.syllable.pinyin, s.start_s))
+            .collect();
+        println!(
+            "{name:<32} {:>3} syl  speech {:.3}–{:.3} of {:.3} s  mean confidence {:.2}  low: {}",
+            u.syllables.len(),
+            first.start_s,
+            last.end_s,
+            u.duration_s,
+            u.syllables.iter().map(|s| s.confidence).sum::<f64>() / u.syllables.len() as f64,
+            low.join(" ")
+        );
+        if std::env::var_os("LIPBENCH_SEG_DETAIL").is_some() {
+            for s in &u.syllables {
+                println!(
+                    "  {:<8} {:7.3}–{:7.3} confidence {:.2}",
+                    s.syllable.pinyin, s.start_s, s.end_s, s.confidence
+                );
+            }
+        }
+        for d in &u.diagnostics {
+            println!("  diagnostic: {}", d.message);
+        }
+    }
+}
