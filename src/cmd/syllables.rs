@@ -67,14 +67,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:>3}  {:<6} {:<8} {:<7} {:<6} {:<28} {:>8} {:>8}",
-        "#", "text", "pinyin", "initial", "final", "visemes", "start_s", "end_s"
+        "{:>3}  {:<6} {:<8} {:<7} {:<6} {:<28} {:>8} {:>8} {:>10}",
+        "#", "text", "pinyin", "initial", "final", "visemes", "start_s", "end_s", "confidence"
     );
     for (i, s) in utterance.syllables.iter().enumerate() {
         let visemes: Vec<&str> = s.syllable.visemes.iter().map(|v| v.name()).collect();
         let _ = writeln!(
             out,
-            "{:>3}  {:<6} {:<8} {:<7} {:<6} {:<28} {:>8.3} {:>8.3}",
+            "{:>3}  {:<6} {:<8} {:<7} {:<6} {:<28} {:>8.3} {:>8.3} {:>10.2}",
             i + 1,
             s.syllable.text,
             s.syllable.pinyin,
@@ -82,7 +82,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             s.syllable.final_,
             visemes.join(" "),
             s.start_s,
-            s.end_s
+            s.end_s,
+            s.confidence
         );
     }
     for p in &utterance.pauses {

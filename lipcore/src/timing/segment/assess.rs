@@ -16,6 +16,8 @@ const CLEAR_NUCLEUS_S: f64 = 0.04;
 const LONG_FACTOR: f64 = 2.5;
 /// … when also at least this long, seconds.
 const LONG_MIN_S: f64 = 0.6;
+/// A syllable holding this many voiced nuclei is several syllables' worth of speech.
+const CROWDED_NUCLEI: usize = 3;
 /// Fewer voiced nuclei than this fraction of the syllables is a mismatch with the text.
 const FEW_NUCLEI_FRACTION: f64 = 0.34;
 
@@ -104,7 +106,8 @@ impl Assessment<'_> {
         }
         for (j, &(a, b)) in spans.iter().enumerate() {
             let expected = self.expected_s.get(j).copied().unwrap_or(b - a);
-            if b - a < LONG_MIN_S || b - a < LONG_FACTOR * expected {
+            let crowded = self.nuclei_in(self.frame(a), self.frame(b)) >= CROWDED_NUCLEI;
+            if b - a < LONG_MIN_S || (b - a < LONG_FACTOR * expected && !crowded) {
                 continue;
             }
             let what = if j + 1 == n && n > 1 {
@@ -124,11 +127,16 @@ impl Assessment<'_> {
 
     /// Voiced runs of at least [`SegmentationConfig::min_voiced_s`] inside the speech.
     fn nuclei(&self) -> usize {
+        self.nuclei_in(self.map.start, self.map.end)
+    }
+
+    /// Voiced runs of at least [`SegmentationConfig::min_voiced_s`] in frames `from..to`.
+    fn nuclei_in(&self, from: usize, to: usize) -> usize {
         let min = ((self.config.min_voiced_s / self.features.hop_s).round() as usize).max(1);
         let v = self
             .features
             .voicing
-            .get(self.map.start..self.map.end)
+            .get(from..to.max(from))
             .unwrap_or_default();
         let mut count = 0;
         let mut run = 0;

@@ -19,6 +19,9 @@ pub struct Features {
     pub voicing: Vec<f64>,
     /// The local noise floor of `total_db`, dBFS.
     pub floor_db: Vec<f64>,
+    /// The local speech level: the loudest 20 ms within
+    /// [`SegmentationConfig::level_window_s`], dBFS.
+    pub peak_db: Vec<f64>,
 }
 
 /// The energy floor of the dB features (digital silence), dBFS.
@@ -190,8 +193,19 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
     }
     let width = ((config.valley_window_s / hop_s).round() as usize).max(1) | 1;
     let total_db: Vec<f64> = total_ms.iter().map(|&v| to_db(v)).collect();
-    let voicing = voicing(&decimated, rate / factor as f64, hop as f64 / factor as f64, n_frames);
-    let floor_db = adaptive_floor(&total_ms, hop_s, config);
+    let (floor_db, peak_db) = adaptive_levels(&total_ms, hop_s, config);
+    // Voicing only matters where there is sound above the floor.
+    let audible: Vec<bool> = total_db
+        .iter()
+        .zip(&floor_db)
+        .map(|(e, f)| *e > f + config.edge_margin_db)
+        .collect();
+    let track = Decimated {
+        samples: &decimated,
+        rate_hz: rate / factor as f64,
+        hop: hop as f64 / factor as f64,
+    };
+    let voicing = voicing(&track, &audible);
     Features {
         hop_s,
         total_db,
@@ -199,8 +213,12 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
         high_db: smooth(&high_ms, width).into_iter().map(to_db).collect(),
         voicing,
         floor_db,
+        peak_db,
     }
 }
+
+/// Frames this quiet are digital silence, dBFS (16-bit dither is about −100 dBFS).
+const DIGITAL_SILENCE_DB: f64 = -110.0;
 
 /// The rate the F0 track works at, Hz (F0 up to 420 Hz, the first formant's low part).
 const VOICING_RATE_HZ: f64 = 2000.0;
@@ -210,16 +228,33 @@ const F0_MAX_HZ: f64 = 420.0;
 /// Analysis window of the F0 track, seconds (two periods of the lowest F0).
 const VOICING_WINDOW_S: f64 = 0.032;
 
+/// The pitch band, decimated.
+struct Decimated<'a> {
+    samples: &'a [f64],
+    rate_hz: f64,
+    /// The feature hop, in decimated samples.
+    hop: f64,
+}
+
 /// Periodicity of each frame, 0–1: the peak of the normalised autocorrelation of the low band
 /// over lags from the first zero crossing (past the main lobe, so low-pass noise does not
-/// pass for a pitch) to the longest F0 period. Computed every second frame (10 ms).
-fn voicing(x: &[f64], rate: f64, hop: f64, n_frames: usize) -> Vec<f64> {
+/// pass for a pitch) to the longest F0 period. Computed every second frame (10 ms), and only
+/// where a frame is `audible` (0 elsewhere).
+fn voicing(track: &Decimated<'_>, audible: &[bool]) -> Vec<f64> {
+    let (x, rate, hop) = (track.samples, track.rate_hz, track.hop);
+    let n_frames = audible.len();
     let window = (VOICING_WINDOW_S * rate).round() as usize;
     let min_lag = ((rate / F0_MAX_HZ).floor() as usize).max(1);
     let max_lag = ((rate / F0_MIN_HZ).ceil() as usize).max(min_lag + 1);
     let mut out = vec![0.0; n_frames];
     let mut k = 0;
     while k < n_frames {
+        if !audible.get(k..k + 2).unwrap_or_default().contains(&true)
+            && audible.get(k) != Some(&true)
+        {
+            k += 2;
+            continue;
+        }
         let centre = ((k as f64 + 1.0) * hop) as usize;
         let from = centre.saturating_sub(window / 2);
         let value = x
@@ -236,26 +271,33 @@ fn voicing(x: &[f64], rate: f64, hop: f64, n_frames: usize) -> Vec<f64> {
 /// The normalised autocorrelation peak of `seg[..window]` against `seg[lag..lag + window]`.
 fn periodicity(seg: &[f64], window: usize, min_lag: usize, max_lag: usize) -> f64 {
     let mean = seg.iter().sum::<f64>() / seg.len().max(1) as f64;
-    let Some(head) = seg.get(..window) else {
+    let centred: Vec<f64> = seg.iter().map(|v| v - mean).collect();
+    // Energies of every window position from prefix sums of squares.
+    let mut prefix = Vec::with_capacity(centred.len() + 1);
+    let mut acc = 0.0;
+    prefix.push(0.0);
+    for v in &centred {
+        acc += v * v;
+        prefix.push(acc);
+    }
+    let energy = |from: usize| match (prefix.get(from), prefix.get(from + window)) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0.0,
+    };
+    let e0 = energy(0);
+    let Some(head) = centred.get(..window) else {
         return 0.0;
     };
-    let e0: f64 = head.iter().map(|v| (v - mean) * (v - mean)).sum();
     if e0 <= 1e-20 {
         return 0.0;
     }
     let mut best = 0.0f64;
     let mut past_zero = false;
     for lag in 1..=max_lag {
-        let Some(tail) = seg.get(lag..lag + window) else {
+        let Some(tail) = centred.get(lag..lag + window) else {
             break;
         };
-        let (mut xy, mut e1) = (0.0, 0.0);
-        for (a, b) in head.iter().zip(tail) {
-            let (a, b) = (a - mean, b - mean);
-            xy += a * b;
-            e1 += b * b;
-        }
-        let r = xy / (e0 * e1).sqrt().max(1e-30);
+        let r = dot(head, tail) / (e0 * energy(lag)).sqrt().max(1e-30);
         if r < 0.0 {
             past_zero = true;
         }
@@ -266,21 +308,56 @@ fn periodicity(seg: &[f64], window: usize, min_lag: usize, max_lag: usize) -> f6
     best
 }
 
+/// A dot product in four independent lanes (so the compiler can vectorise it).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for ((lane, p), q) in lanes.iter_mut().zip(x).zip(y) {
+            *lane += p * q;
+        }
+    }
+    lanes.iter().sum::<f64>() + tail
+}
+
 /// The noise floor at each frame, dBFS: the quietest 20 ms of the surrounding
 /// [`SegmentationConfig::floor_window_s`] (minimum statistics, so the floor follows hum, hiss
-/// and level drift), but no higher than the clip's quiet frames
-/// ([`SegmentationConfig::noise_percentile`]) plus [`SegmentationConfig::floor_rise_db`], so a
-/// stretch of dense speech does not become its own floor.
-fn adaptive_floor(mean_square: &[f64], hop_s: f64, config: &SegmentationConfig) -> Vec<f64> {
+/// and level drift; the window is long enough to hold a pause or stop closure).
+///
+/// Also the local speech level (the loudest 20 ms within
+/// [`SegmentationConfig::level_window_s`]), so that the level of speech is judged against its
+/// own surroundings, not a distant loud passage or another speaker.
+fn adaptive_levels(
+    mean_square: &[f64],
+    hop_s: f64,
+    config: &SegmentationConfig,
+) -> (Vec<f64>, Vec<f64>) {
     let width = ((0.02 / hop_s).round() as usize).max(1) | 1;
     let smoothed: Vec<f64> = smooth(mean_square, width).into_iter().map(to_db).collect();
-    let global = percentile(&smoothed, config.noise_percentile);
-    let cap = global + config.floor_rise_db;
     let half = ((config.floor_window_s / 2.0 / hop_s).round() as usize).max(1);
-    sliding_min(&smoothed, half)
+    // Digital silence (an edit, a muted input) says nothing of the room's noise: it is left
+    // out of the minimum, unless the whole window is digital silence.
+    let audible: Vec<f64> = smoothed
+        .iter()
+        .map(|&v| if v <= DIGITAL_SILENCE_DB { f64::INFINITY } else { v })
+        .collect();
+    let floor = sliding_min(&audible, half)
         .into_iter()
-        .map(|v| v.min(cap))
-        .collect()
+        .map(|v| if v.is_finite() { v } else { FLOOR_DB })
+        .collect();
+    let negated: Vec<f64> = smoothed.iter().map(|v| -v).collect();
+    let peak_half = ((config.level_window_s / 2.0 / hop_s).round() as usize).max(1);
+    let peak = sliding_min(&negated, peak_half)
+        .into_iter()
+        .map(|v| -v)
+        .collect();
+    (floor, peak)
 }
 
 /// The minimum of `values[k − half ..= k + half]` for every `k` (a monotonic deque: linear).

@@ -3,18 +3,29 @@
 //! The transcript says how many syllables there are, which end in a nasal, which start with a
 //! sonorant, and after which the text asks for a pause; the audio says where the speech is.
 //!
-//! 1. **Features** ([`analyze`]), every [`SegmentationConfig::hop_s`] (5 ms): the energy of the
-//!    whole signal; of a low band (60 Hz – [`SegmentationConfig::low_band_hz`], where vowels and
-//!    sonorants are loud and fricatives and closures are not); and of a high band (above
+//! 1. **Features** ([`analyze`], `features.rs`), every [`SegmentationConfig::hop_s`] (5 ms):
+//!    the energy of the whole signal (each frame's variance, so a DC offset is not sound); of
+//!    a low band (60 Hz – [`SegmentationConfig::low_band_hz`], where vowels and sonorants are
+//!    loud and fricatives and closures are not); and of a high band (above
 //!    [`SegmentationConfig::high_band_hz`]: frication, and the upper formants that glides and
-//!    vowels have and nasal murmurs lack), the two bands smoothed over 25 ms; all in dB.
-//! 2. **Speech and silence**: a noise floor (a low percentile of the frame energies) and two
-//!    thresholds above it. Speech is a stretch above the *edge* threshold (4 dB over the floor)
-//!    that somewhere exceeds the *core* one (8 dB, or 15 % of the floor-to-peak range, whichever
-//!    is larger); bursts under 25 ms are clicks. The first and last speech frames bound the
-//!    utterance (before and after is leading and trailing silence); silent stretches inside it
-//!    are *gaps*.
-//! 3. **Boundary candidates**:
+//!    vowels have and nasal murmurs lack), the two bands smoothed over 25 ms; all in dB. A
+//!    **voicing** track: the peak of the normalised autocorrelation of the band under 600 Hz,
+//!    decimated to 2 kHz, over F0 periods of 65–420 Hz past the first zero crossing, every
+//!    10 ms (a cheap YIN-like F0 detector). An **adaptive noise floor**: the quietest 20 ms
+//!    within [`SegmentationConfig::floor_window_s`] (minimum statistics, so it follows hum,
+//!    hiss, room tone and level drift; digital silence left out), and the local speech level
+//!    (the loudest 20 ms within [`SegmentationConfig::level_window_s`]).
+//! 2. **Speech and non-speech** (`speech.rs`): speech is a stretch above the *edge* threshold
+//!    (4 dB over the local floor) that somewhere exceeds the *core* one (8 dB, or 15 % of the
+//!    floor-to-peak range, and no less than [`SegmentationConfig::background_db`] under the
+//!    local speech level: quieter voiced sound is other talkers) and that holds at least
+//!    [`SegmentationConfig::min_voiced_s`] of continuous voicing — every Mandarin syllable has
+//!    a voiced nucleus; breaths, clicks, lip smacks, keyboard and mouse noise do not — or lies
+//!    within [`SegmentationConfig::attach_s`] of such a stretch (a voiceless initial). A dip
+//!    under the edge that stays voiced is weak speech, not a gap. The first and last speech
+//!    frames bound the utterance (before and after is leading and trailing non-speech);
+//!    silent stretches inside it are *gaps*.
+//! 3. **Boundary candidates** (`candidates.rs`):
 //!    - every gap, read as a pause (the syllable before ends at its start, the next starts at
 //!      its end) and, when shorter than [`SegmentationConfig::pause_min_s`], also as a stop
 //!      closure inside speech (the next syllable starts at its start: the closure belongs to
@@ -23,29 +34,52 @@
 //!      nuclei), placed where the energy falls fastest into it — where the consonant begins;
 //!      after a nasal coda followed by a sonorant, glide or vowel, where the high band first
 //!      rises out of the dark nasal murmur instead;
-//!    - evenly spaced fallbacks in stretches with neither, so any syllable count can be placed.
-//! 4. **Dynamic programming** chooses the `N − 1` boundaries in order, minimising a log-normal
-//!    duration prior around each syllable's expected length (the speech's length shared by
-//!    weight, neutral tones shorter), plus a penalty for each candidate a syllable swallows
-//!    (in proportion to a valley's depth; more for a gap; a pause-length gap inside a syllable
-//!    is effectively forbidden), plus a cost for a punctuation boundary that is not a pause and
-//!    for a pause where the text has none. Punctuation pauses thus land on silent stretches
-//!    when there are any (a comma with no pause in the audio is reported as a diagnostic), and
-//!    long unpunctuated silences become pauses. Boundary `j` is only looked for within a band
-//!    of syllables around where the mean rate puts it, and a syllable within
+//!    - every voiceless break between two voiced nuclei (a voiceless initial), placed where
+//!      the voicing stops, where no gap or valley already marks it;
+//!    - evenly spaced fallbacks in stretches with none, so any syllable count can be placed.
+//! 4. **Dynamic programming** (`programme.rs`) chooses the `N − 1` boundaries in order,
+//!    minimising a log-normal duration prior around each syllable's expected length (the
+//!    speech's length shared by weight, neutral tones shorter), plus a penalty for each candidate a syllable swallows (in proportion
+//!    to a valley's depth; more for a gap; a pause-length gap inside a syllable is effectively
+//!    forbidden), plus a cost for a punctuation boundary that is not a pause and for a pause
+//!    where the text has none. Punctuation pauses thus land on silent stretches when there
+//!    are any (a comma with no pause in the audio is reported as a diagnostic), and long
+//!    unpunctuated silences become pauses. Boundary `j` is only looked for within a band of
+//!    syllables around where the mean rate puts it, and a syllable within
 //!    [`SegmentationConfig::max_duration_factor`] mean lengths.
+//! 5. **Assessment** (`assess.rs`): each syllable's confidence (the strength of its two
+//!    boundaries' evidence, its voiced nucleus, its length against the expected one), and
+//!    diagnostics naming the time where the audio and the text disagree: far too few voiced
+//!    nuclei for the text, a stretch of speech one syllable cannot explain, speech before the
+//!    first or after the last syllable, a text that cannot be fitted at all.
 //!
 //! A syllable after a pause or the leading silence starts when the sound resumes: a stop's
 //! closure after silence is itself silence. When the programme has no solution (far more
 //! syllables than the speech can hold) the speech is split in proportion to the weights.
 //!
-//! The work is linear in the audio (three filters per sample) plus the banded programme over
-//! a few candidates per syllable; a 47 s passage takes a few milliseconds.
+//! The work is linear in the audio (four filters per sample, the F0 track on a 2 kHz copy)
+//! plus the banded programme over a few candidates per syllable.
 //!
-//! **Accuracy** on espeak-ng Mandarin (`tests/data/speech`, exact boundaries from the
-//! synthesizer; see its README): median absolute onset error about 4 ms and 90th percentile
-//! about 9 ms on both the development and the held-out set. The hard cases are a nasal coda
-//! before a nasal onset (`zen3 me5`), where nothing in the energy marks the boundary.
+//! **Accuracy** (absolute syllable-onset error, median / p90):
+//! - espeak-ng Mandarin (`tests/data/speech`, exact boundaries from the synthesizer; see its
+//!   README; `tests/segmentation.rs`): 4.7 / 9.9 ms on the development set, 4.6 / 9.6 ms on
+//!   the held-out set.
+//! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
+//!   white noise at 20 / 10 / 5 dB SNR 2.4 / 26, 5.2 / 147, 73 / 222 ms; pink 2.4 / 23,
+//!   3.7 / 140, 22 / 241 ms; babble 7.0 / 183, 196 / 401, 186 / 357 ms; a room of RT60 0.3 s
+//!   17 / 137 ms, 0.8 s 53 / 250 ms; telephone band at 8 kHz 4.7 / 18 ms; a breath or clicks
+//!   before the first syllable 4.5 / 9.9 ms (none placed in them); a −18 → 0 dB level ramp
+//!   4.9 / 10 ms; 50 Hz hum with a DC offset 3.8 / 18 ms; −40 dBFS peak 4.1 / 9.6 ms; +12 dB
+//!   clipping 4.7 / 10 ms. So: clean and level, format and lead-in degradations are within
+//!   issue 10's bars; at 10 dB SNR the medians are, the p90s (50 ms) are not — a syllable in
+//!   ten is shifted by a whole syllable when noise fills the closures — and babble and strong
+//!   reverberation are not handled.
+//! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
+//!   closures counted with their syllable; `tests/timing_human.rs`): 37 / 98 ms on 171
+//!   syllables, every syllable inside the speech.
+//!
+//! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
+//! energy marks the boundary, and boundaries that noise hides.
 
 mod assess;
 mod candidates;
@@ -76,12 +110,10 @@ pub struct SegmentationConfig {
     pub low_band_hz: f64,
     /// Lower edge of the high (frication) band, Hz.
     pub high_band_hz: f64,
-    /// Percentile (0–1) of frame energies taken as the noise floor.
-    pub noise_percentile: f64,
     /// Window of the adaptive noise floor (the quietest 20 ms within it), seconds.
     pub floor_window_s: f64,
-    /// The adaptive floor rises at most this far above the clip's quiet frames, dB.
-    pub floor_rise_db: f64,
+    /// Window of the local speech level (the loudest 20 ms within it), seconds.
+    pub level_window_s: f64,
     /// Periodicity (0–1) above which a frame is voiced.
     pub voicing_threshold: f64,
     /// A stretch of sound is speech only if it holds this much voicing, seconds (every
@@ -178,14 +210,13 @@ impl Default for SegmentationConfig {
             valley_window_s: 0.025,
             low_band_hz: 1000.0,
             high_band_hz: 2500.0,
-            noise_percentile: 0.1,
             peak_percentile: 0.95,
             min_voicing_break_s: 0.02,
             voicing_merge_s: 0.04,
             voicing_break_penalty: 2.0,
             background_db: 18.0,
             floor_window_s: 2.0,
-            floor_rise_db: 12.0,
+            level_window_s: 2.0,
             voicing_threshold: 0.6,
             min_voiced_s: 0.03,
             attach_s: 0.08,
@@ -245,6 +276,7 @@ impl SegmentationConfig {
             ("band_min_syllables", self.band_min_syllables),
             ("band_max_syllables", self.band_max_syllables),
             ("floor_window_s", self.floor_window_s),
+            ("level_window_s", self.level_window_s),
         ];
         for (field, value) in positive {
             check(field, value, value > 0.0, "must be > 0")?;
@@ -262,7 +294,6 @@ impl SegmentationConfig {
             ("valley_penalty_per_db", self.valley_penalty_per_db),
             ("missing_pause_cost", self.missing_pause_cost),
             ("unexpected_pause_cost", self.unexpected_pause_cost),
-            ("floor_rise_db", self.floor_rise_db),
             ("min_voiced_s", self.min_voiced_s),
             ("attach_s", self.attach_s),
             ("min_voicing_break_s", self.min_voicing_break_s),
@@ -274,7 +305,6 @@ impl SegmentationConfig {
             check(field, value, value >= 0.0, "must be ≥ 0")?;
         }
         for (field, value) in [
-            ("noise_percentile", self.noise_percentile),
             ("peak_percentile", self.peak_percentile),
             ("speech_fraction", self.speech_fraction),
             ("rise_fraction", self.rise_fraction),

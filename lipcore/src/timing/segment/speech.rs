@@ -28,7 +28,7 @@ fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize,
         (f + config
             .speech_margin_db
             .max(config.speech_fraction * (peak - f)))
-        .max(peak - config.background_db)
+        .max(features.peak_db.get(k).copied().unwrap_or(peak) - config.background_db)
     };
     let mean_square: Vec<f64> = energy.iter().map(|&db| 10f64.powf(db / 10.0)).collect();
     let smoothed: Vec<f64> = smooth(&mean_square, 3).into_iter().map(to_db).collect();
@@ -65,10 +65,22 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
     let min_gap = frames(config.min_gap_s);
     let min_voiced = frames(config.min_voiced_s);
     let attach = frames(config.attach_s);
+    let pause = frames(config.pause_min_s);
+    // A dip under the edge that stays voiced is a weak stretch of speech (a nasal, a glide,
+    // a vowel under noise), not silence: silence and stop closures are voiceless.
+    let voiced_dip = |a: usize, b: usize| {
+        let v = features.voicing.get(a..b).unwrap_or_default();
+        let voiced = v.iter().filter(|&&x| x >= config.voicing_threshold).count();
+        b - a < pause && 2 * voiced >= v.len().max(1)
+    };
     let mut merged: Vec<(usize, usize)> = Vec::new();
     for run in loud_regions(features, config) {
         match merged.last_mut() {
-            Some(last) if run.0.saturating_sub(last.1) < min_gap => last.1 = run.1,
+            Some(last)
+                if run.0.saturating_sub(last.1) < min_gap || voiced_dip(last.1, run.0) =>
+            {
+                last.1 = run.1;
+            }
             _ => merged.push(run),
         }
     }
