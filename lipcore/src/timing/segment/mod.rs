@@ -218,7 +218,7 @@ impl Default for SegmentationConfig {
             floor_window_s: 2.0,
             level_window_s: 2.0,
             voicing_threshold: 0.6,
-            min_voiced_s: 0.03,
+            min_voiced_s: 0.04,
             attach_s: 0.08,
             speech_margin_db: 8.0,
             speech_fraction: 0.15,
