@@ -174,7 +174,12 @@ fn bench(c: &mut Criterion) {
     let (median_s, p90_s) = common::median_p90(&errors_s);
     if std::env::var_os("LIPBENCH_BENCH_DETAIL").is_some() {
         for (k, (s, t)) in utterance.syllables.iter().zip(&p.true_onsets_s).enumerate() {
-            println!("{k:4} {:<7} true {t:8.3} got {:8.3} err {:+7.0} ms", s.syllable.pinyin, s.start_s, (s.start_s - t) * 1e3);
+            println!(
+                "{k:4} {:<7} true {t:8.3} got {:8.3} err {:+7.0} ms",
+                s.syllable.pinyin,
+                s.start_s,
+                (s.start_s - t) * 1e3
+            );
         }
     }
     let slots: usize = utterance.syllables.iter().map(|s| s.slots.len()).sum();

@@ -203,7 +203,10 @@ fn chao1922_onsets() {
     );
     // Regression guards at the figures reached (median 37 ms, p90 98 ms on 171 syllables):
     // not yet issue 10's bar of 30 / 60 ms.
-    assert!(median <= 42.0 && p90 <= 110.0, "median {median:.1} p90 {p90:.1}");
+    assert!(
+        median <= 42.0 && p90 <= 110.0,
+        "median {median:.1} p90 {p90:.1}"
+    );
 }
 
 #[test]

@@ -105,7 +105,13 @@ impl Biquad {
             _ => [alpha, 0.0, -alpha],                        // band-pass
         };
         Biquad(
-            [b[0] / a0, b[1] / a0, b[2] / a0, -2.0 * c / a0, (1.0 - alpha) / a0],
+            [
+                b[0] / a0,
+                b[1] / a0,
+                b[2] / a0,
+                -2.0 * c / a0,
+                (1.0 - alpha) / a0,
+            ],
             [0.0; 2],
         )
     }
@@ -187,8 +193,8 @@ fn add_noise(clip: &Clip, x: &mut [f64], kind: Noise, snr_db: f64, rng: &mut Rng
         .filter(|c| c.id != clip.id)
         .collect();
     let nz = noise(kind, x.len(), rate, rng, &others);
-    let gain = (speech_power(clip, x) / mean_square(&nz).max(1e-30) / 10f64.powf(snr_db / 10.0))
-        .sqrt();
+    let gain =
+        (speech_power(clip, x) / mean_square(&nz).max(1e-30) / 10f64.powf(snr_db / 10.0)).sqrt();
     for (v, n) in x.iter_mut().zip(&nz) {
         *v += gain * n;
     }
@@ -268,8 +274,13 @@ fn degrade(clip: &Clip, cond: Condition, all: &[Clip], seed: u64) -> Degraded {
         Condition::Room(rt60) => x = reverberate(&x, rate, rt60, &mut rng),
         Condition::Telephone => {
             for (f, kind) in [(3400.0f64, 0), (3400.0, 0), (300.0, 1)] {
-                Biquad::new(rate, f.min(0.45 * rate), std::f64::consts::FRAC_1_SQRT_2, kind)
-                    .run(&mut x);
+                Biquad::new(
+                    rate,
+                    f.min(0.45 * rate),
+                    std::f64::consts::FRAC_1_SQRT_2,
+                    kind,
+                )
+                .run(&mut x);
             }
             x = resample(&x, rate, 8000.0);
             let mut y = x.clone();
@@ -282,7 +293,9 @@ fn degrade(clip: &Clip, cond: Condition, all: &[Clip], seed: u64) -> Degraded {
         Condition::Breath | Condition::Clicks => {
             // 0.6 s more lead-in, of the clip's own room tone (its first 0.2 s, looped).
             let lead = (0.6 * rate) as usize;
-            let tone = &x[..((0.2 * rate) as usize).min((clip.first_s * rate) as usize).max(1)];
+            let tone = &x[..((0.2 * rate) as usize)
+                .min((clip.first_s * rate) as usize)
+                .max(1)];
             let mut y: Vec<f64> = (0..lead).map(|k| tone[k % tone.len()]).collect();
             y.extend_from_slice(&x);
             shift_s = 0.6;
@@ -306,9 +319,8 @@ fn degrade(clip: &Clip, cond: Condition, all: &[Clip], seed: u64) -> Degraded {
                     let f = 1500.0 + 1000.0 * rng.uniform();
                     for k in 0..(0.003 * rate) as usize {
                         let t = k as f64 / rate;
-                        y[at + k] += peak
-                            * (-t / 0.0007).exp()
-                            * (2.0 * std::f64::consts::PI * f * t).sin();
+                        y[at + k] +=
+                            peak * (-t / 0.0007).exp() * (2.0 * std::f64::consts::PI * f * t).sin();
                     }
                 }
             }
@@ -427,7 +439,10 @@ fn snr_sweep_and_degradations_table() {
     );
     let mut failures = Vec::new();
     for (ci, &cond) in conditions.iter().enumerate() {
-        if only.as_ref().is_some_and(|o| !cond.name().contains(o.as_str())) {
+        if only
+            .as_ref()
+            .is_some_and(|o| !cond.name().contains(o.as_str()))
+        {
             continue;
         }
         let mut errors = Vec::new();
@@ -470,10 +485,16 @@ fn snr_sweep_and_degradations_table() {
         if let Some((m, p)) = bar
             && (median > m || p90 > p)
         {
-            failures.push(format!("{}: median {median:.1} / p90 {p90:.1} ms", cond.name()));
+            failures.push(format!(
+                "{}: median {median:.1} / p90 {p90:.1} ms",
+                cond.name()
+            ));
         }
         if matches!(cond, Condition::Breath | Condition::Clicks) && outside > 0 {
-            failures.push(format!("{}: {outside} syllables in non-speech", cond.name()));
+            failures.push(format!(
+                "{}: {outside} syllables in non-speech",
+                cond.name()
+            ));
         }
     }
     assert!(failures.is_empty(), "bars missed: {failures:#?}");
@@ -513,7 +534,10 @@ fn bad_input_gets_a_diagnostic_not_a_panic() {
     );
     let u = run(&clip.audio, &long_text).unwrap();
     assert_eq!(u.syllables.len(), 54);
-    assert!(!u.diagnostics.is_empty(), "a diagnostic for speech far shorter than the text");
+    assert!(
+        !u.diagnostics.is_empty(),
+        "a diagnostic for speech far shorter than the text"
+    );
     for d in &u.diagnostics {
         println!("short speech: {}", d.message);
     }
@@ -547,7 +571,12 @@ fn debug_features() {
     for k in (0..f.total_db.len()).step_by(2) {
         println!(
             "{:6.3} tot {:7.1} floor {:7.1} low {:7.1} high {:7.1} voi {:4.2}",
-            k as f64 * f.hop_s, f.total_db[k], f.floor_db[k], f.low_db[k], f.high_db[k], f.voicing[k]
+            k as f64 * f.hop_s,
+            f.total_db[k],
+            f.floor_db[k],
+            f.low_db[k],
+            f.high_db[k],
+            f.voicing[k]
         );
     }
 }

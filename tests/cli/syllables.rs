@@ -26,7 +26,14 @@ fn check_golden(id: &str, text: &str) {
     let json: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let syllables = json["syllables"].as_array().unwrap();
     for key in [
-        "text", "pinyin", "initial", "final", "visemes", "start_s", "end_s", "confidence",
+        "text",
+        "pinyin",
+        "initial",
+        "final",
+        "visemes",
+        "start_s",
+        "end_s",
+        "confidence",
     ] {
         assert!(
             syllables.iter().all(|x| x.get(key).is_some()),

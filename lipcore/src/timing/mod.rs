@@ -319,7 +319,13 @@ pub fn time(
             Confidence::All(0.0),
         ),
     };
-    Ok(assemble(transcript, &syllables, timeline, &confidence, config))
+    Ok(assemble(
+        transcript,
+        &syllables,
+        timeline,
+        &confidence,
+        config,
+    ))
 }
 
 /// A source's result before slots are cut: one span per syllable, the pauses, the total length

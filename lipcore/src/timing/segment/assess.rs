@@ -58,9 +58,9 @@ impl Assessment<'_> {
             .iter()
             .enumerate()
             .map(|(j, &(a, b))| {
-                let before = j
-                    .checked_sub(1)
-                    .map_or(1.0, |k| self.strengths.get(k).copied().unwrap_or(NO_EVIDENCE));
+                let before = j.checked_sub(1).map_or(1.0, |k| {
+                    self.strengths.get(k).copied().unwrap_or(NO_EVIDENCE)
+                });
                 let after = if j + 1 == n {
                     1.0
                 } else {

@@ -322,4 +322,3 @@ fn fallbacks(
     }
     fallbacks
 }
-

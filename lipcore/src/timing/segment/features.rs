@@ -345,7 +345,13 @@ fn adaptive_levels(
     // out of the minimum, unless the whole window is digital silence.
     let audible: Vec<f64> = smoothed
         .iter()
-        .map(|&v| if v <= DIGITAL_SILENCE_DB { f64::INFINITY } else { v })
+        .map(|&v| {
+            if v <= DIGITAL_SILENCE_DB {
+                f64::INFINITY
+            } else {
+                v
+            }
+        })
         .collect();
     let floor = sliding_min(&audible, half)
         .into_iter()
@@ -403,4 +409,3 @@ pub(super) fn percentile(values: &[f64], q: f64) -> f64 {
     let (_, value, _) = scratch.select_nth_unstable_by(rank, f64::total_cmp);
     *value
 }
-

@@ -76,9 +76,7 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
     let mut merged: Vec<(usize, usize)> = Vec::new();
     for run in loud_regions(features, config) {
         match merged.last_mut() {
-            Some(last)
-                if run.0.saturating_sub(last.1) < min_gap || voiced_dip(last.1, run.0) =>
-            {
+            Some(last) if run.0.saturating_sub(last.1) < min_gap || voiced_dip(last.1, run.0) => {
                 last.1 = run.1;
             }
             _ => merged.push(run),
@@ -92,7 +90,11 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
         let mut run = 0;
         features.voicing.get(s..e).is_some_and(|v| {
             v.iter().any(|&x| {
-                run = if x >= config.voicing_threshold { run + 1 } else { 0 };
+                run = if x >= config.voicing_threshold {
+                    run + 1
+                } else {
+                    0
+                };
                 run >= min_voiced
             })
         })
@@ -102,9 +104,9 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
         let Some(&(s, e)) = merged.get(i) else {
             return false;
         };
-        let before = i
-            .checked_sub(1)
-            .is_some_and(|j| is_voiced.get(j) == Some(&true) && merged.get(j).is_some_and(|p| s - p.1 <= attach));
+        let before = i.checked_sub(1).is_some_and(|j| {
+            is_voiced.get(j) == Some(&true) && merged.get(j).is_some_and(|p| s - p.1 <= attach)
+        });
         let after = is_voiced.get(i + 1) == Some(&true)
             && merged.get(i + 1).is_some_and(|n| n.0 - e <= attach);
         before || after
