@@ -37,15 +37,15 @@ fn intervals(textgrid: &str) -> Vec<Interval> {
             cur.0 = value(line).and_then(|v| v.parse().ok());
         } else if line.starts_with("xmax") {
             cur.1 = value(line).and_then(|v| v.parse().ok());
-        } else if line.starts_with("text") {
-            if let (Some(a), Some(b)) = cur {
-                let t = value(line).unwrap_or_default();
-                out.push(Interval {
-                    start_s: a,
-                    end_s: b,
-                    text: t.trim_matches('"').to_string(),
-                });
-            }
+        } else if line.starts_with("text")
+            && let (Some(a), Some(b)) = cur
+        {
+            let t = value(line).unwrap_or_default();
+            out.push(Interval {
+                start_s: a,
+                end_s: b,
+                text: t.trim_matches('"').to_string(),
+            });
         }
     }
     out

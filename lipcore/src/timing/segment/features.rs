@@ -353,9 +353,16 @@ fn adaptive_levels(
             }
         })
         .collect();
+    // The minimum of a noise lies under its typical level: the bias brings it back up.
     let floor = sliding_min(&audible, half)
         .into_iter()
-        .map(|v| if v.is_finite() { v } else { FLOOR_DB })
+        .map(|v| {
+            if v.is_finite() {
+                v + config.floor_bias_db
+            } else {
+                FLOOR_DB
+            }
+        })
         .collect();
     let negated: Vec<f64> = smoothed.iter().map(|v| -v).collect();
     let peak_half = ((config.level_window_s / 2.0 / hop_s).round() as usize).max(1);

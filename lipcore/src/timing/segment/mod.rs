@@ -62,20 +62,20 @@
 //!
 //! **Accuracy** (absolute syllable-onset error, median / p90):
 //! - espeak-ng Mandarin (`tests/data/speech`, exact boundaries from the synthesizer; see its
-//!   README; `tests/segmentation.rs`): 4.7 / 9.9 ms on the development set, 4.6 / 9.6 ms on
-//!   the held-out set.
+//!   README; `tests/segmentation.rs`): 4.2 / 12.4 ms on the development set, 3.9 / 9.1 ms on
+//!   the held-out set (4.2 / 10.6 ms together).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.4 / 26, 5.2 / 147, 73 / 222 ms; pink 2.4 / 23,
-//!   3.7 / 140, 22 / 241 ms; babble 7.0 / 183, 196 / 401, 186 / 357 ms; a room of RT60 0.3 s
-//!   17 / 137 ms, 0.8 s 53 / 250 ms; telephone band at 8 kHz 4.7 / 18 ms; a breath or clicks
-//!   before the first syllable 4.5 / 9.9 ms (none placed in them); a −18 → 0 dB level ramp
-//!   4.9 / 10 ms; 50 Hz hum with a DC offset 3.8 / 18 ms; −40 dBFS peak 4.1 / 9.6 ms; +12 dB
-//!   clipping 4.7 / 10 ms. So: clean and level, format and lead-in degradations are within
-//!   issue 10's bars; at 10 dB SNR the medians are, the p90s (50 ms) are not — a syllable in
-//!   ten is shifted by a whole syllable when noise fills the closures — and babble and strong
-//!   reverberation are not handled.
+//!   white noise at 20 / 10 / 5 dB SNR 2.6 / 75, 5.5 / 169, 89 / 313 ms; pink 2.4 / 30,
+//!   4.0 / 193, 30 / 301 ms; babble 7.5 / 231, 211 / 392, 176 / 405 ms; a room of RT60 0.3 s
+//!   27 / 227 ms, 0.8 s 64 / 275 ms; telephone band at 8 kHz 4.2 / 14 ms; a breath or clicks
+//!   before the first syllable 4.2 / 10.6 ms (no syllable placed in them); a −18 → 0 dB level
+//!   ramp 4.3 / 11 ms; 50 Hz hum with a DC offset 3.8 / 21 ms; −40 dBFS peak 3.8 / 14 ms; +12 dB
+//!   clipping 4.5 / 14 ms. So: clean, level, format and lead-in degradations are within
+//!   issue 10's bars; at 10 dB SNR the medians are, the p90s (50 ms) are not — about one
+//!   syllable in six is shifted by a whole syllable when noise fills the closures and hides
+//!   weak consonants — and babble and reverberation are not handled.
 //! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
-//!   closures counted with their syllable; `tests/timing_human.rs`): 37 / 98 ms on 171
+//!   closures counted with their syllable; `tests/timing_human.rs`): 37.6 / 101 ms on 171
 //!   syllables, every syllable inside the speech.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
@@ -112,6 +112,11 @@ pub struct SegmentationConfig {
     pub high_band_hz: f64,
     /// Window of the adaptive noise floor (the quietest 20 ms within it), seconds.
     pub floor_window_s: f64,
+    /// The adaptive floor is the window's minimum raised by this much (minimum statistics
+    /// under-read a noise's typical level), dB. 0 by default: 3 dB brings the crackly 1922
+    /// recordings of `chao1922` from 38 / 101 to 24 / 86 ms (median / p90) but loses weak
+    /// consonants under white noise (10 dB SNR median 5 → 66 ms).
+    pub floor_bias_db: f64,
     /// Window of the local speech level (the loudest 20 ms within it), seconds.
     pub level_window_s: f64,
     /// Periodicity (0–1) above which a frame is voiced.
@@ -217,6 +222,7 @@ impl Default for SegmentationConfig {
             background_db: 18.0,
             floor_window_s: 2.0,
             level_window_s: 2.0,
+            floor_bias_db: 0.0,
             voicing_threshold: 0.6,
             min_voiced_s: 0.04,
             attach_s: 0.08,
@@ -296,6 +302,7 @@ impl SegmentationConfig {
             ("unexpected_pause_cost", self.unexpected_pause_cost),
             ("min_voiced_s", self.min_voiced_s),
             ("attach_s", self.attach_s),
+            ("floor_bias_db", self.floor_bias_db),
             ("min_voicing_break_s", self.min_voicing_break_s),
             ("voicing_merge_s", self.voicing_merge_s),
             ("voicing_break_penalty", self.voicing_break_penalty),
