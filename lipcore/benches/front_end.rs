@@ -30,7 +30,8 @@
 //! segmentation's onset error against the clips' exact boundary files, so the figure is known
 //! to be for work that is right, not only fast.
 //!
-//! Run: `cargo bench -p lipcore --bench front_end`.
+//! Run: `cargo bench -p lipcore --bench front_end` (`LIPBENCH_BENCH_DETAIL=1` also prints every
+//! syllable's onset error in set-up).
 
 #[path = "../tests/common/mod.rs"]
 mod common;

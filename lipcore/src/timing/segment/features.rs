@@ -155,9 +155,6 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
     let mut low = Biquad::new(rate, config.low_band_hz, false);
     let mut rumble = OnePole::new(rate, 60.0);
     let mut high = Biquad::new(rate, config.high_band_hz, true);
-    // The F0 track's input: the low band under 600 Hz (F0 and its first harmonics; the
-    // first formant above would pull the correlation at the pitch period down).
-    let mut pitch_band = Biquad::new(rate, 600.0, false);
     // The low band, decimated by block means to about 2 kHz, for the F0 track.
     let factor = ((rate / VOICING_RATE_HZ).floor() as usize).max(1);
     let mut decimated = Vec::with_capacity(audio.samples.len() / factor + 1);
@@ -175,7 +172,7 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
             sum += x;
             l += y * y;
             h += z * z;
-            acc += pitch_band.step(y);
+            acc += y;
             filled += 1;
             if filled == factor {
                 decimated.push(acc / factor as f64);
@@ -185,7 +182,6 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
         low.flush();
         rumble.flush();
         high.flush();
-        pitch_band.flush();
         let n = chunk.len() as f64;
         total_ms.push((t / n - (sum / n) * (sum / n)).max(0.0));
         low_ms.push(l / n);
@@ -200,6 +196,14 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
         .zip(&floor_db)
         .map(|(e, f)| *e > f + config.edge_margin_db)
         .collect();
+    // The F0 track's input: the decimated low band under 600 Hz (F0 and its first harmonics;
+    // the first formant above would pull the correlation at the pitch period down), filtered
+    // at the decimated rate.
+    let mut pitch_band = Biquad::new(rate / factor as f64, 600.0, false);
+    for v in decimated.iter_mut() {
+        *v = pitch_band.step(*v);
+        pitch_band.flush();
+    }
     let track = Decimated {
         samples: &decimated,
         rate_hz: rate / factor as f64,
@@ -225,8 +229,8 @@ const VOICING_RATE_HZ: f64 = 2000.0;
 /// F0 search range, Hz: a low male voice to a child's.
 const F0_MIN_HZ: f64 = 65.0;
 const F0_MAX_HZ: f64 = 420.0;
-/// Analysis window of the F0 track, seconds (two periods of the lowest F0).
-const VOICING_WINDOW_S: f64 = 0.032;
+/// Analysis window of the F0 track, seconds (1.6 periods of the lowest F0).
+const VOICING_WINDOW_S: f64 = 0.025;
 
 /// The pitch band, decimated.
 struct Decimated<'a> {
