@@ -30,7 +30,8 @@
 //! segmentation's onset error against the clips' exact boundary files, so the figure is known
 //! to be for work that is right, not only fast.
 //!
-//! Run: `cargo bench -p lipcore --bench front_end`.
+//! Run: `cargo bench -p lipcore --bench front_end` (`LIPBENCH_BENCH_DETAIL=1` also prints every
+//! syllable's onset error in set-up).
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -172,6 +173,16 @@ fn bench(c: &mut Criterion) {
         .map(|(s, t)| (s.start_s - t).abs())
         .collect();
     let (median_s, p90_s) = common::median_p90(&errors_s);
+    if std::env::var_os("LIPBENCH_BENCH_DETAIL").is_some() {
+        for (k, (s, t)) in utterance.syllables.iter().zip(&p.true_onsets_s).enumerate() {
+            println!(
+                "{k:4} {:<7} true {t:8.3} got {:8.3} err {:+7.0} ms",
+                s.syllable.pinyin,
+                s.start_s,
+                (s.start_s - t) * 1e3
+            );
+        }
+    }
     let slots: usize = utterance.syllables.iter().map(|s| s.slots.len()).sum();
     println!(
         "front-end passage: {} clips at {} Hz, {} characters ({} Han), {} syllables, {} viseme \
