@@ -23,6 +23,34 @@ pub struct Syllable {
     pub final_: String,
     /// The 1–3 visemes the syllable is articulated with, in order.
     pub visemes: Vec<VisemeId>,
+    /// The language the syllable is spoken in: Mandarin, or English (a Latin letter or word
+    /// inside Mandarin text, see [`crate::text::latin`]). Serialized only for English
+    /// (`"lang": "en"`), so Mandarin syllables read as before.
+    #[serde(default, skip_serializing_if = "Lang::is_zh")]
+    pub lang: Lang,
+}
+
+/// The language of a syllable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Lang {
+    /// Mandarin: `pinyin`, `initial` and `final` are pinyin and the visemes follow from them
+    /// ([`crate::phonology`]).
+    #[default]
+    Zh,
+    /// English inside Mandarin text: a letter said by its Mandarin-speaker name (`pinyin` is
+    /// the name's syllable, `ei` for A), or a syllable of an English word (`pinyin` is its
+    /// phones in lower-case ARPAbet without stress, `initial` the onset and `final` the rest:
+    /// `w` + `ay`). The visemes come from the phones directly
+    /// ([`crate::text::latin`]'s table), not from a pinyin spelling.
+    En,
+}
+
+impl Lang {
+    /// True for Mandarin (the default, not serialized).
+    pub fn is_zh(&self) -> bool {
+        *self == Lang::Zh
+    }
 }
 
 /// How long a pause the text asks for.

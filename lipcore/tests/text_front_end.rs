@@ -267,9 +267,9 @@ fn numerals() {
         ("0.5", "ling2 dian3 wu3"),
         ("50%", "bai3 fen1 zhi1 wu3 shi2"),
         ("3.5％", "bai3 fen1 zhi1 san1 dian3 wu3"),
-        ("-5度", "fu4 wu3 du4"),
-        ("是-3.5℃", "shi4 fu4 san1 dian3 wu3 she4 shi4 du4"),
-        ("号A-1", "hao4 yi1"),
+        ("-5度", "ling2 xia4 wu3 du4"),
+        ("是-3.5℃", "shi4 ling2 xia4 san1 dian3 wu3 she4 shi4 du4"),
+        ("号A-1", "hao4 ei yi1"),
         ("1,000,000", "yi4 bai3 wan4"),
         ("302室", "san1 ling2 er4 shi4"),
         (
@@ -277,7 +277,7 @@ fn numerals() {
             "dian4 hua4 shi4 yao1 er4 san1 si4 wu3 liu4 qi1 ba1",
         ),
         ("１２", "shi2 er4"),
-        ("3-5天", "san1 wu3 tian1"),
+        ("3-5天", "san1 dao4 wu3 tian1"),
     ] {
         check(text, expected);
     }
@@ -331,12 +331,14 @@ fn diagnostics(input: &str) -> Vec<String> {
 fn other_scripts_are_diagnosed_and_skipped() {
     // One diagnostic per run of one kind, naming the characters, the kind, the codes of the
     // first and last, the position range and the reason.
-    let t = read("我爱iPhone😀！", &TextConfig::default()).unwrap();
+    // Latin letters are read (issue 19: `tests/normalisation.rs`), so Cyrillic stands in for
+    // another script here.
+    let t = read("我爱привет😀！", &TextConfig::default()).unwrap();
     assert_eq!(render(&t), "wo3 ai4 .");
     assert_eq!(
-        diagnostics("我爱iPhone😀！"),
+        diagnostics("我爱привет😀！"),
         [
-            "2: skipped \"iPhone\" (Latin letters, U+0069…U+0065) at characters 2–7: letters \
+            "2: skipped \"привет\" (Cyrillic letters, U+043F…U+0442) at characters 2–7: letters \
              of other scripts are not read in Hanzi text",
             "8: skipped \"😀\" (emoji, U+1F600) at character 8: not a Han character, digit or \
              punctuation mark",
@@ -365,13 +367,13 @@ fn other_scripts_are_diagnosed_and_skipped() {
     assert!(d[1].starts_with("8: skipped \"안녕\" (Hangul"), "{d:?}");
     // Words separated by spaces are one run; a run of another kind, or a Han character,
     // ends it.
-    let d = diagnostics("他说Hello world吧");
+    let d = diagnostics("他说Привет мир吧");
     assert_eq!(d.len(), 1, "{d:?}");
-    assert!(d[0].contains("\"Hello world\" (Latin letters"), "{d:?}");
-    assert!(d[0].contains("at characters 2–12"), "{d:?}");
-    let d = diagnostics("A你B😀C");
+    assert!(d[0].contains("\"Привет мир\" (Cyrillic letters"), "{d:?}");
+    assert!(d[0].contains("at characters 2–11"), "{d:?}");
+    let d = diagnostics("Д你Ж😀Щ");
     assert_eq!(d.len(), 4, "{d:?}");
-    let d = diagnostics("好Abc😀👍xyz");
+    let d = diagnostics("好Абв😀👍где");
     assert_eq!(d.len(), 3, "{d:?}");
     assert!(d[1].contains("\"😀👍\" (emoji"), "{d:?}");
     // An emoji ZWJ sequence with its variation selectors is one run.
@@ -379,9 +381,9 @@ fn other_scripts_are_diagnosed_and_skipped() {
     assert_eq!(d.len(), 1, "{d:?}");
     assert!(d[0].contains("at characters 1–7"), "{d:?}");
     // Trailing spaces are not part of a run.
-    let d = diagnostics("好Ab  好");
+    let d = diagnostics("好Аб  好");
     assert!(
-        d[0].contains("\"Ab\"") && d[0].contains("characters 1–2"),
+        d[0].contains("\"Аб\"") && d[0].contains("characters 1–2"),
         "{d:?}"
     );
     // Pinyin text: symbols are grouped the same way.

@@ -199,6 +199,7 @@ fn syllables(n: usize, pause_after: &[usize]) -> Transcript {
             initial: String::new(),
             final_: "a".to_string(),
             visemes: vec![VisemeId::V8A],
+            lang: Default::default(),
         }));
         if pause_after.contains(&k) {
             items.push(TranscriptItem::Pause {
@@ -369,6 +370,7 @@ fn random_transcript(n: usize, pauses: &[bool], neutral: &[bool]) -> Transcript 
             initial: "b".to_string(),
             final_: "a".to_string(),
             visemes: vec![VisemeId::V1Bpm, VisemeId::V8A],
+            lang: Default::default(),
         }));
         if pauses.get(k).copied().unwrap_or(false) {
             let kind = if k % 2 == 0 {

@@ -133,6 +133,7 @@ pub fn run(duration_s: f64) -> SyntheticRun {
                 initial: initial.to_string(),
                 final_: final_.to_string(),
                 visemes: visemes.to_vec(),
+                lang: Default::default(),
             },
             start_s: t,
             end_s: t + 0.18,

@@ -5,7 +5,7 @@ use pinyin::ToPinyin;
 
 use super::polyphone::{self, Context};
 use super::{
-    Output, Reading, SkipKind, TextConfig, erhua, is_silent, numerals, pause_kind, sandhi,
+    Output, Reading, SkipKind, TextConfig, erhua, is_silent, latin, normalize, pause_kind, sandhi,
 };
 
 /// True for a Han character: the CJK ideograph blocks, 〇, and anything the `pinyin` crate
@@ -19,37 +19,6 @@ pub(crate) fn is_han(c: char) -> bool {
         | '\u{20000}'..='\u{2FA1F}'
         | '\u{30000}'..='\u{323AF}')
         || c.to_pinyin().is_some()
-}
-
-/// True if a digit at `i` starts a number (a minus sign counts when a digit follows and no
-/// digit or Latin letter precedes: `-5`, `是-3`, but not `3-5` or `A-1`).
-fn starts_number(chars: &[char], i: usize) -> bool {
-    let Some(&c) = chars.get(i) else { return false };
-    if numerals::digit_value(c).is_some() {
-        return true;
-    }
-    let after_word = i
-        .checked_sub(1)
-        .and_then(|j| chars.get(j))
-        .is_some_and(|&p| p.is_ascii_alphanumeric() || numerals::digit_value(p).is_some());
-    matches!(c, '-' | '－')
-        && !after_word
-        && chars
-            .get(i + 1)
-            .is_some_and(|&d| numerals::digit_value(d).is_some())
-}
-
-/// Reads a number token at `i`; returns the index after it.
-fn read_number(chars: &[char], i: usize, config: &TextConfig, out: &mut Output) -> usize {
-    let Some(token) = numerals::scan(chars, i) else {
-        return i + 1;
-    };
-    let end = token.end.max(i + 1);
-    let text: String = chars.get(i..end).unwrap_or_default().iter().collect();
-    for reading in numerals::read(&token, chars, i, &config.numerals, config.tone_sandhi) {
-        out.syllable(text.clone(), i, reading);
-    }
-    end
 }
 
 /// Symbols read as words: the temperature units.
@@ -78,8 +47,8 @@ pub(crate) fn read_shared(
     out: &mut Output,
 ) -> Option<usize> {
     let &c = chars.get(i)?;
-    if starts_number(chars, i) {
-        Some(read_number(chars, i, config, out))
+    if let Some(next) = normalize::read(chars, i, config, out) {
+        Some(next)
     } else if let Some(words) = symbol_words(c) {
         read_symbol(c, words, i, out);
         Some(i + 1)
@@ -96,7 +65,7 @@ pub(crate) fn read_shared(
 /// True if [`read_shared`] reads character `i`.
 pub(crate) fn is_shared(chars: &[char], i: usize) -> bool {
     chars.get(i).is_some_and(|&c| {
-        starts_number(chars, i)
+        normalize::starts(chars, i)
             || symbol_words(c).is_some()
             || pause_kind(c).is_some()
             || is_silent(c)
@@ -124,6 +93,8 @@ pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) {
             }
             read_run(chars, i, &defaults, config, out);
             i = end;
+        } else if c.is_ascii_alphabetic() {
+            i = latin::read(chars, i, out);
         } else if let Some(next) = read_shared(chars, i, config, out) {
             i = next;
         } else {

@@ -56,8 +56,11 @@
 //! **Architecture invariant:** pure. The lexicon is embedded (`include_str!`) and parsed
 //! once; no I/O, no clock; the same text and config give the same transcript.
 
+pub mod english;
 pub mod erhua;
 mod hanzi;
+pub mod latin;
+pub mod normalize;
 pub mod numerals;
 mod pinyin;
 pub mod polyphone;
@@ -66,7 +69,7 @@ pub mod sandhi;
 use serde::{Deserialize, Serialize};
 
 use crate::phonology::{PlainSyllable, Tone};
-use crate::syllable::{Diagnostic, PauseKind, Syllable, Transcript, TranscriptItem};
+use crate::syllable::{Diagnostic, Lang, PauseKind, Syllable, Transcript, TranscriptItem};
 
 /// Every tunable of the text front end.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -158,15 +161,33 @@ pub fn read(text: &str, config: &TextConfig) -> Result<Transcript, TextError> {
     if text.trim().is_empty() {
         return Err(TextError::Empty);
     }
-    let chars: Vec<char> = text.chars().collect();
+    let original: Vec<char> = text.chars().collect();
+    let chars: Vec<char> = original.iter().map(|&c| normalize::fold_width(c)).collect();
     let mut out = Output::default();
     if chars.iter().any(|&c| hanzi::is_han(c)) {
         hanzi::read(&chars, config, &mut out);
-    } else {
-        pinyin::read(&chars, config, &mut out)?;
+    } else if let Err(e) = pinyin::read(&chars, config, &mut out) {
+        // Latin text that is English rather than pinyin (`OK`, `Hello world`) is read as
+        // mixed text; pinyin with a typo stays an error ([`latin::is_english`]).
+        if !latin::is_english(&chars, &e) {
+            return Err(e);
+        }
+        out = Output::default();
+        hanzi::read(&chars, config, &mut out);
     }
     let skipped = out.skipped_chars;
-    let transcript = out.finish();
+    let mut transcript = out.finish();
+    if original != chars {
+        // Syllables keep the text as written (folding is one character for one).
+        for item in &mut transcript.items {
+            if let TranscriptItem::Syllable(s) = item {
+                let n = s.text.chars().count();
+                if let Some(written) = original.get(s.position..s.position + n) {
+                    s.text = written.iter().collect();
+                }
+            }
+        }
+    }
     if transcript.syllables().next().is_none() {
         let first = transcript.diagnostics.first().map_or_else(
             || "only punctuation and spaces".to_string(),
@@ -218,7 +239,31 @@ impl Output {
             initial: s.initial_spelling().to_string(),
             final_: s.final_spelling(),
             visemes: s.visemes(),
+            lang: Lang::Zh,
         }));
+    }
+
+    /// Appends an item as it is (pauses are not merged: use [`Output::pause`] for those).
+    pub(crate) fn push(&mut self, item: TranscriptItem) {
+        self.items.push(item);
+    }
+
+    /// Appends everything `other` collected.
+    pub(crate) fn append(&mut self, other: Output) {
+        self.items.extend(other.items);
+        self.diagnostics.extend(other.diagnostics);
+        self.skipped_chars += other.skipped_chars;
+    }
+
+    /// The syllables collected, without pauses and diagnostics.
+    pub(crate) fn into_syllables(self) -> Vec<Syllable> {
+        self.items
+            .into_iter()
+            .filter_map(|item| match item {
+                TranscriptItem::Syllable(s) => Some(s),
+                TranscriptItem::Pause { .. } => None,
+            })
+            .collect()
     }
 
     pub(crate) fn pause(&mut self, kind: PauseKind, position: usize) {

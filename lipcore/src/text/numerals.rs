@@ -1,30 +1,41 @@
 //! Digit strings read as Chinese numerals.
 //!
-//! A number token is a run of digits (ASCII `0-9` or full-width `０-９`), optionally with
-//! `,` thousands groups (`1,000,000`: 1–3 digits, then groups of exactly 3), one decimal part
-//! (`.` or `．` followed by digits), a trailing `%`/`％`, and a leading `-`/`－` (when not
-//! after a digit or letter). It is read by these rules, first match wins:
+//! A number token is a run of digits (ASCII `0-9`; full-width `０-９` are folded to ASCII
+//! before reading), optionally with `,` thousands groups (`1,000,000`: 1–3 digits, then groups
+//! of exactly 3), one decimal part (`.` or `．` followed by digits), a trailing `%`/`％` or
+//! `‰`, and a leading `-`/`－`/`−` (when not after a digit or letter). It is read by these
+//! rules, first match wins (times, dates, ranges, scores, units and the like around numbers
+//! are [`super::normalize`]'s):
 //!
-//! 1. **Years**: exactly four digits followed by 年 are read digit by digit, with 一 for 1 and
-//!    零 for 0: `1998年` 一九九八年, `2008年` 二零零八年.
+//! 1. **Years**, read digit by digit with 一 for 1 and 零 for 0: exactly four digits followed
+//!    by 年 (`1998年` 一九九八年, `2008年` 二零零八年) or by 款 届 级 版 赛季 (`2024款`
+//!    二零二四款, `2023届`), and two digits followed by 年 and a month (`86年8月` 八六年八月).
 //! 2. **Codes**, read digit by digit with 幺 (yāo) for 1 (or 一 if
 //!    [`NumeralConfig::one_as_yao_in_codes`] is off) and 零 for 0:
 //!    - a leading zero (`007`, `0571`; not `0` alone or `0.5`);
 //!    - more than [`NumeralConfig::max_place_value_digits`] digits (default 9: `13812345678`);
 //!    - three or more digits followed by 号 室 路 房 (room, house and route numbers:
 //!      `302室` 三零二室, `101路`);
-//!    - a number right after a word naming a code: 电话 号码 手机 编号 尾号 账号 密码 邮编 车牌
-//!      工号 学号 房间 航班 车次 (with an optional 是/为/：between): `电话是12345678`.
+//!    - three or more digits right after a capital Latin letter (flight and train numbers:
+//!      `CA1234` … 幺二三四, `G1234`);
+//!    - three or more digits right after a word naming a code (with an optional 是/为/：between): 电话
+//!      号码 手机 编号 尾号 账号 密码 邮编 车牌 工号 学号 房间 航班 车次 验证码 分机 区号
+//!      热线 拨打 致电 呼叫 座位 门牌 身份证 单号 订单 客服 — or any word ending in 号 (房间号,
+//!      型号, QQ号): `电话是12345678`, `请拨打110` 幺幺零, `房间号是302` 三零二.
 //! 3. **Quantities** otherwise, by place value up to 亿 (10⁸): `12` 十二, `105` 一百零五, `110`
 //!    一百一十, `1005` 一千零五, `10010` 一万零一十, `200000` 二十万, `100000000` 一亿. A
 //!    leading 1 before 十 is dropped (`15` 十五, `150000` 十五万). A leading 2 before 百 千 万
 //!    亿 is 两 (`200` 两百, `2000` 两千, `22000` 两万二千) when
 //!    [`NumeralConfig::two_as_liang`] is on, 二 elsewhere (`12` 十二, `1200` 一千二百).
-//!    一 before 百 千 takes yì and before 万 亿 yí when tone sandhi is on.
+//!    一 before 百 千 takes yì and before 万 亿 yí when tone sandhi is on. A four-digit
+//!    number from 1000 to 2099 without a year context is read as a quantity, as TTS front ends
+//!    do, with a diagnostic that it could be a year ([`super::normalize`] reports it).
 //! 4. A **decimal part** is read digit by digit after 点 (`3.14` 三点一四, `0.5` 零点五); the
 //!    integer part follows rules 2–3.
-//! 5. **Percent**: 百分之 before the number (`50%` 百分之五十, `3.5%` 百分之三点五).
-//! 6. **Negative**: 负 before the number (`-5` 负五).
+//! 5. **Percent** and **per mille**: 百分之 / 千分之 before the number (`50%` 百分之五十,
+//!    `3.5%` 百分之三点五, `5‰` 千分之五).
+//! 6. **Negative**: 负 before the number (`-5` 负五, `-2.3%` 负百分之二点三); a negative
+//!    temperature is 零下 ([`super::normalize`]: `-5℃` 零下五摄氏度).
 
 use serde::{Deserialize, Serialize};
 
@@ -68,7 +79,25 @@ pub(crate) struct NumberToken {
     integer: String,
     /// Fraction digits (ASCII), if any.
     fraction: Option<String>,
-    percent: bool,
+    /// 百分之 (`%`) or 千分之 (`‰`) before the number.
+    percent: Option<&'static str>,
+}
+
+impl NumberToken {
+    /// The integer digits (ASCII).
+    pub(crate) fn integer(&self) -> &str {
+        &self.integer
+    }
+
+    /// True for a negative number.
+    pub(crate) fn is_negative(&self) -> bool {
+        self.negative
+    }
+
+    /// True for a plain integer: no sign, fraction or percent.
+    pub(crate) fn is_plain_integer(&self) -> bool {
+        !self.negative && self.fraction.is_none() && self.percent.is_none()
+    }
 }
 
 /// The digit value of an ASCII or full-width digit.
@@ -88,7 +117,7 @@ fn ascii_digit(c: char) -> Option<char> {
 pub(crate) fn scan(chars: &[char], start: usize) -> Option<NumberToken> {
     let at = |i: usize| chars.get(i).copied();
     let mut i = start;
-    let negative = matches!(at(i), Some('-' | '－'));
+    let negative = matches!(at(i), Some('-' | '－' | '−'));
     if negative {
         i += 1;
     }
@@ -124,8 +153,12 @@ pub(crate) fn scan(chars: &[char], start: usize) -> Option<NumberToken> {
         }
         fraction = Some(f);
     }
-    let percent = matches!(at(i), Some('%' | '％'));
-    if percent {
+    let percent = match at(i) {
+        Some('%' | '％') => Some("百分之"),
+        Some('‰') => Some("千分之"),
+        _ => None,
+    };
+    if percent.is_some() {
         i += 1;
     }
     Some(NumberToken {
@@ -142,33 +175,49 @@ const MAX_PLACE_VALUE_DIGITS: usize = 12;
 
 /// Words after which a number is a code (rule 2).
 const CODE_WORDS: &[&str] = &[
-    "电话", "号码", "手机", "编号", "尾号", "账号", "密码", "邮编", "车牌", "工号", "学号", "房间",
-    "航班", "车次",
+    "电话",
+    "号码",
+    "手机",
+    "编号",
+    "尾号",
+    "账号",
+    "密码",
+    "邮编",
+    "车牌",
+    "工号",
+    "学号",
+    "房间",
+    "航班",
+    "车次",
+    "验证码",
+    "分机",
+    "区号",
+    "热线",
+    "拨打",
+    "致电",
+    "呼叫",
+    "座位",
+    "门牌",
+    "身份证",
+    "单号",
+    "订单",
+    "客服",
+    "拨",
 ];
+
+/// Words after four digits that make them a year (rule 1).
+const YEAR_WORDS: &[&str] = &["年", "款", "届", "级", "版", "赛季"];
 
 /// How the integer part is read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Style {
+pub(crate) enum Style {
     Year,
     Code,
     Quantity,
 }
 
-/// Reads a scanned token: its readings, one per numeral syllable. `chars` is the whole text
-/// and `start` the token's first character (for the context of rules 1–2).
-pub(crate) fn read(
-    token: &NumberToken,
-    chars: &[char],
-    start: usize,
-    config: &NumeralConfig,
-    tone_sandhi: bool,
-) -> Vec<Reading> {
-    let (hanzi, style) = hanzi(token, chars, start, config);
-    readings(&hanzi, tone_sandhi && style == Style::Quantity)
-}
-
 /// The token as Han numerals, and the style its integer part was read in.
-fn hanzi(
+pub(crate) fn hanzi(
     token: &NumberToken,
     chars: &[char],
     start: usize,
@@ -179,24 +228,31 @@ fn hanzi(
         .and_then(|rest| rest.iter().find(|c| !c.is_whitespace()))
         .copied();
     let n = token.integer.len();
-    let plain_integer = !token.negative && token.fraction.is_none() && !token.percent;
-    let style = if plain_integer && n == 4 && next == Some('年') {
+    let plain_integer = token.is_plain_integer();
+    let after_capital = start
+        .checked_sub(1)
+        .and_then(|j| chars.get(j))
+        .is_some_and(char::is_ascii_uppercase);
+    let style = if plain_integer && n == 4 && followed_by_any(chars, token.end, YEAR_WORDS) {
+        Style::Year
+    } else if plain_integer && n == 2 && two_digit_year(chars, token.end) {
         Style::Year
     } else if (n > 1 && token.integer.starts_with('0'))
         || n > config.max_place_value_digits.min(MAX_PLACE_VALUE_DIGITS)
         || (plain_integer && n >= 3 && matches!(next, Some('号' | '室' | '路' | '房')))
-        || after_code_word(chars, start)
+        || (plain_integer && n >= 3 && after_capital)
+        || (n >= 3 && after_code_word(chars, start))
     {
         Style::Code
     } else {
         Style::Quantity
     };
     let mut hanzi = String::new();
-    if token.percent {
-        hanzi.push_str("百分之");
-    }
     if token.negative {
         hanzi.push('负');
+    }
+    if let Some(percent) = token.percent {
+        hanzi.push_str(percent);
     }
     match style {
         Style::Year => hanzi.extend(token.integer.chars().map(|d| digit_hanzi(d, false))),
@@ -230,12 +286,48 @@ fn after_code_word(chars: &[char], start: usize) -> bool {
     while end > 0 && chars.get(end - 1).is_some_and(|c| c.is_whitespace()) {
         end -= 1;
     }
-    CODE_WORDS.iter().any(|word| {
-        let n = word.chars().count();
-        end >= n
-            && chars
-                .get(end - n..end)
-                .is_some_and(|window| window.iter().copied().eq(word.chars()))
+    // A word ending in 号 (房间号, 型号, QQ号), not a number's 号 (3号).
+    let hao_word = end >= 2
+        && chars.get(end - 1) == Some(&'号')
+        && chars
+            .get(end - 2)
+            .is_some_and(|&c| super::hanzi::is_han(c) || c.is_ascii_alphabetic());
+    hao_word
+        || CODE_WORDS.iter().any(|word| {
+            let n = word.chars().count();
+            end >= n
+                && chars
+                    .get(end - n..end)
+                    .is_some_and(|window| window.iter().copied().eq(word.chars()))
+        })
+}
+
+/// True if 年 at `at` is followed by a month (`86年8月`): two digits before it are a year.
+fn two_digit_year(chars: &[char], at: usize) -> bool {
+    if chars.get(at) != Some(&'年') {
+        return false;
+    }
+    let mut i = at + 1;
+    let digits = chars
+        .get(i..)
+        .unwrap_or_default()
+        .iter()
+        .take_while(|c| c.is_ascii_digit())
+        .count();
+    i += digits;
+    (1..=2).contains(&digits) && chars.get(i) == Some(&'月')
+}
+
+/// True if the text at `at` (after spaces) starts with one of `words`.
+pub(crate) fn followed_by_any(chars: &[char], at: usize, words: &[&str]) -> bool {
+    let mut i = at;
+    while chars.get(i).is_some_and(|c| c.is_whitespace()) {
+        i += 1;
+    }
+    let rest = chars.get(i..).unwrap_or_default();
+    words.iter().any(|w| {
+        let mut r = rest.iter();
+        w.chars().all(|c| r.next() == Some(&c))
     })
 }
 
@@ -344,7 +436,8 @@ fn write_group(out: &mut String, g: u64, leading: bool, liang: bool, has_unit: b
 }
 
 /// Readings of numeral characters; `sandhi` applies 一's tone change before 百 千 万 亿.
-fn readings(hanzi: &str, sandhi: bool) -> Vec<Reading> {
+/// Other Han characters (units, 点, 到, 比, …) take their default reading.
+pub(crate) fn readings(hanzi: &str, sandhi: bool) -> Vec<Reading> {
     let chars: Vec<char> = hanzi.chars().collect();
     let mut out = Vec::with_capacity(chars.len());
     for (i, &c) in chars.iter().enumerate() {
@@ -374,7 +467,10 @@ fn readings(hanzi: &str, sandhi: bool) -> Vec<Reading> {
             '负' => ("fu", Tone::Fourth),
             '分' => ("fen", Tone::First),
             '之' => ("zhi", Tone::First),
-            _ => continue,
+            other => {
+                out.extend(super::polyphone::char_default(other));
+                continue;
+            }
         };
         if let Ok(syllable) = PlainSyllable::parse(spelling) {
             out.push(Reading {

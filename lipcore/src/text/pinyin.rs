@@ -277,7 +277,12 @@ fn split(letters: &[char], chunk_start: bool) -> Option<Split> {
 }
 
 /// Reads the word `chars[start..end]`.
-fn read_word(chars: &[char], start: usize, end: usize, out: &mut Output) -> Result<(), TextError> {
+pub(crate) fn read_word(
+    chars: &[char],
+    start: usize,
+    end: usize,
+    out: &mut Output,
+) -> Result<(), TextError> {
     let word: String = chars.get(start..end).unwrap_or_default().iter().collect();
     let not_pinyin = |problem| TextError::NotPinyin {
         word: word.clone(),

@@ -67,6 +67,7 @@ pub fn timed(specs: &[Spec], durations_s: &[f64], lead_s: f64, tail_s: f64) -> U
                 initial: String::new(),
                 final_: String::new(),
                 visemes: visemes.to_vec(),
+                lang: Default::default(),
             },
             start_s: t,
             end_s: t + d,
@@ -292,6 +293,7 @@ pub fn transcript(hanzi: &str, pinyin: &str) -> Transcript {
                 initial: initial.to_string(),
                 final_: toneless[initial.len()..].to_string(),
                 visemes: visemes(&reading),
+                lang: Default::default(),
             }));
         } else if "，、；：,;:".contains(c) {
             items.push(TranscriptItem::Pause {
