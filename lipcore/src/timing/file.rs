@@ -10,7 +10,12 @@
 //!    and several entries may make up one piece.
 //! 2. **Pinyin**, when the text differs: the entry read as pinyin (tone digits and tone marks
 //!    dropped, `ü`/`u:` written `v`, spaces and apostrophes ignored) against the syllables'
-//!    pinyin without tones, so `xi1 gua1`, `xīguā` and `xigua` all match 西瓜.
+//!    pinyin without tones, so `xi1 gua1`, `xīguā` and `xigua` all match 西瓜. An entry in
+//!    Hanzi, or with digits, is read by the text front end ([`crate::text::read`], default
+//!    configuration) for its pinyin, so a file that writes a number out (`三点四十五`, or
+//!    `三` `点` `四十五`) matches the syllables of `3:45`, and one that writes digits (`3:45`)
+//!    matches syllables read from `三点四十五`. English syllables (`"lang": "en"`) match by
+//!    text (a forced aligner labels the word: `WiFi`) or by their phone spelling.
 //!
 //! The first divergence is an error naming the entry, the syllable and its text position.
 //!
@@ -307,6 +312,17 @@ pub(crate) fn pinyin_key(text: &str) -> Option<String> {
     (!key.is_empty()).then_some(key)
 }
 
+/// Pinyin key of an entry that is not pinyin (Hanzi, digits, symbols): the toneless pinyin of
+/// its syllables as the text front end reads it; `None` if it reads as nothing.
+fn spoken_key(text: &str) -> Option<String> {
+    let transcript = crate::text::read(text, &crate::text::TextConfig::default()).ok()?;
+    let key: String = transcript
+        .syllables()
+        .filter_map(|s| pinyin_key(&s.pinyin))
+        .collect();
+    (!key.is_empty()).then_some(key)
+}
+
 /// One matched step: entries `entries` (indices into the spoken entries) cover syllables
 /// `syllables`.
 struct Group {
@@ -471,7 +487,10 @@ pub(crate) fn timeline(
         entries.iter().partition(|e| !e.is_silence());
     let entry_keys: Vec<(String, Option<String>)> = spoken
         .iter()
-        .map(|e| (text_key(&e.text), pinyin_key(&e.text)))
+        .map(|e| {
+            let pinyin = pinyin_key(&e.text).or_else(|| spoken_key(&e.text));
+            (text_key(&e.text), pinyin)
+        })
         .collect();
     let keys = SyllableKeys::new(syllables);
 
