@@ -211,3 +211,20 @@ fn english_only_text() {
     assert!(read("henng", &TextConfig::default()).is_err());
     assert!(read("ni3 hello", &TextConfig::default()).is_err());
 }
+
+#[test]
+fn accented_latin_and_tone_marked_pinyin_inside_hanzi_text() {
+    assert_eq!(said("nǐ hǎo 世界"), "ni hao shi jie");
+    let t = read("喝café", &TextConfig::default()).unwrap();
+    assert!(t.syllables().count() >= 2, "{:?}", t);
+    assert!(
+        t.syllables()
+            .skip(1)
+            .all(|s| s.lang == Lang::En && s.text == "café")
+    );
+    assert!(
+        t.diagnostics
+            .iter()
+            .all(|d| !d.message.contains("Latin letters"))
+    );
+}

@@ -71,7 +71,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         "#", "text", "pinyin", "initial", "final", "visemes", "start_s", "end_s"
     );
     for (i, s) in utterance.syllables.iter().enumerate() {
-        let visemes: Vec<&str> = s.syllable.visemes.iter().map(|v| v.name()).collect();
+        let mut visemes: Vec<&str> = s.syllable.visemes.iter().map(|v| v.name()).collect();
+        if s.syllable.lang == lipcore::syllable::Lang::En {
+            visemes.push("(en)");
+        }
         let _ = writeln!(
             out,
             "{:>3}  {:<6} {:<8} {:<7} {:<6} {:<28} {:>8.3} {:>8.3}",

@@ -81,11 +81,14 @@ impl Phone {
     }
 
     fn from_code(code: u8) -> Option<Phone> {
-        PHONE_CODES
-            .iter()
-            .position(|&c| c == code)
-            .and_then(|i| u8::try_from(i).ok())
-            .map(Phone)
+        match code {
+            b'A'..=b'Z' => Some(Phone(code - b'A')),
+            _ => PHONE_CODES
+                .iter()
+                .position(|&c| c == code)
+                .and_then(|i| u8::try_from(i).ok())
+                .map(Phone),
+        }
     }
 
     /// True for a vowel (a syllable nucleus).
@@ -259,10 +262,41 @@ fn is_onset_cluster(c1: &str, c2: &str) -> bool {
         || (c1 == "S" && matches!(c2, "P" | "T" | "K" | "M" | "N" | "L" | "W"))
 }
 
-/// The embedded dictionary, decoded once: words (sorted) and their phones.
+/// The embedded dictionary, decoded once: words (sorted, concatenated, with their end
+/// offsets) and their phones (concatenated, with end offsets). Two allocations each, so
+/// decoding takes milliseconds.
 struct Dictionary {
-    words: Vec<Box<str>>,
-    phones: Vec<Box<[Phone]>>,
+    letters: String,
+    word_ends: Vec<u32>,
+    phones: Vec<Phone>,
+    phone_ends: Vec<u32>,
+}
+
+impl Dictionary {
+    fn len(&self) -> usize {
+        self.word_ends.len()
+    }
+
+    fn range(ends: &[u32], i: usize) -> std::ops::Range<usize> {
+        let start = i
+            .checked_sub(1)
+            .and_then(|j| ends.get(j))
+            .map_or(0, |&e| e as usize);
+        let end = ends.get(i).map_or(start, |&e| e as usize);
+        start..end
+    }
+
+    fn word(&self, i: usize) -> &str {
+        self.letters
+            .get(Self::range(&self.word_ends, i))
+            .unwrap_or_default()
+    }
+
+    fn phones(&self, i: usize) -> &[Phone] {
+        self.phones
+            .get(Self::range(&self.phone_ends, i))
+            .unwrap_or_default()
+    }
 }
 
 static DICTIONARY_TEXT: &str = include_str!("english/cmudict.txt");
@@ -270,29 +304,39 @@ static DICTIONARY_TEXT: &str = include_str!("english/cmudict.txt");
 fn dictionary() -> &'static Dictionary {
     static DICT: OnceLock<Dictionary> = OnceLock::new();
     DICT.get_or_init(|| {
-        let lines = DICTIONARY_TEXT.lines();
-        let mut words: Vec<Box<str>> = Vec::with_capacity(120_000);
-        let mut phones = Vec::with_capacity(120_000);
-        let mut prev = String::new();
-        for line in lines {
+        let mut dict = Dictionary {
+            letters: String::with_capacity(1_100_000),
+            word_ends: Vec::with_capacity(120_000),
+            phones: Vec::with_capacity(800_000),
+            phone_ends: Vec::with_capacity(120_000),
+        };
+        let mut prev_start = 0usize;
+        for line in DICTIONARY_TEXT.lines() {
             let bytes = line.as_bytes();
             let Some((&p, rest)) = bytes.split_first() else {
                 continue;
             };
-            let shared = usize::from(p.saturating_sub(b'0')).min(prev.len());
+            let prev_len = dict.letters.len() - prev_start;
+            let shared = usize::from(p.saturating_sub(b'0')).min(prev_len);
             let split = rest
                 .iter()
                 .position(|b| !b.is_ascii_lowercase())
                 .unwrap_or(rest.len());
             let (suffix, codes) = rest.split_at(split);
-            let mut word = prev.get(..shared).unwrap_or_default().to_string();
-            word.push_str(std::str::from_utf8(suffix).unwrap_or_default());
-            let ps: Box<[Phone]> = codes.iter().filter_map(|&c| Phone::from_code(c)).collect();
-            words.push(word.clone().into_boxed_str());
-            phones.push(ps);
-            prev = word;
+            let start = dict.letters.len();
+            let shared_range = prev_start..prev_start + shared;
+            dict.letters.extend_from_within(shared_range);
+            dict.letters
+                .push_str(std::str::from_utf8(suffix).unwrap_or_default());
+            dict.phones
+                .extend(codes.iter().filter_map(|&c| Phone::from_code(c)));
+            dict.word_ends
+                .push(u32::try_from(dict.letters.len()).unwrap_or(u32::MAX));
+            dict.phone_ends
+                .push(u32::try_from(dict.phones.len()).unwrap_or(u32::MAX));
+            prev_start = start;
         }
-        Dictionary { words, phones }
+        dict
     })
 }
 
@@ -300,11 +344,16 @@ fn dictionary() -> &'static Dictionary {
 pub fn lookup(word: &str) -> Option<&'static [Phone]> {
     let lower = word.to_ascii_lowercase();
     let dict = dictionary();
-    let i = dict
-        .words
-        .binary_search_by(|w| (**w).cmp(lower.as_str()))
-        .ok()?;
-    dict.phones.get(i).map(|p| &**p)
+    let (mut lo, mut hi) = (0, dict.len());
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        match dict.word(mid).cmp(lower.as_str()) {
+            std::cmp::Ordering::Less => lo = mid + 1,
+            std::cmp::Ordering::Greater => hi = mid,
+            std::cmp::Ordering::Equal => return Some(dict.phones(mid)),
+        }
+    }
+    None
 }
 
 /// True if `phones` is `word` spelled out by English letter names (CMUdict spells acronyms:
@@ -521,8 +570,10 @@ mod tests {
         assert_eq!(names(lookup("a").unwrap()), "AH");
         assert!(lookup("wechat").is_none());
         assert!(lookup("zzzzzzz").is_none());
-        assert!(dictionary().words.windows(2).all(|w| w[0] < w[1]));
-        assert!(dictionary().words.len() > 100_000);
+        let dict = dictionary();
+        assert!((1..dict.len()).all(|i| dict.word(i - 1) < dict.word(i)));
+        assert!(dict.len() > 100_000);
+        assert_eq!(dict.word(0), "a");
     }
 
     #[test]

@@ -93,7 +93,7 @@ pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) {
             }
             read_run(chars, i, &defaults, config, out);
             i = end;
-        } else if c.is_ascii_alphabetic() {
+        } else if latin::is_latin_letter(c) {
             i = latin::read(chars, i, out);
         } else if let Some(next) = read_shared(chars, i, config, out) {
             i = next;

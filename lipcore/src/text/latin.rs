@@ -108,14 +108,50 @@ fn is_letter(c: char) -> bool {
     c.is_ascii_alphabetic()
 }
 
-/// The end of the word at `start`: letters, with `'` or `-` between two letters.
+/// True for a Latin letter that starts a word: ASCII, or accented (Latin-1 Supplement and
+/// Extended-A/B, Latin Extended Additional: `é`, `ü`, tone-marked pinyin `ǎ`).
+pub(crate) fn is_latin_letter(c: char) -> bool {
+    c.is_ascii_alphabetic()
+        || (matches!(c, '\u{00C0}'..='\u{024F}' | '\u{1E00}'..='\u{1EFF}') && c.is_alphabetic())
+}
+
+/// The ASCII letter an accented Latin letter is written on (`é` → e, `ü` → u, `ǎ` → a), for
+/// reading it as English; `None` for letters without one.
+fn base_letter(c: char) -> Option<char> {
+    if c.is_ascii_alphabetic() {
+        return Some(c);
+    }
+    let lower = c.to_lowercase().next()?;
+    let base = match lower {
+        'à' | 'á' | 'â' | 'ã' | 'ä' | 'å' | 'ā' | 'ă' | 'ą' | 'ǎ' => 'a',
+        'ç' | 'ć' | 'č' => 'c',
+        'ď' | 'đ' => 'd',
+        'è' | 'é' | 'ê' | 'ë' | 'ē' | 'ė' | 'ę' | 'ě' | 'ế' | 'ề' => 'e',
+        'ì' | 'í' | 'î' | 'ï' | 'ī' | 'ǐ' => 'i',
+        'ñ' | 'ń' | 'ň' | 'ǹ' => 'n',
+        'ò' | 'ó' | 'ô' | 'õ' | 'ö' | 'ø' | 'ō' | 'ő' | 'ǒ' => 'o',
+        'ŕ' | 'ř' => 'r',
+        'ś' | 'š' | 'ş' => 's',
+        'ť' | 'ţ' => 't',
+        'ù' | 'ú' | 'û' | 'ü' | 'ū' | 'ů' | 'ű' | 'ǔ' | 'ǖ' | 'ǘ' | 'ǚ' | 'ǜ' => 'u',
+        'ý' | 'ÿ' => 'y',
+        'ź' | 'ż' | 'ž' => 'z',
+        'ḿ' => 'm',
+        _ => return None,
+    };
+    Some(base)
+}
+
+/// The end of the word at `start`: Latin letters and combining marks, with `'` or `-`
+/// between two letters.
 fn word_end(chars: &[char], start: usize) -> usize {
     let mut i = start;
     while let Some(&c) = chars.get(i) {
         let joins = matches!(c, '\'' | '’' | '-')
             && i > start
-            && chars.get(i + 1).copied().is_some_and(is_letter);
-        if !(is_letter(c) || joins) {
+            && chars.get(i + 1).copied().is_some_and(is_latin_letter);
+        let mark = i > start && ('\u{0300}'..='\u{036F}').contains(&c);
+        if !(is_latin_letter(c) || mark || joins) {
             break;
         }
         i += 1;
@@ -163,7 +199,18 @@ pub(crate) fn read(chars: &[char], start: usize, out: &mut Output) -> usize {
     }
     let end = word_end(chars, start).max(start + 1);
     let word: String = chars.get(start..end).unwrap_or_default().iter().collect();
-    let letters: String = word.chars().filter(|c| is_letter(*c)).collect();
+    if !word.is_ascii() {
+        // Tone-marked pinyin (`nǐ hǎo`) is pinyin; other accents are read on their letters.
+        let mut scratch = Output::default();
+        if super::pinyin::read_word(chars, start, end, &mut scratch).is_ok() {
+            out.append(scratch);
+            return end;
+        }
+    }
+    let letters: String = word.chars().filter_map(base_letter).collect();
+    if letters.is_empty() {
+        return end;
+    }
     let mut reader = WordReader {
         out,
         text: &word,

@@ -14,17 +14,20 @@
 //!   a dictionary cannot (得 de/dé/děi, 地 de/dì, 了 le/liǎo, 长, 数, …), 一 and 不 take
 //!   their tone sandhi ([`TextConfig::tone_sandhi`]), and 儿 merges into the syllable before it
 //!   in erhua words ([`TextConfig::erhua`], rules in [`erhua`]).
-//! - Digit strings (ASCII or full-width, with `.` decimals, `%`, `,` thousands groups and a
-//!   leading minus) are read as Chinese numerals by the rule documented in [`numerals`]. Each
-//!   numeral syllable has the whole number token as its `text` and the token's start as its
-//!   `position`. `℃` and `℉` are read 摄氏度 and 华氏度.
-//! - Latin letters, emoji, other scripts and stray symbols are skipped with a [`Diagnostic`]:
-//!   one per run of characters of one kind (Latin letters, Cyrillic, Hangul, …, emoji, symbols;
+//! - Digits, currency signs and symbols are said as TTS front ends say them: times, dates,
+//!   scores, ranges, fractions, codes, years, units, currency, symbols ([`normalize`], with
+//!   the numeral rules of [`numerals`]); full-width forms are read as ASCII. Each syllable of
+//!   such a span has the whole span as its `text` and its start as its `position`.
+//! - Latin letters are read ([`latin`]): letters by their Mandarin names, acronyms, English
+//!   words from the embedded dictionary ([`english`]) with syllables `lang` en, pinyin with
+//!   tone digits (`ni3 hao3 世界`) as pinyin.
+//! - Emoji, other scripts and stray symbols are skipped with a [`Diagnostic`]:
+//!   one per run of characters of one kind (Cyrillic, Hangul, …, emoji, symbols;
 //!   spaces and invisible joiners between them stay in the run), naming the characters, their
 //!   kind, the U+ codes of the first and last, and the position range:
-//!   `skipped "iPhone" (Latin letters, U+0069…U+0065) at characters 2–7: …`, with the run's
+//!   `skipped "привет" (Cyrillic letters, U+043F…U+0442) at characters 2–7: …`, with the run's
 //!   start as the diagnostic's `position`. Han characters without a known reading are skipped
-//!   the same way.
+//!   the same way, and terminal escape sequences (`ESC [ 31 m`) are skipped whole.
 //!
 //! # Pinyin
 //! Syllables with tone digits (`yi2 ge4`, `xi1gua1`), tone marks (`yí gè`, `Xī'ān`, precomposed
@@ -37,6 +40,9 @@
 //! word that is not pinyin is an error ([`TextError::NotPinyin`]) naming the word and its
 //! position. Digit strings that are not tone digits are read as numerals, as in Hanzi text
 //! (with tone digits, whatever the rest of the input). Other symbols are diagnosed and skipped.
+//! Latin text that fails as pinyin but is English (`OK`, `Hello world`: no tone marks or
+//! digits after lower-case letters, and the failing word in the English dictionary or written
+//! with capitals) is read as mixed text, as in Hanzi text; a pinyin typo stays an error.
 //!
 //! # Both
 //! - Punctuation: comma-class `，、；：,;:—…` (and their full-width and small forms) → a
@@ -287,7 +293,7 @@ impl Output {
     /// joiners between them (`Hello world`, an emoji ZWJ sequence) and the variation selectors
     /// after an emoji. The message names the characters, their kind, the codes of the first and
     /// last, the position range and the reason:
-    /// `skipped "iPhone" (Latin letters, U+0069…U+0065) at characters 2–7: …`.
+    /// `skipped "привет" (Cyrillic letters, U+043F…U+0442) at characters 2–7: …`.
     pub(crate) fn skip_run(
         &mut self,
         chars: &[char],
