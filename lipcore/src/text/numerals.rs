@@ -233,9 +233,10 @@ pub(crate) fn hanzi(
         .checked_sub(1)
         .and_then(|j| chars.get(j))
         .is_some_and(char::is_ascii_uppercase);
-    let style = if plain_integer && n == 4 && followed_by_any(chars, token.end, YEAR_WORDS) {
-        Style::Year
-    } else if plain_integer && n == 2 && two_digit_year(chars, token.end) {
+    let year = plain_integer
+        && ((n == 4 && followed_by_any(chars, token.end, YEAR_WORDS))
+            || (n == 2 && two_digit_year(chars, token.end)));
+    let style = if year {
         Style::Year
     } else if (n > 1 && token.integer.starts_with('0'))
         || n > config.max_place_value_digits.min(MAX_PLACE_VALUE_DIGITS)
