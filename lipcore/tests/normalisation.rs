@@ -228,3 +228,12 @@ fn accented_latin_and_tone_marked_pinyin_inside_hanzi_text() {
             .all(|d| !d.message.contains("Latin letters"))
     );
 }
+
+#[test]
+fn scores_with_a_hyphen_need_a_score_context() {
+    assert_eq!(said("比分3-2"), "bi fen san bi er");
+    assert_eq!(said("以2-1获胜"), "yi er bi yi huo sheng");
+    assert_eq!(said("3-2天"), "san dao liang tian");
+    assert_eq!(said("2-3天"), "liang dao san tian");
+    assert_eq!(said("2-3"), "er dao san");
+}

@@ -14,7 +14,7 @@
 //! | time with am/pm | `9:30am`, `3:45 PM` | 上午九点三十, 下午三点四十五 |
 //! | score or ratio (after 比分 比 胜 负 赢 输 战 平, or minutes not two digits) | `比分是3:2`, `1:100` | 三比二, 一比一百 |
 //! | fraction (not a date) | `1/2`, `3/4` | 二分之一, 四分之三 |
-//! | range `-` `~` `～` `〜` `–` `—` | `3-5天`, `3~5`, `9:00-17:00`, `2020-2024年` | 三到五天, 三到五, 九点到十七点, 二零二零到二零二四年 |
+//! | range `-` `~` `～` `〜` `–` `—` (a score with `-` in a score context: `比分3-2` 三比二) | `3-5天`, `3~5`, `9:00-17:00`, `2020-2024年` | 三到五天, 三到五, 九点到十七点, 二零二零到二零二四年 |
 //! | subtraction (a range followed by `=`) | `5-3=2` | 五减三等于二 |
 //! | multiplication | `3x4`, `3×4`, `3*4` | 三乘四 |
 //! | currency before a number | `¥12.5`, `$5`, `€20`, `£3` | 十二点五元, 五美元, 二十欧元, 三英镑 |
@@ -444,6 +444,21 @@ fn date(chars: &[char], i: usize, config: &TextConfig, said: &mut Said) -> Optio
     None
 }
 
+/// True if `a:b` or `a-b` spanning `i..end` is a score by its context: 比分 or one of
+/// [`SCORE_WORDS`] within four characters before, 比 right before, or one of [`SCORE_AFTER`]
+/// after (`比分是3:2`, `以2-1获胜`).
+fn score_context(chars: &[char], i: usize, end: usize) -> bool {
+    let before: String = chars
+        .get(i.saturating_sub(4)..i)
+        .unwrap_or_default()
+        .iter()
+        .collect();
+    before.contains("比分")
+        || before.ends_with('比')
+        || before.chars().any(|c| SCORE_WORDS.contains(&c))
+        || numerals::followed_by_any(chars, end, SCORE_AFTER)
+}
+
 /// A time or score with a colon at `i`: its end.
 fn colon(chars: &[char], i: usize, config: &TextConfig, said: &mut Said) -> Option<usize> {
     let a_end = run_end(chars, i);
@@ -454,15 +469,7 @@ fn colon(chars: &[char], i: usize, config: &TextConfig, said: &mut Said) -> Opti
     let (a_len, b_len) = (a_end - i, b_end - a_end - 1);
     let a = value(chars, i, a_end);
     let b = value(chars, a_end + 1, b_end);
-    let before: String = chars
-        .get(i.saturating_sub(4)..i)
-        .unwrap_or_default()
-        .iter()
-        .collect();
-    let score_context = before.contains("比分")
-        || before.ends_with('比')
-        || before.chars().any(|c| SCORE_WORDS.contains(&c))
-        || numerals::followed_by_any(chars, b_end, SCORE_AFTER);
+    let score_context = score_context(chars, i, b_end);
     let is_time = !score_context && a_len <= 2 && b_len == 2 && a <= 24 && b <= 59;
     if !is_time {
         if a_len > 4 || b_len > 4 {
@@ -532,7 +539,20 @@ fn number_with_range(chars: &[char], i: usize, config: &TextConfig, said: &mut S
         let right_end = item(chars, right, config, &mut right_said);
         if chars.get(right_end) == Some(&'=') {
             said.plain("减");
+        } else if sep == '-' && score_context(chars, i, right_end) {
+            said.plain("比");
         } else {
+            // 2-3天 两到三天: a bare 2 before a range of counted things is 两.
+            let counted = numerals::followed_by_any(chars, right_end, LIANG_BEFORE)
+                || unit(chars, right_end).is_some();
+            if counted
+                && config.numerals.two_as_liang
+                && chars.get(i..end).is_some_and(|left| left == ['2'])
+                && let Some(last) = said.pieces.last_mut()
+                && last.0 == "二"
+            {
+                last.0 = "两".to_string();
+            }
             said.plain("到");
         }
         said.pieces.extend(right_said.pieces);
@@ -741,7 +761,8 @@ fn ambiguous_year(chars: &[char], i: usize, token: &NumberToken, hanzi: &str, sa
     let next = chars.get(token.end).copied();
     let quantity_context = next.is_some_and(|c| {
         is_range_sep(c)
-            || matches!(c, 'x' | 'X' | '*' | '×')
+            || c.is_ascii_alphabetic()
+            || matches!(c, '*' | '×')
             || (super::hanzi::is_han(c) && !matches!(c, '是' | '的' | '在' | '和' | '与'))
             || c == '%'
     }) || unit(chars, token.end).is_some()
