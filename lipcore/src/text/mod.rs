@@ -40,9 +40,9 @@
 //! word that is not pinyin is an error ([`TextError::NotPinyin`]) naming the word and its
 //! position. Digit strings that are not tone digits are read as numerals, as in Hanzi text
 //! (with tone digits, whatever the rest of the input). Other symbols are diagnosed and skipped.
-//! Latin text that fails as pinyin but is English (`OK`, `Hello world`: no tone marks or
-//! digits after lower-case letters, and the failing word in the English dictionary or written
-//! with capitals) is read as mixed text, as in Hanzi text; a pinyin typo stays an error.
+//! A word that is not pinyin but English (`OK`, `Hello world`: the text has no tone marks or
+//! digits after lower-case letters, and the word is in the English dictionary or written
+//! with capitals) is read as in Hanzi text ([`latin`]); a pinyin typo stays an error.
 //!
 //! # Both
 //! - Punctuation: comma-class `，、；：,;:—…` (and their full-width and small forms) → a
@@ -172,14 +172,8 @@ pub fn read(text: &str, config: &TextConfig) -> Result<Transcript, TextError> {
     let mut out = Output::default();
     if chars.iter().any(|&c| hanzi::is_han(c)) {
         hanzi::read(&chars, config, &mut out);
-    } else if let Err(e) = pinyin::read(&chars, config, &mut out) {
-        // Latin text that is English rather than pinyin (`OK`, `Hello world`) is read as
-        // mixed text; pinyin with a typo stays an error ([`latin::is_english`]).
-        if !latin::is_english(&chars, &e) {
-            return Err(e);
-        }
-        out = Output::default();
-        hanzi::read(&chars, config, &mut out);
+    } else {
+        pinyin::read(&chars, config, &mut out)?;
     }
     let skipped = out.skipped_chars;
     let mut transcript = out.finish();

@@ -32,8 +32,30 @@ pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) -> Res
     while let Some(&c) = chars.get(i) {
         if is_word_start(c) {
             let end = word_end(chars, i);
-            read_word(chars, i, end, out)?;
-            i = end;
+            let mut next = end;
+            let mut word = Output::default();
+            match read_word(chars, i, end, &mut word) {
+                Ok(()) => out.append(word),
+                // An English word in Latin text (`OK`, `ni hao OK`): read as in Hanzi text.
+                Err(e) if super::latin::is_english(chars, &e) => {
+                    let mut j = i;
+                    while j < end {
+                        j = if chars
+                            .get(j)
+                            .is_some_and(|&c| super::latin::is_latin_letter(c))
+                        {
+                            super::latin::read(chars, j, out)
+                        } else if let Some(next) = read_shared(chars, j, config, out) {
+                            next
+                        } else {
+                            j + 1
+                        };
+                    }
+                    next = j.max(end);
+                }
+                Err(e) => return Err(e),
+            }
+            i = next;
         } else if let Some(next) = read_shared(chars, i, config, out) {
             i = next;
         } else {
