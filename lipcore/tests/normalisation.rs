@@ -237,3 +237,14 @@ fn scores_with_a_hyphen_need_a_score_context() {
     assert_eq!(said("2-3天"), "liang dao san tian");
     assert_eq!(said("2-3"), "er dao san");
 }
+
+#[test]
+fn money_and_ranges_between_words() {
+    assert_eq!(said("¥99.00"), "jiu shi jiu yuan");
+    assert_eq!(said("12.50元"), "shi er dian wu yuan");
+    assert_eq!(said("0.50元"), "ling dian wu yuan");
+    assert_eq!(said("3.50米"), "san dian wu ling mi");
+    assert_eq!(said("8点-9点"), "ba dian dao jiu dian");
+    assert_eq!(said("周一~周五"), "zhou yi dao zhou wu");
+    assert_eq!(said("A-B"), "ei bi");
+}

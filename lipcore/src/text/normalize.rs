@@ -17,7 +17,8 @@
 //! | range `-` `~` `～` `〜` `–` `—` (a score with `-` in a score context: `比分3-2` 三比二) | `3-5天`, `3~5`, `9:00-17:00`, `2020-2024年` | 三到五天, 三到五, 九点到十七点, 二零二零到二零二四年 |
 //! | subtraction (a range followed by `=`) | `5-3=2` | 五减三等于二 |
 //! | multiplication | `3x4`, `3×4`, `3*4` | 三乘四 |
-//! | currency before a number | `¥12.5`, `$5`, `€20`, `£3` | 十二点五元, 五美元, 二十欧元, 三英镑 |
+//! | currency before a number (trailing zeros of an amount unsaid) | `¥12.5`, `$5`, `€20`, `£3`, `¥99.00`, `12.50元` | 十二点五元, 五美元, 二十欧元, 三英镑, 九十九元, 十二点五元 |
+//! | range sign between words | `8点-9点`, `周一~周五` | 八点到九点, 周一到周五 |
 //! | unit after a number (table [`UNITS`]) | `3km`, `5kg`, `36.5℃`, `20m²`, `60km/h` | 三公里, 五公斤, 三十六点五摄氏度, 二十平方米, 六十公里每小时 |
 //! | English ordinal | `1st`, `3rd` | 第一, 第三 |
 //! | phone with country code | `+86 138 0013 8000` | 加八六幺三八零零幺三八零零零 |
@@ -184,6 +185,28 @@ pub(crate) fn starts(chars: &[char], i: usize) -> bool {
         || SYMBOLS.iter().any(|&(s, _)| s == c)
         || (c == '*' && i > 0 && digit(chars, i - 1) && digit(chars, i + 1))
         || is_dot_in_address(chars, i)
+        || is_range_between_words(chars, i)
+}
+
+/// True for a range sign between words (`8点-9点`, `3天~5天`, `周一~周五`): `~` `～` `〜`
+/// between two characters that are not spaces or punctuation, or `-` between a number's
+/// measure word (a digit and a Han character before it) and a digit. It is said 到.
+fn is_range_between_words(chars: &[char], i: usize) -> bool {
+    let word = |j: Option<usize>| {
+        j.and_then(|j| chars.get(j)).is_some_and(|&c| {
+            !c.is_whitespace() && (c.is_alphanumeric() || super::hanzi::is_han(c))
+        })
+    };
+    match chars.get(i) {
+        Some('~' | '〜') => word(i.checked_sub(1)) && word(Some(i + 1)),
+        Some('-') => {
+            i >= 2
+                && chars.get(i - 1).is_some_and(|&c| super::hanzi::is_han(c))
+                && digit(chars, i - 2)
+                && digit(chars, i + 1)
+        }
+        _ => false,
+    }
 }
 
 /// True for a `.` inside an e-mail or web address (`qq.com`, `www.baidu.com`): a Latin letter
@@ -296,6 +319,10 @@ fn escape(chars: &[char], i: usize, out: &mut Output) -> usize {
 /// Says the span at `i`; returns its end.
 fn span(chars: &[char], i: usize, config: &TextConfig, said: &mut Said) -> usize {
     let &c = chars.get(i).unwrap_or(&' ');
+    if is_range_between_words(chars, i) {
+        said.plain("到");
+        return i + 1;
+    }
     // Currency before a number.
     if let Some(&(_, word)) = CURRENCIES.iter().find(|&&(s, _)| s == c) {
         let end = number_with_range(chars, i + 1, config, said);
@@ -328,6 +355,7 @@ fn span(chars: &[char], i: usize, config: &TextConfig, said: &mut Said) -> usize
         said.plain("点");
         return i + 1;
     }
+
     if let Some(&(_, word)) = SYMBOLS.iter().find(|&&(s, _)| s == c) {
         said.plain(word);
     }
@@ -588,7 +616,18 @@ fn item(chars: &[char], i: usize, config: &TextConfig, said: &mut Said) -> usize
     let Some(token) = numerals::scan(chars, i) else {
         return i;
     };
-    let (hanzi, style) = numerals::hanzi(&token, chars, i, &config.numerals);
+    let (mut hanzi, style) = numerals::hanzi(&token, chars, i, &config.numerals);
+    let money = numerals::followed_by_any(chars, token.end, &["元", "块"])
+        || i.checked_sub(1)
+            .and_then(|j| chars.get(j))
+            .is_some_and(|c| CURRENCIES.iter().any(|(s, _)| s == c));
+    if money && hanzi.contains('点') {
+        // ¥99.00 九十九元, 12.50元 十二点五元: trailing zeros of an amount are not said.
+        hanzi = hanzi
+            .trim_end_matches('零')
+            .trim_end_matches('点')
+            .to_string();
+    }
     let mut end = token.end;
     match style {
         Style::Code => {
