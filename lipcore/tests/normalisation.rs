@@ -248,3 +248,20 @@ fn money_and_ranges_between_words() {
     assert_eq!(said("周一~周五"), "zhou yi dao zhou wu");
     assert_eq!(said("A-B"), "ei bi");
 }
+
+proptest::proptest! {
+    #[test]
+    fn mixed_text_never_panics_and_syllables_have_1_to_3_visemes(
+        text in "[a-zA-Z0-9:/\\-~.,%¥$+=@&℃°²x ０-９Ａ-Ｚ年月日号比分拨打是的个，。\u{1b}\\[]{0,40}"
+    ) {
+        if let Ok(t) = read(&text, &TextConfig::default()) {
+            for s in t.syllables() {
+                proptest::prop_assert!((1..=3).contains(&s.visemes.len()), "{text:?}: {s:?}");
+                proptest::prop_assert!(!s.text.is_empty());
+                let n = s.text.chars().count();
+                let original: String = text.chars().skip(s.position).take(n).collect();
+                proptest::prop_assert_eq!(&original, &s.text);
+            }
+        }
+    }
+}
