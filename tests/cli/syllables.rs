@@ -102,20 +102,30 @@ fn bad_input_is_a_clear_error_with_exit_2() {
         "{stderr}"
     );
     // Characters that are skipped are diagnostics, not errors.
-    let (stdout, _) = expect_exit(&["syllables", "你好 ABC 😀", "--json"], 0);
+    let (stdout, _) = expect_exit(&["syllables", "你好 ЖЖЖ 😀", "--json"], 0);
     let json: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(json["syllables"].as_array().unwrap().len(), 2);
     assert!(!json["diagnostics"].as_array().unwrap().is_empty());
+    // English syllables are marked `"lang": "en"`, Mandarin ones carry no `lang` (issue 19).
+    let (stdout, _) = expect_exit(&["syllables", "打开WiFi", "--json"], 0);
+    let json: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let langs: Vec<&str> = json["syllables"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["lang"].as_str().unwrap_or("zh"))
+        .collect();
+    assert_eq!(langs, ["zh", "zh", "en", "en"]);
     // On the terminal each is one warning that names its characters once (regression: the
     // position used to be printed twice, "character 3: skipped … at characters 3–5").
-    let (_, stderr) = expect_exit(&["syllables", "你好 ABC 😀"], 0);
+    let (_, stderr) = expect_exit(&["syllables", "你好 ЖЖЖ 😀"], 0);
     let warnings: Vec<&str> = stderr
         .lines()
         .filter(|l| l.starts_with("warning:"))
         .collect();
     assert_eq!(warnings.len(), 2, "{stderr}");
     assert!(
-        warnings[0].starts_with("warning: skipped \"ABC\"")
+        warnings[0].starts_with("warning: skipped \"ЖЖЖ\"")
             && warnings[0].matches("character").count() == 1
             && warnings[0].contains("at characters 3–5"),
         "{stderr}"
