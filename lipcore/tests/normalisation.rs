@@ -265,3 +265,12 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn runs_of_toneless_pinyin_inside_hanzi_text() {
+    assert_eq!(said("我说ni hao"), "wo shuo ni hao");
+    assert_eq!(said("xie xie 你"), "xie xie ni");
+    // One word alone, or a run with an English word, is English.
+    assert_eq!(said("我爱you"), "wo ai yuw");
+    assert_eq!(said("说long time"), "shuo laong taym");
+}

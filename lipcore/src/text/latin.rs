@@ -211,6 +211,16 @@ pub(crate) fn read(chars: &[char], start: usize, out: &mut Output) -> usize {
     if letters.is_empty() {
         return end;
     }
+    if in_pinyin_run(chars, start, end) {
+        if let Some(syllables) = pinyin_split(&letters, 1) {
+            for mut syllable in syllables {
+                syllable.text = word.clone();
+                syllable.position = start;
+                out.push(TranscriptItem::Syllable(syllable));
+            }
+            return end;
+        }
+    }
     let mut reader = WordReader {
         out,
         text: &word,
@@ -284,7 +294,7 @@ impl WordReader<'_> {
     fn part(&mut self, part: &str, camel: bool) {
         if camel && let Some(phones) = english::lookup(part) {
             self.phones(phones);
-        } else if let Some(syllables) = pinyin_split(part) {
+        } else if let Some(syllables) = pinyin_split(part, 2) {
             for mut syllable in syllables {
                 syllable.text = self.text.to_string();
                 syllable.position = self.position;
@@ -361,14 +371,63 @@ impl WordReader<'_> {
     }
 }
 
-/// The toneless pinyin syllables `word` splits into (rule 6), if it is pinyin of two or more
-/// syllables (a single syllable such as `Ma` is more likely a name or a word than pinyin).
-fn pinyin_split(word: &str) -> Option<Vec<Syllable>> {
+/// The toneless pinyin syllables `word` splits into (rule 6), if it is pinyin of at least
+/// `min` syllables (alone, a single syllable such as `Ma` is more likely a name or a word than
+/// pinyin).
+fn pinyin_split(word: &str, min: usize) -> Option<Vec<Syllable>> {
     let chars: Vec<char> = word.to_ascii_lowercase().chars().collect();
     let mut scratch = Output::default();
     super::pinyin::read_word(&chars, 0, chars.len(), &mut scratch).ok()?;
     let syllables = scratch.into_syllables();
-    (syllables.len() >= 2).then_some(syllables)
+    (syllables.len() >= min).then_some(syllables)
+}
+
+/// True if the lower-case word `chars[start..end]` is one of two or more lower-case words
+/// joined by single spaces that are each one pinyin syllable (`我说ni hao`, `xie xie 你`): the run is read as
+/// pinyin (rule 0), though `ni` and `hao` alone are also in the English dictionary.
+fn in_pinyin_run(chars: &[char], start: usize, end: usize) -> bool {
+    let lower_word = |a: usize, b: usize| {
+        b > a
+            && chars
+                .get(a..b)
+                .is_some_and(|w| w.iter().all(char::is_ascii_lowercase))
+    };
+    if !lower_word(start, end) {
+        return false;
+    }
+    // One syllable each: `ti me` is not a way to write pinyin, `time` is English.
+    let is_pinyin = |a: usize, b: usize| {
+        let word: String = chars.get(a..b).unwrap_or_default().iter().collect();
+        pinyin_split(&word, 1).is_some_and(|s| s.len() == 1)
+    };
+    let mut words = 1;
+    // Words to the left.
+    let mut b = start;
+    while b >= 2 && chars.get(b - 1) == Some(&' ') {
+        let mut a = b - 1;
+        while a > 0 && chars.get(a - 1).is_some_and(char::is_ascii_lowercase) {
+            a -= 1;
+        }
+        if !lower_word(a, b - 1) || !is_pinyin(a, b - 1) {
+            break;
+        }
+        words += 1;
+        b = a;
+    }
+    // Words to the right.
+    let mut a = end;
+    while chars.get(a) == Some(&' ') {
+        let mut b = a + 1;
+        while chars.get(b).is_some_and(char::is_ascii_lowercase) {
+            b += 1;
+        }
+        if !lower_word(a + 1, b) || !is_pinyin(a + 1, b) {
+            break;
+        }
+        words += 1;
+        a = b;
+    }
+    words >= 2 && is_pinyin(start, end)
 }
 
 #[cfg(test)]
