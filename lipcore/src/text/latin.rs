@@ -211,15 +211,15 @@ pub(crate) fn read(chars: &[char], start: usize, out: &mut Output) -> usize {
     if letters.is_empty() {
         return end;
     }
-    if in_pinyin_run(chars, start, end) {
-        if let Some(syllables) = pinyin_split(&letters, 1) {
-            for mut syllable in syllables {
-                syllable.text = word.clone();
-                syllable.position = start;
-                out.push(TranscriptItem::Syllable(syllable));
-            }
-            return end;
+    if in_pinyin_run(chars, start, end)
+        && let Some(syllables) = pinyin_split(&letters, 1)
+    {
+        for mut syllable in syllables {
+            syllable.text = word.clone();
+            syllable.position = start;
+            out.push(TranscriptItem::Syllable(syllable));
         }
+        return end;
     }
     let mut reader = WordReader {
         out,
