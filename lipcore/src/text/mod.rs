@@ -14,17 +14,20 @@
 //!   a dictionary cannot (得 de/dé/děi, 地 de/dì, 了 le/liǎo, 长, 数, …), 一 and 不 take
 //!   their tone sandhi ([`TextConfig::tone_sandhi`]), and 儿 merges into the syllable before it
 //!   in erhua words ([`TextConfig::erhua`], rules in [`erhua`]).
-//! - Digit strings (ASCII or full-width, with `.` decimals, `%`, `,` thousands groups and a
-//!   leading minus) are read as Chinese numerals by the rule documented in [`numerals`]. Each
-//!   numeral syllable has the whole number token as its `text` and the token's start as its
-//!   `position`. `℃` and `℉` are read 摄氏度 and 华氏度.
-//! - Latin letters, emoji, other scripts and stray symbols are skipped with a [`Diagnostic`]:
-//!   one per run of characters of one kind (Latin letters, Cyrillic, Hangul, …, emoji, symbols;
+//! - Digits, currency signs and symbols are said as TTS front ends say them: times, dates,
+//!   scores, ranges, fractions, codes, years, units, currency, symbols ([`normalize`], with
+//!   the numeral rules of [`numerals`]); full-width forms are read as ASCII. Each syllable of
+//!   such a span has the whole span as its `text` and its start as its `position`.
+//! - Latin letters are read ([`latin`]): letters by their Mandarin names, acronyms, English
+//!   words from the embedded dictionary ([`english`]) with syllables `lang` en, pinyin with
+//!   tone digits (`ni3 hao3 世界`) as pinyin.
+//! - Emoji, other scripts and stray symbols are skipped with a [`Diagnostic`]:
+//!   one per run of characters of one kind (Cyrillic, Hangul, …, emoji, symbols;
 //!   spaces and invisible joiners between them stay in the run), naming the characters, their
 //!   kind, the U+ codes of the first and last, and the position range:
-//!   `skipped "iPhone" (Latin letters, U+0069…U+0065) at characters 2–7: …`, with the run's
+//!   `skipped "привет" (Cyrillic letters, U+043F…U+0442) at characters 2–7: …`, with the run's
 //!   start as the diagnostic's `position`. Han characters without a known reading are skipped
-//!   the same way.
+//!   the same way, and terminal escape sequences (`ESC [ 31 m`) are skipped whole.
 //!
 //! # Pinyin
 //! Syllables with tone digits (`yi2 ge4`, `xi1gua1`), tone marks (`yí gè`, `Xī'ān`, precomposed
@@ -37,6 +40,9 @@
 //! word that is not pinyin is an error ([`TextError::NotPinyin`]) naming the word and its
 //! position. Digit strings that are not tone digits are read as numerals, as in Hanzi text
 //! (with tone digits, whatever the rest of the input). Other symbols are diagnosed and skipped.
+//! A word that is not pinyin but English (`OK`, `Hello world`: the text has no tone marks or
+//! digits after lower-case letters, and the word is in the English dictionary or written
+//! with capitals) is read as in Hanzi text ([`latin`]); a pinyin typo stays an error.
 //!
 //! # Both
 //! - Punctuation: comma-class `，、；：,;:—…` (and their full-width and small forms) → a
@@ -56,8 +62,11 @@
 //! **Architecture invariant:** pure. The lexicon is embedded (`include_str!`) and parsed
 //! once; no I/O, no clock; the same text and config give the same transcript.
 
+pub mod english;
 pub mod erhua;
 mod hanzi;
+pub mod latin;
+pub mod normalize;
 pub mod numerals;
 mod pinyin;
 pub mod polyphone;
@@ -66,7 +75,7 @@ pub mod sandhi;
 use serde::{Deserialize, Serialize};
 
 use crate::phonology::{PlainSyllable, Tone};
-use crate::syllable::{Diagnostic, PauseKind, Syllable, Transcript, TranscriptItem};
+use crate::syllable::{Diagnostic, Lang, PauseKind, Syllable, Transcript, TranscriptItem};
 
 /// Every tunable of the text front end.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -158,7 +167,8 @@ pub fn read(text: &str, config: &TextConfig) -> Result<Transcript, TextError> {
     if text.trim().is_empty() {
         return Err(TextError::Empty);
     }
-    let chars: Vec<char> = text.chars().collect();
+    let original: Vec<char> = text.chars().collect();
+    let chars: Vec<char> = original.iter().map(|&c| normalize::fold_width(c)).collect();
     let mut out = Output::default();
     if chars.iter().any(|&c| hanzi::is_han(c)) {
         hanzi::read(&chars, config, &mut out);
@@ -166,7 +176,18 @@ pub fn read(text: &str, config: &TextConfig) -> Result<Transcript, TextError> {
         pinyin::read(&chars, config, &mut out)?;
     }
     let skipped = out.skipped_chars;
-    let transcript = out.finish();
+    let mut transcript = out.finish();
+    if original != chars {
+        // Syllables keep the text as written (folding is one character for one).
+        for item in &mut transcript.items {
+            if let TranscriptItem::Syllable(s) = item {
+                let n = s.text.chars().count();
+                if let Some(written) = original.get(s.position..s.position + n) {
+                    s.text = written.iter().collect();
+                }
+            }
+        }
+    }
     if transcript.syllables().next().is_none() {
         let first = transcript.diagnostics.first().map_or_else(
             || "only punctuation and spaces".to_string(),
@@ -218,7 +239,31 @@ impl Output {
             initial: s.initial_spelling().to_string(),
             final_: s.final_spelling(),
             visemes: s.visemes(),
+            lang: Lang::Zh,
         }));
+    }
+
+    /// Appends an item as it is (pauses are not merged: use [`Output::pause`] for those).
+    pub(crate) fn push(&mut self, item: TranscriptItem) {
+        self.items.push(item);
+    }
+
+    /// Appends everything `other` collected.
+    pub(crate) fn append(&mut self, other: Output) {
+        self.items.extend(other.items);
+        self.diagnostics.extend(other.diagnostics);
+        self.skipped_chars += other.skipped_chars;
+    }
+
+    /// The syllables collected, without pauses and diagnostics.
+    pub(crate) fn into_syllables(self) -> Vec<Syllable> {
+        self.items
+            .into_iter()
+            .filter_map(|item| match item {
+                TranscriptItem::Syllable(s) => Some(s),
+                TranscriptItem::Pause { .. } => None,
+            })
+            .collect()
     }
 
     pub(crate) fn pause(&mut self, kind: PauseKind, position: usize) {
@@ -242,7 +287,7 @@ impl Output {
     /// joiners between them (`Hello world`, an emoji ZWJ sequence) and the variation selectors
     /// after an emoji. The message names the characters, their kind, the codes of the first and
     /// last, the position range and the reason:
-    /// `skipped "iPhone" (Latin letters, U+0069…U+0065) at characters 2–7: …`.
+    /// `skipped "привет" (Cyrillic letters, U+043F…U+0442) at characters 2–7: …`.
     pub(crate) fn skip_run(
         &mut self,
         chars: &[char],
