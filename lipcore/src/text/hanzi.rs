@@ -3,6 +3,7 @@
 
 use pinyin::ToPinyin;
 
+use super::disambig::{self, RunView};
 use super::polyphone::{self, Context};
 use super::{
     Output, Reading, SkipKind, TextConfig, erhua, is_silent, numerals, pause_kind, sandhi,
@@ -156,17 +157,20 @@ fn skipped(chars: &[char], i: usize) -> Option<(SkipKind, &'static str)> {
     }
 }
 
-/// Reads the run of readable Han characters at `start`, whose default readings are `defaults`.
-fn read_run(
+/// The readings of the run of readable Han characters at `start` (default readings
+/// `defaults`) before the learned disambiguator, with what it needs to see them.
+struct RunReadings {
+    segmentation: polyphone::Segmentation,
+    readings: Vec<Reading>,
+}
+
+fn run_readings(
     chars: &[char],
     start: usize,
     defaults: &[Reading],
     config: &TextConfig,
-    out: &mut Output,
-) {
-    let Some(run) = chars.get(start..start + defaults.len()) else {
-        return;
-    };
+) -> Option<RunReadings> {
+    let run = chars.get(start..start + defaults.len())?;
     let text: String = run.iter().collect();
     let mut byte_at: Vec<usize> = text.char_indices().map(|(b, _)| b).collect();
     byte_at.push(text.len());
@@ -188,8 +192,79 @@ fn read_run(
         };
         polyphone::apply_context_rules(&ctx, &mut readings);
     }
+    Some(RunReadings {
+        segmentation,
+        readings,
+    })
+}
+
+/// The run of readable Han characters that holds character `target`: its start and defaults.
+fn run_at(chars: &[char], target: usize) -> Option<(usize, Vec<Reading>)> {
+    let readable = |j: usize| {
+        chars
+            .get(j)
+            .filter(|&&c| is_han(c))
+            .and_then(|&c| polyphone::char_default(c))
+    };
+    readable(target)?;
+    let mut start = target;
+    while start > 0 && readable(start - 1).is_some() {
+        start -= 1;
+    }
+    let mut defaults = Vec::new();
+    let mut end = start;
+    while let Some(r) = readable(end) {
+        defaults.push(r);
+        end += 1;
+    }
+    Some((start, defaults))
+}
+
+/// The disambiguator's training example for character `target` of `chars` (default config).
+pub(crate) fn training_example(chars: &[char], target: usize) -> Option<disambig::TrainingExample> {
+    let (start, defaults) = run_at(chars, target)?;
+    let config = TextConfig::default();
+    let r = run_readings(chars, start, &defaults, &config)?;
+    let view = RunView {
+        text: chars,
+        run_start: start,
+        words: &r.segmentation.words,
+        segments: &r.segmentation.segments,
+        defaults: &defaults,
+    };
+    disambig::features(&view, &r.readings, target - start).map(disambig::training_example)
+}
+
+/// Reads the run of readable Han characters at `start`, whose default readings are `defaults`.
+fn read_run(
+    chars: &[char],
+    start: usize,
+    defaults: &[Reading],
+    config: &TextConfig,
+    out: &mut Output,
+) {
+    let Some(run) = chars.get(start..start + defaults.len()) else {
+        return;
+    };
+    let Some(RunReadings {
+        segmentation,
+        mut readings,
+    }) = run_readings(chars, start, defaults, config)
+    else {
+        return;
+    };
+    if config.context_rules {
+        let view = RunView {
+            text: chars,
+            run_start: start,
+            words: &segmentation.words,
+            segments: &segmentation.segments,
+            defaults,
+        };
+        disambig::apply(&view, &mut readings);
+    }
     sandhi::apply(run, &mut readings, config.tone_sandhi);
-    for syllable in erhua::merge(run, segments, &readings, config.erhua) {
+    for syllable in erhua::merge(run, &segmentation.segments, &readings, config.erhua) {
         let text: String = run.iter().skip(syllable.start).take(syllable.len).collect();
         out.syllable(text, start + syllable.start, syllable.reading);
     }

@@ -56,8 +56,10 @@
 //! **Architecture invariant:** pure. The lexicon is embedded (`include_str!`) and parsed
 //! once; no I/O, no clock; the same text and config give the same transcript.
 
+pub mod disambig;
 pub mod erhua;
 mod hanzi;
+mod lexicon_table;
 pub mod numerals;
 mod pinyin;
 pub mod polyphone;

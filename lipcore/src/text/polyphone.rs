@@ -70,48 +70,25 @@
 //! hold (V不了, 找着了, 数一数, 教 + person, 种 as verb or classifier) and stay, although on the
 //! corpus of `tests/polyphones.rs` the new lexicon now reads some of their cases by itself.
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::borrow::Cow;
 use std::sync::OnceLock;
 
 use pinyin::ToPinyin;
 
 use super::Reading;
+use super::lexicon_table::{self, ENTRY, HEADER, MAGIC};
 use crate::phonology::{PlainSyllable, Tone};
 
-const LEXICON: &str = include_str!("../../data/lexicon.txt");
-
-/// FNV-1a: a fast hash for the short keys of the dictionary (no untrusted-input concern: the
-/// keys are the embedded data, and lookups only read).
-struct Fnv(u64);
-
-impl Default for Fnv {
-    fn default() -> Self {
-        Fnv(0xcbf2_9ce4_8422_2325) // the FNV-1a 64-bit offset basis
-    }
-}
-
-impl Hasher for Fnv {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-}
-
-type FnvMap<K, V> = HashMap<K, V, BuildHasherDefault<Fnv>>;
+/// The lexicon table, built from `lexicon.txt` by `build.rs` at compile time.
+const TABLE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lexicon.bin"));
 
 /// One word of the lexicon: a line of `lexicon.txt`.
 #[derive(Debug, Clone, Copy)]
 struct Entry {
-    /// Byte range of the word in the data.
+    /// Byte range of the word in the word text.
     word_start: u32,
     word_len: u8,
-    /// Range into `readings`; `reading_len == 0` for "per-character defaults".
+    /// Range into the reading slots; `reading_len == 0` for "per-character defaults".
     reading_len: u8,
     /// In the phrase dictionary: its reading (or the defaults, for `reading_len == 0`) is
     /// attested.
@@ -121,182 +98,182 @@ struct Entry {
     count: u32,
 }
 
-/// The parsed lexicon (`lexicon.txt`, format in `build_lexicon.py`): words in code-point order
-/// with their counts and, for the phrase dictionary's words, readings. Parsing is one pass over
-/// the lines, without hashing the words: lookups binary-search the sorted entries, within the
-/// range of words that start with the same character. The name is kept from when it held the
-/// phrase dictionary alone.
+/// The lexicon (`lexicon.txt`, format in `build_lexicon.py`): words in code-point order with
+/// their counts and, for the phrase dictionary's words, readings. The embedded one is a table
+/// built at compile time (`build.rs`, layout in [`lexicon_table`]) and read in place: opening
+/// it parses only its 1,300 distinct syllables. Lookups binary-search the sorted keys (the first
+/// three characters, [`lexicon_table::key3`]), then the words. The name is kept from when it
+/// held the phrase dictionary alone.
 pub struct PhraseDictionary {
-    data: &'static str,
-    entries: Vec<Entry>,
-    /// Each entry's first three characters ([`key3`]), apart from the entries so that the
-    /// binary searches, which compare these before they compare strings, touch few cache lines.
-    keys: Vec<u64>,
-    readings: Vec<Reading>,
-    /// First character → the range of `entries` of the words starting with it.
-    by_first: FnvMap<char, (u32, u32)>,
+    table: Cow<'static, [u8]>,
+    n: usize,
+    /// Byte offsets of the sections.
+    keys_at: usize,
+    entries_at: usize,
+    slots_at: usize,
+    words_at: usize,
+    /// The distinct syllables of the readings, parsed (`None`: not a syllable, counted as
+    /// rejected; a word with one reads its characters' defaults).
+    syllables: Vec<Option<Reading>>,
     /// Longest word, in characters.
     max_chars: usize,
     /// Sum of all counts of the frequency list (jieba's).
     total: u64,
     /// ln(total).
     log_total: f64,
-    /// Lines that failed to parse (0 for the shipped data; a test checks it).
+    /// Lines that failed to parse, and table syllables that are not syllables (0 for the
+    /// shipped data; a test checks it).
     rejected: usize,
 }
 
 impl PhraseDictionary {
-    /// The embedded lexicon, parsed on first use.
+    /// The embedded lexicon, opened on first use.
     pub fn get() -> &'static PhraseDictionary {
         static DICT: OnceLock<PhraseDictionary> = OnceLock::new();
         DICT.get_or_init(PhraseDictionary::parse_embedded)
     }
 
-    /// Parses the embedded data anew: what [`get`](Self::get) does once (for benchmarks).
+    /// Opens the embedded table anew: what [`get`](Self::get) does once (for benchmarks).
     pub fn parse_embedded() -> PhraseDictionary {
-        PhraseDictionary::parse(LEXICON)
+        PhraseDictionary::open(Cow::Borrowed(TABLE))
     }
 
-    fn parse(data: &'static str) -> PhraseDictionary {
-        let mut dict = PhraseDictionary {
-            data,
-            entries: Vec::with_capacity(170_000),
-            keys: Vec::with_capacity(170_000),
-            readings: Vec::with_capacity(20_000),
-            by_first: FnvMap::with_capacity_and_hasher(12_000, BuildHasherDefault::default()),
+    /// Builds the dictionary of lexicon text `data` at run time (what `build.rs` does at
+    /// compile time for the embedded one).
+    pub fn parse(data: &str) -> PhraseDictionary {
+        let ok = |s: &str| Reading::parse(s).is_some_and(|r| r.tone.is_some());
+        PhraseDictionary::open(Cow::Owned(lexicon_table::build(data, &ok)))
+    }
+
+    fn open(table: Cow<'static, [u8]>) -> PhraseDictionary {
+        let empty = PhraseDictionary {
+            table: Cow::Borrowed(&[]),
+            n: 0,
+            keys_at: HEADER,
+            entries_at: HEADER,
+            slots_at: HEADER,
+            words_at: HEADER,
+            syllables: Vec::new(),
             max_chars: 1,
             total: 1,
             log_total: 0.0,
-            rejected: 0,
+            rejected: 1,
         };
-        // Lines as byte ranges: a plain loop over the bytes is several times faster than
-        // `str::lines` and `split('\t')` on 168,000 short lines (the parse is one pass).
-        let mut lines = data
-            .as_bytes()
-            .split(|&b| b == b'\n')
-            .filter(|l| !l.is_empty() && l.first() != Some(&b'#'))
-            .map(|l| {
-                let start = (l.as_ptr() as usize).saturating_sub(data.as_ptr() as usize);
-                (start, data.get(start..start + l.len()).unwrap_or_default())
-            });
-        match lines
-            .next()
-            .and_then(|(_, l)| l.strip_prefix("TOTAL\t"))
-            .and_then(|t| t.parse::<u64>().ok())
-            .filter(|&t| t > 0)
-        {
-            Some(total) => dict.total = total,
-            // Without a total no count means anything: every word keeps count 1 of 1.
-            None => dict.rejected += 1,
-        }
-        dict.log_total = (dict.total as f64).ln();
-        let mut previous: Option<(u64, Entry)> = None;
-        // The 27,000 syllables of the readings are 1,300 distinct spellings: parse each once.
-        let mut syllables = FnvMap::with_capacity_and_hasher(2_000, BuildHasherDefault::default());
-        let mut bucket: Option<(char, u32)> = None;
-        for (start, line) in lines {
-            let Some((entry, key, first, chars)) = dict.parse_line(line, start, &mut syllables)
-            else {
-                dict.rejected += 1;
-                continue;
-            };
-            // The binary searches need strictly increasing words.
-            let increasing = previous
-                .is_none_or(|(k, p)| k < key || (k == key && dict.word(&p) < dict.word(&entry)));
-            if !increasing {
-                dict.readings.truncate(entry.reading_start as usize);
-                dict.rejected += 1;
-                continue;
+        let u32_at = |at: usize| -> Option<usize> {
+            let b = table.get(at..at + 4)?;
+            Some(u32::from_le_bytes(b.try_into().ok()?) as usize)
+        };
+        let header = || -> Option<(usize, usize, usize, usize, u64, usize, usize)> {
+            if table.get(..4)? != MAGIC {
+                return None;
             }
-            previous = Some((key, entry));
-            let index = u32::try_from(dict.entries.len()).unwrap_or(u32::MAX);
-            match bucket {
-                Some((c, _)) if c == first => {}
-                Some((c, start)) => {
-                    dict.by_first.insert(c, (start, index));
-                    bucket = Some((first, index));
-                }
-                None => bucket = Some((first, index)),
-            }
-            dict.max_chars = dict.max_chars.max(chars);
-            dict.entries.push(entry);
-            dict.keys.push(key);
+            let total = u64::from_le_bytes(table.get(20..28)?.try_into().ok()?);
+            Some((
+                u32_at(4)?,
+                u32_at(8)?,
+                u32_at(12)?,
+                u32_at(16)?,
+                total,
+                u32_at(28)?,
+                u32_at(32)?,
+            ))
+        };
+        let Some((n, slots, words, syllable_len, total, max_chars, rejected)) = header() else {
+            return empty;
+        };
+        let keys_at = HEADER;
+        let entries_at = keys_at + 8 * n;
+        let slots_at = entries_at + ENTRY * n;
+        let words_at = slots_at + 2 * slots;
+        let syllables_at = words_at + words;
+        let Some(syllable_text) = table
+            .get(syllables_at..syllables_at + syllable_len)
+            .and_then(|b| std::str::from_utf8(b).ok())
+        else {
+            return empty;
+        };
+        let mut rejected = rejected;
+        let syllables = syllable_text
+            .split('\n')
+            .filter(|s| !s.is_empty())
+            .map(|s| {
+                let r = Reading::parse(s);
+                rejected += usize::from(r.is_none());
+                r
+            })
+            .collect();
+        PhraseDictionary {
+            table,
+            n,
+            keys_at,
+            entries_at,
+            slots_at,
+            words_at,
+            syllables,
+            max_chars,
+            total,
+            log_total: (total as f64).ln(),
+            rejected,
         }
-        if let Some((c, start)) = bucket {
-            let end = u32::try_from(dict.entries.len()).unwrap_or(u32::MAX);
-            dict.by_first.insert(c, (start, end));
-        }
-        dict
     }
 
-    /// One line `WORD<TAB>COUNT[<TAB>=|READING …]` starting at byte `start` of the data: the
-    /// entry, its key, the word's first character and its length in characters.
-    fn parse_line(
-        &mut self,
-        line: &'static str,
-        start: usize,
-        syllables: &mut FnvMap<&'static str, Option<Reading>>,
-    ) -> Option<(Entry, u64, char, usize)> {
-        let bytes = line.as_bytes();
-        let tab = bytes.iter().position(|&b| b == b'\t')?;
-        let word = line.get(..tab).filter(|w| !w.is_empty())?;
-        let rest = bytes.get(tab + 1..)?;
-        // COUNT (`~` marks an imputed one), then the reading field after a second TAB, if any.
-        let mut count: u32 = 0;
-        let mut digits = 0;
-        let mut reading = None;
-        for (k, &b) in rest.iter().enumerate() {
-            match b {
-                b'~' if k == 0 => {}
-                b'0'..=b'9' => {
-                    count = count.checked_mul(10)?.checked_add(u32::from(b - b'0'))?;
-                    digits += 1;
-                }
-                b'\t' => {
-                    reading = Some(line.get(tab + 1 + k + 1..)?);
-                    break;
-                }
-                _ => return None,
-            }
-        }
-        if digits == 0 || count == 0 {
+    fn key(&self, i: usize) -> u64 {
+        let at = self.keys_at + 8 * i;
+        self.table
+            .get(at..at + 8)
+            .and_then(|b| b.try_into().ok())
+            .map_or(u64::MAX, u64::from_le_bytes)
+    }
+
+    fn entry_at(&self, i: usize) -> Option<Entry> {
+        if i >= self.n {
             return None;
         }
-        let (key, first, chars) = key3_and_len(word)?;
-        let reading_start = self.readings.len();
-        let phrase = reading.is_some();
-        if let Some(reading) = reading.filter(|&r| r != "=") {
-            if chars < 2 || reading.contains('\t') {
-                return None;
-            }
-            for r in reading.split(' ') {
-                let Some(parsed) = *syllables.entry(r).or_insert_with(|| Reading::parse(r)) else {
-                    self.readings.truncate(reading_start);
-                    return None;
-                };
-                self.readings.push(parsed);
-            }
-            if self.readings.len() - reading_start != chars {
-                self.readings.truncate(reading_start);
-                return None;
-            }
-        }
-        let entry = Entry {
-            word_start: u32::try_from(start).ok()?,
-            word_len: u8::try_from(word.len()).ok()?,
-            reading_len: u8::try_from(self.readings.len() - reading_start).ok()?,
-            phrase,
-            reading_start: u32::try_from(reading_start).ok()?,
-            count,
-        };
-        Some((entry, key, first, chars))
+        let at = self.entries_at + ENTRY * i;
+        let b = self.table.get(at..at + ENTRY)?;
+        let u32_of = |k: usize| -> Option<u32> { Some(u32::from_le_bytes(b.get(k..k + 4)?.try_into().ok()?)) };
+        Some(Entry {
+            word_start: u32_of(0)?,
+            count: u32_of(4)?,
+            reading_start: u32_of(8)?,
+            word_len: *b.get(12)?,
+            reading_len: *b.get(13)?,
+            phrase: *b.get(14)? != 0,
+        })
     }
 
-    fn word(&self, entry: &Entry) -> &'static str {
-        let start = entry.word_start as usize;
-        self.data
+    /// The word's bytes (UTF-8: byte order is code-point order).
+    fn word(&self, entry: &Entry) -> &[u8] {
+        let start = self.words_at + entry.word_start as usize;
+        self.table
             .get(start..start + usize::from(entry.word_len))
             .unwrap_or_default()
+    }
+
+    fn word_of(&self, i: usize) -> &[u8] {
+        self.entry_at(i).map_or(&[][..], |e| self.word(&e))
+    }
+
+    /// The first index in `lo..hi` where `pred` turns false (`pred` true then false).
+    fn partition(&self, mut lo: usize, mut hi: usize, pred: impl Fn(usize) -> bool) -> usize {
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if pred(mid) {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+
+    /// The range of entries whose first character is `c`.
+    fn bucket(&self, c: char) -> (usize, usize) {
+        let low = u64::from(u32::from(c)) << 42;
+        let high = (u64::from(u32::from(c)) + 1) << 42;
+        let lo = self.partition(0, self.n, |i| self.key(i) < low);
+        let hi = self.partition(lo, self.n, |i| self.key(i) < high);
+        (lo, hi)
     }
 
     /// Natural log of the word's unigram probability, count / total.
@@ -317,80 +294,76 @@ impl PhraseDictionary {
         let Some((_, first)) = chars.next() else {
             return;
         };
-        let Some(&(lo, hi)) = self.by_first.get(&first) else {
-            return;
-        };
         // The candidates: entries lo..hi.
-        let (mut lo, mut hi) = (lo as usize, hi as usize);
+        let (mut lo, mut hi) = self.bucket(first);
+        if lo >= hi {
+            return;
+        }
         let ends = chars.map(|(b, _)| b).chain(std::iter::once(text.len()));
         for (len, end) in ends.enumerate().map(|(k, end)| (k + 1, end)) {
             let Some(prefix) = text.get(..end) else {
                 return;
             };
             if len > 1 {
-                let Some(keys) = self.keys.get(lo..hi) else {
-                    return;
-                };
                 if len <= 3 {
                     // The words with this prefix have keys from the prefix's key to the same
                     // with every later character's bits set.
-                    let low = key3(prefix);
+                    let low = lexicon_table::key3(prefix);
                     let high = low | ((1u64 << (21 * (3 - len))) - 1);
-                    let from = keys.partition_point(|&k| k < low);
-                    let to = keys.partition_point(|&k| k <= high);
-                    (lo, hi) = (lo + from, lo + to.max(from));
+                    let from = self.partition(lo, hi, |i| self.key(i) < low);
+                    let to = self.partition(from, hi, |i| self.key(i) <= high);
+                    (lo, hi) = (from, to);
                 } else {
                     // All keys are equal from here on: compare the words.
-                    let Some(range) = self.entries.get(lo..hi) else {
-                        return;
-                    };
-                    let from = range.partition_point(|e| self.word(e) < prefix);
-                    let to = from
-                        + range
-                            .get(from..)
-                            .unwrap_or_default()
-                            .partition_point(|e| self.word(e).starts_with(prefix));
-                    (lo, hi) = (lo + from, lo + to);
+                    let p = prefix.as_bytes();
+                    let from = self.partition(lo, hi, |i| self.word_of(i) < p);
+                    let to = self.partition(from, hi, |i| self.word_of(i).starts_with(p));
+                    (lo, hi) = (from, to);
                 }
             }
             // The word equal to the prefix, if listed, sorts first among the words it begins.
-            let Some(entry) = self.entries.get(lo).filter(|_| lo < hi) else {
+            let Some(entry) = self.entry_at(lo).filter(|_| lo < hi) else {
                 return;
             };
             if usize::from(entry.word_len) == prefix.len() {
-                found(len, entry);
+                found(len, &entry);
             }
         }
     }
 
-    fn entry(&self, word: &str) -> Option<&Entry> {
-        let &(lo, hi) = self.by_first.get(&word.chars().next()?)?;
-        let bucket = self.entries.get(lo as usize..hi as usize)?;
-        let i = bucket.binary_search_by(|e| self.word(e).cmp(word)).ok()?;
-        bucket.get(i)
+    fn entry(&self, word: &str) -> Option<Entry> {
+        let (lo, hi) = self.bucket(word.chars().next()?);
+        let w = word.as_bytes();
+        let i = self.partition(lo, hi, |i| self.word_of(i) < w);
+        self.entry_at(i)
+            .filter(|e| i < hi && self.word(e) == w)
     }
 
     /// Number of words (and characters) in the lexicon.
     pub fn len(&self) -> usize {
-        self.entries.len()
+        self.n
     }
 
     /// True if the lexicon has no words (never, for the shipped data).
     pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
+        self.n == 0
     }
 
     /// Number of words of the phrase dictionary.
     pub fn phrases(&self) -> usize {
-        self.entries.iter().filter(|e| e.phrase).count()
+        (0..self.n)
+            .filter(|&i| self.entry_at(i).is_some_and(|e| e.phrase))
+            .count()
     }
 
     /// Number of words that carry their own reading.
     pub fn with_reading(&self) -> usize {
-        self.entries.iter().filter(|e| e.reading_len > 0).count()
+        (0..self.n)
+            .filter(|&i| self.entry_at(i).is_some_and(|e| e.reading_len > 0))
+            .count()
     }
 
-    /// Lines of the embedded data that failed to parse (0 for the shipped data).
+    /// Lines of the data that failed to parse (0 for the shipped data).
     pub fn rejected(&self) -> usize {
         self.rejected
     }
@@ -400,12 +373,18 @@ impl PhraseDictionary {
     pub fn lookup(&self, word: &str) -> Option<Vec<String>> {
         let entry = self.entry(word)?;
         Some(
-            self.readings_of(entry)
+            self.readings_of(&entry)
                 .unwrap_or_default()
                 .iter()
                 .map(|r| r.syllable.pinyin(r.tone))
                 .collect(),
         )
+    }
+
+    /// True if `word` is a word of the phrase dictionary (with a reading of its own or its
+    /// characters' attested defaults).
+    pub fn is_phrase(&self, word: &str) -> bool {
+        self.entry(word).is_some_and(|e| e.phrase)
     }
 
     /// The word's count in the frequency list (jieba's, or imputed for a phrase it lacks), or
@@ -414,44 +393,18 @@ impl PhraseDictionary {
         self.entry(word).map(|e| e.count)
     }
 
-    fn readings_of(&self, entry: &Entry) -> Option<&[Reading]> {
+    fn readings_of(&self, entry: &Entry) -> Option<Vec<Reading>> {
         if entry.reading_len == 0 {
             return None;
         }
-        let start = entry.reading_start as usize;
-        self.readings
-            .get(start..start + usize::from(entry.reading_len))
+        (0..usize::from(entry.reading_len))
+            .map(|k| {
+                let at = self.slots_at + 2 * (entry.reading_start as usize + k);
+                let id = u16::from_le_bytes(self.table.get(at..at + 2)?.try_into().ok()?);
+                self.syllables.get(usize::from(id)).copied().flatten()
+            })
+            .collect()
     }
-}
-
-/// The first three characters of `word` packed into 21 bits each, first character highest, a
-/// missing character 0: for any two words, the order of their keys is the order of their first
-/// three characters.
-fn key3(word: &str) -> u64 {
-    let mut chars = word.chars().map(|c| u64::from(u32::from(c)));
-    let mut key = 0;
-    for _ in 0..3 {
-        key = (key << 21) | chars.next().unwrap_or(0);
-    }
-    key
-}
-
-/// [`key3`], the first character and the length in characters, in one pass; `None` for an
-/// empty word.
-fn key3_and_len(word: &str) -> Option<(u64, char, usize)> {
-    let first = word.chars().next()?;
-    let mut key = 0;
-    let mut chars = 0;
-    for c in word.chars() {
-        if chars < 3 {
-            key = (key << 21) | u64::from(u32::from(c));
-        }
-        chars += 1;
-    }
-    for _ in chars..3 {
-        key <<= 21;
-    }
-    Some((key, first, chars))
 }
 
 /// A character's default reading from the `pinyin` crate (its first reading), or `None` if the
@@ -588,12 +541,12 @@ pub(crate) fn word_readings(
         let from_dict = if seg.len > 1 {
             word_at(text, byte_at, seg.start, seg.len)
                 .and_then(|w| dict.entry(w))
-                .and_then(|e| dict.readings_of(e))
+                .and_then(|e| dict.readings_of(&e))
         } else {
             None
         };
         match from_dict {
-            Some(r) => readings.extend_from_slice(r),
+            Some(r) => readings.extend_from_slice(&r),
             None => readings.extend_from_slice(
                 defaults
                     .get(seg.start..seg.start + seg.len)

@@ -1,0 +1,88 @@
+//! Scores the text front end on the CPP polyphone benchmark's development split
+//! (`../shared/data/cpp/dev.sent` + `dev.lb`): the toneful and toneless reading of the one
+//! marked polyphone of each sentence.
+//!
+//! The split is fixed: sentence `k` (0-based line number) is **held out** when `k % 5 == 4`
+//! (1,978 of 9,893 sentences), and in the **training** part otherwise. `tools/polyphone/`
+//! trains on the training part only; the held-out part is for reporting.
+//!
+//! Run: `cargo run -p lipcore --release --example cpp_eval -- DEV.sent DEV.lb [held|train|all] [--misses]`
+//! Output: `split sentences toneful% toneless%`, and with `--misses` one line per miss:
+//! `char expected got sentence`.
+
+use std::process::ExitCode;
+
+use lipcore::text::{TextConfig, read};
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (Some(sent), Some(lb)) = (args.first(), args.get(1)) else {
+        eprintln!("usage: cpp_eval DEV.sent DEV.lb [held|train|all] [--misses]");
+        return ExitCode::from(2);
+    };
+    let split = args.get(2).map_or("held", String::as_str);
+    let misses = args.iter().any(|a| a == "--misses");
+    let (sents, labels) = match (std::fs::read_to_string(sent), std::fs::read_to_string(lb)) {
+        (Ok(s), Ok(l)) => (s, l),
+        (Err(e), _) => {
+            eprintln!("error: cannot read {sent}: {e}");
+            return ExitCode::FAILURE;
+        }
+        (_, Err(e)) => {
+            eprintln!("error: cannot read {lb}: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let config = TextConfig::default();
+    let (mut n, mut toneful, mut toneless) = (0usize, 0usize, 0usize);
+    for (k, (s, label)) in sents.lines().zip(labels.lines()).enumerate() {
+        let held = k % 5 == 4;
+        let take = match split {
+            "held" => held,
+            "train" => !held,
+            _ => true,
+        };
+        if !take {
+            continue;
+        }
+        let Some(mark) = s.find('▁') else { continue };
+        let target = s[..mark].chars().count();
+        let text: String = s.chars().filter(|&c| c != '▁').collect();
+        let ch = text.chars().nth(target).unwrap_or(' ');
+        let expected = label.trim().replace("u:", "v");
+        let got = match read(&text, &config) {
+            Ok(t) => {
+                let mut got = String::from("?");
+                for syl in t.syllables() {
+                    let len = syl.text.chars().count();
+                    if syl.position == target {
+                        got = syl.pinyin.clone();
+                        // A merged erhua syllable: 儿 is its second character.
+                    } else if len == 2 && syl.position + 1 == target && ch == '儿' {
+                        got = "r5".to_string();
+                    }
+                }
+                got
+            }
+            Err(_) => "?".to_string(),
+        };
+        n += 1;
+        let strip = |p: &str| p.trim_end_matches(|c: char| c.is_ascii_digit()).to_string();
+        if got == expected {
+            toneful += 1;
+        }
+        if strip(&got) == strip(&expected) {
+            toneless += 1;
+        } 
+        if got != expected && misses {
+            println!("{ch}\t{expected}\t{got}\t{s}");
+        }
+    }
+    let pct = |x: usize| 100.0 * x as f64 / n.max(1) as f64;
+    println!(
+        "{split}\t{n}\t{:.2}\t{:.2}",
+        pct(toneful),
+        pct(toneless)
+    );
+    ExitCode::SUCCESS
+}

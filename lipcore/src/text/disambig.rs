@@ -1,0 +1,462 @@
+//! A learned polyphone disambiguator: an averaged perceptron over the context of each
+//! polyphonic character, applied after the dictionary and the context rules of [`polyphone`].
+//!
+//! # What it decides
+//! For each character the model knows (the characters of its training data with more than one
+//! candidate reading; 儿 is left to [`erhua`](super::erhua)), it scores each candidate reading
+//! — the readings the training data gave the character, plus the reading the dictionary and
+//! rules gave it here (the *system* reading) — and keeps the best. The features of a candidate
+//! are, each paired with the character and the candidate:
+//! - a bias (the character's prior over its readings);
+//! - the characters at offsets −3…+3 and the n-grams (−2,−1), (−1,+1), (+1,+2), (−3…−1),
+//!   (−2,−1,+1), (−1,+1,+2), (+1…+3) around it (non-Han characters as their class: digit,
+//!   letter, pause, other; `^`/`$` beyond the text);
+//! - the word of the unigram segmentation that holds it, its place in that word, and the words
+//!   before and after;
+//! - the system reading and where it came from (a phrase-dictionary word, a context rule, or
+//!   the character's default);
+//!
+//! and, shared by all characters (the evidence that a rare character's few examples cannot
+//! give), whether the candidate *is* the system reading, by where that came from, and whether it
+//! has the system reading's syllable.
+//!
+//! # The data
+//! `lipcore/data/polyphone_model.bin`, written by `lipcore/examples/train_polyphone.rs`
+//! (format there and in [`Model::parse`]), embedded with `include_bytes!` and read in place:
+//! the candidate table (a few kB) is parsed once, the weights (sorted hashed keys, `i16`
+//! weights) are binary-searched where they lie. Keys are 32-bit FNV-1a hashes of feature,
+//! character and candidate: a collision costs a little accuracy, never correctness.
+//!
+//! The confidence of a decision is the softmax probability of the chosen candidate over all
+//! candidates (scores in perceptron units); it and the alternatives are what
+//! [`Choice`] reports.
+
+use std::collections::HashMap;
+use std::sync::OnceLock;
+
+use super::Reading;
+use super::polyphone::{PhraseDictionary, Segment};
+
+const MODEL: &[u8] = include_bytes!("../../data/polyphone_model.bin");
+const MAGIC: &[u8; 4] = b"LPM1";
+
+/// Where the system reading of a character came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Source {
+    /// A word of the phrase dictionary with its reading.
+    Dict,
+    /// A context rule changed the default.
+    Rule,
+    /// The character's default reading.
+    Default,
+}
+
+impl Source {
+    fn tag(self) -> u8 {
+        match self {
+            Source::Dict => b'd',
+            Source::Rule => b'r',
+            Source::Default => b'-',
+        }
+    }
+}
+
+/// A run as the disambiguator sees it.
+pub(crate) struct RunView<'a> {
+    /// The whole text.
+    pub(crate) text: &'a [char],
+    /// Index of the run's first character in `text`.
+    pub(crate) run_start: usize,
+    /// The run's words (the unigram segmentation).
+    pub(crate) words: &'a [Segment],
+    /// The run's finer segments (what readings come from).
+    pub(crate) segments: &'a [Segment],
+    /// The characters' default readings.
+    pub(crate) defaults: &'a [Reading],
+}
+
+/// A decision of the model on one character: what it read, how sure it is, and the readings it
+/// weighed against it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    /// Index of the character in the run.
+    pub(crate) index: usize,
+    /// Softmax probability of the chosen reading, 0–1.
+    pub confidence: f64,
+    /// The other candidates, most probable first, as tone-numbered pinyin with their
+    /// probabilities.
+    pub alternatives: Vec<(String, f64)>,
+}
+
+/// FNV-1a, 64 bits.
+#[derive(Clone, Copy)]
+struct Fnv(u64);
+
+impl Fnv {
+    const fn new() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+    fn bytes(mut self, bytes: &[u8]) -> Fnv {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+        self
+    }
+    fn char(self, c: char) -> Fnv {
+        self.bytes(&u32::from(c).to_le_bytes())
+    }
+}
+
+/// The key of feature `feature` for character `c` (`*` for a shared feature) and candidate
+/// `candidate` (`=` for the agreement features).
+fn key(feature: u64, c: char, candidate: &str) -> u32 {
+    let h = Fnv::new()
+        .bytes(&feature.to_le_bytes())
+        .char(c)
+        .bytes(candidate.as_bytes())
+        .0;
+    (h >> 32) as u32 ^ (h as u32)
+}
+
+/// The class a context character is seen as.
+fn class(c: Option<char>, before: bool) -> char {
+    match c {
+        None if before => '^',
+        None => '$',
+        Some(c) if super::hanzi::is_han(c) => c,
+        Some(c) if c.is_ascii_digit() || super::numerals::digit_value(c).is_some() => '0',
+        Some(c) if c.is_alphabetic() => 'a',
+        Some(c) => match super::pause_kind(c) {
+            Some(super::PauseKind::Long) => '。',
+            Some(super::PauseKind::Short) => '，',
+            None => '_',
+        },
+    }
+}
+
+/// The features of character `i` of the run: context features (paired with character and
+/// candidate) and the system reading's source.
+pub(crate) struct Features {
+    /// The character.
+    pub(crate) c: char,
+    context: Vec<u64>,
+    source: Source,
+    /// The system reading, tone-numbered.
+    sys: String,
+    /// Its syllable without tone.
+    sys_plain: String,
+}
+
+impl Features {
+    /// The keys of candidate `candidate` (tone-numbered pinyin).
+    pub(crate) fn keys(&self, candidate: &str) -> Vec<u32> {
+        let mut keys: Vec<u32> = self
+            .context
+            .iter()
+            .map(|&f| key(f, self.c, candidate))
+            .collect();
+        if candidate == self.sys {
+            let f = Fnv::new().bytes(b"agree").bytes(&[self.source.tag()]).0;
+            keys.push(key(f, '*', "="));
+            keys.push(key(f, self.c, "="));
+        }
+        if candidate.trim_end_matches(|c: char| c.is_ascii_digit()) == self.sys_plain {
+            let f = Fnv::new().bytes(b"plain").bytes(&[self.source.tag()]).0;
+            keys.push(key(f, '*', "="));
+        }
+        keys
+    }
+
+    /// The system reading.
+    pub(crate) fn sys(&self) -> &str {
+        &self.sys
+    }
+}
+
+/// The features of character `i` of the run, whose readings so far are `readings`.
+pub(crate) fn features(view: &RunView<'_>, readings: &[Reading], i: usize) -> Option<Features> {
+    let at = view.run_start + i;
+    let &c = view.text.get(at)?;
+    let ctx = |o: isize| -> char {
+        let j = at as isize + o;
+        class(
+            usize::try_from(j).ok().and_then(|j| view.text.get(j)).copied(),
+            o < 0,
+        )
+    };
+    let mut context = Vec::with_capacity(24);
+    let mut push = |tag: &[u8], chars: &[char]| {
+        let mut h = Fnv::new().bytes(tag);
+        for &c in chars {
+            h = h.char(c);
+        }
+        context.push(h.0);
+    };
+    push(b"b", &[]);
+    let (m3, m2, m1, p1, p2, p3) = (ctx(-3), ctx(-2), ctx(-1), ctx(1), ctx(2), ctx(3));
+    push(b"-3", &[m3]);
+    push(b"-2", &[m2]);
+    push(b"-1", &[m1]);
+    push(b"+1", &[p1]);
+    push(b"+2", &[p2]);
+    push(b"+3", &[p3]);
+    push(b"-21", &[m2, m1]);
+    push(b"-1+1", &[m1, p1]);
+    push(b"+12", &[p1, p2]);
+    push(b"-321", &[m3, m2, m1]);
+    push(b"-21+1", &[m2, m1, p1]);
+    push(b"-1+12", &[m1, p1, p2]);
+    push(b"+123", &[p1, p2, p3]);
+    // The word holding the character, its place in it, and its neighbours.
+    let run = view
+        .text
+        .get(view.run_start..view.run_start + view.defaults.len())
+        .unwrap_or_default();
+    let word_chars = |w: &Segment| run.get(w.start..w.start + w.len).unwrap_or_default();
+    if let Some(w) = view.words.iter().position(|w| w.start <= i && i < w.start + w.len) {
+        let word = view.words.get(w);
+        if let Some(word) = word {
+            push(b"w", word_chars(word));
+            let place = char::from(b'0' + (i - word.start).min(9) as u8);
+            let len = char::from(b'0' + word.len.min(9) as u8);
+            push(b"wp", &[place, len]);
+        }
+        match w.checked_sub(1).and_then(|p| view.words.get(p)) {
+            Some(prev) => push(b"w-", word_chars(prev)),
+            None => push(b"w-", &[m1]),
+        }
+        match view.words.get(w + 1) {
+            Some(next) => push(b"w+", word_chars(next)),
+            None => push(b"w+", &[p1]),
+        }
+    }
+    let sys_reading = readings.get(i)?;
+    let sys = sys_reading.syllable.pinyin(sys_reading.tone);
+    let in_phrase = view
+        .segments
+        .iter()
+        .find(|s| s.start <= i && i < s.start + s.len)
+        .is_some_and(|s| {
+            s.len > 1
+                && run
+                    .get(s.start..s.start + s.len)
+                    .is_some_and(|w| PhraseDictionary::get().is_phrase(&w.iter().collect::<String>()))
+        });
+    let source = if in_phrase {
+        Source::Dict
+    } else if view.defaults.get(i) != Some(sys_reading) {
+        Source::Rule
+    } else {
+        Source::Default
+    };
+    {
+        let mut h = Fnv::new().bytes(b"sys").bytes(&[source.tag()]);
+        h = h.bytes(sys.as_bytes());
+        context.push(h.0);
+    }
+    Some(Features {
+        c,
+        context,
+        source,
+        sys_plain: sys_reading.syllable.spelling(),
+        sys,
+    })
+}
+
+/// The parsed model: candidates per character, and the weights in place.
+pub(crate) struct Model {
+    candidates: HashMap<char, Vec<(String, Reading)>>,
+    keys: &'static [u8],
+    weights: &'static [u8],
+    /// Weights are perceptron units × `scale`.
+    scale: f64,
+}
+
+impl Model {
+    /// The embedded model, parsed on first use (an unreadable model is an empty one: a test
+    /// checks the shipped one reads).
+    pub(crate) fn get() -> &'static Model {
+        static MODEL_CELL: OnceLock<Model> = OnceLock::new();
+        MODEL_CELL.get_or_init(|| Model::parse(MODEL).unwrap_or_else(Model::empty))
+    }
+
+    fn empty() -> Model {
+        Model {
+            candidates: HashMap::new(),
+            keys: &[],
+            weights: &[],
+            scale: 1.0,
+        }
+    }
+
+    /// `LPM1`, u32 scale, u32 length + UTF-8 candidate lines `C<TAB>r1 r2 …\n`, u32 n, n u32
+    /// keys (ascending), n i16 weights; little-endian.
+    fn parse(data: &'static [u8]) -> Option<Model> {
+        let rest = data.strip_prefix(MAGIC)?;
+        let u32_at = |b: &[u8], at: usize| -> Option<u32> {
+            Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
+        };
+        let scale = f64::from(u32_at(rest, 0)?.max(1));
+        let text_len = u32_at(rest, 4)? as usize;
+        let text = std::str::from_utf8(rest.get(8..8 + text_len)?).ok()?;
+        let rest = rest.get(8 + text_len..)?;
+        let n = u32_at(rest, 0)? as usize;
+        let keys = rest.get(4..4 + 4 * n)?;
+        let weights = rest.get(4 + 4 * n..4 + 6 * n)?;
+        let mut candidates = HashMap::new();
+        for line in text.lines() {
+            let (c, readings) = line.split_once('\t')?;
+            let mut chars = c.chars();
+            let c = chars.next()?;
+            let parsed: Vec<(String, Reading)> = readings
+                .split(' ')
+                .filter_map(|r| Reading::parse(r).map(|p| (r.to_string(), p)))
+                .collect();
+            candidates.insert(c, parsed);
+        }
+        Some(Model {
+            candidates,
+            keys,
+            weights,
+            scale,
+        })
+    }
+
+    /// The characters the model decides, with their candidate readings.
+    pub(crate) fn candidates(&self, c: char) -> Option<&[(String, Reading)]> {
+        self.candidates.get(&c).map(Vec::as_slice)
+    }
+
+    fn weight(&self, key: u32) -> i32 {
+        let n = self.keys.len() / 4;
+        let key_at = |i: usize| -> u32 {
+            self.keys
+                .get(4 * i..4 * i + 4)
+                .and_then(|b| b.try_into().ok())
+                .map_or(u32::MAX, u32::from_le_bytes)
+        };
+        let (mut lo, mut hi) = (0, n);
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            match key_at(mid).cmp(&key) {
+                std::cmp::Ordering::Less => lo = mid + 1,
+                std::cmp::Ordering::Greater => hi = mid,
+                std::cmp::Ordering::Equal => {
+                    return self
+                        .weights
+                        .get(2 * mid..2 * mid + 2)
+                        .and_then(|b| b.try_into().ok())
+                        .map_or(0, |b| i32::from(i16::from_le_bytes(b)));
+                }
+            }
+        }
+        0
+    }
+
+    fn score(&self, features: &Features, candidate: &str) -> i32 {
+        features
+            .keys(candidate)
+            .iter()
+            .map(|&k| self.weight(k))
+            .sum()
+    }
+}
+
+/// Decides the characters of a run that the model knows; returns the decisions where more than
+/// one reading was weighed.
+pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice> {
+    let model = Model::get();
+    let mut choices = Vec::new();
+    if model.keys.is_empty() {
+        return choices;
+    }
+    let run = view
+        .text
+        .get(view.run_start..view.run_start + readings.len())
+        .unwrap_or_default();
+    for (i, &c) in run.iter().enumerate() {
+        if c == '儿' {
+            continue;
+        }
+        let Some(candidates) = model.candidates(c) else {
+            continue;
+        };
+        let Some(features) = features(view, readings, i) else {
+            continue;
+        };
+        let mut scored: Vec<(String, Reading, i32)> = candidates
+            .iter()
+            .map(|(s, r)| (s.clone(), *r, model.score(&features, s)))
+            .collect();
+        if !scored.iter().any(|(s, _, _)| s == features.sys()) {
+            if let Some(&sys) = readings.get(i) {
+                let s = features.sys().to_string();
+                let score = model.score(&features, &s);
+                scored.push((s, sys, score));
+            }
+        }
+        if scored.len() < 2 {
+            continue;
+        }
+        // Best first; ties keep the system reading, then the candidate order.
+        scored.sort_by(|a, b| {
+            b.2.cmp(&a.2)
+                .then_with(|| (b.0 == features.sys()).cmp(&(a.0 == features.sys())))
+        });
+        let Some(best) = scored.first() else { continue };
+        if let Some(r) = readings.get_mut(i) {
+            *r = best.1;
+        }
+        let top = f64::from(best.2) / model.scale;
+        let exps: Vec<f64> = scored
+            .iter()
+            .map(|(_, _, s)| (f64::from(*s) / model.scale - top).exp())
+            .collect();
+        let total: f64 = exps.iter().sum();
+        choices.push(Choice {
+            index: i,
+            confidence: exps.first().copied().unwrap_or(1.0) / total,
+            alternatives: scored
+                .iter()
+                .zip(&exps)
+                .skip(1)
+                .map(|((s, _, _), e)| (s.clone(), e / total))
+                .collect(),
+        });
+    }
+    choices
+}
+
+/// One training example: the features of a character in context, and how to get the keys of
+/// any candidate reading.
+pub struct TrainingExample {
+    /// The character.
+    pub ch: char,
+    features: Features,
+}
+
+impl TrainingExample {
+    /// The keys the model scores candidate `reading` (tone-numbered pinyin) with.
+    pub fn keys(&self, reading: &str) -> Vec<u32> {
+        self.features.keys(reading)
+    }
+
+    /// The reading the dictionary and rules give the character (what the model starts from).
+    pub fn system_reading(&self) -> &str {
+        self.features.sys()
+    }
+}
+
+/// The training example for character `target` (a `char` index) of `text`, read with the
+/// default configuration; `None` if it is not a readable Han character.
+pub fn training_example_at(text: &str, target: usize) -> Option<TrainingExample> {
+    let chars: Vec<char> = text.chars().collect();
+    super::hanzi::training_example(&chars, target)
+}
+
+pub(crate) fn training_example(features: Features) -> TrainingExample {
+    TrainingExample {
+        ch: features.c,
+        features,
+    }
+}
