@@ -41,15 +41,26 @@ fn candidates_of<'a>(cands: &'a BTreeMap<char, Vec<String>>, e: &'a Example) -> 
 }
 
 /// The best candidate: highest score, ties to the system reading, then candidate order (as
-/// `disambig::apply`).
-fn predict<'a>(
+/// `disambig::apply`), without a margin.
+fn predict<'a>(cands: &[&'a str], ex: &TrainingExample, w: impl Fn(u32) -> f64) -> &'a str {
+    predict_with(cands, ex, w, 0.0, false)
+}
+
+/// The same, keeping the system reading unless the best beats it by `margin`, and, for a
+/// character with `mixed` training readings, unless the best also beats it without the bias
+/// (as `disambig::apply`).
+fn predict_with<'a>(
     cands: &[&'a str],
     ex: &TrainingExample,
     w: impl Fn(u32) -> f64,
+    margin: f64,
+    mixed: bool,
 ) -> &'a str {
+    let score = |c: &str| -> f64 { ex.keys(c).iter().map(|&k| w(k)).sum() };
+    let context = |c: &str| -> f64 { ex.context_keys(c).iter().map(|&k| w(k)).sum() };
     let mut best: Option<(&str, f64)> = None;
     for &c in cands {
-        let s: f64 = ex.keys(c).iter().map(|&k| w(k)).sum();
+        let s = score(c);
         let better = match best {
             None => true,
             Some((b, bs)) => s > bs || (s == bs && c == ex.system_reading() && b != c),
@@ -58,7 +69,17 @@ fn predict<'a>(
             best = Some((c, s));
         }
     }
-    best.map_or("", |(c, _)| c)
+    match best {
+        Some((b, s)) if b != ex.system_reading() => {
+            match cands.iter().find(|&&c| c == ex.system_reading()) {
+                Some(&sys) if s - score(sys) < margin => sys,
+                Some(&sys) if mixed && context(b) <= context(sys) => sys,
+                _ => b,
+            }
+        }
+        Some((b, _)) => b,
+        None => "",
+    }
 }
 
 fn main() -> ExitCode {
@@ -83,7 +104,7 @@ fn main() -> ExitCode {
         if gold.starts_with('r') || text.chars().nth(target) == Some('儿') {
             continue;
         }
-        let Some(ex) = training_example_at(&text, target) else {
+        let Some(ex) = training_example_at(&text, target).filter(|e| e.decides() || k % 5 == 4) else {
             continue;
         };
         let e = Example { ex, gold };
@@ -150,12 +171,23 @@ fn main() -> ExitCode {
         .collect();
     weights.sort_unstable();
     let quantised: HashMap<u32, f64> = weights.iter().map(|&(k, q)| (k, f64::from(q))).collect();
-    let score = |set: &[Example]| {
+    let score = |set: &[Example], margin: f64, mixed_rule: bool| {
         let (mut sys, mut model) = (0, 0);
         for e in set {
             let c = candidates_of(&cands, e);
             sys += usize::from(e.ex.system_reading() == e.gold);
-            let pred = predict(&c, &e.ex, |k| quantised.get(&k).copied().unwrap_or(0.0));
+            let pred = if e.ex.decides() {
+                let mixed = mixed_rule && cands.get(&e.ex.ch).is_some_and(|v| v.len() > 1);
+                predict_with(
+                    &c,
+                    &e.ex,
+                    |k| quantised.get(&k).copied().unwrap_or(0.0),
+                    margin * SCALE,
+                    mixed,
+                )
+            } else {
+                e.ex.system_reading()
+            };
             model += usize::from(pred == e.gold);
             if pred != e.gold && std::env::var_os("MISSES").is_some() {
                 println!("{}\t{}\t{}\t{}", e.ex.ch, e.gold, pred, e.ex.system_reading());
@@ -164,8 +196,14 @@ fn main() -> ExitCode {
         let pct = |x: usize| 100.0 * x as f64 / set.len().max(1) as f64;
         (pct(sys), pct(model))
     };
-    let (ts, tm) = score(&train);
-    let (hs, hm) = score(&held);
+    for margin in [0.0, 1.0, 2.0] {
+        for mixed in [false, true] {
+            let (hs, hm) = score(&held, margin, mixed);
+            eprintln!("margin {margin}, mixed rule {mixed}: held out: system {hs:.2} % → model {hm:.2} %");
+        }
+    }
+    let (ts, tm) = score(&train, lipcore::text::disambig::MARGIN, true);
+    let (hs, hm) = score(&held, lipcore::text::disambig::MARGIN, true);
     eprintln!(
         "train {}: system {ts:.2} % → model {tm:.2} %; held out {}: system {hs:.2} % → model {hm:.2} % (toneful, 儿 excluded)",
         train.len(),

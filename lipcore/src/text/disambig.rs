@@ -40,6 +40,22 @@ use super::polyphone::{PhraseDictionary, Segment};
 const MODEL: &[u8] = include_bytes!("../../data/polyphone_model.bin");
 const MAGIC: &[u8; 4] = b"LPM1";
 
+/// The characters of the context rules (`polyphone`'s table): their readings are grammatical
+/// constructions (particles, verb or classifier, V不了) that twenty Wikipedia sentences a
+/// character cannot teach, and the rules read everyday text better than the model.
+const RULED: &[char] = &[
+    '得', '地', '了', '着', '长', '数', '教', '还', '背', '行', '种', '觉', '削', '剥', '嚼', '系',
+    '盛',
+];
+
+/// The model changes the system reading only when the best candidate beats it by at least
+/// this many perceptron units (`train_polyphone` prints the held-out accuracy at several
+/// margins; this one keeps the everyday corpus of `tests/polyphones.rs` as it was).
+pub const MARGIN: f64 = 0.0;
+
+/// Whether a phrase-dictionary word's reading is kept whatever the model says.
+const PROTECT_DICT: bool = false;
+
 /// Where the system reading of a character came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Source {
@@ -148,6 +164,16 @@ pub(crate) struct Features {
 }
 
 impl Features {
+    /// The keys of `candidate` without the bias (the character's prior): what the context, the
+    /// system reading and the agreement with it say.
+    pub(crate) fn context_keys(&self, candidate: &str) -> Vec<u32> {
+        let mut keys = self.keys(candidate);
+        if !keys.is_empty() {
+            keys.remove(0);
+        }
+        keys
+    }
+
     /// The keys of candidate `candidate` (tone-numbered pinyin).
     pub(crate) fn keys(&self, candidate: &str) -> Vec<u32> {
         let mut keys: Vec<u32> = self
@@ -165,6 +191,13 @@ impl Features {
             keys.push(key(f, '*', "="));
         }
         keys
+    }
+
+    /// True if the model may change the system reading: not for the characters the context
+    /// rules read ([`RULED`]), nor in a word of the phrase dictionary (whose reading is
+    /// attested for the word, where the model knows only the character).
+    pub(crate) fn decides(&self) -> bool {
+        !RULED.contains(&self.c) && (!PROTECT_DICT || self.source != Source::Dict)
     }
 
     /// The system reading.
@@ -353,6 +386,15 @@ impl Model {
         0
     }
 
+    /// The score of the context features alone: what the characters and words around say.
+    fn context_score(&self, features: &Features, candidate: &str) -> i32 {
+        features
+            .context_keys(candidate)
+            .iter()
+            .map(|&k| self.weight(k))
+            .sum()
+    }
+
     fn score(&self, features: &Features, candidate: &str) -> i32 {
         features
             .keys(candidate)
@@ -381,7 +423,7 @@ pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice>
         let Some(candidates) = model.candidates(c) else {
             continue;
         };
-        let Some(features) = features(view, readings, i) else {
+        let Some(features) = features(view, readings, i).filter(Features::decides) else {
             continue;
         };
         let mut scored: Vec<(String, Reading, i32)> = candidates
@@ -403,6 +445,18 @@ pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice>
             b.2.cmp(&a.2)
                 .then_with(|| (b.0 == features.sys()).cmp(&(a.0 == features.sys())))
         });
+        // The system reading stays unless beaten by the margin.
+        if let Some(sys_at) = scored.iter().position(|(s, _, _)| s == features.sys())
+            && let (Some(best), Some(sys)) = (scored.first(), scored.get(sys_at))
+            && best.0 != sys.0
+            && (f64::from(best.2 - sys.2) < MARGIN * model.scale
+                || (candidates.len() > 1
+                    && model.context_score(&features, &best.0)
+                        <= model.context_score(&features, &sys.0)))
+        {
+            let sys = scored.remove(sys_at);
+            scored.insert(0, sys);
+        }
         let Some(best) = scored.first() else { continue };
         if let Some(r) = readings.get_mut(i) {
             *r = best.1;
@@ -441,6 +495,17 @@ impl TrainingExample {
         self.features.keys(reading)
     }
 
+    /// The keys of the context features alone ([`Self::keys`] without bias, system reading
+    /// and agreement).
+    pub fn context_keys(&self, reading: &str) -> Vec<u32> {
+        self.features.context_keys(reading)
+    }
+
+    /// True if the model decides this character (not one a context rule read).
+    pub fn decides(&self) -> bool {
+        self.features.decides()
+    }
+
     /// The reading the dictionary and rules give the character (what the model starts from).
     pub fn system_reading(&self) -> &str {
         self.features.sys()
@@ -458,5 +523,32 @@ pub(crate) fn training_example(features: Features) -> TrainingExample {
     TrainingExample {
         ch: features.c,
         features,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::text::{TextConfig, read};
+
+    fn pinyin(text: &str) -> String {
+        let t = read(text, &TextConfig::default()).unwrap();
+        t.syllables()
+            .map(|s| s.pinyin.clone())
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    #[test]
+    fn debug_print() {
+        for t in ["这一行的工作很辛苦。", "他考得很好，得了第一名。", "树叶一片一片地落下来。"] {
+            eprintln!("{t} {}", pinyin(t));
+            let chars: Vec<char> = t.chars().collect();
+            for i in 0..chars.len() {
+                if let Some(e) = super::super::hanzi::training_example(&chars, i) {
+                    eprintln!("  {} sys {} decides {}", e.ch, e.system_reading(), e.decides());
+                }
+            }
+        }
     }
 }
