@@ -73,16 +73,12 @@ fn main() -> ExitCode {
         }
         if strip(&got) == strip(&expected) {
             toneless += 1;
-        } 
+        }
         if got != expected && misses {
             println!("{ch}\t{expected}\t{got}\t{s}");
         }
     }
     let pct = |x: usize| 100.0 * x as f64 / n.max(1) as f64;
-    println!(
-        "{split}\t{n}\t{:.2}\t{:.2}",
-        pct(toneful),
-        pct(toneless)
-    );
+    println!("{split}\t{n}\t{:.2}\t{:.2}", pct(toneful), pct(toneless));
     ExitCode::SUCCESS
 }

@@ -104,16 +104,25 @@ fn main() -> ExitCode {
         if gold.starts_with('r') || text.chars().nth(target) == Some('儿') {
             continue;
         }
-        let Some(ex) = training_example_at(&text, target).filter(|e| e.decides() || k % 5 == 4) else {
+        let Some(ex) = training_example_at(&text, target).filter(|e| e.decides() || k % 5 == 4)
+        else {
             continue;
         };
         let e = Example { ex, gold };
-        if k % 5 == 4 { held.push(e) } else { train.push(e) }
+        if k % 5 == 4 {
+            held.push(e)
+        } else {
+            train.push(e)
+        }
     }
     // Candidates: each character's training readings, most frequent first.
     let mut counts: BTreeMap<char, BTreeMap<String, usize>> = BTreeMap::new();
     for e in &train {
-        *counts.entry(e.ex.ch).or_default().entry(e.gold.clone()).or_default() += 1;
+        *counts
+            .entry(e.ex.ch)
+            .or_default()
+            .entry(e.gold.clone())
+            .or_default() += 1;
     }
     let cands: BTreeMap<char, Vec<String>> = counts
         .iter()
@@ -160,7 +169,10 @@ fn main() -> ExitCode {
             }
             t += 1.0;
         }
-        eprintln!("epoch {epoch}: {wrong} training mistakes of {}", train.len());
+        eprintln!(
+            "epoch {epoch}: {wrong} training mistakes of {}",
+            train.len()
+        );
     }
     let mut weights: Vec<(u32, i16)> = w
         .iter()
@@ -190,7 +202,13 @@ fn main() -> ExitCode {
             };
             model += usize::from(pred == e.gold);
             if pred != e.gold && std::env::var_os("MISSES").is_some() {
-                println!("{}\t{}\t{}\t{}", e.ex.ch, e.gold, pred, e.ex.system_reading());
+                println!(
+                    "{}\t{}\t{}\t{}",
+                    e.ex.ch,
+                    e.gold,
+                    pred,
+                    e.ex.system_reading()
+                );
             }
         }
         let pct = |x: usize| 100.0 * x as f64 / set.len().max(1) as f64;
@@ -199,7 +217,9 @@ fn main() -> ExitCode {
     for margin in [0.0, 1.0, 2.0] {
         for mixed in [false, true] {
             let (hs, hm) = score(&held, margin, mixed);
-            eprintln!("margin {margin}, mixed rule {mixed}: held out: system {hs:.2} % → model {hm:.2} %");
+            eprintln!(
+                "margin {margin}, mixed rule {mixed}: held out: system {hs:.2} % → model {hm:.2} %"
+            );
         }
     }
     let (ts, tm) = score(&train, lipcore::text::disambig::MARGIN, true);

@@ -40,12 +40,13 @@ use super::polyphone::{PhraseDictionary, Segment};
 const MODEL: &[u8] = include_bytes!("../../data/polyphone_model.bin");
 const MAGIC: &[u8; 4] = b"LPM1";
 
-/// The characters of the context rules (`polyphone`'s table): their readings are grammatical
-/// constructions (particles, verb or classifier, V不了) that twenty Wikipedia sentences a
-/// character cannot teach, and the rules read everyday text better than the model.
+/// The characters of the context rules (`polyphone`'s table), and 为: their readings are
+/// grammatical constructions (particles, verb or classifier, V不了; 为 wèi "for" or wéi "be, as")
+/// that twenty Wikipedia sentences a character cannot teach, and the rules and defaults read
+/// everyday text better than the model (为人民服务).
 const RULED: &[char] = &[
     '得', '地', '了', '着', '长', '数', '教', '还', '背', '行', '种', '觉', '削', '剥', '嚼', '系',
-    '盛',
+    '盛', '为',
 ];
 
 /// The model changes the system reading only when the best candidate beats it by at least
@@ -213,7 +214,10 @@ pub(crate) fn features(view: &RunView<'_>, readings: &[Reading], i: usize) -> Op
     let ctx = |o: isize| -> char {
         let j = at as isize + o;
         class(
-            usize::try_from(j).ok().and_then(|j| view.text.get(j)).copied(),
+            usize::try_from(j)
+                .ok()
+                .and_then(|j| view.text.get(j))
+                .copied(),
             o < 0,
         )
     };
@@ -246,7 +250,11 @@ pub(crate) fn features(view: &RunView<'_>, readings: &[Reading], i: usize) -> Op
         .get(view.run_start..view.run_start + view.defaults.len())
         .unwrap_or_default();
     let word_chars = |w: &Segment| run.get(w.start..w.start + w.len).unwrap_or_default();
-    if let Some(w) = view.words.iter().position(|w| w.start <= i && i < w.start + w.len) {
+    if let Some(w) = view
+        .words
+        .iter()
+        .position(|w| w.start <= i && i < w.start + w.len)
+    {
         let word = view.words.get(w);
         if let Some(word) = word {
             push(b"w", word_chars(word));
@@ -271,9 +279,9 @@ pub(crate) fn features(view: &RunView<'_>, readings: &[Reading], i: usize) -> Op
         .find(|s| s.start <= i && i < s.start + s.len)
         .is_some_and(|s| {
             s.len > 1
-                && run
-                    .get(s.start..s.start + s.len)
-                    .is_some_and(|w| PhraseDictionary::get().is_phrase(&w.iter().collect::<String>()))
+                && run.get(s.start..s.start + s.len).is_some_and(|w| {
+                    PhraseDictionary::get().is_phrase(&w.iter().collect::<String>())
+                })
         });
     let source = if in_phrase {
         Source::Dict
@@ -430,8 +438,10 @@ pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice>
             .iter()
             .map(|(s, r)| (s.clone(), *r, model.score(&features, s)))
             .collect();
-        if !scored.iter().any(|(s, _, _)| s == features.sys()) {
-            if let Some(&sys) = readings.get(i) {
+        if !scored.iter().any(|(s, _, _)| s == features.sys())
+            && let Some(&sys) = readings.get(i)
+        {
+            {
                 let s = features.sys().to_string();
                 let score = model.score(&features, &s);
                 scored.push((s, sys, score));
@@ -531,24 +541,44 @@ mod tests {
     use super::*;
     use crate::text::{TextConfig, read};
 
-    fn pinyin(text: &str) -> String {
+    fn pinyin(text: &str) -> Vec<String> {
         let t = read(text, &TextConfig::default()).unwrap();
-        t.syllables()
-            .map(|s| s.pinyin.clone())
-            .collect::<Vec<_>>()
-            .join(" ")
+        t.syllables().map(|s| s.pinyin.clone()).collect()
     }
 
     #[test]
-    fn debug_print() {
-        for t in ["这一行的工作很辛苦。", "他考得很好，得了第一名。", "树叶一片一片地落下来。"] {
-            eprintln!("{t} {}", pinyin(t));
-            let chars: Vec<char> = t.chars().collect();
-            for i in 0..chars.len() {
-                if let Some(e) = super::super::hanzi::training_example(&chars, i) {
-                    eprintln!("  {} sys {} decides {}", e.ch, e.system_reading(), e.decides());
-                }
-            }
-        }
+    fn the_shipped_model_reads() {
+        let model = Model::get();
+        assert!(model.candidates.len() > 500, "{}", model.candidates.len());
+        assert!(model.keys.len() / 4 > 10_000);
+        assert_eq!(model.keys.len() / 4, model.weights.len() / 2);
+        // Keys ascend (the binary search needs it).
+        let keys: Vec<u32> = model
+            .keys
+            .chunks_exact(4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        assert!(keys.windows(2).all(|w| w[0] < w[1]));
+        assert!(Model::parse(b"LPM0").is_none());
+        assert!(Model::parse(b"LPM1\x01\0\0\0\xff\0\0\0").is_none());
+    }
+
+    #[test]
+    fn rare_characters_take_their_attested_reading() {
+        // The `pinyin` crate's first readings of 剌 (lá) and 町 (tīng) are not the ones names
+        // and words use (阿剌 là, 町 tǐng as in 畹町).
+        assert_eq!(pinyin("乖剌")[1], "la4");
+        assert_eq!(pinyin("畹町")[1], "ting3");
+    }
+
+    #[test]
+    fn decisions_are_deterministic() {
+        let text = "他出生于晟州，后来在町里当了一名普通的工匠。";
+        assert_eq!(pinyin(text), pinyin(text));
+        let chars: Vec<char> = text.chars().collect();
+        let ex = super::super::hanzi::training_example(&chars, 4).unwrap();
+        assert_eq!(ex.ch, '晟');
+        assert!(!ex.keys("sheng4").is_empty());
+        assert_ne!(ex.keys("sheng4"), ex.keys("cheng2"));
     }
 }

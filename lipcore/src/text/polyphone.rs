@@ -231,7 +231,9 @@ impl PhraseDictionary {
         }
         let at = self.entries_at + ENTRY * i;
         let b = self.table.get(at..at + ENTRY)?;
-        let u32_of = |k: usize| -> Option<u32> { Some(u32::from_le_bytes(b.get(k..k + 4)?.try_into().ok()?)) };
+        let u32_of = |k: usize| -> Option<u32> {
+            Some(u32::from_le_bytes(b.get(k..k + 4)?.try_into().ok()?))
+        };
         Some(Entry {
             word_start: u32_of(0)?,
             count: u32_of(4)?,
@@ -335,8 +337,7 @@ impl PhraseDictionary {
         let (lo, hi) = self.bucket(word.chars().next()?);
         let w = word.as_bytes();
         let i = self.partition(lo, hi, |i| self.word_of(i) < w);
-        self.entry_at(i)
-            .filter(|e| i < hi && self.word(e) == w)
+        self.entry_at(i).filter(|e| i < hi && self.word(e) == w)
     }
 
     /// Number of words (and characters) in the lexicon.
@@ -361,6 +362,16 @@ impl PhraseDictionary {
         (0..self.n)
             .filter(|&i| self.entry_at(i).is_some_and(|e| e.reading_len > 0))
             .count()
+    }
+
+    /// The longest word, in characters.
+    pub fn max_chars(&self) -> usize {
+        self.max_chars
+    }
+
+    /// The sum of the frequency list's counts (the unigram model's denominator).
+    pub fn total(&self) -> u64 {
+        self.total
     }
 
     /// Lines of the data that failed to parse (0 for the shipped data).
