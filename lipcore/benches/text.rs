@@ -30,6 +30,7 @@ fn text(c: &mut Criterion) {
     });
     group.finish();
 
+    // Since the table is built at compile time (build.rs), this is what opening it costs.
     c.bench_function("text/parse_phrase_dictionary_once", |b| {
         b.iter(PhraseDictionary::parse_embedded)
     });

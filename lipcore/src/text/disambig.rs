@@ -431,6 +431,12 @@ pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice>
         let Some(candidates) = model.candidates(c) else {
             continue;
         };
+        // One candidate, and it is the reading already: nothing to decide.
+        if let ([(_, only)], Some(sys)) = (candidates, readings.get(i))
+            && only == sys
+        {
+            continue;
+        }
         let Some(features) = features(view, readings, i).filter(Features::decides) else {
             continue;
         };
@@ -441,11 +447,9 @@ pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice>
         if !scored.iter().any(|(s, _, _)| s == features.sys())
             && let Some(&sys) = readings.get(i)
         {
-            {
-                let s = features.sys().to_string();
-                let score = model.score(&features, &s);
-                scored.push((s, sys, score));
-            }
+            let s = features.sys().to_string();
+            let score = model.score(&features, &s);
+            scored.push((s, sys, score));
         }
         if scored.len() < 2 {
             continue;

@@ -10,7 +10,9 @@
 //! # Layout (all little-endian)
 //! - header, [`HEADER`] bytes: `LEX1`, u32 entries `n`, u32 reading slots `r`, u32 bytes of
 //!   word text `w`, u32 bytes of syllable text `s`, u64 total count, u32 longest word in
-//!   characters, u32 rejected lines;
+//!   characters, u32 rejected lines, u32 first characters `f`;
+//! - `f` pairs of u32 (a first character, the index of its first entry), ascending: the
+//!   entries of the words that start with a character are those from its index to the next's;
 //! - `n` u64 keys ([`key3`] of each word), ascending with the words;
 //! - `n` entries of [`ENTRY`] bytes: u32 byte offset of the word in the word text, u32 count,
 //!   u32 first reading slot, u8 word length in bytes, u8 reading length in syllables (0: the
@@ -20,7 +22,7 @@
 //! - `s` bytes of syllable text: the distinct tone-numbered syllables, `\n`-separated.
 
 /// Bytes of the header.
-pub const HEADER: usize = 36;
+pub const HEADER: usize = 40;
 /// Bytes of one entry.
 pub const ENTRY: usize = 16;
 /// The magic number.
@@ -121,6 +123,13 @@ pub fn build(data: &str, syllable_ok: &dyn Fn(&str) -> bool) -> Vec<u8> {
         words.push_str(word);
     }
     let syllable_text = syllables.join("\n");
+    let mut firsts: Vec<(u32, u32)> = Vec::new();
+    for (i, &k) in keys.iter().enumerate() {
+        let c = (k >> 42) as u32;
+        if firsts.last().is_none_or(|&(f, _)| f != c) {
+            firsts.push((c, i as u32));
+        }
+    }
     let mut out = Vec::with_capacity(
         HEADER + keys.len() * (8 + ENTRY) + slots.len() * 2 + words.len() + syllable_text.len(),
     );
@@ -131,6 +140,11 @@ pub fn build(data: &str, syllable_ok: &dyn Fn(&str) -> bool) -> Vec<u8> {
     out.extend_from_slice(&total.to_le_bytes());
     out.extend_from_slice(&max_chars.to_le_bytes());
     out.extend_from_slice(&rejected.to_le_bytes());
+    out.extend_from_slice(&(firsts.len() as u32).to_le_bytes());
+    for (c, i) in &firsts {
+        out.extend_from_slice(&c.to_le_bytes());
+        out.extend_from_slice(&i.to_le_bytes());
+    }
     for k in &keys {
         out.extend_from_slice(&k.to_le_bytes());
     }

@@ -107,14 +107,18 @@ struct Entry {
 pub struct PhraseDictionary {
     table: Cow<'static, [u8]>,
     n: usize,
+    /// Number of distinct first characters.
+    firsts: usize,
     /// Byte offsets of the sections.
+    firsts_at: usize,
     keys_at: usize,
     entries_at: usize,
     slots_at: usize,
     words_at: usize,
-    /// The distinct syllables of the readings, parsed (`None`: not a syllable, counted as
-    /// rejected; a word with one reads its characters' defaults).
-    syllables: Vec<Option<Reading>>,
+    /// The distinct syllables of the readings: their byte ranges in the table, and the parsed
+    /// reading, on first use (`None`: not a syllable, counted as rejected; a word with one
+    /// reads its characters' defaults).
+    syllables: Vec<(u32, u32, OnceLock<Option<Reading>>)>,
     /// Longest word, in characters.
     max_chars: usize,
     /// Sum of all counts of the frequency list (jieba's).
@@ -149,6 +153,8 @@ impl PhraseDictionary {
         let empty = PhraseDictionary {
             table: Cow::Borrowed(&[]),
             n: 0,
+            firsts: 0,
+            firsts_at: HEADER,
             keys_at: HEADER,
             entries_at: HEADER,
             slots_at: HEADER,
@@ -163,7 +169,7 @@ impl PhraseDictionary {
             let b = table.get(at..at + 4)?;
             Some(u32::from_le_bytes(b.try_into().ok()?) as usize)
         };
-        let header = || -> Option<(usize, usize, usize, usize, u64, usize, usize)> {
+        let header = || -> Option<(usize, usize, usize, usize, u64, usize, usize, usize)> {
             if table.get(..4)? != MAGIC {
                 return None;
             }
@@ -176,12 +182,15 @@ impl PhraseDictionary {
                 total,
                 u32_at(28)?,
                 u32_at(32)?,
+                u32_at(36)?,
             ))
         };
-        let Some((n, slots, words, syllable_len, total, max_chars, rejected)) = header() else {
+        let Some((n, slots, words, syllable_len, total, max_chars, rejected, firsts)) = header()
+        else {
             return empty;
         };
-        let keys_at = HEADER;
+        let firsts_at = HEADER;
+        let keys_at = firsts_at + 8 * firsts;
         let entries_at = keys_at + 8 * n;
         let slots_at = entries_at + ENTRY * n;
         let words_at = slots_at + 2 * slots;
@@ -192,19 +201,20 @@ impl PhraseDictionary {
         else {
             return empty;
         };
-        let mut rejected = rejected;
-        let syllables = syllable_text
-            .split('\n')
-            .filter(|s| !s.is_empty())
-            .map(|s| {
-                let r = Reading::parse(s);
-                rejected += usize::from(r.is_none());
-                r
-            })
-            .collect();
+        // Byte ranges of the syllables in the table, parsed on first use.
+        let mut syllables = Vec::with_capacity(2_000);
+        let mut at = syllables_at;
+        for s in syllable_text.split('\n') {
+            if !s.is_empty() {
+                syllables.push((at as u32, s.len() as u32, OnceLock::new()));
+            }
+            at += s.len() + 1;
+        }
         PhraseDictionary {
             table,
             n,
+            firsts,
+            firsts_at,
             keys_at,
             entries_at,
             slots_at,
@@ -269,13 +279,28 @@ impl PhraseDictionary {
         lo
     }
 
+    /// The `i`-th pair of the first-character index: the character and its first entry.
+    fn first(&self, i: usize) -> Option<(u32, usize)> {
+        let at = self.firsts_at + 8 * i;
+        let b = self.table.get(at..at + 8)?;
+        let c = u32::from_le_bytes(b.get(..4)?.try_into().ok()?);
+        let start = u32::from_le_bytes(b.get(4..)?.try_into().ok()?);
+        Some((c, start as usize))
+    }
+
     /// The range of entries whose first character is `c`.
     fn bucket(&self, c: char) -> (usize, usize) {
-        let low = u64::from(u32::from(c)) << 42;
-        let high = (u64::from(u32::from(c)) + 1) << 42;
-        let lo = self.partition(0, self.n, |i| self.key(i) < low);
-        let hi = self.partition(lo, self.n, |i| self.key(i) < high);
-        (lo, hi)
+        let c = u32::from(c);
+        let i = self.partition(0, self.firsts, |i| {
+            self.first(i).is_some_and(|(f, _)| f < c)
+        });
+        match self.first(i) {
+            Some((f, lo)) if f == c => {
+                let hi = self.first(i + 1).map_or(self.n, |(_, next)| next);
+                (lo, hi.min(self.n))
+            }
+            _ => (0, 0),
+        }
     }
 
     /// Natural log of the word's unigram probability, count / total.
@@ -374,9 +399,25 @@ impl PhraseDictionary {
         self.total
     }
 
-    /// Lines of the data that failed to parse (0 for the shipped data).
+    /// Lines of the data that failed to parse, and syllables of its readings that are not
+    /// syllables (0 for the shipped data). Parses every syllable.
     pub fn rejected(&self) -> usize {
-        self.rejected
+        let bad = (0..self.syllables.len())
+            .filter(|&i| self.syllable(i).is_none())
+            .count();
+        self.rejected + bad
+    }
+
+    /// Syllable `id` of the readings, parsed on first use.
+    fn syllable(&self, id: usize) -> Option<Reading> {
+        let (start, len, parsed) = self.syllables.get(id)?;
+        *parsed.get_or_init(|| {
+            let (start, len) = (*start as usize, *len as usize);
+            self.table
+                .get(start..start + len)
+                .and_then(|b| std::str::from_utf8(b).ok())
+                .and_then(Reading::parse)
+        })
     }
 
     /// The word's tone-numbered readings (`yin2 hang2`), `Some(vec![])` for a word that reads
@@ -412,7 +453,7 @@ impl PhraseDictionary {
             .map(|k| {
                 let at = self.slots_at + 2 * (entry.reading_start as usize + k);
                 let id = u16::from_le_bytes(self.table.get(at..at + 2)?.try_into().ok()?);
-                self.syllables.get(usize::from(id)).copied().flatten()
+                self.syllable(usize::from(id))
             })
             .collect()
     }
