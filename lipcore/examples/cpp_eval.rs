@@ -33,7 +33,12 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let config = TextConfig::default();
+    let config = TextConfig {
+        ambiguity_diagnostics: true,
+        ..TextConfig::default()
+    };
+    // Targets reported ambiguous, and how many of those were misread.
+    let (mut flagged, mut flagged_wrong, mut wrong) = (0usize, 0usize, 0usize);
     let (mut n, mut toneful, mut toneless) = (0usize, 0usize, 0usize);
     for (k, (s, label)) in sents.lines().zip(labels.lines()).enumerate() {
         let held = k % 5 == 4;
@@ -50,8 +55,10 @@ fn main() -> ExitCode {
         let text: String = s.chars().filter(|&c| c != '▁').collect();
         let ch = text.chars().nth(target).unwrap_or(' ');
         let expected = label.trim().replace("u:", "v");
+        let mut ambiguous = false;
         let got = match read(&text, &config) {
             Ok(t) => {
+                ambiguous = t.diagnostics.iter().any(|d| d.position == target);
                 let mut got = String::from("?");
                 for syl in t.syllables() {
                     let len = syl.text.chars().count();
@@ -70,6 +77,15 @@ fn main() -> ExitCode {
         let strip = |p: &str| p.trim_end_matches(|c: char| c.is_ascii_digit()).to_string();
         if got == expected {
             toneful += 1;
+        } else {
+            wrong += 1;
+        }
+        if ambiguous {
+            if std::env::var_os("FLAGGED").is_some() {
+                println!("flagged\t{ch}\t{expected}\t{got}\t{s}");
+            }
+            flagged += 1;
+            flagged_wrong += usize::from(got != expected);
         }
         if strip(&got) == strip(&expected) {
             toneless += 1;
@@ -79,6 +95,11 @@ fn main() -> ExitCode {
         }
     }
     let pct = |x: usize| 100.0 * x as f64 / n.max(1) as f64;
-    println!("{split}\t{n}\t{:.2}\t{:.2}", pct(toneful), pct(toneless));
+    println!(
+        "{split}\t{n}\t{:.2}\t{:.2}\tambiguous: {flagged} flagged, {flagged_wrong} of them \
+         misread, of {wrong} misread in all",
+        pct(toneful),
+        pct(toneless)
+    );
     ExitCode::SUCCESS
 }

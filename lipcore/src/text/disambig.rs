@@ -54,6 +54,35 @@ const RULED: &[char] = &[
 /// margins; this one keeps the everyday corpus of `tests/polyphones.rs` as it was).
 pub const MARGIN: f64 = 0.0;
 
+/// Decisions less confident than this are reported as ambiguous (with
+/// [`TextConfig::ambiguity_diagnostics`](super::TextConfig::ambiguity_diagnostics)).
+pub const AMBIGUOUS: f64 = 0.8;
+
+/// The softmax temperature of the confidence, in perceptron units (read from the environment
+/// variable at build time would break purity: a constant, chosen so that on the held-out CPP
+/// sentences the decisions under [`AMBIGUOUS`] hold a good share of the misreadings).
+const TEMPERATURE: f64 = 4.0;
+
+impl Choice {
+    /// The diagnostic message for the decision on character `c` at text position `position`:
+    /// `ambiguous reading of 行 at character 5: read hang2 (confidence 0.62); alternatives:
+    /// xing2 (0.38)`.
+    pub(crate) fn message(&self, c: char, position: usize) -> String {
+        let alternatives: Vec<String> = self
+            .alternatives
+            .iter()
+            .map(|(r, p)| format!("{r} ({p:.2})"))
+            .collect();
+        format!(
+            "ambiguous reading of {c} at character {position}: read {} (confidence {:.2}); \
+             alternatives: {}",
+            self.reading,
+            self.confidence,
+            alternatives.join(", ")
+        )
+    }
+}
+
 /// Whether a phrase-dictionary word's reading is kept whatever the model says.
 const PROTECT_DICT: bool = false;
 
@@ -98,6 +127,8 @@ pub(crate) struct RunView<'a> {
 pub struct Choice {
     /// Index of the character in the run.
     pub(crate) index: usize,
+    /// The reading chosen, tone-numbered pinyin.
+    pub reading: String,
     /// Softmax probability of the chosen reading, 0–1.
     pub confidence: f64,
     /// The other candidates, most probable first, as tone-numbered pinyin with their
@@ -475,14 +506,16 @@ pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice>
         if let Some(r) = readings.get_mut(i) {
             *r = best.1;
         }
-        let top = f64::from(best.2) / model.scale;
+        let unit = model.scale * TEMPERATURE;
+        let top = f64::from(best.2) / unit;
         let exps: Vec<f64> = scored
             .iter()
-            .map(|(_, _, s)| (f64::from(*s) / model.scale - top).exp())
+            .map(|(_, _, s)| (f64::from(*s) / unit - top).exp())
             .collect();
         let total: f64 = exps.iter().sum();
         choices.push(Choice {
             index: i,
+            reading: best.0.clone(),
             confidence: exps.first().copied().unwrap_or(1.0) / total,
             alternatives: scored
                 .iter()
@@ -573,6 +606,44 @@ mod tests {
         // and words use (阿剌 là, 町 tǐng as in 畹町).
         assert_eq!(pinyin("乖剌")[1], "la4");
         assert_eq!(pinyin("畹町")[1], "ting3");
+    }
+
+    #[test]
+    fn ambiguous_decisions_are_diagnosed_when_asked() {
+        let on = TextConfig {
+            ambiguity_diagnostics: true,
+            ..TextConfig::default()
+        };
+        // Over a set of sentences with polyphones the model weighs, some decision is reported,
+        // each message names its character, confidence and alternatives, and the default
+        // configuration reports none.
+        let texts = [
+            "现已拓宽为交通干道。",
+            "官至陕西太仆寺卿。",
+            "完颜白撒自幼为奉御。",
+            "漂满了珍珠似的白沫。",
+        ];
+        let mut reported = 0;
+        for text in texts {
+            let t = read(text, &on).unwrap();
+            for d in &t.diagnostics {
+                assert!(
+                    d.message.starts_with("ambiguous reading of "),
+                    "{}",
+                    d.message
+                );
+                assert!(d.message.contains("confidence 0."), "{}", d.message);
+                assert!(d.message.contains("alternatives: "), "{}", d.message);
+                reported += 1;
+            }
+            assert!(
+                read(text, &TextConfig::default())
+                    .unwrap()
+                    .diagnostics
+                    .is_empty()
+            );
+        }
+        assert!(reported > 0);
     }
 
     #[test]

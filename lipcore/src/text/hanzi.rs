@@ -261,7 +261,18 @@ fn read_run(
             segments: &segmentation.segments,
             defaults,
         };
-        disambig::apply(&view, &mut readings);
+        let choices = disambig::apply(&view, &mut readings);
+        if config.ambiguity_diagnostics {
+            for choice in choices
+                .iter()
+                .filter(|c| c.confidence < disambig::AMBIGUOUS)
+            {
+                if let Some(&c) = run.get(choice.index) {
+                    let position = start + choice.index;
+                    out.diagnostic(position, choice.message(c, position));
+                }
+            }
+        }
     }
     sandhi::apply(run, &mut readings, config.tone_sandhi);
     for syllable in erhua::merge(run, &segmentation.segments, &readings, config.erhua) {

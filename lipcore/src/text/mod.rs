@@ -53,8 +53,9 @@
 //! spelling, erhua `r` included (`nar` = "n" + "ar"). Whether the y/w is a glide or silent is
 //! the viseme mapping's business ([`crate::phonology`]).
 //!
-//! **Architecture invariant:** pure. The lexicon is embedded (`include_str!`) and parsed
-//! once; no I/O, no clock; the same text and config give the same transcript.
+//! **Architecture invariant:** pure. The lexicon table and the polyphone model are embedded
+//! (`include_bytes!`, built at compile time) and read in place; no I/O, no clock; the same text
+//! and config give the same transcript.
 
 pub mod disambig;
 pub mod erhua;
@@ -88,6 +89,11 @@ pub struct TextConfig {
     pub context_rules: bool,
     /// How digit strings are read.
     pub numerals: numerals::NumeralConfig,
+    /// Report each polyphone the learned disambiguator ([`disambig`]) read with a confidence
+    /// under [`disambig::AMBIGUOUS`] as a diagnostic naming the reading, its confidence and the
+    /// alternatives (`lipbench syllables --json --set text.ambiguity_diagnostics=true`).
+    /// Default `false`.
+    pub ambiguity_diagnostics: bool,
 }
 
 impl Default for TextConfig {
@@ -97,6 +103,7 @@ impl Default for TextConfig {
             tone_sandhi: true,
             context_rules: true,
             numerals: numerals::NumeralConfig::default(),
+            ambiguity_diagnostics: false,
         }
     }
 }

@@ -16,10 +16,15 @@
 //!   a literary or colloquial variant (大夫 dàifu, 马尾 mǎwěi): 8,756 of its 47,111 words read
 //!   otherwise than their characters' defaults and carry their reading.
 //!
-//! The lines are in code-point order. [`PhraseDictionary`] parses them once, lazily, in one
-//! pass that hashes no word (about 77 M instructions; the `text` benchmark measures it), and
-//! finds words by binary search among those with the same first character, on keys that pack
-//! the first three characters.
+//! The lines are in code-point order. `lipcore/build.rs` turns them into a binary table at
+//! compile time (layout in `lexicon_table.rs`), embedded with `include_bytes!` and read in
+//! place, so no start-up parses the file (opening the table: about 80 µs, the `text`
+//! benchmark's `parse_phrase_dictionary_once`; it was 77 M instructions of parsing). Words are
+//! found by binary search among those with the same first character (a first-character index
+//! of the table), on keys that pack the first three characters.
+//!
+//! After the dictionary and the context rules, the learned disambiguator of [`super::disambig`]
+//! decides the polyphones it was trained on.
 //!
 //! # Segmentation
 //! A run of Han characters is segmented as jieba does without its HMM: of all the ways to cut
