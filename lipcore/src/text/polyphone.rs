@@ -174,23 +174,25 @@ impl PhraseDictionary {
             let b = table.get(at..at + 4)?;
             Some(u32::from_le_bytes(b.try_into().ok()?) as usize)
         };
-        let header = || -> Option<(usize, usize, usize, usize, u64, usize, usize, usize)> {
+        // The header's u32 fields after the magic (entries, slots, word bytes, syllable bytes,
+        // then, after the u64 total, longest word, rejected lines, first characters).
+        let header = || -> Option<([usize; 7], u64)> {
             if table.get(..4)? != MAGIC {
                 return None;
             }
             let total = u64::from_le_bytes(table.get(20..28)?.try_into().ok()?);
-            Some((
+            let fields = [
                 u32_at(4)?,
                 u32_at(8)?,
                 u32_at(12)?,
                 u32_at(16)?,
-                total,
                 u32_at(28)?,
                 u32_at(32)?,
                 u32_at(36)?,
-            ))
+            ];
+            Some((fields, total))
         };
-        let Some((n, slots, words, syllable_len, total, max_chars, rejected, firsts)) = header()
+        let Some(([n, slots, words, syllable_len, max_chars, rejected, firsts], total)) = header()
         else {
             return empty;
         };
