@@ -73,7 +73,13 @@ fn predict_with<'a>(
         Some((b, s)) if b != ex.system_reading() => {
             match cands.iter().find(|&&c| c == ex.system_reading()) {
                 Some(&sys) if s - score(sys) < margin => sys,
-                Some(&sys) if mixed && context(b) <= context(sys) => sys,
+                Some(&sys)
+                    if mixed
+                        && context(b) - context(sys)
+                            <= lipcore::text::disambig::CONTEXT_MARGIN * SCALE =>
+                {
+                    sys
+                }
                 _ => b,
             }
         }

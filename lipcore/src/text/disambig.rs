@@ -83,6 +83,12 @@ impl Choice {
     }
 }
 
+/// For a character with more than one reading in training, the context (all features but the
+/// bias) must favour the new reading over the system one by more than this many perceptron
+/// units: the training data samples each reading of such a character about equally, so its
+/// prior there is not its prior in running text.
+pub const CONTEXT_MARGIN: f64 = 1.0;
+
 /// Whether a phrase-dictionary word's reading is kept whatever the model says.
 const PROTECT_DICT: bool = false;
 
@@ -496,8 +502,10 @@ pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice>
             && best.0 != sys.0
             && (f64::from(best.2 - sys.2) < MARGIN * model.scale
                 || (candidates.len() > 1
-                    && model.context_score(&features, &best.0)
-                        <= model.context_score(&features, &sys.0)))
+                    && f64::from(
+                        model.context_score(&features, &best.0)
+                            - model.context_score(&features, &sys.0),
+                    ) <= CONTEXT_MARGIN * model.scale))
         {
             let sys = scored.remove(sys_at);
             scored.insert(0, sys);
