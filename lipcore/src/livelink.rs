@@ -6,6 +6,23 @@
 //! are found by header name, never by position; unknown columns are ignored; only the 27 lip
 //! channels are kept. Timecodes are `HH:MM:SS:FF` with an optional fractional frame `.fff`.
 //!
+//! # Real exports
+//! What the iPhone app and the tools around it actually write, all read alike:
+//! - the count column spelled `BlendShapeCount` or `BlendshapeCount` (or absent);
+//! - 61 value columns, or the 52 ARKit blendshapes alone (no head and eye rotations);
+//! - 60 Hz recordings, and 30 Hz ones on a 60 FPS timecode (the frame field steps by 2): times
+//!   come from the timecodes, never from row numbers;
+//! - timecodes that cross midnight (`23:59:59:59` then `00:00:00:00`): a timecode more than 12
+//!   hours before the previous one starts the next day;
+//! - **tracking gaps**: rows such as `16:48:52:29.134,0` (count 0, no values: the face was lost)
+//!   or rows whose count is 0 whatever follows. They are not errors. Each run of them is a
+//!   [`Gap`] from the last tracked row before it to the first tracked row after it, reported in
+//!   one warning that names the spans and how they are bridged by [`Capture::resample`]:
+//!   linearly up to [`ParseOptions::max_bridge_s`], held at the last tracked pose beyond, and
+//!   marked in [`Capture::gap_mask`] so that consumers that can skip frames (the viseme builder)
+//!   skip them. Gap rows before the first or after the last tracked row are dropped (the
+//!   capture keeps its first row's timecode as time 0, so the timeline stays the file's).
+//!
 //! # Value policy
 //! Lip values must be finite. Values slightly outside `[0, 1]` (by at most
 //! [`ParseOptions::clamp_tolerance`], the overshoot ARKit's solver produces) are clamped and
@@ -25,6 +42,10 @@ pub struct ParseOptions {
     /// Values within this distance outside `[0, 1]` are clamped (with a warning); further out they
     /// are an error.
     pub clamp_tolerance: f64,
+    /// Tracking gaps up to this long (seconds, between the tracked rows around them) are
+    /// bridged linearly; longer ones hold the last tracked pose and are marked as gaps.
+    /// Default 0.25 s: a blink or a turned head, shorter than a syllable.
+    pub max_bridge_s: f64,
 }
 
 impl Default for ParseOptions {
@@ -32,7 +53,32 @@ impl Default for ParseOptions {
         ParseOptions {
             timecode_fps: 60.0,
             clamp_tolerance: 0.05,
+            max_bridge_s: 0.25,
         }
+    }
+}
+
+/// A run of rows where tracking was lost (count 0), between two tracked rows.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Gap {
+    /// Time of the last tracked row before the gap (capture seconds).
+    pub start_s: f64,
+    /// Time of the first tracked row after the gap.
+    pub end_s: f64,
+    /// Number of lost rows.
+    pub rows: usize,
+    /// File line of the first lost row.
+    pub first_line: usize,
+    /// The timecodes of the first and last lost rows, as written.
+    pub timecodes: (String, String),
+    /// True when the gap is longer than [`ParseOptions::max_bridge_s`] (held, not bridged).
+    pub held: bool,
+}
+
+impl Gap {
+    /// Length of the gap in seconds.
+    pub fn duration_s(&self) -> f64 {
+        self.end_s - self.start_s
     }
 }
 
@@ -105,7 +151,9 @@ pub struct Capture {
     pub times_s: Vec<f64>,
     /// Lip poses, one per row.
     pub poses: Vec<Pose>,
-    /// Non-fatal findings (clamped values, repeated timecodes), for the user to see.
+    /// Tracking gaps between tracked rows, in time order.
+    pub gaps: Vec<Gap>,
+    /// Non-fatal findings (clamped values, repeated timecodes, tracking gaps), for the user.
     pub warnings: Vec<String>,
 }
 
@@ -143,13 +191,47 @@ impl Capture {
                 poses.get(k),
                 poses.get(k + 1),
             ) {
-                (Some(&t0), Some(&t1), Some(p0), Some(p1)) => p0.lerp(p1, (t - t0) / (t1 - t0)),
+                (Some(&t0), Some(&t1), Some(p0), Some(p1)) => {
+                    if self.is_held(t0, t1) {
+                        *p0
+                    } else {
+                        p0.lerp(p1, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
+                    }
+                }
                 (_, _, Some(p0), _) => *p0,
                 _ => *first_pose,
             };
             out.frames.push(pose);
         }
         out
+    }
+
+    /// Whether the interval between tracked rows at `t0` and `t1` is a held (long) gap.
+    fn is_held(&self, t0: f64, t1: f64) -> bool {
+        self.gaps
+            .iter()
+            .any(|g| g.held && g.start_s <= t0 && g.end_s >= t1)
+    }
+
+    /// For each frame of [`Capture::resample`] at `frame_rate_hz`: true when the frame falls
+    /// inside a held (long) tracking gap, or before the first tracked row, so that its value is
+    /// not a measurement.
+    pub fn gap_mask(&self, frame_rate_hz: f64) -> Vec<bool> {
+        let Some(&last_t) = self.times_s.last() else {
+            return Vec::new();
+        };
+        let first_t = self.times_s.first().copied().unwrap_or(0.0);
+        let n = (last_t * frame_rate_hz + 1e-9).floor() as usize + 1;
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / frame_rate_hz;
+                t < first_t - 1e-9
+                    || self
+                        .gaps
+                        .iter()
+                        .any(|g| g.held && t > g.start_s + 1e-9 && t < g.end_s - 1e-9)
+            })
+            .collect()
     }
 }
 
@@ -201,16 +283,32 @@ pub fn parse(
         channel_cols[channel.index()] = col;
     }
 
+    let count_col = header
+        .iter()
+        .position(|h| h.eq_ignore_ascii_case("BlendShapeCount"));
     let mut times_s = Vec::new();
     let mut poses = Vec::new();
+    let mut gaps: Vec<Gap> = Vec::new();
+    let mut pending: Option<(usize, usize, String, String)> = None; // rows, line, first, last
+    let mut dropped_leading = 0usize;
     let mut clamped = [0usize; CHANNEL_COUNT];
     let mut first_clamp_row = [0usize; CHANNEL_COUNT];
     let mut repeated = 0usize;
     let mut first_seconds: Option<f64> = None;
     let mut previous: Option<(f64, String)> = None;
+    let mut day_offset = 0.0;
     for (row, line) in lines {
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != header.len() {
+        let count_is_zero = count_col
+            .and_then(|c| fields.get(c))
+            .is_some_and(|f| f.parse::<f64>().ok() == Some(0.0));
+        let bare = fields.len() <= 2
+            && fields.len() < header.len()
+            && fields
+                .get(1)
+                .is_none_or(|f| f.parse::<f64>().ok() == Some(0.0));
+        let lost = count_is_zero || bare;
+        if fields.len() != header.len() && !lost {
             return Err(LiveLinkError::FieldCount {
                 source_name: name(),
                 row,
@@ -218,15 +316,25 @@ pub fn parse(
                 found: fields.len(),
             });
         }
-        let tc_text = fields.get(timecode_col).copied().unwrap_or_default();
-        let seconds = parse_timecode(tc_text, options.timecode_fps).ok_or_else(|| {
+        let tc_col = if fields.len() == header.len() {
+            timecode_col
+        } else {
+            0
+        };
+        let tc_text = fields.get(tc_col).copied().unwrap_or_default();
+        let mut seconds = parse_timecode(tc_text, options.timecode_fps).ok_or_else(|| {
             LiveLinkError::BadTimecode {
                 source_name: name(),
                 row,
                 text: tc_text.to_string(),
             }
-        })?;
+        })? + day_offset;
         if let Some((prev_s, prev_text)) = &previous {
+            if seconds < *prev_s && *prev_s - seconds > 12.0 * 3600.0 {
+                // Past midnight: the clock starts again at 00:00:00:00.
+                day_offset += 86_400.0;
+                seconds += 86_400.0;
+            }
             if seconds < *prev_s {
                 return Err(LiveLinkError::TimecodeBackwards {
                     source_name: name(),
@@ -235,12 +343,38 @@ pub fn parse(
                     previous: prev_text.clone(),
                 });
             }
-            if seconds == *prev_s {
+            if seconds == *prev_s && !lost {
                 repeated += 1;
             }
         }
         previous = Some((seconds, tc_text.to_string()));
         let origin = *first_seconds.get_or_insert(seconds);
+        if lost {
+            if poses.is_empty() {
+                dropped_leading += 1;
+                continue;
+            }
+            match &mut pending {
+                Some((rows, _, _, last)) => {
+                    *rows += 1;
+                    *last = tc_text.to_string();
+                }
+                None => pending = Some((1, row, tc_text.to_string(), tc_text.to_string())),
+            }
+            continue;
+        }
+        if let Some((rows, first_line, first, last)) = pending.take() {
+            let start_s = times_s.last().copied().unwrap_or(0.0);
+            let end_s = seconds - origin;
+            gaps.push(Gap {
+                start_s,
+                end_s,
+                rows,
+                first_line,
+                timecodes: (first, last),
+                held: end_s - start_s > options.max_bridge_s,
+            });
+        }
         times_s.push(seconds - origin);
 
         let mut pose = Pose::ZERO;
@@ -305,11 +439,74 @@ pub fn parse(
              used"
         ));
     }
+    let trailing = pending.map_or(0, |p| p.0);
+    if let Some(w) = gap_warning(source_name, &gaps, dropped_leading, trailing, options) {
+        warnings.push(w);
+    }
     Ok(Capture {
         times_s,
         poses,
+        gaps,
         warnings,
     })
+}
+
+/// The one warning about tracking gaps: every span (the first 8, then a count), how it is
+/// bridged, and the lost rows at the ends that were dropped.
+fn gap_warning(
+    source_name: &str,
+    gaps: &[Gap],
+    leading: usize,
+    trailing: usize,
+    options: &ParseOptions,
+) -> Option<String> {
+    if gaps.is_empty() && leading == 0 && trailing == 0 {
+        return None;
+    }
+    let rows: usize = gaps.iter().map(|g| g.rows).sum::<usize>() + leading + trailing;
+    let mut out = format!(
+        "{source_name}: tracking lost (BlendShapeCount 0) on {rows} row(s) in {} gap(s)",
+        gaps.len()
+    );
+    const SHOWN: usize = 8;
+    for (i, g) in gaps.iter().take(SHOWN).enumerate() {
+        let _ = write!(
+            out,
+            "{} {}–{} (line {}, {} row(s), {:.3} s: {})",
+            if i == 0 { ":" } else { ";" },
+            g.timecodes.0,
+            g.timecodes.1,
+            g.first_line,
+            g.rows,
+            g.duration_s(),
+            if g.held {
+                "held at the last tracked pose, skipped as a gap"
+            } else {
+                "bridged linearly"
+            }
+        );
+    }
+    if gaps.len() > SHOWN {
+        let _ = write!(out, "; and {} more", gaps.len() - SHOWN);
+    }
+    if leading > 0 {
+        let _ = write!(
+            out,
+            "; {leading} lost row(s) before the first tracked row dropped"
+        );
+    }
+    if trailing > 0 {
+        let _ = write!(
+            out,
+            "; {trailing} lost row(s) after the last tracked row dropped"
+        );
+    }
+    let _ = write!(
+        out,
+        " (gaps up to {} s are bridged linearly, longer ones held)",
+        options.max_bridge_s
+    );
+    Some(out)
 }
 
 /// Parses `HH:MM:SS:FF` or `HH:MM:SS:FF.fff` into seconds, with `FF.fff` counted in frames of

@@ -40,6 +40,8 @@
 //! recorded — generation then holds that pose during its slots — because substituting something
 //! else silently would hide the defect.
 
+pub mod build;
+
 use std::fmt;
 
 use serde::Serialize;
@@ -246,20 +248,20 @@ pub struct VisemeLibrary {
 
 /// The CSVs of the project's own library (`visemes/` at the repository root), compiled in.
 const EMBEDDED: [(VisemeId, &str); VISEME_COUNT] = [
-    (VisemeId::V1Bpm, include_str!("../../visemes/V1_BPM.csv")),
-    (VisemeId::V2F, include_str!("../../visemes/V2_F.csv")),
-    (VisemeId::V3D, include_str!("../../visemes/V3_D.csv")),
-    (VisemeId::V4Gkh, include_str!("../../visemes/V4_GKH.csv")),
-    (VisemeId::V5Jqx, include_str!("../../visemes/V5_JQX.csv")),
-    (VisemeId::V6Zcs, include_str!("../../visemes/V6_ZCS.csv")),
-    (VisemeId::V7Zh, include_str!("../../visemes/V7_ZH.csv")),
-    (VisemeId::V8A, include_str!("../../visemes/V8_A.csv")),
-    (VisemeId::V9O, include_str!("../../visemes/V9_O.csv")),
-    (VisemeId::V10E, include_str!("../../visemes/V10_E.csv")),
-    (VisemeId::V11I, include_str!("../../visemes/V11_I.csv")),
-    (VisemeId::V12U, include_str!("../../visemes/V12_U.csv")),
-    (VisemeId::V13V, include_str!("../../visemes/V13_V.csv")),
-    (VisemeId::V14Ai, include_str!("../../visemes/V14_AI.csv")),
+    (VisemeId::V1Bpm, include_str!("../../../visemes/V1_BPM.csv")),
+    (VisemeId::V2F, include_str!("../../../visemes/V2_F.csv")),
+    (VisemeId::V3D, include_str!("../../../visemes/V3_D.csv")),
+    (VisemeId::V4Gkh, include_str!("../../../visemes/V4_GKH.csv")),
+    (VisemeId::V5Jqx, include_str!("../../../visemes/V5_JQX.csv")),
+    (VisemeId::V6Zcs, include_str!("../../../visemes/V6_ZCS.csv")),
+    (VisemeId::V7Zh, include_str!("../../../visemes/V7_ZH.csv")),
+    (VisemeId::V8A, include_str!("../../../visemes/V8_A.csv")),
+    (VisemeId::V9O, include_str!("../../../visemes/V9_O.csv")),
+    (VisemeId::V10E, include_str!("../../../visemes/V10_E.csv")),
+    (VisemeId::V11I, include_str!("../../../visemes/V11_I.csv")),
+    (VisemeId::V12U, include_str!("../../../visemes/V12_U.csv")),
+    (VisemeId::V13V, include_str!("../../../visemes/V13_V.csv")),
+    (VisemeId::V14Ai, include_str!("../../../visemes/V14_AI.csv")),
 ];
 
 /// The name the embedded library goes by in messages.

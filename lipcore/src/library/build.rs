@@ -1,0 +1,1558 @@
+//! Building a dynamic viseme library from raw Live Link Face captures of repeated
+//! pronunciations: the paper's Fig. 3 (filter, segment into cycles at peaks, align by dynamic
+//! time warping, fuse by the mean, normalise the duration).
+//!
+//! # The steps, for one viseme
+//! Every parameter named here is a field of [`BuildConfig`] (the `[library]` section of the
+//! command line's configuration).
+//!
+//! 1. **Resampling.** Each take (a capture, or a time range of one) is resampled uniformly at
+//!    `sample_rate_hz` from its timecodes, so 30 Hz and 60 Hz exports read alike. Tracking gaps
+//!    are bridged as [`crate::livelink`] documents; frames inside held (long) gaps are marked.
+//! 2. **Low-pass filter.** A second-order Butterworth low-pass at `lowpass_hz`, run forwards
+//!    and backwards (zero phase, so cycles are not shifted in time) with reflected ends.
+//! 3. **Active channels.** The viseme's `active_channels` channels with the largest robust
+//!    range (2nd to 98th percentile) over its takes. A viseme whose largest robust range is
+//!    below `min_motion` has no motion: it is built as its rest pose held, with a warning.
+//! 4. **Rest pose.** From the neutral capture when one is given (per-channel median of its
+//!    tracked frames). Otherwise from the take's quiet stretches: the frames whose speed over
+//!    the active channels is below `quiet_fraction` of the take's 95th-percentile speed, and of
+//!    those the quarter least activated (the mouth at rest is the least deformed quiet pose);
+//!    their per-channel median.
+//! 5. **Activity and period.** The activity is the distance from rest over the active
+//!    channels. Its autocorrelation gives the take's period (the strongest peak between
+//!    `min_period_s` and `max_period_s`; the shortest lag within 90 % of it, so a multiple of
+//!    the period is not taken for it).
+//! 6. **Segmentation at peaks.** A cycle is an excursion of the activity above
+//!    `departure_threshold` × the take's peak activity (its 99th percentile) that reaches
+//!    `peak_threshold` × it. An excursion holding several peaks at least half a period apart,
+//!    with the activity falling between them below `split_dip` × the lower peak, is split at
+//!    the minima (a speaker who does not rest between repetitions). Each cycle is extended to
+//!    the rest level on both sides (to the local minima of the activity).
+//! 7. **Ends** (`ends`). With `articulation` (the default) a fast transition (at most
+//!    `transition_max_s`) into a hold at the start of a cycle, and out of a hold at its end, is
+//!    not part of the articulation: the cycle starts where the lead hold starts and ends where
+//!    the final hold ends. A hold is `hold_min_s` or longer with every active channel within
+//!    `hold_tolerance` × the cycle's peak activity, away from rest. This reads a take whose
+//!    cycles, like those of the published library, start from a posture and end on the held
+//!    target (its `V8_A` ends at jawOpen 0.95) without the speaker's return to rest. With
+//!    `rest` the cycle is the whole excursion, rest to rest, and the fused cycle is pinned to
+//!    the rest pose at both ends.
+//! 8. **Rejection**, each with its reason in the report: a cycle touching a held tracking gap;
+//!    shorter than `min_duration_ratio` or longer than `max_duration_ratio` × the median
+//!    duration; with a peak activity below `min_amplitude_ratio` × the median; and, after
+//!    alignment, a Pearson correlation with the fused mean (over the active channels) below
+//!    `min_similarity`.
+//! 9. **Alignment and fusion.** The kept cycles are resampled to the median length and aligned
+//!    to a reference by dynamic time warping (squared distance over the active channels,
+//!    Sakoe–Chiba band of `dtw_band` × the length); the reference starts as the cycle closest
+//!    to the plain mean and becomes the mean of the aligned cycles (DTW barycentric averaging,
+//!    `dtw_iterations` rounds).
+//! 10. **Duration normalisation** of the fused cycle to `frames` frames (60: one second at
+//!     60 FPS, like the published library), values clamped to `[0, 1]`.
+//!
+//! Fewer than `min_cycles` kept cycles is an error naming the viseme. Everything is
+//! deterministic: the same captures and configuration give bit-identical output.
+
+use serde::{Deserialize, Serialize};
+
+use crate::blendshape::{CHANNEL_COUNT, Channel, Pose};
+use crate::livelink::Capture;
+use crate::viseme::{VISEME_COUNT, VisemeId};
+
+/// Where a built cycle starts and ends (see the module documentation, step 7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Ends {
+    /// From the lead posture to the end of the final hold; transitions from and back to rest
+    /// into and out of holds are left out.
+    #[default]
+    Articulation,
+    /// The whole excursion, rest to rest, pinned to the rest pose at both ends.
+    Rest,
+}
+
+/// Every parameter of a library build (the `[library]` configuration section).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BuildConfig {
+    /// Frames of each built viseme (default 60: one second at 60 FPS).
+    pub frames: usize,
+    /// Rate the takes are resampled to before processing, Hz (default 60).
+    pub sample_rate_hz: f64,
+    /// Cut-off of the zero-phase Butterworth low-pass, Hz (default 8: above the articulation,
+    /// below ARKit's frame-to-frame jitter; 0 turns the filter off).
+    pub lowpass_hz: f64,
+    /// How many of the viseme's most active channels drive segmentation and alignment
+    /// (default 9).
+    pub active_channels: usize,
+    /// Below this largest robust channel range a viseme has no motion (default 0.05).
+    pub min_motion: f64,
+    /// Shortest period the autocorrelation looks for, s (default 0.3).
+    pub min_period_s: f64,
+    /// Longest period the autocorrelation looks for, s (default 5).
+    pub max_period_s: f64,
+    /// Quiet frames move slower than this fraction of the take's 95th-percentile speed
+    /// (default 0.15).
+    pub quiet_fraction: f64,
+    /// An excursion starts above this fraction of the take's peak activity (default 0.15).
+    pub departure_threshold: f64,
+    /// A cycle's peak reaches at least this fraction of the take's peak activity (default 0.4).
+    pub peak_threshold: f64,
+    /// Two peaks of one excursion are two cycles when the activity between them falls below
+    /// this fraction of the lower one (default 0.5).
+    pub split_dip: f64,
+    /// Where cycles start and end (default `articulation`).
+    pub ends: Ends,
+    /// A hold keeps every active channel within this fraction of the cycle's peak activity
+    /// (default 0.08).
+    pub hold_tolerance: f64,
+    /// Shortest hold, s (default 0.1).
+    pub hold_min_s: f64,
+    /// Longest transition into or out of a hold that is trimmed, s (default 0.25).
+    pub transition_max_s: f64,
+    /// Cycles shorter than this × the median duration are rejected (default 0.5).
+    pub min_duration_ratio: f64,
+    /// Cycles longer than this × the median duration are rejected (default 2).
+    pub max_duration_ratio: f64,
+    /// Cycles whose peak activity is below this × the median are rejected (default 0.4).
+    pub min_amplitude_ratio: f64,
+    /// Aligned cycles correlating less than this with the mean are rejected (default 0.8).
+    pub min_similarity: f64,
+    /// Sakoe–Chiba band of the time warping, as a fraction of the cycle length (default 0.2).
+    pub dtw_band: f64,
+    /// Rounds of DTW barycentric averaging (default 2).
+    pub dtw_iterations: usize,
+    /// Fewest kept cycles a viseme needs (default 3).
+    pub min_cycles: usize,
+}
+
+impl Default for BuildConfig {
+    fn default() -> Self {
+        BuildConfig {
+            frames: 60,
+            sample_rate_hz: 60.0,
+            lowpass_hz: 12.0,
+            active_channels: 9,
+            min_motion: 0.05,
+            min_period_s: 0.3,
+            max_period_s: 5.0,
+            quiet_fraction: 0.15,
+            departure_threshold: 0.15,
+            peak_threshold: 0.4,
+            split_dip: 0.5,
+            ends: Ends::Articulation,
+            hold_tolerance: 0.08,
+            hold_min_s: 0.1,
+            transition_max_s: 0.25,
+            min_duration_ratio: 0.5,
+            max_duration_ratio: 2.0,
+            min_amplitude_ratio: 0.4,
+            min_similarity: 0.8,
+            dtw_band: 0.2,
+            dtw_iterations: 2,
+            min_cycles: 3,
+        }
+    }
+}
+
+impl BuildConfig {
+    /// Checks every parameter's range; the error names the field.
+    pub fn validate(&self) -> Result<(), BuildError> {
+        let bad = |field: &'static str, value: f64, expected: &'static str| {
+            Err(BuildError::BadParameter {
+                field,
+                value,
+                expected,
+            })
+        };
+        let fraction = |v: f64| v.is_finite() && v > 0.0 && v < 1.0;
+        if !(2..=10_000).contains(&self.frames) {
+            return bad("frames", self.frames as f64, "2 to 10000");
+        }
+        if !(self.sample_rate_hz.is_finite() && (10.0..=1000.0).contains(&self.sample_rate_hz)) {
+            return bad("sample_rate_hz", self.sample_rate_hz, "10 to 1000 Hz");
+        }
+        if !(self.lowpass_hz.is_finite() && self.lowpass_hz >= 0.0) {
+            return bad(
+                "lowpass_hz",
+                self.lowpass_hz,
+                "0 (off) or a positive frequency",
+            );
+        }
+        if !(1..=CHANNEL_COUNT).contains(&self.active_channels) {
+            return bad("active_channels", self.active_channels as f64, "1 to 27");
+        }
+        if !(self.min_motion.is_finite() && self.min_motion >= 0.0) {
+            return bad("min_motion", self.min_motion, "≥ 0");
+        }
+        if !(self.min_period_s.is_finite()
+            && self.min_period_s > 0.0
+            && self.max_period_s.is_finite()
+            && self.max_period_s > self.min_period_s)
+        {
+            return bad(
+                "max_period_s",
+                self.max_period_s,
+                "above min_period_s > 0, both finite",
+            );
+        }
+        for (field, v) in [
+            ("quiet_fraction", self.quiet_fraction),
+            ("departure_threshold", self.departure_threshold),
+            ("peak_threshold", self.peak_threshold),
+            ("split_dip", self.split_dip),
+            ("hold_tolerance", self.hold_tolerance),
+            ("min_duration_ratio", self.min_duration_ratio),
+            ("min_amplitude_ratio", self.min_amplitude_ratio),
+            ("dtw_band", self.dtw_band),
+        ] {
+            if !fraction(v) {
+                return bad(field, v, "strictly between 0 and 1");
+            }
+        }
+        if self.peak_threshold <= self.departure_threshold {
+            return bad(
+                "peak_threshold",
+                self.peak_threshold,
+                "above departure_threshold",
+            );
+        }
+        if !(self.min_similarity.is_finite() && (-1.0..1.0).contains(&self.min_similarity)) {
+            return bad("min_similarity", self.min_similarity, "in [-1, 1)");
+        }
+        for (field, v) in [
+            ("hold_min_s", self.hold_min_s),
+            ("transition_max_s", self.transition_max_s),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v < 10.0) {
+                return bad(field, v, "between 0 and 10 s");
+            }
+        }
+        if !(self.max_duration_ratio.is_finite() && self.max_duration_ratio > 1.0) {
+            return bad("max_duration_ratio", self.max_duration_ratio, "above 1");
+        }
+        if self.dtw_iterations > 20 {
+            return bad("dtw_iterations", self.dtw_iterations as f64, "0 to 20");
+        }
+        if self.min_cycles == 0 {
+            return bad("min_cycles", 0.0, "at least 1");
+        }
+        Ok(())
+    }
+}
+
+/// Why a library (or one viseme) could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[allow(missing_docs)] // fields are named for what they hold
+pub enum BuildError {
+    #[error("[library] {field} = {value}: expected {expected}")]
+    BadParameter {
+        field: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+    #[error("viseme {viseme}: no capture given for it")]
+    NoTakes { viseme: VisemeId },
+    #[error(
+        "viseme {viseme}: {kept} usable cycle(s) of {found} found in {takes} take(s); at least \
+         {needed} are needed ({reasons})"
+    )]
+    TooFewCycles {
+        viseme: VisemeId,
+        found: usize,
+        kept: usize,
+        needed: usize,
+        takes: usize,
+        reasons: String,
+    },
+    #[error(
+        "no captures for {}: a library needs all 14 visemes",
+        .missing.iter().map(|v| v.name()).collect::<Vec<_>>().join(", ")
+    )]
+    MissingVisemes { missing: Vec<VisemeId> },
+}
+
+/// One take of a viseme: a capture, or a time range of one.
+#[derive(Debug, Clone, Copy)]
+pub struct Take<'a> {
+    /// How the take is named in the report (a file, with its range).
+    pub name: &'a str,
+    /// The capture.
+    pub capture: &'a Capture,
+    /// Seconds of the capture (its own timeline) to use; `None` for all of it.
+    pub range_s: Option<(f64, f64)>,
+}
+
+/// A channel and a value, for reports.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ChannelValue {
+    /// The channel.
+    pub channel: Channel,
+    /// Its value.
+    pub value: f64,
+}
+
+/// What happened to one take.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TakeReport {
+    /// The take's name.
+    pub name: String,
+    /// Seconds processed.
+    pub duration_s: f64,
+    /// The period found by autocorrelation, s (`None`: no periodicity found).
+    pub period_s: Option<f64>,
+    /// Seconds inside held tracking gaps.
+    pub gap_s: f64,
+    /// Where its rest pose came from: `neutral capture` or `quiet stretches`.
+    pub rest_from: String,
+    /// Cycles found in it.
+    pub cycles_found: usize,
+    /// True when the take has no motion (left out).
+    pub still: bool,
+}
+
+/// One cycle found in a take.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CycleReport {
+    /// Index of its take in [`VisemeBuild::takes`].
+    pub take: usize,
+    /// Start, take seconds.
+    pub start_s: f64,
+    /// End, take seconds.
+    pub end_s: f64,
+    /// Peak activity (distance from rest over the active channels).
+    pub peak_activity: f64,
+    /// Correlation with the fused mean after alignment (for cycles that got that far).
+    pub similarity: Option<f64>,
+    /// Whether it went into the mean.
+    pub kept: bool,
+    /// Why not, when it did not.
+    pub rejected_because: Option<String>,
+}
+
+impl CycleReport {
+    /// Duration, s.
+    pub fn duration_s(&self) -> f64 {
+        self.end_s - self.start_s
+    }
+}
+
+/// The build of one viseme: the fused cycle and how it was made.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VisemeBuild {
+    /// Which viseme.
+    pub viseme: VisemeId,
+    /// The fused, normalised cycle (`frames` poses).
+    #[serde(skip)]
+    pub frames: Vec<Pose>,
+    /// The kept cycles after alignment, normalised to `frames` poses like the mean (for
+    /// plots).
+    #[serde(skip)]
+    pub aligned_cycles: Vec<Vec<Pose>>,
+    /// The active channels, most active first.
+    pub active_channels: Vec<Channel>,
+    /// The rest pose used (median over the takes).
+    pub rest: Vec<ChannelValue>,
+    /// The takes.
+    pub takes: Vec<TakeReport>,
+    /// Every cycle found, kept or not.
+    pub cycles: Vec<CycleReport>,
+    /// Cycles kept.
+    pub kept: usize,
+    /// Per-channel RMS of the aligned kept cycles around the mean, every channel.
+    pub spread: Vec<ChannelValue>,
+    /// True when no take moves: the viseme is the rest pose held.
+    pub no_motion: bool,
+    /// Findings for the user.
+    pub warnings: Vec<String>,
+}
+
+/// A whole library's build: the 14 visemes in [`VisemeId::ALL`] order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LibraryBuild {
+    /// The configuration used.
+    pub config: BuildConfig,
+    /// Whether the rest pose came from a neutral capture.
+    pub neutral: bool,
+    /// One build per viseme.
+    pub visemes: Vec<VisemeBuild>,
+}
+
+impl LibraryBuild {
+    /// The built cycles, ready for [`super::VisemeLibrary::from_frames`].
+    pub fn frames(&self) -> [Vec<Pose>; VISEME_COUNT] {
+        std::array::from_fn(|i| {
+            self.visemes
+                .get(i)
+                .map(|v| v.frames.clone())
+                .unwrap_or_default()
+        })
+    }
+
+    /// Every warning, prefixed by nothing (each names its viseme).
+    pub fn warnings(&self) -> impl Iterator<Item = &str> {
+        self.visemes
+            .iter()
+            .flat_map(|v| v.warnings.iter().map(String::as_str))
+    }
+}
+
+/// The rest pose from captures of the neutral face: the per-channel median of every tracked
+/// frame. `None` when they hold no tracked frame.
+pub fn neutral_rest(captures: &[&Capture], config: &BuildConfig) -> Option<Pose> {
+    let mut frames = Vec::new();
+    for capture in captures {
+        let t = capture.resample(config.sample_rate_hz);
+        let mask = capture.gap_mask(config.sample_rate_hz);
+        frames.extend(
+            t.frames
+                .iter()
+                .zip(mask.iter().chain(std::iter::repeat(&false)))
+                .filter(|(_, m)| !**m)
+                .map(|(p, _)| *p),
+        );
+    }
+    if frames.is_empty() {
+        None
+    } else {
+        Some(median_pose(&frames))
+    }
+}
+
+/// Builds all 14 visemes. `inputs` holds each viseme's takes (a viseme may appear once);
+/// `neutral` the rest pose from a neutral capture, if any.
+pub fn build_library(
+    inputs: &[(VisemeId, Vec<Take<'_>>)],
+    neutral: Option<Pose>,
+    config: &BuildConfig,
+) -> Result<LibraryBuild, BuildError> {
+    config.validate()?;
+    let missing: Vec<VisemeId> = VisemeId::ALL
+        .into_iter()
+        .filter(|id| !inputs.iter().any(|(v, t)| v == id && !t.is_empty()))
+        .collect();
+    if !missing.is_empty() {
+        return Err(BuildError::MissingVisemes { missing });
+    }
+    let mut visemes = Vec::with_capacity(VISEME_COUNT);
+    for id in VisemeId::ALL {
+        let takes: Vec<Take<'_>> = inputs
+            .iter()
+            .filter(|(v, _)| *v == id)
+            .flat_map(|(_, t)| t.iter().copied())
+            .collect();
+        visemes.push(build_viseme(id, &takes, neutral, config)?);
+    }
+    Ok(LibraryBuild {
+        config: config.clone(),
+        neutral: neutral.is_some(),
+        visemes,
+    })
+}
+
+/// One take, resampled and filtered, column-major.
+struct Signal {
+    /// `raw[c][i]`: channel `c` at frame `i` (before filtering).
+    filtered: Vec<Vec<f64>>,
+    /// Frames inside held gaps.
+    mask: Vec<bool>,
+    /// Seconds of frame 0 on the take's capture timeline.
+    offset_s: f64,
+}
+
+impl Signal {
+    fn len(&self) -> usize {
+        self.mask.len()
+    }
+
+    fn pose(&self, i: usize) -> Pose {
+        let mut p = Pose::ZERO;
+        for (c, col) in self.filtered.iter().enumerate() {
+            if let (Some(slot), Some(v)) = (p.0.get_mut(c), col.get(i)) {
+                *slot = *v;
+            }
+        }
+        p
+    }
+}
+
+fn signal(take: &Take<'_>, config: &BuildConfig) -> Signal {
+    let rate = config.sample_rate_hz;
+    let trajectory = take.capture.resample(rate);
+    let mut mask = take.capture.gap_mask(rate);
+    mask.resize(trajectory.frames.len(), false);
+    let (lo, hi) = match take.range_s {
+        Some((a, b)) => {
+            let lo = ((a * rate).ceil().max(0.0) as usize).min(trajectory.frames.len());
+            let hi = (((b * rate).floor().max(0.0) as usize) + 1).min(trajectory.frames.len());
+            (lo, hi.max(lo))
+        }
+        None => (0, trajectory.frames.len()),
+    };
+    let frames = trajectory.frames.get(lo..hi).unwrap_or_default();
+    let mask = mask.get(lo..hi).map(<[bool]>::to_vec).unwrap_or_default();
+    let filtered = (0..CHANNEL_COUNT)
+        .map(|c| {
+            let column: Vec<f64> = frames
+                .iter()
+                .map(|p| p.0.get(c).copied().unwrap_or(0.0))
+                .collect();
+            lowpass(&column, config.lowpass_hz, rate)
+        })
+        .collect();
+    Signal {
+        filtered,
+        mask,
+        offset_s: lo as f64 / rate,
+    }
+}
+
+/// Zero-phase second-order Butterworth low-pass (forwards and backwards, ends reflected).
+pub fn lowpass(x: &[f64], cutoff_hz: f64, rate_hz: f64) -> Vec<f64> {
+    let n = x.len();
+    if n < 3 || cutoff_hz <= 0.0 || cutoff_hz >= 0.45 * rate_hz {
+        return x.to_vec();
+    }
+    let k = (std::f64::consts::PI * cutoff_hz / rate_hz).tan();
+    let sqrt2 = std::f64::consts::SQRT_2;
+    let norm = 1.0 / (1.0 + sqrt2 * k + k * k);
+    let b0 = k * k * norm;
+    let b1 = 2.0 * b0;
+    let b2 = b0;
+    let a1 = 2.0 * (k * k - 1.0) * norm;
+    let a2 = (1.0 - sqrt2 * k + k * k) * norm;
+    let pad = ((3.0 * rate_hz / cutoff_hz).ceil() as usize).min(n - 1);
+    let (first, last) = (
+        x.first().copied().unwrap_or(0.0),
+        x.last().copied().unwrap_or(0.0),
+    );
+    // Odd reflection about the end values keeps the slope at the ends.
+    let mut ext = Vec::with_capacity(n + 2 * pad);
+    ext.extend(
+        (1..=pad)
+            .rev()
+            .map(|i| 2.0 * first - x.get(i).copied().unwrap_or(first)),
+    );
+    ext.extend_from_slice(x);
+    ext.extend((1..=pad).map(|i| 2.0 * last - x.get(n - 1 - i).copied().unwrap_or(last)));
+    let run = |v: &mut Vec<f64>| {
+        let x0 = v.first().copied().unwrap_or(0.0);
+        let (mut z1, mut z2) = ((1.0 - b0) * x0, (b2 - a2) * x0);
+        for s in v.iter_mut() {
+            let xi = *s;
+            let y = b0 * xi + z1;
+            z1 = b1 * xi - a1 * y + z2;
+            z2 = b2 * xi - a2 * y;
+            *s = y;
+        }
+    };
+    run(&mut ext);
+    ext.reverse();
+    run(&mut ext);
+    ext.reverse();
+    ext.get(pad..pad + n)
+        .map(<[f64]>::to_vec)
+        .unwrap_or_default()
+}
+
+fn percentile(values: &[f64], q: f64) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let pos = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
+    let i = pos.floor() as usize;
+    let frac = pos - i as f64;
+    match (v.get(i), v.get(i + 1)) {
+        (Some(a), Some(b)) => a + frac * (b - a),
+        (Some(a), None) => *a,
+        _ => 0.0,
+    }
+}
+
+fn median_pose(poses: &[Pose]) -> Pose {
+    let mut out = Pose::ZERO;
+    let mut column = Vec::with_capacity(poses.len());
+    for c in 0..CHANNEL_COUNT {
+        column.clear();
+        column.extend(poses.iter().map(|p| p.0.get(c).copied().unwrap_or(0.0)));
+        if let Some(slot) = out.0.get_mut(c) {
+            *slot = percentile(&column, 0.5);
+        }
+    }
+    out
+}
+
+/// Robust range (2nd to 98th percentile) of every channel over the unmasked frames.
+fn robust_ranges(s: &Signal) -> [f64; CHANNEL_COUNT] {
+    let mut out = [0.0; CHANNEL_COUNT];
+    for (o, col) in out.iter_mut().zip(&s.filtered) {
+        let v: Vec<f64> = col
+            .iter()
+            .zip(&s.mask)
+            .filter(|(_, m)| !**m)
+            .map(|(v, _)| *v)
+            .collect();
+        *o = percentile(&v, 0.98) - percentile(&v, 0.02);
+    }
+    out
+}
+
+/// Speed over the `active` channels, units per second, central differences.
+fn speed(s: &Signal, active: &[usize], rate: f64) -> Vec<f64> {
+    let n = s.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(n.saturating_sub(1)));
+            let dt = (b - a).max(1) as f64 / rate;
+            active
+                .iter()
+                .filter_map(|&c| s.filtered.get(c))
+                .map(|col| {
+                    let d = (col.get(b).copied().unwrap_or(0.0)
+                        - col.get(a).copied().unwrap_or(0.0))
+                        / dt;
+                    d * d
+                })
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect()
+}
+
+/// Rest from the quiet stretches (module documentation, step 4). `None` without quiet frames.
+fn quiet_rest(s: &Signal, active: &[usize], config: &BuildConfig) -> Option<Pose> {
+    let sp = speed(s, active, config.sample_rate_hz);
+    let threshold = config.quiet_fraction * percentile(&sp, 0.95);
+    let quiet: Vec<usize> = (0..s.len())
+        .filter(|&i| {
+            !s.mask.get(i).copied().unwrap_or(true) && sp.get(i).is_some_and(|v| *v <= threshold)
+        })
+        .collect();
+    if quiet.is_empty() {
+        return None;
+    }
+    let activation = |i: usize| -> f64 {
+        active
+            .iter()
+            .filter_map(|&c| s.filtered.get(c).and_then(|col| col.get(i)))
+            .sum()
+    };
+    let sums: Vec<f64> = quiet.iter().map(|&i| activation(i)).collect();
+    let cut = percentile(&sums, 0.25);
+    let poses: Vec<Pose> = quiet
+        .iter()
+        .zip(&sums)
+        .filter(|(_, v)| **v <= cut + 1e-12)
+        .map(|(&i, _)| s.pose(i))
+        .collect();
+    Some(median_pose(&poses))
+}
+
+fn activity(s: &Signal, active: &[usize], rest: &Pose) -> Vec<f64> {
+    (0..s.len())
+        .map(|i| {
+            active
+                .iter()
+                .map(|&c| {
+                    let v = s
+                        .filtered
+                        .get(c)
+                        .and_then(|col| col.get(i))
+                        .copied()
+                        .unwrap_or(0.0);
+                    let d = v - rest.0.get(c).copied().unwrap_or(0.0);
+                    d * d
+                })
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect()
+}
+
+/// The period by autocorrelation, in frames (module documentation, step 5).
+fn period_frames(a: &[f64], config: &BuildConfig) -> Option<usize> {
+    let rate = config.sample_rate_hz;
+    let n = a.len();
+    let lo = ((config.min_period_s * rate).round() as usize).max(2);
+    let hi = ((config.max_period_s * rate).round() as usize).min(n / 2);
+    if hi <= lo + 2 {
+        return None;
+    }
+    let mean = a.iter().sum::<f64>() / n as f64;
+    let x: Vec<f64> = a.iter().map(|v| v - mean).collect();
+    let energy: f64 = x.iter().map(|v| v * v).sum();
+    if energy <= 0.0 {
+        return None;
+    }
+    let r: Vec<f64> = (0..=hi + 1)
+        .map(|lag| {
+            let s: f64 = x.iter().zip(x.iter().skip(lag)).map(|(p, q)| p * q).sum();
+            s / energy
+        })
+        .collect();
+    let peaks: Vec<(usize, f64)> = (lo..=hi)
+        .filter_map(|lag| match (r.get(lag - 1), r.get(lag), r.get(lag + 1)) {
+            (Some(p), Some(v), Some(q)) if v > p && v >= q && *v > 0.1 => Some((lag, *v)),
+            _ => None,
+        })
+        .collect();
+    let best = peaks.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    peaks.iter().find(|p| p.1 >= 0.9 * best).map(|p| p.0)
+}
+
+/// A candidate cycle: frames `[start, end]` of its take, with its peak activity.
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    start: usize,
+    end: usize,
+    peak: f64,
+}
+
+/// Segmentation at peaks (module documentation, step 6).
+fn segments(a: &[f64], period: Option<usize>, config: &BuildConfig) -> (Vec<Segment>, f64) {
+    let n = a.len();
+    let top = percentile(a, 0.99);
+    if top <= 0.0 || n < 3 {
+        return (Vec::new(), top);
+    }
+    let dep = config.departure_threshold * top;
+    let min_sep = period.map_or(
+        (config.min_period_s * config.sample_rate_hz).round() as usize,
+        |p| p / 2,
+    );
+    let at = |i: usize| a.get(i).copied().unwrap_or(0.0);
+    let mut runs = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if at(i) > dep {
+            let s = i;
+            while i < n && at(i) > dep {
+                i += 1;
+            }
+            runs.push((s, i - 1));
+        } else {
+            i += 1;
+        }
+    }
+    let mut out: Vec<Segment> = Vec::new();
+    for (s, e) in runs {
+        // Peaks of the run, greedily by height, at least `min_sep` apart.
+        let mut maxima: Vec<usize> = (s..=e)
+            .filter(|&i| {
+                let v = at(i);
+                (i == s || at(i - 1) < v) && (i == e || at(i + 1) <= v)
+            })
+            .filter(|&i| at(i) >= config.peak_threshold * top)
+            .collect();
+        if maxima.is_empty() {
+            let peak = (s..=e).map(at).fold(0.0, f64::max);
+            out.push(Segment {
+                start: s,
+                end: e,
+                peak,
+            });
+            continue;
+        }
+        maxima.sort_by(|x, y| at(*y).total_cmp(&at(*x)).then(x.cmp(y)));
+        let mut chosen: Vec<usize> = Vec::new();
+        for m in maxima {
+            if chosen.iter().all(|c| c.abs_diff(m) >= min_sep.max(1)) {
+                chosen.push(m);
+            }
+        }
+        chosen.sort_unstable();
+        // Split where the activity between two chosen peaks dips deep enough.
+        let mut cuts = Vec::new();
+        for w in chosen.windows(2) {
+            if let [p, q] = *w {
+                let (imin, vmin) = (p..=q)
+                    .map(|i| (i, at(i)))
+                    .fold((p, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+                if vmin < config.split_dip * at(p).min(at(q)) {
+                    cuts.push(imin);
+                }
+            }
+        }
+        let mut start = s;
+        for cut in cuts.into_iter().chain(std::iter::once(e + 1)) {
+            let end = cut.saturating_sub(1).max(start);
+            let end = if cut == e + 1 { e } else { end };
+            let peak = (start..=end).map(at).fold(0.0, f64::max);
+            out.push(Segment { start, end, peak });
+            start = cut;
+        }
+    }
+    // Extend each to the rest level: down to the local minimum on either side, never past a
+    // neighbour.
+    let mut extended = out.clone();
+    for (k, seg) in extended.iter_mut().enumerate() {
+        let floor = if k == 0 {
+            0
+        } else {
+            out.get(k - 1).map_or(0, |p| p.end + 1)
+        };
+        let ceil = out.get(k + 1).map_or(n - 1, |q| q.start.saturating_sub(1));
+        while seg.start > floor && at(seg.start - 1) < at(seg.start) {
+            seg.start -= 1;
+        }
+        while seg.end < ceil && at(seg.end + 1) < at(seg.end) {
+            seg.end += 1;
+        }
+    }
+    (extended, top)
+}
+
+/// Trims transitions into and out of holds (module documentation, step 7).
+fn trim_to_articulation(
+    s: &Signal,
+    active: &[usize],
+    seg: Segment,
+    a: &[f64],
+    config: &BuildConfig,
+) -> Segment {
+    let rate = config.sample_rate_hz;
+    let hold = ((config.hold_min_s * rate).round() as usize).max(2);
+    let transition = (config.transition_max_s * rate).round() as usize;
+    // Ranges of the active channels over the segment: the scale of holds and of motion.
+    let channel_range = |c: usize| -> f64 {
+        let col = s
+            .filtered
+            .get(c)
+            .and_then(|col| col.get(seg.start..=seg.end))
+            .unwrap_or_default();
+        let (lo, hi) = col
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(*v), h.max(*v))
+            });
+        if hi >= lo { hi - lo } else { 0.0 }
+    };
+    let scale = active.iter().map(|&c| channel_range(c)).fold(0.0, f64::max);
+    let tol = config.hold_tolerance * scale;
+    let level = 0.3 * seg.peak;
+    let at = |i: usize| a.get(i).copied().unwrap_or(0.0);
+    // The flat stretch starting at `j` going forwards (or ending at `j` going backwards):
+    // its far end, with every active channel within `tol`.
+    let flat_extent = |j: usize, forwards: bool, limit: usize| -> usize {
+        let mut lo = [f64::INFINITY; CHANNEL_COUNT];
+        let mut hi = [f64::NEG_INFINITY; CHANNEL_COUNT];
+        let mut k = j;
+        loop {
+            let mut ok = true;
+            for &c in active {
+                let v = s
+                    .filtered
+                    .get(c)
+                    .and_then(|col| col.get(k))
+                    .copied()
+                    .unwrap_or(0.0);
+                if let (Some(l), Some(h)) = (lo.get_mut(c), hi.get_mut(c)) {
+                    *l = l.min(v);
+                    *h = h.max(v);
+                    if *h - *l > tol {
+                        ok = false;
+                    }
+                }
+            }
+            if !ok {
+                return if forwards { k.saturating_sub(1) } else { k + 1 };
+            }
+            if k == limit {
+                return k;
+            }
+            k = if forwards { k + 1 } else { k - 1 };
+        }
+    };
+    let mut out = seg;
+    // End: the latest frame within `transition` of the end that closes a hold.
+    let mut j = seg.end;
+    while j > seg.start && seg.end - j <= transition {
+        if at(j) >= level {
+            let first = flat_extent(j, false, seg.start);
+            if j + 1 - first >= hold && first > seg.start {
+                out.end = j;
+                break;
+            }
+        }
+        j -= 1;
+    }
+    // Start: the earliest frame within `transition` of the start that opens a hold followed
+    // by more motion before the end (a lead hold; a rise into the final hold is articulation).
+    // Only a cycle that ends on a held target (not back at rest) is read this way: one that
+    // returns to rest by itself is a whole articulation, rises and all.
+    let mut j = seg.start;
+    while out.end != seg.end && j < out.end && j - seg.start <= transition {
+        // A lead hold only needs to be told apart from rest.
+        if at(j) >= 1.5 * tol {
+            let last = flat_extent(j, true, out.end);
+            // A lead hold is followed by real motion, not a creep within a few tolerances.
+            let moves_after = active.iter().any(|&c| {
+                let col = s.filtered.get(c);
+                let at_hold = col.and_then(|col| col.get(last)).copied().unwrap_or(0.0);
+                col.and_then(|col| col.get(last..=out.end))
+                    .unwrap_or_default()
+                    .iter()
+                    .any(|v| (v - at_hold).abs() > 0.25 * scale)
+            });
+            if last + 1 - j >= hold && last + hold < out.end && moves_after {
+                out.start = j;
+                break;
+            }
+        }
+        j += 1;
+    }
+    out
+}
+
+/// Linear resampling of a cycle to `n` poses, uniform in τ.
+fn resample_poses(poses: &[Pose], n: usize) -> Vec<Pose> {
+    let m = poses.len();
+    if m == 0 {
+        return vec![Pose::ZERO; n];
+    }
+    (0..n)
+        .map(|i| {
+            let x = if n > 1 {
+                i as f64 * (m - 1) as f64 / (n - 1) as f64
+            } else {
+                0.0
+            };
+            let k = (x.floor() as usize).min(m - 1);
+            let frac = x - k as f64;
+            match (poses.get(k), poses.get(k + 1)) {
+                (Some(a), Some(b)) if frac > 0.0 => a.lerp(b, frac),
+                (Some(a), _) => *a,
+                _ => Pose::ZERO,
+            }
+        })
+        .collect()
+}
+
+fn dist2(a: &Pose, b: &Pose, active: &[usize]) -> f64 {
+    active
+        .iter()
+        .map(|&c| {
+            let d = a.0.get(c).copied().unwrap_or(0.0) - b.0.get(c).copied().unwrap_or(0.0);
+            d * d
+        })
+        .sum()
+}
+
+/// DTW of `x` onto `reference` (equal lengths `l`) within a band; returns, for each reference
+/// frame, the mean of the `x` frames mapped to it.
+fn dtw_align(
+    x: &[Pose],
+    reference: &[Pose],
+    active: &[usize],
+    band: usize,
+    cost: &mut Vec<f64>,
+) -> Vec<Pose> {
+    let n = reference.len();
+    let m = x.len();
+    if n == 0 || m == 0 {
+        return reference.to_vec();
+    }
+    let band = band.max(n.abs_diff(m) + 1);
+    cost.clear();
+    cost.resize(n * m, f64::INFINITY);
+    let idx = |i: usize, j: usize| i * m + j;
+    for i in 0..n {
+        let jlo = i.saturating_sub(band);
+        let jhi = (i + band).min(m - 1);
+        for j in jlo..=jhi {
+            let d = match (reference.get(i), x.get(j)) {
+                (Some(r), Some(p)) => dist2(r, p, active),
+                _ => 0.0,
+            };
+            let best = if i == 0 && j == 0 {
+                0.0
+            } else {
+                let up = if i > 0 {
+                    cost.get(idx(i - 1, j)).copied().unwrap_or(f64::INFINITY)
+                } else {
+                    f64::INFINITY
+                };
+                let left = if j > 0 {
+                    cost.get(idx(i, j - 1)).copied().unwrap_or(f64::INFINITY)
+                } else {
+                    f64::INFINITY
+                };
+                let diag = if i > 0 && j > 0 {
+                    cost.get(idx(i - 1, j - 1))
+                        .copied()
+                        .unwrap_or(f64::INFINITY)
+                } else {
+                    f64::INFINITY
+                };
+                diag.min(up).min(left)
+            };
+            if let Some(c) = cost.get_mut(idx(i, j)) {
+                *c = d + best;
+            }
+        }
+    }
+    // Backtrack from the corner, preferring the diagonal on ties.
+    let mut sums = vec![Pose::ZERO; n];
+    let mut counts = vec![0usize; n];
+    let (mut i, mut j) = (n - 1, m - 1);
+    loop {
+        if let (Some(s), Some(c), Some(p)) = (sums.get_mut(i), counts.get_mut(i), x.get(j)) {
+            for (a, b) in s.0.iter_mut().zip(p.0.iter()) {
+                *a += b;
+            }
+            *c += 1;
+        }
+        if i == 0 && j == 0 {
+            break;
+        }
+        let get = |a: usize, b: usize| cost.get(idx(a, b)).copied().unwrap_or(f64::INFINITY);
+        let diag = if i > 0 && j > 0 {
+            get(i - 1, j - 1)
+        } else {
+            f64::INFINITY
+        };
+        let up = if i > 0 { get(i - 1, j) } else { f64::INFINITY };
+        let left = if j > 0 { get(i, j - 1) } else { f64::INFINITY };
+        if diag <= up && diag <= left {
+            i -= 1;
+            j -= 1;
+        } else if up <= left {
+            i -= 1;
+        } else {
+            j -= 1;
+        }
+    }
+    sums.into_iter()
+        .zip(counts)
+        .zip(reference)
+        .map(|((s, c), r)| {
+            if c == 0 {
+                *r
+            } else {
+                Pose(s.0.map(|v| v / c as f64))
+            }
+        })
+        .collect()
+}
+
+fn mean_of(cycles: &[&Vec<Pose>], n: usize) -> Vec<Pose> {
+    let mut out = vec![Pose::ZERO; n];
+    if cycles.is_empty() {
+        return out;
+    }
+    for cycle in cycles {
+        for (o, p) in out.iter_mut().zip(cycle.iter()) {
+            for (a, b) in o.0.iter_mut().zip(p.0.iter()) {
+                *a += b;
+            }
+        }
+    }
+    let k = cycles.len() as f64;
+    for o in &mut out {
+        for a in &mut o.0 {
+            *a /= k;
+        }
+    }
+    out
+}
+
+/// Pearson correlation of two cycles over the active channels, each channel centred on its
+/// own mean (so the shape counts, not the level). `None` when either is flat.
+fn similarity(x: &[Pose], y: &[Pose], active: &[usize]) -> Option<f64> {
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for &c in active {
+        let xs: Vec<f64> = x
+            .iter()
+            .map(|p| p.0.get(c).copied().unwrap_or(0.0))
+            .collect();
+        let ys: Vec<f64> = y
+            .iter()
+            .map(|p| p.0.get(c).copied().unwrap_or(0.0))
+            .collect();
+        let mx = xs.iter().sum::<f64>() / xs.len().max(1) as f64;
+        let my = ys.iter().sum::<f64>() / ys.len().max(1) as f64;
+        for (a, b) in xs.iter().zip(&ys) {
+            sxy += (a - mx) * (b - my);
+            sxx += (a - mx) * (a - mx);
+            syy += (b - my) * (b - my);
+        }
+    }
+    if sxx <= 1e-12 || syy <= 1e-12 {
+        None
+    } else {
+        Some(sxy / (sxx * syy).sqrt())
+    }
+}
+
+/// Builds one viseme from its takes (module documentation). `neutral` is the rest pose from a
+/// neutral capture, if any.
+pub fn build_viseme(
+    viseme: VisemeId,
+    takes: &[Take<'_>],
+    neutral: Option<Pose>,
+    config: &BuildConfig,
+) -> Result<VisemeBuild, BuildError> {
+    config.validate()?;
+    if takes.is_empty() {
+        return Err(BuildError::NoTakes { viseme });
+    }
+    let rate = config.sample_rate_hz;
+    let signals: Vec<Signal> = takes.iter().map(|t| signal(t, config)).collect();
+    let mut warnings = Vec::new();
+
+    // Active channels: pooled robust ranges over the takes.
+    let ranges: Vec<[f64; CHANNEL_COUNT]> = signals.iter().map(robust_ranges).collect();
+    let mut pooled = [0.0; CHANNEL_COUNT];
+    for r in &ranges {
+        for (p, v) in pooled.iter_mut().zip(r) {
+            *p += v / ranges.len() as f64;
+        }
+    }
+    let mut order: Vec<usize> = (0..CHANNEL_COUNT).collect();
+    order.sort_by(|a, b| {
+        pooled
+            .get(*b)
+            .unwrap_or(&0.0)
+            .total_cmp(pooled.get(*a).unwrap_or(&0.0))
+            .then(a.cmp(b))
+    });
+    let active: Vec<usize> = order.iter().copied().take(config.active_channels).collect();
+    let active_channels: Vec<Channel> = active
+        .iter()
+        .filter_map(|&c| Channel::from_index(c))
+        .collect();
+
+    let mut take_reports = Vec::new();
+    let mut cycles: Vec<CycleReport> = Vec::new();
+    let mut cycle_poses: Vec<Vec<Pose>> = Vec::new();
+    let mut rests = Vec::new();
+    for (ti, (take, s)) in takes.iter().zip(&signals).enumerate() {
+        let take_range = ranges
+            .get(ti)
+            .map_or(0.0, |r| r.iter().copied().fold(0.0, f64::max));
+        let gap_s = s.mask.iter().filter(|m| **m).count() as f64 / rate;
+        let still = take_range < config.min_motion || s.len() < 3;
+        let quiet = if neutral.is_none() && !still {
+            quiet_rest(s, &active, config)
+        } else {
+            None
+        };
+        let rest = neutral.or(quiet).unwrap_or_else(|| {
+            let poses: Vec<Pose> = (0..s.len()).map(|i| s.pose(i)).collect();
+            median_pose(&poses)
+        });
+        let rest_from = if neutral.is_some() {
+            "neutral capture"
+        } else if quiet.is_some() {
+            "quiet stretches"
+        } else {
+            "median of the take"
+        };
+        let mut report = TakeReport {
+            name: take.name.to_string(),
+            duration_s: s.len().saturating_sub(1) as f64 / rate,
+            period_s: None,
+            gap_s,
+            rest_from: rest_from.to_string(),
+            cycles_found: 0,
+            still,
+        };
+        if still {
+            warnings.push(format!(
+                "{}: viseme {viseme}: take {} has no motion (largest channel range {:.3}, below \
+                 min_motion {}); left out",
+                take.name, take.name, take_range, config.min_motion
+            ));
+            rests.push(rest);
+            take_reports.push(report);
+            continue;
+        }
+        rests.push(rest);
+        let a = activity(s, &active, &rest);
+        let period = period_frames(&a, config);
+        report.period_s = period.map(|p| p as f64 / rate);
+        let (segs, _) = segments(&a, period, config);
+        report.cycles_found = segs.len();
+        for seg in segs {
+            let seg = match config.ends {
+                Ends::Articulation => trim_to_articulation(s, &active, seg, &a, config),
+                Ends::Rest => seg,
+            };
+            let poses: Vec<Pose> = (seg.start..=seg.end).map(|i| s.pose(i)).collect();
+            let lost = (seg.start..=seg.end)
+                .filter(|&i| s.mask.get(i).copied().unwrap_or(false))
+                .count();
+            cycles.push(CycleReport {
+                take: ti,
+                start_s: s.offset_s + seg.start as f64 / rate,
+                end_s: s.offset_s + seg.end as f64 / rate,
+                peak_activity: seg.peak,
+                similarity: None,
+                kept: lost == 0,
+                rejected_because: (lost > 0).then(|| {
+                    format!(
+                        "tracking lost for {:.2} s inside the cycle",
+                        lost as f64 / rate
+                    )
+                }),
+            });
+            cycle_poses.push(poses);
+        }
+        take_reports.push(report);
+    }
+    let rest = median_pose(&rests);
+    let rest_values: Vec<ChannelValue> = rest
+        .iter()
+        .map(|(channel, value)| ChannelValue { channel, value })
+        .collect();
+
+    if take_reports.iter().all(|t| t.still) {
+        warnings.push(format!(
+            "viseme {viseme}: no motion in any take; built as the rest pose held (a still mouth)"
+        ));
+        return Ok(VisemeBuild {
+            viseme,
+            frames: vec![rest.clamped(); config.frames],
+            aligned_cycles: Vec::new(),
+            active_channels,
+            rest: rest_values,
+            takes: take_reports,
+            cycles,
+            kept: 0,
+            spread: Channel::ALL
+                .into_iter()
+                .map(|channel| ChannelValue {
+                    channel,
+                    value: 0.0,
+                })
+                .collect(),
+            no_motion: true,
+            warnings,
+        });
+    }
+
+    // Duration and amplitude outliers, against the medians of the cycles still in.
+    let reject = |cycles: &mut Vec<CycleReport>, k: usize, why: String| {
+        if let Some(c) = cycles.get_mut(k) {
+            c.kept = false;
+            c.rejected_because = Some(why);
+        }
+    };
+    let in_play: Vec<usize> = (0..cycles.len())
+        .filter(|&k| cycles.get(k).is_some_and(|c| c.kept))
+        .collect();
+    let durations: Vec<f64> = in_play
+        .iter()
+        .filter_map(|&k| cycles.get(k).map(CycleReport::duration_s))
+        .collect();
+    let peaks: Vec<f64> = in_play
+        .iter()
+        .filter_map(|&k| cycles.get(k).map(|c| c.peak_activity))
+        .collect();
+    let (median_d, median_a) = (percentile(&durations, 0.5), percentile(&peaks, 0.5));
+    for &k in &in_play {
+        let Some(c) = cycles.get(k) else { continue };
+        let (d, a) = (c.duration_s(), c.peak_activity);
+        let min_d = (config.min_duration_ratio * median_d).max(2.0 / rate);
+        if d < min_d {
+            reject(
+                &mut cycles,
+                k,
+                format!(
+                    "too short: {d:.2} s, below {min_d:.2} s ({} × the median {median_d:.2} s)",
+                    config.min_duration_ratio
+                ),
+            );
+        } else if d > config.max_duration_ratio * median_d {
+            reject(
+                &mut cycles,
+                k,
+                format!(
+                    "too long: {d:.2} s, above {} × the median {median_d:.2} s",
+                    config.max_duration_ratio
+                ),
+            );
+        } else if a < config.min_amplitude_ratio * median_a {
+            reject(
+                &mut cycles,
+                k,
+                format!(
+                    "too weak: peak activity {a:.3}, below {} × the median {median_a:.3}",
+                    config.min_amplitude_ratio
+                ),
+            );
+        }
+    }
+
+    // Alignment and fusion, then shape outliers, then once more without them.
+    let kept_durations: Vec<f64> = cycles
+        .iter()
+        .filter(|c| c.kept)
+        .map(CycleReport::duration_s)
+        .collect();
+    let length = ((percentile(&kept_durations, 0.5) * rate).round() as usize + 1)
+        .clamp(16, (8.0 * rate) as usize);
+    let normalised: Vec<Vec<Pose>> = cycle_poses
+        .iter()
+        .map(|p| resample_poses(p, length))
+        .collect();
+    let band = ((config.dtw_band * length as f64).round() as usize).max(2);
+    let mut cost = Vec::new();
+    let mut fused = Vec::new();
+    let mut aligned: Vec<Option<Vec<Pose>>> = vec![None; cycles.len()];
+    for round in 0..2 {
+        let kept: Vec<usize> = (0..cycles.len())
+            .filter(|&k| cycles.get(k).is_some_and(|c| c.kept))
+            .collect();
+        if kept.len() < config.min_cycles {
+            break;
+        }
+        let members: Vec<&Vec<Pose>> = kept.iter().filter_map(|&k| normalised.get(k)).collect();
+        let plain = mean_of(&members, length);
+        // Start from the cycle nearest the plain mean.
+        let start = members
+            .iter()
+            .map(|c| {
+                c.iter()
+                    .zip(&plain)
+                    .map(|(p, q)| dist2(p, q, &active))
+                    .sum::<f64>()
+            })
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |b, (i, d)| if d < b.1 { (i, d) } else { b },
+            )
+            .0;
+        let mut reference = members.get(start).map(|c| (*c).clone()).unwrap_or(plain);
+        let mut warped: Vec<Vec<Pose>> = members.iter().map(|c| (*c).clone()).collect();
+        for _ in 0..config.dtw_iterations.max(1) {
+            warped = members
+                .iter()
+                .map(|c| dtw_align(c, &reference, &active, band, &mut cost))
+                .collect();
+            let refs: Vec<&Vec<Pose>> = warped.iter().collect();
+            reference = mean_of(&refs, length);
+        }
+        if config.dtw_iterations == 0 {
+            warped = members.iter().map(|c| (*c).clone()).collect();
+            let refs: Vec<&Vec<Pose>> = warped.iter().collect();
+            reference = mean_of(&refs, length);
+        }
+        for (&k, w) in kept.iter().zip(&warped) {
+            let sim = similarity(w, &reference, &active);
+            if let Some(c) = cycles.get_mut(k) {
+                c.similarity = sim;
+            }
+            if let Some(slot) = aligned.get_mut(k) {
+                *slot = Some(w.clone());
+            }
+        }
+        fused = reference;
+        if round == 0 {
+            let mut any = false;
+            for &k in &kept {
+                let sim = cycles.get(k).and_then(|c| c.similarity);
+                if sim.is_none_or(|s| s < config.min_similarity) {
+                    any = true;
+                    reject(
+                        &mut cycles,
+                        k,
+                        match sim {
+                            Some(s) => format!(
+                                "unlike the others: correlation {s:.2} with the mean after alignment, below {}",
+                                config.min_similarity
+                            ),
+                            None => "unlike the others: flat after alignment".to_string(),
+                        },
+                    );
+                }
+            }
+            if !any {
+                break;
+            }
+        }
+    }
+    let kept: Vec<usize> = (0..cycles.len())
+        .filter(|&k| cycles.get(k).is_some_and(|c| c.kept))
+        .collect();
+    if kept.len() < config.min_cycles || fused.is_empty() {
+        let mut reasons: Vec<(String, usize)> = Vec::new();
+        for c in &cycles {
+            if let Some(r) = &c.rejected_because {
+                let key = r.split(':').next().unwrap_or(r).to_string();
+                match reasons.iter_mut().find(|(k, _)| *k == key) {
+                    Some((_, n)) => *n += 1,
+                    None => reasons.push((key, 1)),
+                }
+            }
+        }
+        let reasons = if reasons.is_empty() {
+            "no rejections: too few cycles found; check the capture shows repeated pronunciations"
+                .to_string()
+        } else {
+            reasons
+                .iter()
+                .map(|(k, n)| format!("{n} {k}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        return Err(BuildError::TooFewCycles {
+            viseme,
+            found: cycles.len(),
+            kept: kept.len(),
+            needed: config.min_cycles,
+            takes: takes.len(),
+            reasons,
+        });
+    }
+    // Spread around the mean.
+    let mut spread = [0.0; CHANNEL_COUNT];
+    let kept_aligned: Vec<&Vec<Pose>> = kept
+        .iter()
+        .filter_map(|&k| aligned.get(k).and_then(Option::as_ref))
+        .collect();
+    for w in &kept_aligned {
+        for (p, m) in w.iter().zip(&fused) {
+            for ((s, a), b) in spread.iter_mut().zip(p.0.iter()).zip(m.0.iter()) {
+                *s += (a - b) * (a - b);
+            }
+        }
+    }
+    let count = (kept_aligned.len() * length).max(1) as f64;
+    let spread: Vec<ChannelValue> = Channel::ALL
+        .into_iter()
+        .zip(spread)
+        .map(|(channel, s)| ChannelValue {
+            channel,
+            value: (s / count).sqrt(),
+        })
+        .collect();
+    let mut frames = resample_poses(&fused, config.frames);
+    if config.ends == Ends::Rest {
+        pin_to_rest(&mut frames, &rest);
+    }
+    let frames: Vec<Pose> = frames.iter().map(Pose::clamped).collect();
+    let aligned_cycles = kept_aligned
+        .iter()
+        .map(|w| resample_poses(w, config.frames))
+        .collect();
+    Ok(VisemeBuild {
+        viseme,
+        frames,
+        aligned_cycles,
+        active_channels,
+        rest: rest_values,
+        takes: take_reports,
+        cycles,
+        kept: kept.len(),
+        spread,
+        no_motion: false,
+        warnings,
+    })
+}
+
+/// Adds the linear ramp that puts the first and last frames on `rest`.
+fn pin_to_rest(frames: &mut [Pose], rest: &Pose) {
+    let n = frames.len();
+    let (Some(first), Some(last)) = (frames.first().copied(), frames.last().copied()) else {
+        return;
+    };
+    for (i, f) in frames.iter_mut().enumerate() {
+        let tau = if n > 1 {
+            i as f64 / (n - 1) as f64
+        } else {
+            0.0
+        };
+        for c in 0..CHANNEL_COUNT {
+            let r = rest.0.get(c).copied().unwrap_or(0.0);
+            let d0 = r - first.0.get(c).copied().unwrap_or(0.0);
+            let d1 = r - last.0.get(c).copied().unwrap_or(0.0);
+            if let Some(v) = f.0.get_mut(c) {
+                *v += (1.0 - tau) * d0 + tau * d1;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lowpass_keeps_dc_and_slow_waves_and_removes_fast_ones() {
+        let n = 600;
+        let slow: Vec<f64> = (0..n)
+            .map(|i| 0.5 + 0.3 * (i as f64 / 60.0 * 1.0 * std::f64::consts::TAU).sin())
+            .collect();
+        let fast: Vec<f64> = (0..n)
+            .map(|i| 0.05 * (i as f64 / 60.0 * 25.0 * std::f64::consts::TAU).sin())
+            .collect();
+        let mixed: Vec<f64> = slow.iter().zip(&fast).map(|(a, b)| a + b).collect();
+        let out = lowpass(&mixed, 8.0, 60.0);
+        // Away from the ends (odd reflection pins the end values, noise included).
+        let err = out
+            .iter()
+            .zip(&slow)
+            .skip(10)
+            .take(n - 20)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 0.01, "{err}");
+        let dc = lowpass(&[0.3; 50], 8.0, 60.0);
+        assert!(dc.iter().all(|v| (v - 0.3).abs() < 1e-12));
+    }
+
+    #[test]
+    fn dtw_undoes_a_time_shift() {
+        let mk = |shift: f64| -> Vec<Pose> {
+            (0..60)
+                .map(|i| {
+                    let mut p = Pose::ZERO;
+                    let t = i as f64 / 59.0 - shift;
+                    p.set(Channel::JawOpen, (-(t - 0.5) * (t - 0.5) / 0.01).exp());
+                    p
+                })
+                .collect()
+        };
+        let (a, b) = (mk(0.0), mk(0.08));
+        let mut cost = Vec::new();
+        let active = [Channel::JawOpen.index()];
+        let warped = dtw_align(&b, &a, &active, 12, &mut cost);
+        let before: f64 = a.iter().zip(&b).map(|(p, q)| dist2(p, q, &active)).sum();
+        let after: f64 = a
+            .iter()
+            .zip(&warped)
+            .map(|(p, q)| dist2(p, q, &active))
+            .sum();
+        assert!(after < 0.1 * before, "{before} → {after}");
+    }
+
+    #[test]
+    fn the_period_comes_from_the_autocorrelation() {
+        let a: Vec<f64> = (0..1200)
+            .map(|i| (i as f64 / 57.0 * std::f64::consts::TAU).sin().max(0.0))
+            .collect();
+        let p = period_frames(&a, &BuildConfig::default()).unwrap();
+        assert!(p.abs_diff(57) <= 1, "{p}");
+    }
+
+    #[test]
+    fn bad_parameters_name_the_field() {
+        let config = BuildConfig {
+            dtw_band: 1.5,
+            ..BuildConfig::default()
+        };
+        assert!(
+            config
+                .validate()
+                .unwrap_err()
+                .to_string()
+                .contains("dtw_band")
+        );
+        assert!(BuildConfig::default().validate().is_ok());
+    }
+}

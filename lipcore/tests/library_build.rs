@@ -1,0 +1,236 @@
+//! Building a viseme library from raw captures (`lipcore::library::build`): recovery of known
+//! cycles from synthetic captures made from the published library (when `../shared` is
+//! present) and from ours, with random settings; error and warning paths.
+
+#[path = "support/synthetic_captures.rs"]
+mod synthetic;
+
+use std::path::PathBuf;
+
+use lipcore::blendshape::Pose;
+use lipcore::library::build::{self, BuildConfig, BuildError, Take};
+use lipcore::library::{LibraryOptions, VisemeLibrary};
+use lipcore::livelink::{self, ParseOptions};
+use lipcore::viseme::VisemeId;
+use synthetic::{Rng, Settings};
+
+fn published() -> Option<VisemeLibrary> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/visemes-hust");
+    let mut files = Vec::new();
+    for id in VisemeId::ALL {
+        let path = dir.join(id.file_name());
+        match std::fs::read(&path) {
+            Ok(bytes) => files.push((path.display().to_string(), bytes)),
+            Err(_) => {
+                eprintln!(
+                    "skipping the published library: {} is not readable",
+                    path.display()
+                );
+                return None;
+            }
+        }
+    }
+    let named: Vec<(&str, &[u8])> = files
+        .iter()
+        .map(|(n, b)| (n.as_str(), b.as_slice()))
+        .collect();
+    VisemeLibrary::load(
+        &dir.display().to_string(),
+        &named,
+        &LibraryOptions::default(),
+    )
+    .ok()
+}
+
+/// Builds one viseme from `takes` synthetic captures of `source` and returns (PCC, RMSE) over
+/// the source's nine most active channels, or the build error.
+fn recover(
+    library: &VisemeLibrary,
+    id: VisemeId,
+    settings: &Settings,
+    takes: usize,
+    rng: &mut Rng,
+) -> Result<(f64, f64), BuildError> {
+    let source = library.viseme(id).frames();
+    let captures: Vec<livelink::Capture> = (0..takes)
+        .map(|k| {
+            let text = synthetic::make_capture(source, &library.rest(), settings, rng);
+            livelink::parse(&format!("{id}_{k}.csv"), &text, &ParseOptions::default()).unwrap()
+        })
+        .collect();
+    let names: Vec<String> = (0..takes).map(|k| format!("{id}_{k}.csv")).collect();
+    let takes: Vec<Take<'_>> = captures
+        .iter()
+        .zip(&names)
+        .map(|(capture, name)| Take {
+            name,
+            capture,
+            range_s: None,
+        })
+        .collect();
+    let built = build::build_viseme(id, &takes, None, &BuildConfig::default())?;
+    let channels = synthetic::most_active(source, 9);
+    Ok(synthetic::recovery(&built.frames, source, &channels))
+}
+
+fn moving(library: &VisemeLibrary) -> Vec<VisemeId> {
+    VisemeId::ALL
+        .into_iter()
+        .filter(|&id| {
+            let v = library.viseme(id);
+            lipcore::blendshape::Channel::ALL
+                .into_iter()
+                .any(|c| v.range(c) > 0.05)
+        })
+        .collect()
+}
+
+fn check_recovery(library: &VisemeLibrary, label: &str, seeds: std::ops::Range<u64>, seconds: f64) {
+    let mut failures = Vec::new();
+    for seed in seeds {
+        let mut rng = Rng(seed);
+        let settings = Settings::random(&mut rng, seconds);
+        for id in moving(library) {
+            match recover(library, id, &settings, 1, &mut rng) {
+                Ok((pcc, rmse)) => {
+                    println!("{label} seed {seed} {id:<7} PCC {pcc:.3} RMSE {rmse:.4}");
+                    if !(pcc >= 0.95 && rmse <= 0.03) {
+                        failures.push(format!(
+                            "seed {seed} {id}: PCC {pcc:.3} RMSE {rmse:.4} ({settings:?})"
+                        ));
+                    }
+                }
+                Err(e) => failures.push(format!("seed {seed} {id}: {e} ({settings:?})")),
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{label}:\n{}", failures.join("\n"));
+}
+
+#[test]
+fn recovers_the_published_visemes_from_synthetic_captures() {
+    let Some(library) = published() else { return };
+    check_recovery(&library, "published", 1..4, 40.0);
+}
+
+#[test]
+fn recovers_our_visemes_from_synthetic_captures() {
+    let library = VisemeLibrary::embedded().unwrap();
+    check_recovery(&library, "ours", 1..4, 40.0);
+}
+
+#[test]
+fn a_still_viseme_is_a_warning_and_too_few_cycles_an_error_naming_it() {
+    let library = VisemeLibrary::embedded().unwrap();
+    let mut rng = Rng(7);
+    let settings = Settings::random(&mut rng, 20.0);
+    let still = vec![library.rest(); 60];
+    let text = synthetic::make_capture(&still, &library.rest(), &settings, &mut rng);
+    let capture = livelink::parse("still.csv", &text, &ParseOptions::default()).unwrap();
+    let take = Take {
+        name: "still.csv",
+        capture: &capture,
+        range_s: None,
+    };
+    let built = build::build_viseme(VisemeId::V2F, &[take], None, &BuildConfig::default()).unwrap();
+    assert!(built.no_motion);
+    assert!(
+        built.warnings.iter().any(|w| w.contains("no motion")),
+        "{:?}",
+        built.warnings
+    );
+    assert_eq!(built.frames.len(), 60);
+
+    // Two cycles only.
+    let settings = Settings {
+        seconds: 3.2,
+        ..Settings::random(&mut Rng(3), 3.0)
+    };
+    let source = library.viseme(VisemeId::V8A).frames();
+    let text = synthetic::make_capture(source, &library.rest(), &settings, &mut rng);
+    let capture = livelink::parse("short.csv", &text, &ParseOptions::default()).unwrap();
+    let take = Take {
+        name: "short.csv",
+        capture: &capture,
+        range_s: None,
+    };
+    let err =
+        build::build_viseme(VisemeId::V8A, &[take], None, &BuildConfig::default()).unwrap_err();
+    assert!(err.to_string().contains("viseme V8_A"), "{err}");
+}
+
+#[allow(dead_code)]
+fn unused(_: Pose) {}
+
+#[test]
+#[ignore]
+fn debug_dump() {
+    let which = std::env::var("LIB").unwrap_or_default();
+    let library = if which == "ours" {
+        VisemeLibrary::embedded().unwrap()
+    } else {
+        published().unwrap()
+    };
+    let id: VisemeId = std::env::var("VIS").unwrap().parse().unwrap();
+    let seed: u64 = std::env::var("SEED").unwrap().parse().unwrap();
+    let mut rng = Rng(seed);
+    let settings = Settings::random(&mut rng, 40.0);
+    let source = library.viseme(id).frames();
+    let text = synthetic::make_capture(source, &library.rest(), &settings, &mut rng);
+    let capture = livelink::parse("x.csv", &text, &ParseOptions::default()).unwrap();
+    let take = Take {
+        name: "x.csv",
+        capture: &capture,
+        range_s: None,
+    };
+    let built = build::build_viseme(id, &[take], None, &BuildConfig::default()).unwrap();
+    let ch = synthetic::most_active(source, 9);
+    println!("{settings:?}");
+    println!(
+        "active {:?} period {:?}",
+        built.active_channels, built.takes[0].period_s
+    );
+    for c in &built.cycles {
+        println!(
+            "{:.2}-{:.2} pk {:.3} sim {:?} {:?}",
+            c.start_s, c.end_s, c.peak_activity, c.similarity, c.rejected_because
+        );
+    }
+    for c in ch {
+        println!("{c}");
+        println!(
+            " src {}",
+            source
+                .iter()
+                .step_by(3)
+                .map(|p| format!("{:2.0}", 100.0 * p.get(c)))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        println!(
+            " out {}",
+            built
+                .frames
+                .iter()
+                .step_by(3)
+                .map(|p| format!("{:2.0}", 100.0 * p.get(c)))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    let rest: Vec<String> = built
+        .rest
+        .iter()
+        .filter(|v| v.value > 0.02)
+        .map(|v| format!("{}={:.2}", v.channel, v.value))
+        .collect();
+    println!(
+        "rest {rest:?}\nlib rest {:?}",
+        library
+            .rest()
+            .iter()
+            .filter(|v| v.1 > 0.02)
+            .map(|(c, v)| format!("{c}={v:.2}"))
+            .collect::<Vec<_>>()
+    );
+}

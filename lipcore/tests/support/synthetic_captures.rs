@@ -1,0 +1,300 @@
+//! Synthetic raw captures of repeated pronunciations, made from a finished viseme library: each
+//! viseme's cycle repeated with random durations and amplitudes, rest gaps, transitions to
+//! and from rest, tracking noise and tremor, lost-tracking rows, at 30 or 60 Hz on a 60 FPS
+//! timecode, written as Live Link Face CSV text in the shapes real exports have. Shared by the
+//! tests and the benchmark (`#[path]`-included).
+
+#![allow(dead_code)]
+
+use std::fmt::Write as _;
+
+use lipcore::blendshape::{CHANNEL_COUNT, Channel, LIVE_LINK_COLUMNS, Pose};
+use lipcore::livelink::format_timecode;
+
+/// A small deterministic generator (SplitMix64).
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    pub fn normal(&mut self) -> f64 {
+        let (u, v) = (self.unit().max(1e-12), self.unit());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+    pub fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
+    }
+}
+
+/// How one synthetic capture is made.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    pub seconds: f64,
+    /// 30 or 60.
+    pub rate_hz: u32,
+    /// Each repetition's duration is the cycle's 1 s × a factor in this range.
+    pub duration: (f64, f64),
+    /// Amplitude factor about rest.
+    pub amplitude: (f64, f64),
+    /// Rest between repetitions, s.
+    pub gap: (f64, f64),
+    /// Transition from rest into the cycle and from the cycle back to rest, s (0: a jump).
+    pub transition: (f64, f64),
+    /// Standard deviation of white tracking noise.
+    pub noise: f64,
+    /// Tremor amplitude and frequency range, Hz.
+    pub tremor: f64,
+    pub tremor_hz: (f64, f64),
+    /// Lost-tracking bursts per minute and their length range in frames.
+    pub lost_per_min: f64,
+    pub lost_frames: (usize, usize),
+    /// Offset of the rest pose from the library's, per channel (uniform ±).
+    pub rest_jitter: f64,
+    /// First timecode, s of the day.
+    pub start_s: f64,
+    /// Write 52 columns (no head/eye rotations) instead of 61.
+    pub arkit_52: bool,
+    /// Spell the header `BlendShapeCount`.
+    pub capital_s: bool,
+}
+
+impl Settings {
+    /// Random settings over a wide range.
+    pub fn random(rng: &mut Rng, seconds: f64) -> Settings {
+        let d_lo = rng.range(0.5, 1.0);
+        let a_lo = rng.range(0.7, 0.95);
+        let g_lo = rng.range(0.1, 0.6);
+        let t_hi = rng.range(0.0, 0.2);
+        Settings {
+            seconds,
+            rate_hz: if rng.chance(0.5) { 30 } else { 60 },
+            duration: (d_lo, d_lo + rng.range(0.2, 0.9)),
+            amplitude: (a_lo, 2.0 - a_lo),
+            gap: (g_lo, g_lo + rng.range(0.1, 1.0)),
+            transition: (0.0, t_hi),
+            noise: rng.range(0.0, 0.015),
+            tremor: rng.range(0.0, 0.015),
+            tremor_hz: (3.0, 9.0),
+            lost_per_min: rng.range(0.0, 6.0),
+            lost_frames: (1, 30),
+            rest_jitter: rng.range(0.0, 0.02),
+            start_s: if rng.chance(0.3) {
+                86_400.0 - rng.range(0.0, 30.0)
+            } else {
+                rng.range(0.0, 80_000.0)
+            },
+            arkit_52: rng.chance(0.3),
+            capital_s: rng.chance(0.5),
+        }
+    }
+}
+
+fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    0.5 - 0.5 * (std::f64::consts::PI * x).cos()
+}
+
+/// The cycle (uniform in τ) sampled at `tau`.
+fn sample(cycle: &[Pose], tau: f64) -> Pose {
+    let n = cycle.len();
+    let x = tau.clamp(0.0, 1.0) * (n - 1) as f64;
+    let i = (x.floor() as usize).min(n - 1);
+    match cycle.get(i + 1) {
+        Some(b) => cycle[i].lerp(b, x - i as f64),
+        None => cycle[i],
+    }
+}
+
+/// The clean signal at 1 kHz-like fine steps: built per output frame directly.
+pub fn make_capture(cycle: &[Pose], rest: &Pose, settings: &Settings, rng: &mut Rng) -> String {
+    let mut rest = *rest;
+    for v in rest.0.iter_mut() {
+        *v = (*v + rng.range(-settings.rest_jitter, settings.rest_jitter)).clamp(0.0, 1.0);
+    }
+    // The timeline of events: (start, end, kind).
+    enum Piece {
+        Rest,
+        Into { to: Pose },
+        Cycle { amp: f64 },
+        Out { from: Pose },
+    }
+    let mut pieces: Vec<(f64, f64, Piece)> = Vec::new();
+    let mut t = rng.range(0.2, 1.0);
+    pieces.push((0.0, t, Piece::Rest));
+    while t < settings.seconds {
+        let amp = rng.range(settings.amplitude.0, settings.amplitude.1);
+        let scaled = |p: &Pose| -> Pose {
+            let mut out = Pose::ZERO;
+            for c in 0..CHANNEL_COUNT {
+                out.0[c] = (rest.0[c] + amp * (p.0[c] - rest.0[c])).clamp(0.0, 1.0);
+            }
+            out
+        };
+        let ti = rng.range(settings.transition.0, settings.transition.1);
+        pieces.push((
+            t,
+            t + ti,
+            Piece::Into {
+                to: scaled(&cycle[0]),
+            },
+        ));
+        t += ti;
+        let d = rng.range(settings.duration.0, settings.duration.1);
+        pieces.push((t, t + d, Piece::Cycle { amp }));
+        t += d;
+        let to = rng.range(settings.transition.0, settings.transition.1);
+        pieces.push((
+            t,
+            t + to,
+            Piece::Out {
+                from: scaled(&cycle[cycle.len() - 1]),
+            },
+        ));
+        t += to;
+        let g = rng.range(settings.gap.0, settings.gap.1);
+        pieces.push((t, t + g, Piece::Rest));
+        t += g;
+    }
+    let rate = settings.rate_hz as f64;
+    let frames = (settings.seconds * rate) as usize;
+    // Tremor: one sinusoid per channel, random phase, one frequency.
+    let f_tremor = rng.range(settings.tremor_hz.0, settings.tremor_hz.1);
+    let phases: Vec<f64> = (0..CHANNEL_COUNT)
+        .map(|_| rng.range(0.0, std::f64::consts::TAU))
+        .collect();
+    // Lost rows.
+    let mut lost = vec![false; frames];
+    let bursts = (settings.lost_per_min * settings.seconds / 60.0).round() as usize;
+    for _ in 0..bursts {
+        let at = (rng.unit() * frames as f64) as usize;
+        let len = settings.lost_frames.0
+            + (rng.unit() * (settings.lost_frames.1 - settings.lost_frames.0 + 1) as f64) as usize;
+        for l in lost.iter_mut().skip(at).take(len) {
+            *l = true;
+        }
+    }
+    let columns: Vec<&str> = if settings.arkit_52 {
+        LIVE_LINK_COLUMNS[..52].to_vec()
+    } else {
+        LIVE_LINK_COLUMNS.to_vec()
+    };
+    let lip: Vec<Option<Channel>> = columns.iter().map(|c| Channel::from_name(c)).collect();
+    let mut out = String::new();
+    out.push_str(if settings.capital_s {
+        "Timecode,BlendShapeCount"
+    } else {
+        "Timecode,BlendshapeCount"
+    });
+    for c in &columns {
+        out.push(',');
+        out.push_str(c);
+    }
+    out.push('\n');
+    let mut k = 0usize;
+    for i in 0..frames {
+        let t = i as f64 / rate;
+        while k + 1 < pieces.len() && pieces[k].1 <= t {
+            k += 1;
+        }
+        let (s, e, piece) = &pieces[k];
+        let x = if e > s { (t - s) / (e - s) } else { 1.0 };
+        let clean = match piece {
+            Piece::Rest => rest,
+            Piece::Into { to } => rest.lerp(to, smoothstep(x)),
+            Piece::Out { from } => from.lerp(&rest, smoothstep(x)),
+            Piece::Cycle { amp } => {
+                let p = sample(cycle, x);
+                let mut out = Pose::ZERO;
+                for c in 0..CHANNEL_COUNT {
+                    out.0[c] = (rest.0[c] + amp * (p.0[c] - rest.0[c])).clamp(0.0, 1.0);
+                }
+                out
+            }
+        };
+        let tc = format_timecode((settings.start_s + t).rem_euclid(86_400.0), 60.0);
+        if lost[i] {
+            let _ = writeln!(out, "{tc},0");
+            continue;
+        }
+        let _ = write!(out, "{tc},{}", columns.len());
+        for ch in &lip {
+            match ch {
+                Some(c) => {
+                    let v = clean.get(*c)
+                        + settings.noise * rng.normal()
+                        + settings.tremor
+                            * (std::f64::consts::TAU * f_tremor * t + phases[c.index()]).sin();
+                    let _ = write!(out, ",{:.6}", v.clamp(0.0, 1.0));
+                }
+                None => out.push_str(",0.0"),
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The `n` channels with the largest range over `cycle`, most active first.
+pub fn most_active(cycle: &[Pose], n: usize) -> Vec<Channel> {
+    let mut ranked: Vec<(f64, Channel)> = Channel::ALL
+        .into_iter()
+        .map(|c| {
+            let (lo, hi) = cycle
+                .iter()
+                .map(|p| p.get(c))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    (l.min(v), h.max(v))
+                });
+            (hi - lo, c)
+        })
+        .collect();
+    ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    ranked.into_iter().take(n).map(|(_, c)| c).collect()
+}
+
+/// Mean PCC and RMSE of `built` against `source` over `channels` (equal lengths; the source is
+/// resampled to the built length if not).
+pub fn recovery(built: &[Pose], source: &[Pose], channels: &[Channel]) -> (f64, f64) {
+    let n = built.len();
+    let src: Vec<Pose> = (0..n)
+        .map(|i| sample(source, i as f64 / (n - 1).max(1) as f64))
+        .collect();
+    let mut pcc_sum = 0.0;
+    let mut se = 0.0;
+    for &c in channels {
+        let x: Vec<f64> = built.iter().map(|p| p.get(c)).collect();
+        let y: Vec<f64> = src.iter().map(|p| p.get(c)).collect();
+        let (mx, my) = (
+            x.iter().sum::<f64>() / n as f64,
+            y.iter().sum::<f64>() / n as f64,
+        );
+        let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+        for (a, b) in x.iter().zip(&y) {
+            sxy += (a - mx) * (b - my);
+            sxx += (a - mx) * (a - mx);
+            syy += (b - my) * (b - my);
+            se += (a - b) * (a - b);
+        }
+        pcc_sum += if sxx > 0.0 && syy > 0.0 {
+            sxy / (sxx * syy).sqrt()
+        } else {
+            0.0
+        };
+    }
+    (
+        pcc_sum / channels.len() as f64,
+        (se / (channels.len() * n) as f64).sqrt(),
+    )
+}
