@@ -8,12 +8,14 @@
 //! [timing]      # lipcore::timing::TimingConfig
 //! [generation]  # lipcore::generate::GenerationConfig
 //! [simulation]  # sim::SimConfig
+//! [library]     # lipcore::library::build::BuildConfig (`lipbench visemes build`)
 //! ```
 
 use std::path::Path;
 
 use anyhow::{Context as _, bail};
 use lipcore::generate::GenerationConfig;
+use lipcore::library::build::BuildConfig;
 use lipcore::text::TextConfig;
 use lipcore::timing::TimingConfig;
 use serde::{Deserialize, Serialize};
@@ -31,6 +33,8 @@ pub struct PipelineConfig {
     pub generation: GenerationConfig,
     /// The digital twin's integration and report settings (the robot itself is the model file).
     pub simulation: SimConfig,
+    /// Building a viseme library from raw captures (`lipbench visemes build`).
+    pub library: BuildConfig,
 }
 
 impl PipelineConfig {

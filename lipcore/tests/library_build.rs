@@ -2,12 +2,12 @@
 //! cycles from synthetic captures made from the published library (when `../shared` is
 //! present) and from ours, with random settings; error and warning paths.
 
+mod common;
 #[path = "support/synthetic_captures.rs"]
 mod synthetic;
 
-use std::path::PathBuf;
-
-use lipcore::blendshape::Pose;
+use lipcore::blendshape::Channel;
+use lipcore::generate::{GenerationConfig, generate};
 use lipcore::library::build::{self, BuildConfig, BuildError, Take};
 use lipcore::library::{LibraryOptions, VisemeLibrary};
 use lipcore::livelink::{self, ParseOptions};
@@ -15,7 +15,7 @@ use lipcore::viseme::VisemeId;
 use synthetic::{Rng, Settings};
 
 fn published() -> Option<VisemeLibrary> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/visemes-hust");
+    let dir = common::shared_dir("the published library")?.join("reference/visemes-hust");
     let mut files = Vec::new();
     for id in VisemeId::ALL {
         let path = dir.join(id.file_name());
@@ -159,8 +159,73 @@ fn a_still_viseme_is_a_warning_and_too_few_cycles_an_error_naming_it() {
     assert!(err.to_string().contains("viseme V8_A"), "{err}");
 }
 
-#[allow(dead_code)]
-fn unused(_: Pose) {}
+/// Builds all 14 visemes of `library` from one synthetic capture each.
+fn build_all(library: &VisemeLibrary, seed: u64) -> VisemeLibrary {
+    let mut rng = Rng(seed);
+    let settings = Settings::random(&mut rng, 40.0);
+    let captures: Vec<(VisemeId, livelink::Capture)> = VisemeId::ALL
+        .into_iter()
+        .map(|id| {
+            let text = synthetic::make_capture(
+                library.viseme(id).frames(),
+                &library.rest(),
+                &settings,
+                &mut rng,
+            );
+            (
+                id,
+                livelink::parse(&format!("{id}.csv"), &text, &ParseOptions::default()).unwrap(),
+            )
+        })
+        .collect();
+    let inputs: Vec<(VisemeId, Vec<Take<'_>>)> = captures
+        .iter()
+        .map(|(id, capture)| {
+            (
+                *id,
+                vec![Take {
+                    name: id.name(),
+                    capture,
+                    range_s: None,
+                }],
+            )
+        })
+        .collect();
+    let built = build::build_library(&inputs, None, &BuildConfig::default()).unwrap();
+    VisemeLibrary::from_frames("built", built.frames(), &LibraryOptions::default()).unwrap()
+}
+
+/// The round trip: S1–S4 generated (method D) with the built library and with its source agree
+/// on jawOpen.
+fn round_trip(source: &VisemeLibrary, label: &str) {
+    let built = build_all(source, 11);
+    let config = GenerationConfig::default();
+    for (name, specs) in common::SENTENCES {
+        let u = common::sentence(specs);
+        let energy = common::envelope(&u, 60.0);
+        let a = generate(&u, source, Some(&energy), &config)
+            .unwrap()
+            .trajectory;
+        let b = generate(&u, &built, Some(&energy), &config)
+            .unwrap()
+            .trajectory;
+        let pcc =
+            lipcore::metrics::pearson(&a.channel(Channel::JawOpen), &b.channel(Channel::JawOpen))
+                .unwrap();
+        println!("{label} {name}: jawOpen PCC {pcc:.3}");
+        if std::env::var_os("NOASSERT").is_none() {
+            assert!(pcc >= 0.95, "{label} {name}: jawOpen PCC {pcc:.3}");
+        }
+    }
+}
+
+#[test]
+fn round_trip_through_a_built_library_keeps_s1_to_s4() {
+    if let Some(library) = published() {
+        round_trip(&library, "published");
+    }
+    round_trip(&VisemeLibrary::embedded().unwrap(), "ours");
+}
 
 #[test]
 #[ignore]

@@ -6,3 +6,4 @@ pub mod run;
 pub mod simulate;
 pub mod syllables;
 pub mod visemes;
+pub mod visemes_build;

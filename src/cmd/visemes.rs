@@ -17,6 +17,9 @@ pub enum Command {
     Plot(PlotArgs),
     /// Loads a library and prints what validation found; exit 1 if it found anything.
     Check(CheckArgs),
+    /// Builds a library from raw captures of repeated pronunciations (filter, cycles at
+    /// peaks, outlier rejection, DTW alignment, mean, duration normalisation).
+    Build(crate::cmd::visemes_build::BuildArgs),
 }
 
 /// Arguments of `lipbench visemes plot`.
@@ -45,6 +48,7 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
     match command {
         Command::Plot(args) => plot_cmd(args),
         Command::Check(args) => check_cmd(args),
+        Command::Build(args) => crate::cmd::visemes_build::run(args),
     }
 }
 

@@ -724,7 +724,10 @@ fn segments(a: &[f64], period: Option<usize>, config: &BuildConfig) -> (Vec<Segm
         |p| p / 2,
     );
     let at = |i: usize| a.get(i).copied().unwrap_or(0.0);
-    let mut runs = Vec::new();
+    // Excursions above the departure threshold; a dip below it shorter than the shortest
+    // hold does not end one (noise on a small articulation).
+    let bridge = ((config.hold_min_s * config.sample_rate_hz).round() as usize).max(1);
+    let mut runs: Vec<(usize, usize)> = Vec::new();
     let mut i = 0;
     while i < n {
         if at(i) > dep {
@@ -732,7 +735,10 @@ fn segments(a: &[f64], period: Option<usize>, config: &BuildConfig) -> (Vec<Segm
             while i < n && at(i) > dep {
                 i += 1;
             }
-            runs.push((s, i - 1));
+            match runs.last_mut() {
+                Some(last) if s - last.1 <= bridge => last.1 = i - 1,
+                _ => runs.push((s, i - 1)),
+            }
         } else {
             i += 1;
         }
@@ -748,12 +754,7 @@ fn segments(a: &[f64], period: Option<usize>, config: &BuildConfig) -> (Vec<Segm
             .filter(|&i| at(i) >= config.peak_threshold * top)
             .collect();
         if maxima.is_empty() {
-            let peak = (s..=e).map(at).fold(0.0, f64::max);
-            out.push(Segment {
-                start: s,
-                end: e,
-                peak,
-            });
+            // Never reaches the peak threshold: a twitch or noise, not a cycle.
             continue;
         }
         maxima.sort_by(|x, y| at(*y).total_cmp(&at(*x)).then(x.cmp(y)));
@@ -1383,7 +1384,7 @@ pub fn build_viseme(
         let mut reasons: Vec<(String, usize)> = Vec::new();
         for c in &cycles {
             if let Some(r) = &c.rejected_because {
-                let key = r.split(':').next().unwrap_or(r).to_string();
+                let key = r.split([':', ' ']).take(2).collect::<Vec<_>>().join(" ");
                 match reasons.iter_mut().find(|(k, _)| *k == key) {
                     Some((_, n)) => *n += 1,
                     None => reasons.push((key, 1)),
