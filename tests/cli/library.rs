@@ -120,3 +120,186 @@ fn compare_prints_a_table_or_json_and_finds_the_lag() {
     assert!(text(&run.stderr).contains("absent.csv"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[path = "../../lipcore/tests/support/synthetic_captures.rs"]
+mod synthetic;
+
+/// Writes one synthetic raw capture per viseme of our library into `dir` (fixed, moderate
+/// settings) and returns their paths.
+fn raw_captures(dir: &Path, seconds: f64) -> Vec<PathBuf> {
+    let library = lipcore::library::VisemeLibrary::embedded().unwrap();
+    let mut rng = synthetic::Rng(5);
+    let settings = synthetic::Settings {
+        seconds,
+        rate_hz: 30,
+        duration: (0.8, 1.3),
+        amplitude: (0.85, 1.15),
+        gap: (0.4, 0.9),
+        transition: (0.0, 0.05),
+        noise: 0.006,
+        tremor: 0.004,
+        tremor_hz: (3.0, 9.0),
+        lost_per_min: 3.0,
+        lost_frames: (1, 12),
+        rest_jitter: 0.005,
+        start_s: 86_400.0 - 5.0,
+        arkit_52: false,
+        capital_s: true,
+    };
+    lipcore::viseme::VisemeId::ALL
+        .into_iter()
+        .map(|id| {
+            let path = dir.join(format!("{}_take1.csv", id.name()));
+            let text = synthetic::make_capture(
+                library.viseme(id).frames(),
+                &library.rest(),
+                &settings,
+                &mut rng,
+            );
+            std::fs::write(&path, text).unwrap();
+            path
+        })
+        .collect()
+}
+
+#[test]
+fn visemes_build_makes_a_library_that_loads_with_its_report_and_plots() {
+    let dir = scratch("build");
+    let captures = raw_captures(&dir.join("raw"), 25.0);
+    let out = dir.join("lib");
+    let mut args = vec!["visemes", "build"];
+    args.extend(captures.iter().map(|p| p.to_str().unwrap()));
+    args.extend([
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "library.lowpass_hz=10",
+    ]);
+    let run = lipbench(&args);
+    let stderr = text(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("tracking lost"),
+        "gap warnings are shown: {stderr}"
+    );
+    for id in lipcore::viseme::VisemeId::ALL {
+        let csv = std::fs::read_to_string(out.join(id.file_name())).unwrap();
+        assert_eq!(csv.lines().count(), 61, "{id}: header + 60 frames");
+        assert_eq!(csv.lines().next().unwrap().split(',').count(), 63);
+        let svg = std::fs::read_to_string(out.join(format!("{}.svg", id.name()))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("fused mean"));
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("build.json")).unwrap()).unwrap();
+    assert_eq!(json["config"]["lowpass_hz"], 10.0);
+    assert_eq!(json["visemes"].as_array().unwrap().len(), 14);
+    let v8 = &json["visemes"][7];
+    assert_eq!(v8["viseme"], "V8_A");
+    assert!(v8["kept"].as_u64().unwrap() >= 5, "{v8}");
+    assert!(v8["spread"].as_array().unwrap().len() == 27);
+    let md = std::fs::read_to_string(out.join("build.md")).unwrap();
+    assert!(md.contains("| V8_A |") && md.contains("![V8_A](V8_A.svg)"));
+
+    // `visemes check` passes on the result, and generation loads it with --visemes.
+    let run = lipbench(&["visemes", "check", out.to_str().unwrap()]);
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run.stdout));
+
+    // --frames, and a manifest mapping a time range of one file.
+    let manifest = dir.join("raw/manifest.toml");
+    let mut toml = String::new();
+    for (id, path) in lipcore::viseme::VisemeId::ALL.into_iter().zip(&captures) {
+        toml.push_str(&format!(
+            "[[take]]\nfile = \"{}\"\nviseme = \"{}\"\nstart_s = 0.0\nend_s = 20.0\n",
+            path.file_name().unwrap().to_str().unwrap(),
+            id.name()
+        ));
+    }
+    std::fs::write(&manifest, toml).unwrap();
+    let out2 = dir.join("lib30");
+    let run = lipbench(&[
+        "visemes",
+        "build",
+        "--manifest",
+        manifest.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+        "--frames",
+        "30",
+    ]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let csv = std::fs::read_to_string(out2.join("V8_A.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 31);
+    let report = std::fs::read_to_string(out2.join("build.json")).unwrap();
+    assert!(
+        report.contains("[0 s – 20 s]"),
+        "ranges are named in the report"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn visemes_build_errors_name_the_file_or_the_viseme() {
+    let dir = scratch("build-errors");
+    let captures = raw_captures(&dir, 4.0);
+    let out = dir.join("lib");
+    let mut args = vec!["visemes", "build"];
+    args.extend(captures.iter().map(|p| p.to_str().unwrap()));
+    args.extend(["--out", out.to_str().unwrap()]);
+    // 4 s holds about two cycles: too few for the default min_cycles = 3.
+    let run = lipbench(&args);
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = text(&run.stderr);
+    assert!(
+        stderr.contains("viseme V1_BPM") && stderr.contains("at least 3"),
+        "{stderr}"
+    );
+    assert!(!out.join("V1_BPM.csv").exists(), "nothing written on error");
+
+    // A capture named for no viseme.
+    let stray = dir.join("session.csv");
+    std::fs::copy(&captures[0], &stray).unwrap();
+    let run = lipbench(&[
+        "visemes",
+        "build",
+        stray.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(text(&run.stderr).contains("session.csv: cannot tell which viseme"));
+
+    // Too few visemes.
+    let run = lipbench(&[
+        "visemes",
+        "build",
+        captures[0].to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "library.min_cycles=1",
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(
+        text(&run.stderr).contains("no captures for V2_F"),
+        "{}",
+        text(&run.stderr)
+    );
+
+    // A bad parameter names the field.
+    let run = lipbench(&[
+        "visemes",
+        "build",
+        captures[0].to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "library.dtw_band=3",
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(
+        text(&run.stderr).contains("dtw_band"),
+        "{}",
+        text(&run.stderr)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -306,6 +306,8 @@ pub struct TakeReport {
     pub gap_s: f64,
     /// Where its rest pose came from: `neutral capture` or `quiet stretches`.
     pub rest_from: String,
+    /// The activity's noise floor at rest (see the module documentation, step 6).
+    pub noise_floor: f64,
     /// Cycles found in it.
     pub cycles_found: usize,
     /// True when the take has no motion (left out).
@@ -672,6 +674,15 @@ fn activity(s: &Signal, active: &[usize], rest: &Pose) -> Vec<f64> {
         .collect()
 }
 
+/// The activity's noise floor at rest: 2.5 × the median activity of the frames below the
+/// departure threshold (mostly the rest between cycles: tracking noise, tremor and the rest
+/// estimate's error).
+fn noise_floor(a: &[f64], config: &BuildConfig) -> f64 {
+    let dep = config.departure_threshold * percentile(a, 0.99);
+    let below: Vec<f64> = a.iter().copied().filter(|v| *v <= dep).collect();
+    2.5 * percentile(&below, 0.5)
+}
+
 /// The period by autocorrelation, in frames (module documentation, step 5).
 fn period_frames(a: &[f64], config: &BuildConfig) -> Option<usize> {
     let rate = config.sample_rate_hz;
@@ -712,13 +723,19 @@ struct Segment {
 }
 
 /// Segmentation at peaks (module documentation, step 6).
-fn segments(a: &[f64], period: Option<usize>, config: &BuildConfig) -> (Vec<Segment>, f64) {
+fn segments(
+    a: &[f64],
+    floor: f64,
+    period: Option<usize>,
+    config: &BuildConfig,
+) -> (Vec<Segment>, f64) {
     let n = a.len();
     let top = percentile(a, 0.99);
     if top <= 0.0 || n < 3 {
         return (Vec::new(), top);
     }
     let dep = config.departure_threshold * top;
+    let noise = floor.min(dep);
     let min_sep = period.map_or(
         (config.min_period_s * config.sample_rate_hz).round() as usize,
         |p| p / 2,
@@ -790,14 +807,22 @@ fn segments(a: &[f64], period: Option<usize>, config: &BuildConfig) -> (Vec<Segm
     // neighbour.
     let mut extended = out.clone();
     for (k, seg) in extended.iter_mut().enumerate() {
-        let floor = if k == 0 {
+        let lo = if k == 0 {
             0
         } else {
             out.get(k - 1).map_or(0, |p| p.end + 1)
         };
         let ceil = out.get(k + 1).map_or(n - 1, |q| q.start.saturating_sub(1));
-        while seg.start > floor && at(seg.start - 1) < at(seg.start) {
+        // Through a lead or tail posture that stands out from the rest's noise, then down to
+        // the local minimum.
+        while seg.start > lo && at(seg.start - 1) > noise {
             seg.start -= 1;
+        }
+        while seg.start > lo && at(seg.start - 1) < at(seg.start) {
+            seg.start -= 1;
+        }
+        while seg.end < ceil && at(seg.end + 1) > noise {
+            seg.end += 1;
         }
         while seg.end < ceil && at(seg.end + 1) < at(seg.end) {
             seg.end += 1;
@@ -812,6 +837,7 @@ fn trim_to_articulation(
     active: &[usize],
     seg: Segment,
     a: &[f64],
+    noise: f64,
     config: &BuildConfig,
 ) -> Segment {
     let rate = config.sample_rate_hz;
@@ -887,7 +913,7 @@ fn trim_to_articulation(
     let mut j = seg.start;
     while out.end != seg.end && j < out.end && j - seg.start <= transition {
         // A lead hold only needs to be told apart from rest.
-        if at(j) >= 1.5 * tol {
+        if at(j) > noise {
             let last = flat_extent(j, true, out.end);
             // A lead hold is followed by real motion, not a creep within a few tolerances.
             let moves_after = active.iter().any(|&c| {
@@ -1158,6 +1184,7 @@ pub fn build_viseme(
             period_s: None,
             gap_s,
             rest_from: rest_from.to_string(),
+            noise_floor: 0.0,
             cycles_found: 0,
             still,
         };
@@ -1171,15 +1198,48 @@ pub fn build_viseme(
             take_reports.push(report);
             continue;
         }
+        // Refine a rest from quiet stretches: the median of the frames between the cycles
+        // found with it (the least activated quiet pose can be a cycle's lead posture).
+        let rest = if quiet.is_some() {
+            let a = activity(s, &active, &rest);
+            let (segs, _) = segments(
+                &a,
+                noise_floor(&a, config),
+                period_frames(&a, config),
+                config,
+            );
+            let mut inside = vec![false; s.len()];
+            for seg in &segs {
+                for f in inside.iter_mut().take(seg.end + 1).skip(seg.start) {
+                    *f = true;
+                }
+            }
+            let between: Vec<Pose> = (0..s.len())
+                .filter(|&i| {
+                    !inside.get(i).copied().unwrap_or(true)
+                        && !s.mask.get(i).copied().unwrap_or(true)
+                })
+                .map(|i| s.pose(i))
+                .collect();
+            if between.len() >= 10 {
+                median_pose(&between)
+            } else {
+                rest
+            }
+        } else {
+            rest
+        };
         rests.push(rest);
         let a = activity(s, &active, &rest);
         let period = period_frames(&a, config);
         report.period_s = period.map(|p| p as f64 / rate);
-        let (segs, _) = segments(&a, period, config);
+        let noise = noise_floor(&a, config);
+        report.noise_floor = noise;
+        let (segs, _) = segments(&a, noise, period, config);
         report.cycles_found = segs.len();
         for seg in segs {
             let seg = match config.ends {
-                Ends::Articulation => trim_to_articulation(s, &active, seg, &a, config),
+                Ends::Articulation => trim_to_articulation(s, &active, seg, &a, noise, config),
                 Ends::Rest => seg,
             };
             let poses: Vec<Pose> = (seg.start..=seg.end).map(|i| s.pose(i)).collect();

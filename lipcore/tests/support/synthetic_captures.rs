@@ -83,7 +83,14 @@ impl Settings {
             duration: (d_lo, d_lo + rng.range(0.2, 0.9)),
             amplitude: (a_lo, 2.0 - a_lo),
             gap: (g_lo, g_lo + rng.range(0.1, 1.0)),
-            transition: (0.0, t_hi),
+            transition: (
+                0.0,
+                if std::env::var_os("JUMP").is_some() {
+                    0.0
+                } else {
+                    t_hi
+                },
+            ),
             noise: rng.range(0.0, 0.015),
             tremor: rng.range(0.0, 0.015),
             tremor_hz: (3.0, 9.0),
@@ -297,4 +304,30 @@ pub fn recovery(built: &[Pose], source: &[Pose], channels: &[Channel]) -> (f64, 
         pcc_sum / channels.len() as f64,
         (se / (channels.len() * n) as f64).sqrt(),
     )
+}
+
+/// The part of `source` a capture can identify: without the leading and trailing frames that
+/// sit at `rest` (every one of `channels` within `tolerance`), since in a capture those are
+/// indistinguishable from the rest between repetitions. Returns the cycle unchanged when it
+/// has no such frames.
+pub fn identifiable(
+    source: &[Pose],
+    rest: &Pose,
+    channels: &[Channel],
+    tolerance: f64,
+) -> Vec<Pose> {
+    let at_rest = |p: &Pose| {
+        channels
+            .iter()
+            .all(|&c| (p.get(c) - rest.get(c)).abs() <= tolerance)
+    };
+    let first = source.iter().position(|p| !at_rest(p)).unwrap_or(0);
+    let last = source
+        .iter()
+        .rposition(|p| !at_rest(p))
+        .unwrap_or(source.len() - 1);
+    // Keep the last rest frame before the motion and the first after it: the motion starts
+    // from there.
+    let (first, last) = (first.saturating_sub(1), (last + 1).min(source.len() - 1));
+    source[first..=last].to_vec()
 }
