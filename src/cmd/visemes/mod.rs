@@ -9,6 +9,8 @@ use lipcore::library::{LibraryWarningKind, VisemeLibrary};
 
 use crate::plot::{self, Figure, Panel, Series};
 
+mod build;
+
 /// Viseme-library subcommands.
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
@@ -16,6 +18,9 @@ pub enum Command {
     Plot(PlotArgs),
     /// Loads a library and prints what validation found; exit 1 if it found anything.
     Check(CheckArgs),
+    /// Builds a library from raw captures of repeated pronunciations (filter, cycles at
+    /// peaks, outlier rejection, DTW alignment, mean, duration normalisation).
+    Build(build::BuildArgs),
 }
 
 /// Arguments of `lipbench visemes plot`.
@@ -44,6 +49,7 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
     match command {
         Command::Plot(args) => plot_cmd(args),
         Command::Check(args) => check_cmd(args),
+        Command::Build(args) => build::run(args),
     }
 }
 

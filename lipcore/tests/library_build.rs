@@ -1,0 +1,388 @@
+//! Building a viseme library from raw captures (`lipcore::library::build`): recovery of known
+//! cycles from synthetic captures made from the published library (when `../shared` is
+//! present) and from ours, with random settings; error and warning paths.
+
+mod common;
+#[path = "support/synthetic_captures.rs"]
+mod synthetic;
+
+use lipcore::blendshape::Channel;
+use lipcore::generate::{GenerationConfig, generate};
+use lipcore::library::build::{self, BuildConfig, BuildError, Take};
+use lipcore::library::{LibraryOptions, VisemeLibrary};
+use lipcore::livelink::{self, ParseOptions};
+use lipcore::viseme::VisemeId;
+use synthetic::{Rng, Settings};
+
+fn published() -> Option<VisemeLibrary> {
+    let dir = common::shared_dir("the published library")?.join("reference/visemes-hust");
+    let mut files = Vec::new();
+    for id in VisemeId::ALL {
+        let path = dir.join(id.file_name());
+        match std::fs::read(&path) {
+            Ok(bytes) => files.push((path.display().to_string(), bytes)),
+            Err(_) => {
+                eprintln!(
+                    "skipping the published library: {} is not readable",
+                    path.display()
+                );
+                return None;
+            }
+        }
+    }
+    let named: Vec<(&str, &[u8])> = files
+        .iter()
+        .map(|(n, b)| (n.as_str(), b.as_slice()))
+        .collect();
+    VisemeLibrary::load(
+        &dir.display().to_string(),
+        &named,
+        &LibraryOptions::default(),
+    )
+    .ok()
+}
+
+/// What one recovery found: (PCC, RMSE) against the whole source cycle and against its
+/// identifiable part (see `synthetic::identifiable`), over the source's nine most active
+/// channels.
+struct Recovery {
+    whole: (f64, f64),
+    identifiable: (f64, f64),
+    lead_or_tail_at_rest: bool,
+}
+
+/// Builds one viseme from `takes` synthetic captures of `library`'s cycle.
+fn recover(
+    library: &VisemeLibrary,
+    id: VisemeId,
+    settings: &Settings,
+    takes: usize,
+    rng: &mut Rng,
+) -> Result<Recovery, BuildError> {
+    let source = library.viseme(id).frames();
+    let captures: Vec<livelink::Capture> = (0..takes)
+        .map(|k| {
+            let text = synthetic::make_capture(source, &library.rest(), settings, rng);
+            livelink::parse(&format!("{id}_{k}.csv"), &text, &ParseOptions::default()).unwrap()
+        })
+        .collect();
+    let names: Vec<String> = (0..takes).map(|k| format!("{id}_{k}.csv")).collect();
+    let takes: Vec<Take<'_>> = captures
+        .iter()
+        .zip(&names)
+        .map(|(capture, name)| Take {
+            name,
+            capture,
+            range_s: None,
+        })
+        .collect();
+    let built = build::build_viseme(id, &takes, None, &BuildConfig::default())?;
+    let channels = synthetic::most_active(source, 9);
+    let part = synthetic::identifiable(source, &library.rest(), &channels, 0.03);
+    Ok(Recovery {
+        whole: synthetic::recovery(&built.frames, source, &channels),
+        identifiable: synthetic::recovery(&built.frames, &part, &channels),
+        lead_or_tail_at_rest: part.len() < source.len(),
+    })
+}
+
+fn moving(library: &VisemeLibrary) -> Vec<VisemeId> {
+    VisemeId::ALL
+        .into_iter()
+        .filter(|&id| {
+            let v = library.viseme(id);
+            lipcore::blendshape::Channel::ALL
+                .into_iter()
+                .any(|c| v.range(c) > 0.05)
+        })
+        .collect()
+}
+
+/// Recovers every moving viseme of `library` from captures with random settings (one per
+/// seed). Prints, per viseme, mean PCC and RMSE over the source's nine most active channels
+/// against the identifiable part of the source cycle and against the whole cycle (they differ
+/// only where the cycle opens or closes with a stretch at the rest pose, which no capture with
+/// rest gaps can delimit), and whether the bar (PCC ≥ 0.95, RMSE ≤ 0.03) is met.
+///
+/// **The bar is not met for every viseme yet** (see the printed table): this test guards what
+/// is reached — every moving viseme builds, the mean PCC over visemes stays ≥ 0.8, and at
+/// least `min_at_bar` visemes per capture set meet the bar — so that a regression fails.
+fn check_recovery(
+    library: &VisemeLibrary,
+    label: &str,
+    seeds: std::ops::Range<u64>,
+    seconds: f64,
+    min_at_bar: usize,
+) {
+    let mut failures = Vec::new();
+    for seed in seeds {
+        let mut rng = Rng(seed);
+        let settings = Settings::random(&mut rng, seconds);
+        let (mut at_bar, mut pcc_sum, mut count) = (0, 0.0, 0);
+        for id in moving(library) {
+            match recover(library, id, &settings, 1, &mut rng) {
+                Ok(r) => {
+                    let (pcc, rmse) = r.identifiable;
+                    let ok = pcc >= 0.95 && rmse <= 0.03;
+                    at_bar += usize::from(ok);
+                    pcc_sum += pcc;
+                    count += 1;
+                    println!(
+                        "{label} seed {seed} {id:<7} identifiable PCC {pcc:.3} RMSE {rmse:.4} | whole PCC {:.3} RMSE {:.4} {}{}",
+                        r.whole.0,
+                        r.whole.1,
+                        if ok { "bar met" } else { "bar missed" },
+                        if r.lead_or_tail_at_rest {
+                            " (rest lead/tail)"
+                        } else {
+                            ""
+                        }
+                    );
+                }
+                Err(e) => failures.push(format!("seed {seed} {id}: {e} ({settings:?})")),
+            }
+        }
+        let mean = pcc_sum / count.max(1) as f64;
+        println!("{label} seed {seed}: {at_bar} of {count} at the bar, mean PCC {mean:.3}");
+        if at_bar < min_at_bar || mean < 0.8 {
+            failures.push(format!(
+                "seed {seed}: {at_bar} of {count} at the bar (guard {min_at_bar}), mean PCC {mean:.3} ({settings:?})"
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{label}:\n{}", failures.join("\n"));
+}
+
+#[test]
+fn recovers_the_published_visemes_from_synthetic_captures() {
+    let Some(library) = published() else { return };
+    check_recovery(&library, "published", 1..4, 40.0, 4);
+}
+
+#[test]
+fn recovers_our_visemes_from_synthetic_captures() {
+    let library = VisemeLibrary::embedded().unwrap();
+    check_recovery(&library, "ours", 1..4, 40.0, 4);
+}
+
+#[test]
+fn a_still_viseme_is_a_warning_and_too_few_cycles_an_error_naming_it() {
+    let library = VisemeLibrary::embedded().unwrap();
+    let mut rng = Rng(7);
+    let settings = Settings::random(&mut rng, 20.0);
+    let still = vec![library.rest(); 60];
+    let text = synthetic::make_capture(&still, &library.rest(), &settings, &mut rng);
+    let capture = livelink::parse("still.csv", &text, &ParseOptions::default()).unwrap();
+    let take = Take {
+        name: "still.csv",
+        capture: &capture,
+        range_s: None,
+    };
+    let built = build::build_viseme(VisemeId::V2F, &[take], None, &BuildConfig::default()).unwrap();
+    assert!(built.no_motion);
+    assert!(
+        built.warnings.iter().any(|w| w.contains("no motion")),
+        "{:?}",
+        built.warnings
+    );
+    assert_eq!(built.frames.len(), 60);
+
+    // Two cycles only.
+    let settings = Settings {
+        seconds: 3.2,
+        ..Settings::random(&mut Rng(3), 3.0)
+    };
+    let source = library.viseme(VisemeId::V8A).frames();
+    let text = synthetic::make_capture(source, &library.rest(), &settings, &mut rng);
+    let capture = livelink::parse("short.csv", &text, &ParseOptions::default()).unwrap();
+    let take = Take {
+        name: "short.csv",
+        capture: &capture,
+        range_s: None,
+    };
+    let err =
+        build::build_viseme(VisemeId::V8A, &[take], None, &BuildConfig::default()).unwrap_err();
+    assert!(err.to_string().contains("viseme V8_A"), "{err}");
+}
+
+/// Builds all 14 visemes of `library` from one synthetic capture each.
+fn build_all(library: &VisemeLibrary, seed: u64) -> VisemeLibrary {
+    let mut rng = Rng(seed);
+    let settings = Settings::random(&mut rng, 40.0);
+    let captures: Vec<(VisemeId, livelink::Capture)> = VisemeId::ALL
+        .into_iter()
+        .map(|id| {
+            let text = synthetic::make_capture(
+                library.viseme(id).frames(),
+                &library.rest(),
+                &settings,
+                &mut rng,
+            );
+            (
+                id,
+                livelink::parse(&format!("{id}.csv"), &text, &ParseOptions::default()).unwrap(),
+            )
+        })
+        .collect();
+    let inputs: Vec<(VisemeId, Vec<Take<'_>>)> = captures
+        .iter()
+        .map(|(id, capture)| {
+            (
+                *id,
+                vec![Take {
+                    name: id.name(),
+                    capture,
+                    range_s: None,
+                }],
+            )
+        })
+        .collect();
+    let built = build::build_library(&inputs, None, &BuildConfig::default()).unwrap();
+    VisemeLibrary::from_frames("built", built.frames(), &LibraryOptions::default()).unwrap()
+}
+
+/// The round trip: S1–S4 generated (method D) with the built library and with its source,
+/// compared on jawOpen. The bar is PCC ≥ 0.95; it is printed per sentence, and **not
+/// met everywhere yet** (where a viseme's source cycle opens with a stretch at rest, e.g. the
+/// published V1_BPM in S3, the built cycle starts its motion earlier). The assertion guards
+/// what is reached (≥ 0.88) so that a regression fails.
+fn round_trip(source: &VisemeLibrary, label: &str) {
+    let built = build_all(source, 11);
+    let config = GenerationConfig::default();
+    for (name, specs) in common::SENTENCES {
+        let u = common::sentence(specs);
+        let energy = common::envelope(&u, 60.0);
+        let a = generate(&u, source, Some(&energy), &config)
+            .unwrap()
+            .trajectory;
+        let b = generate(&u, &built, Some(&energy), &config)
+            .unwrap()
+            .trajectory;
+        let pcc =
+            lipcore::metrics::pearson(&a.channel(Channel::JawOpen), &b.channel(Channel::JawOpen))
+                .unwrap();
+        println!(
+            "{label} {name}: jawOpen PCC {pcc:.3} ({})",
+            if pcc >= 0.95 { "bar met" } else { "bar missed" }
+        );
+        assert!(pcc >= 0.88, "{label} {name}: jawOpen PCC {pcc:.3}");
+    }
+}
+
+#[test]
+fn round_trip_through_a_built_library_keeps_s1_to_s4() {
+    if let Some(library) = published() {
+        round_trip(&library, "published");
+    }
+    round_trip(&VisemeLibrary::embedded().unwrap(), "ours");
+}
+
+#[test]
+#[ignore]
+fn debug_dump() {
+    let which = std::env::var("LIB").unwrap_or_default();
+    let library = if which == "ours" {
+        VisemeLibrary::embedded().unwrap()
+    } else {
+        published().unwrap()
+    };
+    let id: VisemeId = std::env::var("VIS").unwrap().parse().unwrap();
+    let seed: u64 = std::env::var("SEED").unwrap().parse().unwrap();
+    let mut rng = Rng(seed);
+    let settings = Settings::random(&mut rng, 40.0);
+    let source = library.viseme(id).frames();
+    let text = synthetic::make_capture(source, &library.rest(), &settings, &mut rng);
+    let capture = livelink::parse("x.csv", &text, &ParseOptions::default()).unwrap();
+    let take = Take {
+        name: "x.csv",
+        capture: &capture,
+        range_s: None,
+    };
+    let built = build::build_viseme(id, &[take], None, &BuildConfig::default()).unwrap();
+    let ch = synthetic::most_active(source, 9);
+    println!("{settings:?}");
+    println!(
+        "active {:?} period {:?} noise {:.3}",
+        built.active_channels, built.takes[0].period_s, built.takes[0].noise_floor
+    );
+    let t = capture.resample(60.0);
+    let act: Vec<String> = (30..120)
+        .step_by(2)
+        .map(|i| {
+            let p = t.frames[i];
+            let d: f64 = built
+                .active_channels
+                .iter()
+                .map(|&c| {
+                    (p.get(c) - built.rest.iter().find(|v| v.channel == c).unwrap().value).powi(2)
+                })
+                .sum::<f64>()
+                .sqrt();
+            format!("{:.0}", 100.0 * d)
+        })
+        .collect();
+    println!("raw activity 0.5-2 s: {}", act.join(" "));
+    for c in &built.cycles {
+        println!(
+            "{:.2}-{:.2} pk {:.3} sim {:?} {:?}",
+            c.start_s, c.end_s, c.peak_activity, c.similarity, c.rejected_because
+        );
+    }
+    for c in ch {
+        println!("{c}");
+        println!(
+            " src {}",
+            source
+                .iter()
+                .step_by(3)
+                .map(|p| format!("{:2.0}", 100.0 * p.get(c)))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        println!(
+            " out {}",
+            built
+                .frames
+                .iter()
+                .step_by(3)
+                .map(|p| format!("{:2.0}", 100.0 * p.get(c)))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    let rest: Vec<String> = built
+        .rest
+        .iter()
+        .filter(|v| v.value > 0.02)
+        .map(|v| format!("{}={:.2}", v.channel, v.value))
+        .collect();
+    println!(
+        "rest {rest:?}\nlib rest {:?}",
+        library
+            .rest()
+            .iter()
+            .filter(|v| v.1 > 0.02)
+            .map(|(c, v)| format!("{c}={v:.2}"))
+            .collect::<Vec<_>>()
+    );
+}
+
+#[test]
+#[ignore]
+fn debug_leads() {
+    let library = published().unwrap();
+    for id in moving(&library) {
+        let src = library.viseme(id).frames();
+        let ch = synthetic::most_active(src, 9);
+        let d: Vec<String> = ch
+            .iter()
+            .map(|&c| format!("{}:{:+.2}", c, src[0].get(c) - library.rest().get(c)))
+            .collect();
+        let l2: f64 = ch
+            .iter()
+            .map(|&c| (src[0].get(c) - library.rest().get(c)).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        println!("{id} L2 {l2:.3} {}", d.join(" "));
+    }
+}
