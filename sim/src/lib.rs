@@ -20,6 +20,7 @@
 //! - [`config`]: every tunable of a run ([`config::SimConfig`]).
 //! - [`design`]: derives a model's retargeting map (followers, command scaling, command lead)
 //!   on the twin from its prime movers.
+//! - [`mjcf`]: the model as an MJCF file for MuJoCo ([`mjcf::to_mjcf`]), for cross-checks.
 //! - [`synthetic`]: seeded speech-like trajectories for benchmarks and tests.
 //!
 //! **Architecture invariant:** `sim` depends on `lipcore`'s types, never the reverse; it does no
@@ -34,6 +35,7 @@ pub mod csv;
 pub mod design;
 pub mod fourbar;
 pub mod geometry;
+pub mod mjcf;
 pub mod model;
 pub mod report;
 pub mod run;
