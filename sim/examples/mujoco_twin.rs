@@ -51,12 +51,20 @@ fn main() -> Result<()> {
         Some(path) => HeadModel::from_toml_str(path, &std::fs::read_to_string(path)?)?,
         None => HeadModel::embedded_default()?,
     };
-    let config = SimConfig::default();
+    let mut config = SimConfig::default();
+    if let Ok(v) = std::env::var("TWIN_PGS_ITERATIONS") {
+        config.pgs_iterations = v.parse()?;
+    }
+    if let Ok(v) = std::env::var("TWIN_SUBSTEPS") {
+        config.solver_substeps = v.parse()?;
+    }
     for case in &cases {
         let dir = out.join(case);
         std::fs::create_dir_all(&dir)?;
         if case == "hold" {
             hold(&dir, &config)?;
+        } else if case == "fight" {
+            fight(&dir, &model, &config)?;
         } else if let Some(seconds) = case.strip_prefix("random") {
             let seconds: f64 = seconds.parse().map_err(|e| format!("{case}: {e}"))?;
             let trajectory = random_poses(seconds, 14);
@@ -80,11 +88,36 @@ fn write(dir: &Path, name: &str, text: &str) -> Result<()> {
     Ok(())
 }
 
-fn twin_json(config: &SimConfig, wall_s: f64, simulated_s: f64, extra: &str) -> String {
+/// CPU time of this thread, s (Linux `/proc/thread-self/schedstat`; `None` elsewhere): run
+/// times measured on a machine shared with other jobs.
+fn cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// Times `f`: (its result, wall s, CPU s — the wall time where CPU time is unavailable).
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
+    let (cpu0, started) = (cpu_s(), Instant::now());
+    let out = f();
+    let wall = started.elapsed().as_secs_f64();
+    let cpu = match (cpu0, cpu_s()) {
+        (Some(a), Some(b)) => b - a,
+        _ => wall,
+    };
+    (out, wall, cpu)
+}
+
+fn twin_json(
+    config: &SimConfig,
+    (wall_s, cpu_s): (f64, f64),
+    simulated_s: f64,
+    extra: &str,
+) -> String {
     format!(
         "{{\"step_hz\": {}, \"settle_s\": {}, \"interpolate_frames\": {}, \"slack_margin_m\": {}, \
          \"slack_tension_n\": {}, \"speed_saturation_fraction\": {}, \"episode_merge_gap_s\": {}, \
-         \"wall_s\": {wall_s}, \"simulated_s\": {simulated_s}{extra}}}\n",
+         \"wall_s\": {wall_s}, \"cpu_s\": {cpu_s}, \"simulated_s\": {simulated_s}{extra}}}\n",
         config.step_hz,
         config.settle_s,
         config.interpolate_frames,
@@ -107,16 +140,15 @@ fn run_case(
         &to_mjcf(model, &MjcfOptions::from_config(config))?,
     )?;
     let commands = model.retargeting().apply_trajectory(trajectory);
-    let started = Instant::now();
-    let run = simulate_commands(model, &commands, config)?;
-    let wall_s = started.elapsed().as_secs_f64();
+    let (run, wall_s, cpu_s) = timed(|| simulate_commands(model, &commands, config));
+    let run = run?;
     let frames = commands.frames.len();
     let simulated_s = config.settle_s + (frames.saturating_sub(1)) as f64 / commands.frame_rate_hz;
     write_run(dir, &run)?;
     write(
         dir,
         "twin.json",
-        &twin_json(config, wall_s, simulated_s, ""),
+        &twin_json(config, (wall_s, cpu_s), simulated_s, ""),
     )?;
     Ok(())
 }
@@ -198,6 +230,17 @@ fn hold(dir: &Path, config: &SimConfig) -> Result<()> {
         },
     ];
     let gravity = Vec3::from(config.gravity_m_s2);
+    // sim::fourbar's closed-form jaw angle over the servo travel, for the kinematic check.
+    let servo = &model.actuators()[model.jaw_actuator()];
+    let mut table = String::from("servo_rad,jaw_rad\n");
+    for i in 0..=1000 {
+        let s = servo.travel_min_rad
+            + (servo.travel_max_rad - servo.travel_min_rad) * i as f64 / 1000.0;
+        if let Some(j) = kin.jaw_angle(s) {
+            let _ = writeln!(table, "{s},{j}");
+        }
+    }
+    write(dir, "fourbar.csv", &table)?;
     let mut cases = String::from("[");
     for (n, normalised) in [0.1, 0.4, 0.7, 1.0].into_iter().enumerate() {
         let name = format!("m{normalised}");
@@ -220,9 +263,8 @@ fn hold(dir: &Path, config: &SimConfig) -> Result<()> {
                 clamped: vec![false],
             });
         }
-        let started = Instant::now();
-        let run = simulate_commands(&model, &commands, config)?;
-        let wall_s = started.elapsed().as_secs_f64();
+        let (run, wall_s, cpu_s) = timed(|| simulate_commands(&model, &commands, config));
+        let run = run?;
         write_run(&sub, &run)?;
         // The last 0.5 s: frames of the final 30.
         let tail: Vec<_> = run.frames.iter().rev().take(30).collect();
@@ -240,7 +282,7 @@ fn hold(dir: &Path, config: &SimConfig) -> Result<()> {
         write(
             &sub,
             "twin.json",
-            &twin_json(config, wall_s, config.settle_s + 4.0, &extra),
+            &twin_json(config, (wall_s, cpu_s), config.settle_s + 4.0, &extra),
         )?;
         if n > 0 {
             cases.push_str(", ");
@@ -249,5 +291,77 @@ fn hold(dir: &Path, config: &SimConfig) -> Result<()> {
     }
     cases.push(']');
     write(dir, "cases.json", &cases)?;
+    Ok(())
+}
+
+/// An antagonist pair held against each other: every servo at 0 rad except
+/// `corner_stretch_left` winding 0.1 rad and `lip_pucker` 0.05 rad, 2 s. Prints the twin's mean
+/// tension and the cable's stretch beyond its free length over the last 0.5 s.
+fn fight(dir: &Path, model: &HeadModel, config: &SimConfig) -> Result<()> {
+    write(
+        dir,
+        "model.xml",
+        &to_mjcf(model, &MjcfOptions::from_config(config))?,
+    )?;
+    let target = |name: &str| match name {
+        "corner_stretch_left" => 0.1,
+        "lip_pucker" => 0.05,
+        _ => 0.0,
+    };
+    let values: Vec<f64> = model
+        .actuators()
+        .iter()
+        .map(|a| a.rad_to_command(target(&a.name)))
+        .collect();
+    let mut commands = lipcore::retarget::CommandTrajectory {
+        frame_rate_hz: 60.0,
+        start_s: 0.0,
+        frames: Vec::new(),
+    };
+    for _ in 0..=120 {
+        commands.frames.push(lipcore::retarget::Commands {
+            values: values.clone(),
+            unclamped: values.clone(),
+            clamped: vec![false; values.len()],
+        });
+    }
+    let (run, wall_s, cpu_s) = timed(|| simulate_commands(model, &commands, config));
+    let run = run?;
+    write_run(dir, &run)?;
+    write(
+        dir,
+        "twin.json",
+        &twin_json(config, (wall_s, cpu_s), config.settle_s + 2.0, ""),
+    )?;
+    // The twin's own view, step by step.
+    let mut twin = sim::twin::Twin::new(model, config)?;
+    let rad: Vec<f64> = model.actuators().iter().map(|a| target(&a.name)).collect();
+    let n = (2.5 * config.step_hz) as usize;
+    let mut sums = vec![(0.0, 0.0, 0.0); model.cables().len()];
+    for step in 0..n {
+        twin.step(&rad)?;
+        if step >= n - 500 {
+            for (s, c) in sums.iter_mut().zip(twin.cable_states()) {
+                s.0 += c.tension_n / 500.0;
+                s.1 += (c.distance_m - c.free_length_m) / 500.0;
+                s.2 = f64::max(s.2, c.distance_m - c.free_length_m);
+            }
+        }
+    }
+    let mut angles = Vec::new();
+    twin.output_angles_rad(&mut angles);
+    for ((c, s), a) in model
+        .cables()
+        .iter()
+        .zip(&sums)
+        .zip(std::iter::repeat(&angles))
+    {
+        if s.0 > 0.01 {
+            println!(
+                "fight: {:<20} mean tension {:.3} N, stretch mean {:+.2e} max {:+.2e} m, servo {:+.4} rad",
+                c.name, s.0, s.1, s.2, a[c.actuator]
+            );
+        }
+    }
     Ok(())
 }

@@ -466,7 +466,7 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
         }
     };
     // Sheath exits and reels on a body.
-    let write_cable_ends = |x: &mut Xml, on: BodyId| -> Result<(), MjcfError> {
+    let write_cable_ends = |x: &mut Xml, on: BodyId| {
         for (i, a) in model.actuators().iter().enumerate() {
             let Some(Some((r, body))) = reels.get(i) else {
                 continue;
@@ -511,10 +511,9 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
                     ("solimplimit", STIFF_IMPEDANCE.into()),
                 ],
             );
-            for (ci, c) in model.cables_of(i) {
+            for (_, c) in model.cables_of(i) {
                 let exit = c.routing_point_m - origin;
                 let reel = exit - Vec3::z() * REEL_OFFSET_M;
-                let _ = ci;
                 x.empty(
                     "site",
                     &[("name", format!("{}_reel", c.name)), ("pos", v3(&reel))],
@@ -531,7 +530,6 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
                 ],
             );
         }
-        Ok(())
     };
 
     // Jaw servo horn.
@@ -589,7 +587,7 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
     }
 
     write_anchors(&mut x, BodyId::Skull);
-    write_cable_ends(&mut x, BodyId::Skull)?;
+    write_cable_ends(&mut x, BodyId::Skull);
 
     // Jaw.
     let jaw_props = MassProps::body(
@@ -613,18 +611,18 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
     );
     if jaw.outline_m.len() >= 2 {
         for pair in jaw.outline_m.windows(2) {
-            if let [p, q] = pair {
-                if (p - q).norm() > 1e-6 {
-                    x.empty(
-                        "geom",
-                        &[
-                            ("type", "capsule".into()),
-                            ("fromto", format!("{} {}", v3(p), v3(q))),
-                            ("size", "0.001".into()),
-                            ("rgba", "0.8 0.8 0.7 1".into()),
-                        ],
-                    );
-                }
+            if let [p, q] = pair
+                && (p - q).norm() > 1e-6
+            {
+                x.empty(
+                    "geom",
+                    &[
+                        ("type", "capsule".into()),
+                        ("fromto", format!("{} {}", v3(p), v3(q))),
+                        ("size", "0.001".into()),
+                        ("rgba", "0.8 0.8 0.7 1".into()),
+                    ],
+                );
             }
         }
     }
@@ -636,7 +634,7 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
         ],
     );
     write_anchors(&mut x, BodyId::Jaw);
-    write_cable_ends(&mut x, BodyId::Jaw)?;
+    write_cable_ends(&mut x, BodyId::Jaw);
     x.close("body");
     x.close("body");
     x.close("worldbody");
@@ -680,7 +678,6 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
             continue;
         };
         let total = c.rest_free_length_m + REEL_OFFSET_M;
-        let _ = anchor;
         x.empty_with_sites(
             &[
                 ("name", c.name.clone()),
@@ -691,10 +688,7 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
                 ("rgba", "0.2 0.7 0.2 1".into()),
             ],
             &[
-                model
-                    .anchors()
-                    .get(c.anchor)
-                    .map_or_else(String::new, |a| a.name.clone()),
+                anchor.name.clone(),
                 format!("{}_exit", c.name),
                 format!("{}_reel", c.name),
             ],

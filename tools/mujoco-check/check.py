@@ -199,13 +199,17 @@ def simulate(case):
             **{f: numeric(model, f"{c}.{f}") for f in CABLE_FIELDS},
         })
 
+    tendon_to_cable = np.full(model.ntendon, -1)
+    for k, c in enumerate(cables):
+        tendon_to_cable[c["tendon"]] = k
+
     def tensions():
         t = np.zeros(len(cables))
-        for r in range(data.nefc):
-            if data.efc_type[r] == mujoco.mjtConstraint.mjCNSTR_LIMIT_TENDON:
-                for k, c in enumerate(cables):
-                    if data.efc_id[r] == c["tendon"]:
-                        t[k] += data.efc_force[r]
+        n = data.nefc
+        rows = data.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_LIMIT_TENDON
+        ks = tendon_to_cable[data.efc_id[:n][rows]]
+        keep = ks >= 0
+        np.add.at(t, ks[keep], data.efc_force[:n][rows][keep])
         return t
 
     def positions():
@@ -213,7 +217,7 @@ def simulate(case):
                [data.qvel[vadr[i]] * gear[i] for i in range(model.nu)]
 
     mj_time = 0.0
-    wall0 = time.perf_counter()
+    wall0 = time.thread_time()
 
     def control(delivered):
         pos, vel = positions()
@@ -228,9 +232,9 @@ def simulate(case):
     delivered = [signal(start, i) for i in range(model.nu)]
     for _ in range(int(round(twin["settle_s"] * step_hz))):
         control(delivered)
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         mujoco.mj_step(model, data)
-        mj_time += time.perf_counter() - t0
+        mj_time += time.thread_time() - t0
 
     duration = (frame_count - 1) / fps
     total = int(round(duration * step_hz)) + 1
@@ -259,9 +263,9 @@ def simulate(case):
             rec_pos[next_frame] = [o[0] for o in out]
             rec_torque[next_frame] = [o[1] for o in out]
             next_frame += 1
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         mujoco.mj_step(model, data)
-        mj_time += time.perf_counter() - t0
+        mj_time += time.thread_time() - t0
         last_tension = tensions()
         pos, _ = positions()
         for k, c in enumerate(cables):
@@ -270,7 +274,7 @@ def simulate(case):
             dist = np.linalg.norm(data.site_xpos[c["anchor_site"]] - data.site_xpos[c["exit_site"]])
             excess = free - dist - max(c["rest_slack_m"], 0.0)
             slack[n, k] = excess >= twin["slack_margin_m"]
-    wall = time.perf_counter() - wall0
+    wall = time.thread_time() - wall0
     merge = int(round(twin["episode_merge_gap_s"] * step_hz))
     simulated = twin["settle_s"] + duration
     return {
@@ -280,7 +284,7 @@ def simulate(case):
         "slack_episodes": [episodes(slack[:, k], dt, merge, start) for k in range(len(cables))],
         "slack_fraction": slack.mean(axis=0),
         "mj_step_s_per_s": mj_time / simulated, "mj_total_s_per_s": wall / simulated,
-        "twin_s_per_s": twin["wall_s"] / twin["simulated_s"], "twin": twin,
+        "twin_s_per_s": twin.get("cpu_s", twin["wall_s"]) / twin["simulated_s"], "twin": twin,
         "jaw_travel": None, "torque_steps": torque_steps,
     }
 
@@ -316,7 +320,7 @@ def check_case(case, failures):
     jaw_model = mujoco.MjSpec.from_file(os.path.join(case, "model.xml"))
     jaw_joint = jaw_model.joint("jaw_hinge")
     jaw_travel = float(jaw_joint.range[1] - jaw_joint.range[0])
-    print(f"\n== {label}: {len(jaw)} frames; twin {mj['twin_s_per_s'] * 1e3:.1f} ms per simulated s, "
+    print(f"\n== {label}: {len(jaw)} frames; CPU time per simulated s: twin {mj['twin_s_per_s'] * 1e3:.1f} ms, "
           f"MuJoCo mj_step {mj['mj_step_s_per_s'] * 1e3:.1f} ms (with the Python servo law "
           f"{mj['mj_total_s_per_s'] * 1e3:.1f} ms)")
     dj = mj["jaw"] - jaw
@@ -373,8 +377,10 @@ def check_case(case, failures):
 def check_hold(hold_dir, failures):
     cases = json.load(open(os.path.join(hold_dir, "cases.json")))
     print(f"\n== static hold ({hold_dir}): holding torque of the jaw servo, mean of the last 0.5 s")
+    table = np.array([[float(r["servo_rad"]), float(r["jaw_rad"])]
+                      for r in read_csv(os.path.join(hold_dir, "fourbar.csv"))])
     print(f"{'command':<8} {'servo rad':>9} {'m·g·l N·m':>10} {'twin':>9} {'err %':>6} "
-          f"{'MuJoCo':>9} {'err %':>6} {'twin-MJ %':>9}")
+          f"{'MuJoCo':>9} {'err %':>6} {'twin-MJ %':>9} | jaw − sim::fourbar(servo), mrad: twin, MuJoCo")
     for name in cases:
         case = os.path.join(hold_dir, name)
         mj = simulate(case)
@@ -384,10 +390,17 @@ def check_hold(hold_dir, failures):
         e_twin = abs(twin["hold_torque_nm"] - mgl) / abs(mgl)
         e_mj = abs(mj_torque - mgl) / abs(mgl)
         e_both = abs(twin["hold_torque_nm"] - mj_torque) / abs(mgl)
+        jaw_csv = read_csv(os.path.join(case, "jaw.csv"))
+        acts = read_csv(os.path.join(case, "actuators.csv"))
+        kin = lambda servo: float(np.interp(servo, table[:, 0], table[:, 1]))
+        twin_kin = float(jaw_csv[-1]["jaw_angle_rad"]) - kin(float(acts[-1]["position_rad"]))
+        mj_kin = float(mj["jaw"][-1]) - kin(float(mj["pos"][-1, 0]))
         print(f"{name:<8} {twin['hold_servo_rad']:9.4f} {mgl:10.5f} {twin['hold_torque_nm']:9.5f} "
-              f"{100 * e_twin:6.2f} {mj_torque:9.5f} {100 * e_mj:6.2f} {100 * e_both:9.2f}")
+              f"{100 * e_twin:6.2f} {mj_torque:9.5f} {100 * e_mj:6.2f} {100 * e_both:9.2f} | {1e3 * twin_kin:+.3f} {1e3 * mj_kin:+.3f}")
         if mj["warnings"]:
             failures.append(f"hold {name}: MuJoCo warnings: {mj['warnings']}")
+        if abs(mj_kin) > 1e-3:
+            failures.append(f"hold {name}: MuJoCo's jaw is {1e3 * mj_kin:.2f} mrad off sim::fourbar")
         for what, e in [("twin vs m·g·l", e_twin), ("MuJoCo vs m·g·l", e_mj), ("twin vs MuJoCo", e_both)]:
             if e > 0.01:
                 failures.append(f"hold {name}: {what}: {100 * e:.2f} % > 1 %")
