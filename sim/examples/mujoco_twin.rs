@@ -144,7 +144,7 @@ fn run_case(
     let run = run?;
     let frames = commands.frames.len();
     let simulated_s = config.settle_s + (frames.saturating_sub(1)) as f64 / commands.frame_rate_hz;
-    write_run(dir, &run)?;
+    write_run(dir, model, &run)?;
     write(
         dir,
         "twin.json",
@@ -153,7 +153,7 @@ fn run_case(
     Ok(())
 }
 
-fn write_run(dir: &Path, run: &SimRun) -> Result<()> {
+fn write_run(dir: &Path, model: &HeadModel, run: &SimRun) -> Result<()> {
     write(dir, "commands.csv", &sim::csv::commands_csv(run))?;
     write(dir, "actuators.csv", &sim::csv::actuators_csv(run))?;
     write(dir, "cables.csv", &sim::csv::cables_csv(run))?;
@@ -163,6 +163,27 @@ fn write_run(dir: &Path, run: &SimRun) -> Result<()> {
         let _ = writeln!(jaw, "{},{}", f.time_s, f.jaw_angle_rad);
     }
     write(dir, "jaw.csv", &jaw)?;
+    // Each cable's slack beyond its design slack per frame, m (the quantity the slack flag
+    // thresholds), from the frame's geometry.
+    let mut slack = String::from("time_s");
+    for name in &run.static_geometry.cable_names {
+        let _ = write!(slack, ",{name}");
+    }
+    slack.push('\n');
+    let rest: Vec<f64> = model
+        .cables()
+        .iter()
+        .map(|c| c.rest_slack_m.max(0.0))
+        .collect();
+    for f in &run.frames {
+        let _ = write!(slack, "{}", f.time_s);
+        for ((c, g), r) in f.cables.iter().zip(&f.geometry.cables).zip(&rest) {
+            let d = Vec3::from(g.anchor_m) - Vec3::from(g.routing_point_m);
+            let _ = write!(slack, ",{}", c.free_length_m - d.norm() - r);
+        }
+        slack.push('\n');
+    }
+    write(dir, "slack.csv", &slack)?;
     Ok(())
 }
 
@@ -265,7 +286,7 @@ fn hold(dir: &Path, config: &SimConfig) -> Result<()> {
         }
         let (run, wall_s, cpu_s) = timed(|| simulate_commands(&model, &commands, config));
         let run = run?;
-        write_run(&sub, &run)?;
+        write_run(&sub, &model, &run)?;
         // The last 0.5 s: frames of the final 30.
         let tail: Vec<_> = run.frames.iter().rev().take(30).collect();
         let torque = tail.iter().map(|f| f.actuators[0].torque_nm).sum::<f64>() / tail.len() as f64;
@@ -327,7 +348,7 @@ fn fight(dir: &Path, model: &HeadModel, config: &SimConfig) -> Result<()> {
     }
     let (run, wall_s, cpu_s) = timed(|| simulate_commands(model, &commands, config));
     let run = run?;
-    write_run(dir, &run)?;
+    write_run(dir, model, &run)?;
     write(
         dir,
         "twin.json",

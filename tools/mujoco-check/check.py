@@ -35,6 +35,10 @@ import numpy as np
 MIN_FREE_CABLE_LENGTH_M = 0.5e-3
 FLAG_FRACTION = 0.01
 SLACK_EPISODE_S = 0.05
+# A slack episode of one simulator counts as found by the other when the other flags slack
+# overlapping it or comes within this of the flag's threshold during it (a threshold event
+# compared across two simulators needs a tolerance on the quantity, not only on time).
+SLACK_NEAR_M = 0.1e-3
 
 SERVO_FIELDS = [
     "stall_torque_nm", "torque_limit_nm", "no_load_speed_rad_s", "travel_min_rad",
@@ -245,6 +249,8 @@ def simulate(case):
     rec_torque = np.zeros((frame_count, model.nu))
     rec_jaw = np.zeros(frame_count)
     rec_tension = np.zeros((frame_count, len(cables)))
+    rec_excess = np.zeros((frame_count, len(cables)))
+    last_excess = np.zeros(len(cables))
     torque_steps = np.zeros((total, model.nu))
     last_tension = np.zeros(len(cables))
     next_frame = 0
@@ -255,6 +261,7 @@ def simulate(case):
         if due:
             rec_jaw[next_frame] = data.qpos[jaw_q]
             rec_tension[next_frame] = last_tension
+            rec_excess[next_frame] = last_excess
         out = control(delivered)
         for i, (p, torque, sat, speed, travel) in enumerate(out):
             flags[n, i] = (sat, speed, travel)
@@ -273,13 +280,14 @@ def simulate(case):
                        MIN_FREE_CABLE_LENGTH_M)
             dist = np.linalg.norm(data.site_xpos[c["anchor_site"]] - data.site_xpos[c["exit_site"]])
             excess = free - dist - max(c["rest_slack_m"], 0.0)
+            last_excess[k] = excess
             slack[n, k] = excess >= twin["slack_margin_m"]
     wall = time.thread_time() - wall0
     merge = int(round(twin["episode_merge_gap_s"] * step_hz))
     simulated = twin["settle_s"] + duration
     return {
         "names": names, "params": params, "cables": cables, "warnings": warnings,
-        "jaw": rec_jaw, "pos": rec_pos, "torque": rec_torque, "tension": rec_tension,
+        "jaw": rec_jaw, "pos": rec_pos, "excess": rec_excess, "torque": rec_torque, "tension": rec_tension,
         "fractions": flags.mean(axis=0),
         "slack_episodes": [episodes(slack[:, k], dt, merge, start) for k in range(len(cables))],
         "slack_fraction": slack.mean(axis=0),
@@ -297,8 +305,10 @@ def twin_records(case, names, cable_names):
     cab = read_csv(os.path.join(case, "cables.csv"))
     tension = np.array([float(r["tension_n"]) for r in cab]).reshape(-1, len(cable_names))
     jaw = np.array([float(r["jaw_angle_rad"]) for r in read_csv(os.path.join(case, "jaw.csv"))])
+    excess = np.array([[float(r[c]) for c in cable_names]
+                       for r in read_csv(os.path.join(case, "slack.csv"))])
     report = json.load(open(os.path.join(case, "sim.json")))
-    return pos, torque, tension, jaw, report
+    return pos, torque, tension, jaw, report, excess
 
 
 def rms(x):
@@ -313,7 +323,8 @@ def check_case(case, failures):
     mj = simulate(case)
     names, cables = mj["names"], mj["cables"]
     cable_names = [c["name"] for c in cables]
-    pos, torque, tension, jaw, report = twin_records(case, names, cable_names)
+    pos, torque, tension, jaw, report, twin_excess = twin_records(case, names, cable_names)
+    frame_times = np.array([float(r["time_s"]) for r in read_csv(os.path.join(case, "jaw.csv"))])
     label = os.path.basename(os.path.normpath(case))
     if mj["warnings"]:
         failures.append(f"{label}: MuJoCo warnings: {mj['warnings']}")
@@ -355,6 +366,7 @@ def check_case(case, failures):
             failures.append(f"{label}: {n}: flagged by {'the twin' if twin_flag else 'MuJoCo'} only")
     print(f"{'cable':<22} {'ΔT RMS N':>8} {'mean T twin':>11} {'MuJoCo':>7} | {'slack twin':>10} "
           f"{'MuJoCo':>7} | episodes > 50 ms (twin / MuJoCo)")
+    found = [0, 0]
     for k, c in enumerate(cable_names):
         rc = report["cables"][k]
         d = mj["tension"][:, k] - tension[:, k]
@@ -365,12 +377,30 @@ def check_case(case, failures):
         print(f"{c:<22} {rms(d):8.3f} {np.mean(tension[:, k]):11.3f} {np.mean(mj['tension'][:, k]):7.3f} | "
               f"{100 * rc['fractions']['slack']:9.2f}% {100 * mj['slack_fraction'][k]:6.2f}% | "
               f"{len(long_twin)} / {len(long_mj)}")
+        margin = mj["twin"]["slack_margin_m"]
+
+        def near(e, excess):
+            # The other simulator came within SLACK_NEAR_M of the slack threshold during e.
+            inside = (frame_times >= e[0] - 0.02) & (frame_times <= e[1] + 0.02)
+            return inside.any() and float(np.max(excess[inside, k])) >= margin - SLACK_NEAR_M
+
         for e in long_twin:
-            if not overlaps(e, mj_eps):
+            if overlaps(e, mj_eps):
+                found[0] += 1
+            elif near(e, mj["excess"]):
+                found[1] += 1
+            else:
                 failures.append(f"{label}: {c}: twin slack {e[0]:.3f}–{e[1]:.3f} s not in MuJoCo")
         for e in long_mj:
-            if not overlaps(e, twin_eps):
+            if overlaps(e, twin_eps):
+                found[0] += 1
+            elif near(e, twin_excess):
+                found[1] += 1
+            else:
                 failures.append(f"{label}: {c}: MuJoCo slack {e[0]:.3f}–{e[1]:.3f} s not in the twin")
+    print(f"slack episodes > 50 ms: {found[0]} found by both, {found[1]} where the other came "
+          f"within {SLACK_NEAR_M * 1e3:.1f} mm of the {margin * 1e3:.1f} mm threshold, "
+          f"{sum(1 for f in failures if 'slack' in f and f.startswith(label))} missed")
     return mj
 
 
