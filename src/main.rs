@@ -32,6 +32,9 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Runs scenario files: generate, retarget, simulate, check, record.
     Run(cmd::run::Args),
+    /// Robot head model tools (export to MuJoCo's MJCF).
+    #[command(subcommand)]
+    Model(cmd::model::Command),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +46,7 @@ fn main() -> ExitCode {
         Command::Visemes(command) => cmd::visemes::run(command),
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Run(args) => cmd::run::run(args),
+        Command::Model(command) => cmd::model::run(command),
     };
     match result {
         Ok(code) => code,

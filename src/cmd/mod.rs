@@ -2,6 +2,7 @@
 
 pub mod compare;
 pub mod generate;
+pub mod model;
 pub mod run;
 pub mod simulate;
 pub mod syllables;
