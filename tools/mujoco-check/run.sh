@@ -6,13 +6,14 @@
 # MuJoCo cannot be installed (never a silent skip).
 #
 #   tools/mujoco-check/run.sh [CASE…]      default: s1 fast hold
-#   OUT=dir to choose the output directory (default target/mujoco-check).
+#   OUT=dir to choose the output directory (default target/mujoco-check), MUJOCO_CHECK_VENV the
+#   virtual environment (default target/mujoco-check/venv).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 MUJOCO_VERSION=4.1.0 # the newest on PyPI when written (pip index versions mujoco)
 out=${OUT:-target/mujoco-check}
-venv=target/mujoco-check/venv
+venv=${MUJOCO_CHECK_VENV:-target/mujoco-check/venv}
 cases=("$@")
 [ ${#cases[@]} -gt 0 ] || cases=(s1 fast hold)
 
