@@ -4,6 +4,7 @@
 mod common;
 mod generate;
 mod library;
+mod model;
 mod run;
 mod simulate;
 mod syllables;
