@@ -12,6 +12,7 @@ use crate::config::PipelineConfig;
 
 pub mod compare;
 pub mod generate;
+pub mod model;
 pub mod run;
 pub mod simulate;
 pub mod syllables;
