@@ -65,17 +65,17 @@
 //!   README; `tests/segmentation.rs`): 4.2 / 12.4 ms on the development set, 3.9 / 9.1 ms on
 //!   the held-out set (4.2 / 10.6 ms together).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.6 / 75, 5.5 / 169, 89 / 313 ms; pink 2.4 / 30,
-//!   4.0 / 193, 30 / 301 ms; babble 7.5 / 231, 211 / 392, 176 / 405 ms; a room of RT60 0.3 s
-//!   27 / 227 ms, 0.8 s 64 / 275 ms; telephone band at 8 kHz 4.2 / 14 ms; a breath or clicks
-//!   before the first syllable 4.2 / 10.6 ms (no syllable placed in them); a −18 → 0 dB level
+//!   white noise at 20 / 10 / 5 dB SNR 2.3 / 37, 4.7 / 120, 66 / 187 ms; pink 2.4 / 29,
+//!   3.3 / 91, 24 / 245 ms; babble 7.1 / 215, 215 / 397, 170 / 397 ms; a room of RT60 0.3 s
+//!   30 / 226 ms, 0.8 s 67 / 275 ms; telephone band at 8 kHz 4.2 / 16 ms; a breath or clicks
+//!   before the first syllable 4.1 / 10.6 ms (no syllable placed in them); a −18 → 0 dB level
 //!   ramp 4.3 / 11 ms; 50 Hz hum with a DC offset 3.8 / 21 ms; −40 dBFS peak 3.8 / 14 ms; +12 dB
-//!   clipping 4.5 / 14 ms. So: clean, level, format and lead-in degradations are within
+//!   clipping 4.3 / 11 ms. So: clean, level, format and lead-in degradations are within
 //!   issue 10's bars; at 10 dB SNR the medians are, the p90s (50 ms) are not — about one
-//!   syllable in six is shifted by a whole syllable when noise fills the closures and hides
+//!   syllable in eight is shifted by a whole syllable when noise fills the closures and hides
 //!   weak consonants — and babble and reverberation are not handled.
 //! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
-//!   closures counted with their syllable; `tests/timing_human.rs`): 37.6 / 101 ms on 171
+//!   closures counted with their syllable; `tests/timing_human.rs`): 37.9 / 101 ms on 171
 //!   syllables, every syllable inside the speech.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
