@@ -66,3 +66,24 @@ fn erhua_off_keeps_every_er() {
     // The dictionary reads 一会儿 with a neutral er5.
     assert_eq!(got, ["zhe4", "er2", "yi2", "hui4", "er5"]);
 }
+
+/// The per-character override `行(hang2)`: the reading written after a character is read.
+#[test]
+fn a_reading_in_brackets_after_a_character_overrides_it() {
+    assert_eq!(pinyin("银行(hang2)"), "yin2 hang2");
+    assert_eq!(pinyin("他在银行(xing2)"), "ta1 zai4 yin2 xing2");
+    assert_eq!(pinyin("重（chong2）新开始"), "chong2 xin1 kai1 shi3");
+    assert_eq!(pinyin("绿(lu:4)色"), "lv4 se4");
+    // Not a reading: the brackets stay silent and the letters are skipped with a diagnostic.
+    let t = read("行(xyz)", &TextConfig::default()).unwrap();
+    assert_eq!(t.syllables().count(), 1);
+    assert_eq!(t.diagnostics.len(), 1);
+    // No tone: not an override either.
+    assert_eq!(
+        read("行(hang)", &TextConfig::default())
+            .unwrap()
+            .diagnostics
+            .len(),
+        1
+    );
+}

@@ -104,11 +104,43 @@ pub(crate) fn is_shared(chars: &[char], i: usize) -> bool {
     })
 }
 
+/// A reading written after a Han character, `行(hang2)` or `行（hang2）`: the reading (pinyin
+/// with a tone digit, ü as `v`, `u:` or `ü`) and the index after the closing bracket. `None`
+/// if character `i` is not a Han character followed by such a group (the brackets are then
+/// silent, as everywhere). The overridden character is a word of its own: the run of Han
+/// characters ends before it (a 一 or 不 just before it takes the tone of a run's end).
+fn override_at(chars: &[char], i: usize) -> Option<(Reading, usize)> {
+    if !chars.get(i).is_some_and(|&c| is_han(c)) || !matches!(chars.get(i + 1), Some('(' | '（')) {
+        return None;
+    }
+    let mut spelling = String::new();
+    let mut j = i + 2;
+    loop {
+        match chars.get(j) {
+            Some(')' | '）') => break,
+            Some(&c)
+                if (c.is_ascii_alphanumeric() || c == ':' || c == 'ü') && spelling.len() < 12 =>
+            {
+                spelling.push(c.to_ascii_lowercase());
+            }
+            _ => return None,
+        }
+        j += 1;
+    }
+    let spelling = spelling.replace("u:", "v").replace('ü', "v");
+    let reading = Reading::parse(&spelling).filter(|r| r.tone.is_some())?;
+    Some((reading, j + 1))
+}
+
 /// Reads the whole text as Hanzi.
 pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) {
     let mut i = 0;
     while let Some(&c) = chars.get(i) {
-        if is_han(c)
+        if let Some((reading, after)) = override_at(chars, i) {
+            // The reading the text gives the character: its own syllable, as written.
+            out.syllable(c.to_string(), i, reading);
+            i = after;
+        } else if is_han(c)
             && let Some(first) = polyphone::char_default(c)
         {
             // The run of readable Han characters, with their default readings (computed once:
@@ -117,7 +149,7 @@ pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) {
             let mut end = i + 1;
             while let Some(reading) = chars
                 .get(end)
-                .filter(|&&c| is_han(c))
+                .filter(|&&c| is_han(c) && override_at(chars, end).is_none())
                 .and_then(|&c| polyphone::char_default(c))
             {
                 defaults.push(reading);

@@ -14,6 +14,8 @@
 //!   a dictionary cannot (得 de/dé/děi, 地 de/dì, 了 le/liǎo, 长, 数, …), 一 and 不 take
 //!   their tone sandhi ([`TextConfig::tone_sandhi`]), and 儿 merges into the syllable before it
 //!   in erhua words ([`TextConfig::erhua`], rules in [`erhua`]).
+//! - A reading in brackets right after a Han character overrides it: `行(hang2)`, `重（chong2）`
+//!   (pinyin with a tone digit; the character is then a word of its own).
 //! - Digit strings (ASCII or full-width, with `.` decimals, `%`, `,` thousands groups and a
 //!   leading minus) are read as Chinese numerals by the rule documented in [`numerals`]. Each
 //!   numeral syllable has the whole number token as its `text` and the token's start as its
