@@ -14,6 +14,8 @@
 //!   a dictionary cannot (得 de/dé/děi, 地 de/dì, 了 le/liǎo, 长, 数, …), 一 and 不 take
 //!   their tone sandhi ([`TextConfig::tone_sandhi`]), and 儿 merges into the syllable before it
 //!   in erhua words ([`TextConfig::erhua`], rules in [`erhua`]).
+//! - A reading in brackets right after a Han character overrides it: `行(hang2)`, `重（chong2）`
+//!   (pinyin with a tone digit; the character is then a word of its own).
 //! - Digits, currency signs and symbols are said as TTS front ends say them: times, dates,
 //!   scores, ranges, fractions, codes, years, units, currency, symbols ([`normalize`], with
 //!   the numeral rules of [`numerals`]); full-width forms are read as ASCII. Each syllable of
