@@ -127,6 +127,7 @@ mod synthetic;
 /// Writes one synthetic raw capture per viseme of our library into `dir` (fixed, moderate
 /// settings) and returns their paths.
 fn raw_captures(dir: &Path, seconds: f64) -> Vec<PathBuf> {
+    std::fs::create_dir_all(dir).unwrap();
     let library = lipcore::library::VisemeLibrary::embedded().unwrap();
     let mut rng = synthetic::Rng(5);
     let settings = synthetic::Settings {

@@ -210,7 +210,7 @@ pub fn make_capture(cycle: &[Pose], rest: &Pose, settings: &Settings, rng: &mut 
     }
     out.push('\n');
     let mut k = 0usize;
-    for i in 0..frames {
+    for (i, &is_lost) in lost.iter().enumerate() {
         let t = i as f64 / rate;
         while k + 1 < pieces.len() && pieces[k].1 <= t {
             k += 1;
@@ -231,7 +231,7 @@ pub fn make_capture(cycle: &[Pose], rest: &Pose, settings: &Settings, rng: &mut 
             }
         };
         let tc = format_timecode((settings.start_s + t).rem_euclid(86_400.0), 60.0);
-        if lost[i] {
+        if is_lost {
             let _ = writeln!(out, "{tc},0");
             continue;
         }
