@@ -1231,7 +1231,7 @@ fn a_failing_writer_leaves_the_existing_file_and_no_temporary() {
     assert!(temporaries(&dir).is_empty());
     crate::io::replace(&path, |tmp| {
         fs::write(tmp, b"replaced").unwrap();
-        Ok(())
+        Ok::<(), RecordError>(())
     })
     .unwrap();
     assert_eq!(fs::read(&path).unwrap(), b"replaced");
@@ -1438,7 +1438,7 @@ fn concurrent_writers_of_one_file_use_separate_temporaries() {
             std::thread::spawn(move || {
                 crate::io::replace(&path, |tmp| {
                     fs::write(tmp, vec![k; 100_000]).unwrap();
-                    Ok(())
+                    Ok::<(), RecordError>(())
                 })
             })
         })
