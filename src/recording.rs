@@ -185,14 +185,14 @@ pub fn episodes(run: &SimRun) -> Vec<Episode> {
         }));
     };
     for a in &run.report.actuators {
-        push(&a.name, Limit::Torque, &a.episodes.torque_saturated);
-        push(&a.name, Limit::Speed, &a.episodes.speed_saturated);
-        push(&a.name, Limit::Travel, &a.episodes.travel_limit);
-        push(&a.name, Limit::CommandClamp, &a.episodes.command_clamped);
+        for (limit, list) in a.episodes.iter() {
+            push(&a.name, limit, list);
+        }
     }
     for c in &run.report.cables {
-        push(&c.name, Limit::CableSlack, &c.episodes.slack);
-        push(&c.name, Limit::CableOverTension, &c.episodes.over_tension);
+        for (limit, list) in c.episodes.iter() {
+            push(&c.name, limit, list);
+        }
     }
     out.sort_by(|a, b| {
         a.start_s
@@ -228,7 +228,7 @@ fn mouth(run: &SimRun) -> MouthAnimation {
                         routing_m: to_recording_frame(geometry.routing_point_m),
                         anchor_m: to_recording_frame(geometry.anchor_m),
                         tension_n: geometry.tension_n as f32,
-                        slack: state.slack,
+                        slack: state.flags[Limit::CableSlack],
                     })
                     .collect(),
                 four_bar: Some(FourBar {

@@ -19,6 +19,7 @@ use crate::plot::{self, Figure, Panel, Series, Timeline, TimelineRow};
 use crate::record::Limit;
 use crate::recording::episodes;
 use crate::scenario::{CheckResult, Outcome, Scenario};
+use sim::report::Subject;
 
 /// Version of the `report.json` layout; it changes whenever a field changes meaning or goes.
 pub const REPORT_VERSION: u32 = 1;
@@ -272,10 +273,10 @@ pub fn markdown(report: &ScenarioReport<'_>, recordings: bool) -> String {
                 md,
                 "| {} | {} | {} | {} | {} | {:.3} | {} | {:.2} |",
                 a.name,
-                percent(f.torque_saturated),
-                percent(f.speed_saturated),
-                percent(f.travel_limit),
-                percent(f.command_clamped),
+                percent(f[Limit::Torque]),
+                percent(f[Limit::Speed]),
+                percent(f[Limit::Travel]),
+                percent(f[Limit::CommandClamp]),
                 a.tracking.rms_error_normalised,
                 opt(a.tracking.lag_ms, 0),
                 a.peaks.utilisation.value
@@ -290,9 +291,9 @@ pub fn markdown(report: &ScenarioReport<'_>, recordings: bool) -> String {
                 md,
                 "| {} | {} | {:.0} | {} | {:.2} |",
                 c.name,
-                percent(c.fractions.slack),
-                c.longest.slack.map_or(0.0, |e| e.duration_s * 1000.0),
-                percent(c.fractions.over_tension),
+                percent(c.fractions[Limit::CableSlack]),
+                c.longest[Limit::CableSlack].map_or(0.0, |e| e.duration_s * 1000.0),
+                percent(c.fractions[Limit::CableOverTension]),
                 c.peak_tension.value
             );
         }
@@ -441,7 +442,7 @@ pub fn utilisation_plot(name: &str, result: &JobResult) -> Option<String> {
                 "{}: peak {:.2}, torque-saturated {}",
                 a.name,
                 a.peaks.utilisation.value,
-                percent(a.fractions.torque_saturated)
+                percent(a.fractions[Limit::Torque])
             ),
             x_range,
             y_range: (0.0, 1.1),
@@ -516,23 +517,13 @@ pub fn saturation_plot(name: &str, result: &JobResult) -> Option<String> {
                 spans: all
                     .iter()
                     .filter(|e| {
-                        e.subject == subject
-                            && matches!(e.limit, Limit::CableSlack | Limit::CableOverTension)
-                                == is_cable
+                        e.subject == subject && (e.limit.subject() == Subject::Cable) == is_cable
                     })
                     .map(|e| (e.start_s, e.end_s, limit_color(e.limit).to_string()))
                     .collect(),
             }
         })
         .collect();
-    let limits = [
-        Limit::Torque,
-        Limit::Speed,
-        Limit::Travel,
-        Limit::CommandClamp,
-        Limit::CableSlack,
-        Limit::CableOverTension,
-    ];
     Some(plot::render_timeline(&Timeline {
         title: format!("{name}: saturation timeline"),
         subtitle: format!(
@@ -545,7 +536,7 @@ pub fn saturation_plot(name: &str, result: &JobResult) -> Option<String> {
         ),
         x_label: "time, s".into(),
         rows,
-        legend: limits
+        legend: Limit::ALL
             .iter()
             .map(|l| (l.label().to_string(), limit_color(*l).to_string()))
             .collect(),

@@ -58,6 +58,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context as _, bail};
 use lipcore::generate::Method;
 use serde::{Deserialize, Serialize};
+use sim::report::Limit;
 
 use crate::config::PipelineConfig;
 
@@ -517,10 +518,10 @@ pub fn evaluate(scenario: &Scenario, result: &crate::job::JobResult) -> Vec<Chec
             let checks = c.for_actuator(&a.name);
             for (key, threshold) in checks.thresholds() {
                 let value = match key {
-                    "max_torque_saturation" => Some(a.fractions.torque_saturated),
-                    "max_speed_saturation" => Some(a.fractions.speed_saturated),
-                    "max_travel_limit" => Some(a.fractions.travel_limit),
-                    "max_command_clamp" => Some(a.fractions.command_clamped),
+                    "max_torque_saturation" => Some(a.fractions[Limit::Torque]),
+                    "max_speed_saturation" => Some(a.fractions[Limit::Speed]),
+                    "max_travel_limit" => Some(a.fractions[Limit::Travel]),
+                    "max_command_clamp" => Some(a.fractions[Limit::CommandClamp]),
                     "max_tracking_rmse" => Some(a.tracking.rms_error_normalised),
                     "max_lag_ms" => match a.tracking.lag_ms {
                         Some(lag) => Some(lag),
@@ -533,7 +534,8 @@ pub fn evaluate(scenario: &Scenario, result: &crate::job::JobResult) -> Vec<Chec
         }
         for cable in &run.report.cables {
             if let Some(threshold) = c.max_cable_slack_ms {
-                let longest_ms = cable.longest.slack.map_or(0.0, |e| e.duration_s * 1000.0);
+                let longest_ms =
+                    cable.longest[Limit::CableSlack].map_or(0.0, |e| e.duration_s * 1000.0);
                 out.push(CheckResult::new(
                     "max_cable_slack_ms",
                     Some(&cable.name),
@@ -545,7 +547,7 @@ pub fn evaluate(scenario: &Scenario, result: &crate::job::JobResult) -> Vec<Chec
                 out.push(CheckResult::new(
                     "max_cable_over_tension",
                     Some(&cable.name),
-                    Some(cable.fractions.over_tension),
+                    Some(cable.fractions[Limit::CableOverTension]),
                     threshold,
                 ));
             }

@@ -1,6 +1,14 @@
 //! Runs a synthetic 10 s utterance on the default model and prints the summary.
 use std::time::Instant;
 
+/// ` torque   0.0% speed   1.2% …`: each flag of `fractions` with its time fraction.
+fn fractions(fractions: &sim::report::LimitMap<f64>) -> String {
+    fractions
+        .iter()
+        .map(|(l, f)| format!(" {} {:5.1}%", l.tag(), f * 100.0))
+        .collect()
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = sim::model::HeadModel::embedded_default()?;
     let trajectory = sim::synthetic::utterance(10.0, 1);
@@ -17,12 +25,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("jaw {:?}", run.report.jaw);
     for a in &run.report.actuators {
         println!(
-            "{:22} torque {:5.1}% speed {:5.1}% travel {:5.1}% clamp {:5.1}%  peak τ {:.3} util {:.2} ω {:.2}  rms {:.4} lag {:?} ms",
+            "{:22}{}  peak τ {:.3} util {:.2} ω {:.2}  rms {:.4} lag {:?} ms",
             a.name,
-            a.fractions.torque_saturated * 100.0,
-            a.fractions.speed_saturated * 100.0,
-            a.fractions.travel_limit * 100.0,
-            a.fractions.command_clamped * 100.0,
+            fractions(&a.fractions),
             a.peaks.torque_nm.value,
             a.peaks.utilisation.value,
             a.peaks.speed_rad_s.value,
@@ -32,10 +37,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     for c in &run.report.cables {
         println!(
-            "{:22} slack {:5.1}% over {:5.1}% peak {:.3} N mean {:.3}",
+            "{:22}{} peak {:.3} N mean {:.3}",
             c.name,
-            c.fractions.slack * 100.0,
-            c.fractions.over_tension * 100.0,
+            fractions(&c.fractions),
             c.peak_tension.value,
             c.mean_tension_n
         );

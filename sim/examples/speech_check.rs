@@ -16,6 +16,15 @@
 mod speech;
 
 use sim::model::HeadModel;
+use sim::report::{Limit, LimitMap};
+
+/// ` torque   0.0% speed   1.2% …`: each flag of `fractions` with its time fraction.
+fn fractions(fractions: &LimitMap<f64>) -> String {
+    fractions
+        .iter()
+        .map(|(l, f)| format!(" {} {:5.1}%", l.tag(), f * 100.0))
+        .collect()
+}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut model_path = None;
@@ -90,12 +99,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if verbose {
             for a in &run.report.actuators {
                 println!(
-                    "    {:<22} τ {:5.1}% ω {:5.1}% travel {:5.1}% clamp {:5.1}%  peak τ {:.3} N·m util {:.2} ω {:5.2} rad/s  rms {:.4} rad lag {:>5.1} ms",
+                    "    {:<22}{}  peak τ {:.3} N·m util {:.2} ω {:5.2} rad/s  rms {:.4} rad lag {:>5.1} ms",
                     a.name,
-                    a.fractions.torque_saturated * 100.0,
-                    a.fractions.speed_saturated * 100.0,
-                    a.fractions.travel_limit * 100.0,
-                    a.fractions.command_clamped * 100.0,
+                    fractions(&a.fractions),
                     a.peaks.torque_nm.value,
                     a.peaks.utilisation.value,
                     a.peaks.speed_rad_s.value,
@@ -105,11 +111,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             for c in &run.report.cables {
                 println!(
-                    "    {:<22} slack {:5.1}% (longest {:4.0} ms) over {:5.1}%  peak {:.2} N mean {:.2} N",
+                    "    {:<22}{} (longest slack {:4.0} ms)  peak {:.2} N mean {:.2} N",
                     c.name,
-                    c.fractions.slack * 100.0,
-                    c.longest.slack.map_or(0.0, |e| e.duration_s * 1e3),
-                    c.fractions.over_tension * 100.0,
+                    fractions(&c.fractions),
+                    c.longest[Limit::CableSlack].map_or(0.0, |e| e.duration_s * 1e3),
                     c.peak_tension.value,
                     c.mean_tension_n
                 );

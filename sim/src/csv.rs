@@ -5,6 +5,7 @@
 
 use std::fmt::Write as _;
 
+use crate::report::{Limit, LimitMap, Subject};
 use crate::run::SimRun;
 
 /// `commands.csv`: `time_s` then, per actuator, `<name>` (normalised command in [0, 1], after
@@ -26,7 +27,7 @@ pub fn commands_csv(run: &SimRun) -> String {
                 ",{},{},{}",
                 a.command,
                 a.command_rad,
-                u8::from(a.command_clamped)
+                u8::from(a.flags[Limit::CommandClamp])
             );
         }
         out.push('\n');
@@ -34,34 +35,39 @@ pub fn commands_csv(run: &SimRun) -> String {
     out
 }
 
-/// The header of [`actuators_csv`].
-pub const ACTUATORS_HEADER: &str = "time_s,frame,actuator,command,command_rad,delivered_command_rad,\
-position_rad,velocity_rad_s,torque_nm,torque_limit_nm,utilisation,flags,torque_saturated,\
-speed_saturated,travel_limit,command_clamped";
+/// The header of [`actuators_csv`]: the per-frame quantities, `flags`, then one 0/1 column per
+/// actuator flag ([`Limit::key`]).
+pub fn actuators_header() -> String {
+    let mut header = String::from(
+        "time_s,frame,actuator,command,command_rad,delivered_command_rad,position_rad,\
+         velocity_rad_s,torque_nm,torque_limit_nm,utilisation,flags",
+    );
+    for limit in Limit::of(Subject::Actuator) {
+        header.push(',');
+        header.push_str(limit.key());
+    }
+    header
+}
 
-/// `actuators.csv`: one row per actuator per frame (see [`ACTUATORS_HEADER`]); `flags` lists the
-/// set flags separated by `|` (`torque|speed|travel|clamp`), empty when none.
+/// `actuators.csv`: one row per actuator per frame (see [`actuators_header`]); `flags` lists
+/// the set flags' [`Limit::tag`]s separated by `|` (`torque|speed|travel|clamp`), empty when
+/// none.
 pub fn actuators_csv(run: &SimRun) -> String {
     let names = &run.static_geometry.actuator_names;
     let mut out = String::with_capacity(256 + run.frames.len() * names.len() * 160);
-    out.push_str(ACTUATORS_HEADER);
+    out.push_str(&actuators_header());
     out.push('\n');
     for (i, frame) in run.frames.iter().enumerate() {
         for (a, name) in frame.actuators.iter().zip(names) {
-            let mut flags = Vec::new();
-            for (set, label) in [
-                (a.torque_saturated, "torque"),
-                (a.speed_saturated, "speed"),
-                (a.travel_limit, "travel"),
-                (a.command_clamped, "clamp"),
-            ] {
-                if set {
-                    flags.push(label);
-                }
-            }
-            let _ = writeln!(
+            let set: Vec<&str> = a
+                .flags
+                .iter()
+                .filter(|(_, set)| **set)
+                .map(|(l, _)| l.tag())
+                .collect();
+            let _ = write!(
                 out,
-                "{},{i},{name},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{i},{name},{},{},{},{},{},{},{},{},{}",
                 frame.time_s,
                 a.command,
                 a.command_rad,
@@ -71,26 +77,38 @@ pub fn actuators_csv(run: &SimRun) -> String {
                 a.torque_nm,
                 a.torque_limit_nm,
                 a.utilisation,
-                flags.join("|"),
-                u8::from(a.torque_saturated),
-                u8::from(a.speed_saturated),
-                u8::from(a.travel_limit),
-                u8::from(a.command_clamped),
+                set.join("|"),
             );
+            push_flags(&mut out, &a.flags);
         }
     }
     out
 }
 
-/// The header of [`cables_csv`].
-pub const CABLES_HEADER: &str =
-    "time_s,frame,cable,actuator,tension_n,free_length_m,taut,slack,over_tension";
+/// `,0`/`,1` per flag of `flags`, then the end of the line.
+fn push_flags(out: &mut String, flags: &LimitMap<bool>) {
+    for (_, set) in flags.iter() {
+        out.push_str(if *set { ",1" } else { ",0" });
+    }
+    out.push('\n');
+}
 
-/// `cables.csv`: one row per cable per frame (see [`CABLES_HEADER`]).
+/// The header of [`cables_csv`]: the per-frame quantities, then one 0/1 column per cable flag
+/// ([`Limit::key`]).
+pub fn cables_header() -> String {
+    let mut header = String::from("time_s,frame,cable,actuator,tension_n,free_length_m,taut");
+    for limit in Limit::of(Subject::Cable) {
+        header.push(',');
+        header.push_str(limit.key());
+    }
+    header
+}
+
+/// `cables.csv`: one row per cable per frame (see [`cables_header`]).
 pub fn cables_csv(run: &SimRun) -> String {
     let g = &run.static_geometry;
     let mut out = String::with_capacity(128 + run.frames.len() * g.cable_names.len() * 80);
-    out.push_str(CABLES_HEADER);
+    out.push_str(&cables_header());
     out.push('\n');
     for (i, frame) in run.frames.iter().enumerate() {
         for ((c, name), actuator) in frame
@@ -100,16 +118,15 @@ pub fn cables_csv(run: &SimRun) -> String {
             .zip(&g.cable_actuators)
         {
             let actuator = g.actuator_names.get(*actuator).map_or("", String::as_str);
-            let _ = writeln!(
+            let _ = write!(
                 out,
-                "{},{i},{name},{actuator},{},{},{},{},{}",
+                "{},{i},{name},{actuator},{},{},{}",
                 frame.time_s,
                 c.tension_n,
                 c.free_length_m,
                 u8::from(c.taut),
-                u8::from(c.slack),
-                u8::from(c.over_tension),
             );
+            push_flags(&mut out, &c.flags);
         }
     }
     out

@@ -14,7 +14,9 @@
 //! - [`twin`]: the rapier world and its fixed step ([`twin::Twin`]).
 //! - [`run`]: a trajectory through the twin ([`run::simulate`]) into per-frame records, the
 //!   report and the achieved-blendshape estimate.
-//! - [`report`]: the report's types (`sim.json`; schema in `sim/REPORT.md`).
+//! - [`report`]: the report's types (`sim.json`; schema in `sim/REPORT.md`), among them the
+//!   limit flags ([`report::Limit`], defined once in `limit.rs`) and the per-flag map
+//!   ([`report::LimitMap`]) every summary of them iterates over.
 //! - [`geometry`]: the mouth's geometry per frame for drawing.
 //! - [`csv`]: CSV renderings of a run.
 //! - [`config`]: every tunable of a run ([`config::SimConfig`]).
@@ -34,6 +36,7 @@ pub mod csv;
 pub mod design;
 pub mod fourbar;
 pub mod geometry;
+mod limit;
 pub mod model;
 pub mod report;
 pub mod run;

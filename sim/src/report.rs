@@ -6,6 +6,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::SimConfig;
 
+pub use crate::limit::{Limit, LimitMap, Subject};
+
 /// Version of the report layout.
 pub const REPORT_VERSION: u32 = 1;
 
@@ -62,45 +64,6 @@ pub struct Episode {
     pub peak: f64,
 }
 
-/// Flag time fractions of an actuator, in [0, 1].
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct ActuatorFractions {
-    /// Torque demand beyond the envelope.
-    pub torque_saturated: f64,
-    /// Speed at or beyond the configured fraction of no-load speed.
-    pub speed_saturated: f64,
-    /// Against a hard stop.
-    pub travel_limit: f64,
-    /// Retargeted command clamped to [0, 1] (fraction of frames).
-    pub command_clamped: f64,
-}
-
-/// Episodes of each actuator flag, in time order.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct ActuatorEpisodes {
-    /// Peak: |torque demand|, N·m.
-    pub torque_saturated: Vec<Episode>,
-    /// Peak: |speed|, rad/s.
-    pub speed_saturated: Vec<Episode>,
-    /// Peak: penetration beyond the stop (stop torque over stop stiffness), rad.
-    pub travel_limit: Vec<Episode>,
-    /// Peak: |unclamped − clamped| command, normalised units.
-    pub command_clamped: Vec<Episode>,
-}
-
-/// The longest episode of each flag (`null` when there is none).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct ActuatorLongest {
-    /// Longest torque saturation.
-    pub torque_saturated: Option<Episode>,
-    /// Longest speed saturation.
-    pub speed_saturated: Option<Episode>,
-    /// Longest hard-stop contact.
-    pub travel_limit: Option<Episode>,
-    /// Longest command clamp.
-    pub command_clamped: Option<Episode>,
-}
-
 /// Peaks of an actuator.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ActuatorPeaks {
@@ -136,43 +99,17 @@ pub struct ActuatorReport {
     /// How far ahead the host played the trajectory, s (the model's `command_lead_s`).
     #[serde(default)]
     pub command_lead_s: f64,
-    /// Flag time fractions.
-    pub fractions: ActuatorFractions,
+    /// Per actuator flag ([`Limit::of`]`(`[`Subject::Actuator`]`)`): the fraction of physics
+    /// steps with the flag set, in [0, 1] (for [`Limit::CommandClamp`], of frames).
+    pub fractions: LimitMap<f64>,
     /// Peaks.
     pub peaks: ActuatorPeaks,
     /// Tracking error and lag.
     pub tracking: Tracking,
-    /// Every episode.
-    pub episodes: ActuatorEpisodes,
-    /// The longest episode of each flag.
-    pub longest: ActuatorLongest,
-}
-
-/// Flag time fractions of a cable, in [0, 1].
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct CableFractions {
-    /// Slack beyond the design slack plus `config.slack_margin_m` (lost hold on the anchor).
-    pub slack: f64,
-    /// Tension above the cable's maximum.
-    pub over_tension: f64,
-}
-
-/// Episodes of each cable flag.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct CableEpisodes {
-    /// Peak: the slack beyond the design slack, m.
-    pub slack: Vec<Episode>,
-    /// Peak: tension, N.
-    pub over_tension: Vec<Episode>,
-}
-
-/// The longest episode of each cable flag.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct CableLongest {
-    /// Longest slack episode.
-    pub slack: Option<Episode>,
-    /// Longest over-tension episode.
-    pub over_tension: Option<Episode>,
+    /// Per actuator flag: every episode, in time order.
+    pub episodes: LimitMap<Vec<Episode>>,
+    /// Per actuator flag: the longest episode (`null` when there is none).
+    pub longest: LimitMap<Option<Episode>>,
 }
 
 /// One cable's summary.
@@ -186,16 +123,17 @@ pub struct CableReport {
     pub anchor: String,
     /// Maximum tension allowed, N.
     pub max_tension_n: f64,
-    /// Flag fractions.
-    pub fractions: CableFractions,
+    /// Per cable flag ([`Limit::of`]`(`[`Subject::Cable`]`)`): the fraction of physics steps
+    /// with the flag set, in [0, 1].
+    pub fractions: LimitMap<f64>,
     /// Largest tension, N.
     pub peak_tension: Peak,
     /// Mean tension, N.
     pub mean_tension_n: f64,
-    /// Every episode.
-    pub episodes: CableEpisodes,
-    /// The longest episode of each flag.
-    pub longest: CableLongest,
+    /// Per cable flag: every episode, in time order.
+    pub episodes: LimitMap<Vec<Episode>>,
+    /// Per cable flag: the longest episode (`null` when there is none).
+    pub longest: LimitMap<Option<Episode>>,
 }
 
 /// The jaw's motion over the run.
@@ -210,11 +148,7 @@ pub struct JawReport {
 impl ActuatorReport {
     /// True when any of torque, speed or travel was ever flagged, or the command clamped.
     pub fn saturated(&self) -> bool {
-        let f = &self.fractions;
-        f.torque_saturated > 0.0
-            || f.speed_saturated > 0.0
-            || f.travel_limit > 0.0
-            || f.command_clamped > 0.0
+        self.fractions.iter().any(|(_, f)| *f > 0.0)
     }
 }
 

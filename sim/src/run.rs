@@ -28,9 +28,8 @@ use crate::config::SimConfig;
 use crate::geometry::{MouthGeometry, StaticGeometry};
 use crate::model::HeadModel;
 use crate::report::{
-    ActuatorEpisodes, ActuatorFractions, ActuatorLongest, ActuatorPeaks, ActuatorReport,
-    CableEpisodes, CableFractions, CableLongest, CableReport, EpisodeTracker, JawReport, Peak,
-    REPORT_VERSION, SimReport, Tracking, lag_samples, longest,
+    ActuatorPeaks, ActuatorReport, CableReport, Episode, EpisodeTracker, JawReport, Limit,
+    LimitMap, Peak, REPORT_VERSION, SimReport, Subject, Tracking, lag_samples, longest,
 };
 use crate::twin::{SimError, Twin};
 
@@ -56,14 +55,10 @@ pub struct ActuatorFrame {
     pub torque_limit_nm: f64,
     /// `|τ| / τ_max(ω)`.
     pub utilisation: f64,
-    /// Torque saturation at any step of the frame's window.
-    pub torque_saturated: bool,
-    /// Speed saturation at any step of the frame's window.
-    pub speed_saturated: bool,
-    /// Hard-stop contact at any step of the frame's window.
-    pub travel_limit: bool,
-    /// The retargeting clamped this frame's command.
-    pub command_clamped: bool,
+    /// The actuator flags: each set when it was set at any step of the frame's window; the
+    /// command clamp when the retargeting clamped this frame's command.
+    #[serde(flatten)]
+    pub flags: LimitMap<bool>,
 }
 
 /// One cable at one output frame.
@@ -75,11 +70,10 @@ pub struct CableFrame {
     pub free_length_m: f64,
     /// Carries at least `config.slack_tension_n`.
     pub taut: bool,
-    /// Slack beyond its design slack (see `SimConfig::slack_margin_m`), at any step of the
-    /// frame's window.
-    pub slack: bool,
-    /// Above its maximum tension at any step of the frame's window.
-    pub over_tension: bool,
+    /// The cable flags (slack beyond its design slack, see `SimConfig::slack_margin_m`; above
+    /// its maximum tension), each set when it was set at any step of the frame's window.
+    #[serde(flatten)]
+    pub flags: LimitMap<bool>,
 }
 
 /// Everything at one output frame.
@@ -144,11 +138,13 @@ pub fn simulate_commands(
     }
     let actuators = model.actuators();
     let k = actuators.len();
-    if let Some(f) = commands.frames.iter().find(|f| f.values.len() != k) {
-        return Err(SimError::CommandCount {
-            expected: k,
-            found: f.values.len(),
-        });
+    for f in &commands.frames {
+        if let Some(&found) = [f.values.len(), f.unclamped.len(), f.clamped.len()]
+            .iter()
+            .find(|&&n| n != k)
+        {
+            return Err(SimError::CommandCount { expected: k, found });
+        }
     }
     let mut twin = Twin::new(model, config)?;
     let start_s = commands.start_s;
@@ -211,7 +207,7 @@ pub fn simulate_commands(
     let merge_gap_frames = (config.episode_merge_gap_s * fps).round() as u64;
 
     let mut act_stats: Vec<ActuatorStats> = (0..k)
-        .map(|_| ActuatorStats::new(merge_gap, total_steps as usize))
+        .map(|_| ActuatorStats::new(merge_gap, merge_gap_frames, total_steps as usize))
         .collect();
     let n_cables = model.cables().len();
     let mut cable_stats: Vec<CableStats> =
@@ -250,17 +246,20 @@ pub fn simulate_commands(
         {
             let command = signal(t, i);
             stats.record(n, t, command, sample, a);
-            stats.window_flags(window, sample);
+            stats.window_flags(window, sample, a);
         }
         for (stats, (cable, state)) in cable_stats
             .iter_mut()
             .zip(model.cables().iter().zip(twin.cable_states()))
         {
             let excess = state.free_length_m - state.distance_m - cable.rest_slack_m.max(0.0);
-            let slack = excess >= config.slack_margin_m;
-            let over = state.tension_n > cable.max_tension_n;
-            stats.record(n, t, state.tension_n, slack, excess, over);
-            stats.window(window, slack, over);
+            let flags = LimitMap::from_fn(Subject::Cable, |limit| match limit {
+                Limit::CableSlack => (excess >= config.slack_margin_m, excess),
+                Limit::CableOverTension => (state.tension_n > cable.max_tension_n, state.tension_n),
+                Limit::Torque | Limit::Speed | Limit::Travel | Limit::CommandClamp => (false, 0.0),
+            });
+            stats.record(n, t, state.tension_n, &flags);
+            stats.window(window, &flags);
         }
 
         if let Some((geometry, cables_now)) = pending {
@@ -290,13 +289,7 @@ pub fn simulate_commands(
                     torque_nm: s.torque_nm,
                     torque_limit_nm: s.torque_limit_nm,
                     utilisation: s.utilisation,
-                    torque_saturated: false,
-                    speed_saturated: false,
-                    travel_limit: false,
-                    command_clamped: frame_commands
-                        .and_then(|c| c.clamped.get(a))
-                        .copied()
-                        .unwrap_or(false),
+                    flags: LimitMap::from_fn(Subject::Actuator, |_| false),
                 })
                 .collect();
             let cable_frames = cables_now
@@ -305,8 +298,7 @@ pub fn simulate_commands(
                     tension_n: c.tension_n,
                     free_length_m: c.free_length_m,
                     taut: c.tension_n >= config.slack_tension_n,
-                    slack: false,
-                    over_tension: false,
+                    flags: LimitMap::from_fn(Subject::Cable, |_| false),
                 })
                 .collect();
             frames.push(FrameRecord {
@@ -320,22 +312,25 @@ pub fn simulate_commands(
         }
     }
 
-    // Window flags onto frames.
-    for (a, stats) in act_stats.iter().enumerate() {
-        for (f, frame) in frames.iter_mut().enumerate() {
-            if let (Some(flags), Some(af)) = (stats.frame_flags.get(f), frame.actuators.get_mut(a))
+    // Window flags onto frames; the command clamp is the frame's own.
+    for (a, stats) in act_stats.iter_mut().enumerate() {
+        stats.record_clamps(a, commands);
+        for ((frame, flags), clamps) in frames
+            .iter_mut()
+            .zip(&stats.frame_flags)
+            .zip(&commands.frames)
+        {
+            if let (Some(af), Some(&clamped)) = (frame.actuators.get_mut(a), clamps.clamped.get(a))
             {
-                af.torque_saturated = flags.0;
-                af.speed_saturated = flags.1;
-                af.travel_limit = flags.2;
+                af.flags = *flags;
+                af.flags[Limit::CommandClamp] = clamped;
             }
         }
     }
     for (c, stats) in cable_stats.iter().enumerate() {
-        for (f, frame) in frames.iter_mut().enumerate() {
-            if let (Some(flags), Some(cf)) = (stats.frame_flags.get(f), frame.cables.get_mut(c)) {
-                cf.slack = flags.0;
-                cf.over_tension = flags.1;
+        for (frame, flags) in frames.iter_mut().zip(&stats.frame_flags) {
+            if let Some(cf) = frame.cables.get_mut(c) {
+                cf.flags = *flags;
             }
         }
     }
@@ -358,32 +353,12 @@ pub fn simulate_commands(
     let steps_f = total_steps as f64;
     let lag_stride = ((config.step_hz / 250.0).round() as usize).max(1);
     let max_lag = (config.max_lag_s * config.step_hz).round() as usize;
+    let period = 1.0 / config.step_hz;
+    let frame_period = 1.0 / fps;
     let actuator_reports = act_stats
         .into_iter()
         .zip(actuators)
-        .enumerate()
-        .map(|(i, (stats, a))| {
-            let clamped: Vec<bool> = commands
-                .frames
-                .iter()
-                .map(|f| f.clamped.get(i).copied().unwrap_or(false))
-                .collect();
-            let mut clamp_tracker = EpisodeTracker::new(merge_gap_frames);
-            for (f, frame) in commands.frames.iter().enumerate() {
-                let excess = match (frame.unclamped.get(i), frame.values.get(i)) {
-                    (Some(u), Some(v)) => (u - v).abs(),
-                    _ => 0.0,
-                };
-                clamp_tracker.record(f as u64, clamped.get(f).copied().unwrap_or(false), excess);
-            }
-            let clamp_fraction = clamp_tracker.count() as f64 / frame_count as f64;
-            let period = 1.0 / config.step_hz;
-            let episodes = ActuatorEpisodes {
-                torque_saturated: stats.torque.finish(start_s, period),
-                speed_saturated: stats.speed.finish(start_s, period),
-                travel_limit: stats.travel.finish(start_s, period),
-                command_clamped: clamp_tracker.finish(start_s - 0.5 / fps, 1.0 / fps),
-            };
+        .map(|(stats, a)| {
             let lag = lag_samples(
                 &stats.command_trace,
                 &stats.position_trace,
@@ -392,15 +367,21 @@ pub fn simulate_commands(
             );
             let range = a.command_max_rad - a.command_min_rad;
             let rms = (stats.sq_error / steps_f).sqrt();
+            let (fractions, episodes, longest) = summarise(stats.flags, |limit| {
+                if limit.per_frame() {
+                    (
+                        frame_count as f64,
+                        start_s - 0.5 * frame_period,
+                        frame_period,
+                    )
+                } else {
+                    (steps_f, start_s, period)
+                }
+            });
             ActuatorReport {
                 name: a.name.clone(),
                 command_lead_s: a.command_lead_s,
-                fractions: ActuatorFractions {
-                    torque_saturated: stats.torque_count as f64 / steps_f,
-                    speed_saturated: stats.speed_count as f64 / steps_f,
-                    travel_limit: stats.travel_count as f64 / steps_f,
-                    command_clamped: clamp_fraction,
-                },
+                fractions,
                 peaks: stats.peaks,
                 tracking: Tracking {
                     rms_error_rad: rms,
@@ -408,13 +389,8 @@ pub fn simulate_commands(
                     lag_ms: lag.map(|(l, _)| l * 1000.0 / config.step_hz),
                     lag_correlation: lag.map(|(_, c)| c),
                 },
-                longest: ActuatorLongest {
-                    torque_saturated: longest(&episodes.torque_saturated),
-                    speed_saturated: longest(&episodes.speed_saturated),
-                    travel_limit: longest(&episodes.travel_limit),
-                    command_clamped: longest(&episodes.command_clamped),
-                },
                 episodes,
+                longest,
             }
         })
         .collect();
@@ -422,11 +398,8 @@ pub fn simulate_commands(
         .into_iter()
         .zip(model.cables())
         .map(|(stats, c)| {
-            let period = 1.0 / config.step_hz;
-            let episodes = CableEpisodes {
-                slack: stats.slack.finish(start_s, period),
-                over_tension: stats.over.finish(start_s, period),
-            };
+            let (fractions, episodes, longest) =
+                summarise(stats.flags, |_| (steps_f, start_s, period));
             CableReport {
                 name: c.name.clone(),
                 actuator: actuators
@@ -437,17 +410,11 @@ pub fn simulate_commands(
                     .get(c.anchor)
                     .map_or_else(String::new, |a| a.name.clone()),
                 max_tension_n: c.max_tension_n,
-                fractions: CableFractions {
-                    slack: stats.slack_count as f64 / steps_f,
-                    over_tension: stats.over_count as f64 / steps_f,
-                },
+                fractions,
                 peak_tension: stats.peak,
                 mean_tension_n: stats.sum_tension / steps_f,
-                longest: CableLongest {
-                    slack: longest(&episodes.slack),
-                    over_tension: longest(&episodes.over_tension),
-                },
                 episodes,
+                longest,
             }
         })
         .collect();
@@ -474,35 +441,72 @@ pub fn simulate_commands(
     })
 }
 
+/// Per flag: the fraction of its samples that were flagged, its episodes and the longest;
+/// `sampling(limit)` gives the flag's sample count, its first sample's start and its sample
+/// period, s.
+fn summarise(
+    mut trackers: LimitMap<EpisodeTracker>,
+    sampling: impl Fn(Limit) -> (f64, f64, f64),
+) -> (
+    LimitMap<f64>,
+    LimitMap<Vec<Episode>>,
+    LimitMap<Option<Episode>>,
+) {
+    let fractions = trackers.map(|l, t| t.count() as f64 / sampling(l).0);
+    let episodes = LimitMap::from_fn(trackers.subject(), |l| {
+        let (_, origin_s, period_s) = sampling(l);
+        std::mem::take(&mut trackers[l]).finish(origin_s, period_s)
+    });
+    let longest = episodes.map(|_, e| longest(e));
+    (fractions, episodes, longest)
+}
+
 struct ActuatorStats {
-    torque: EpisodeTracker,
-    speed: EpisodeTracker,
-    travel: EpisodeTracker,
-    torque_count: u64,
-    speed_count: u64,
-    travel_count: u64,
+    flags: LimitMap<EpisodeTracker>,
     peaks: ActuatorPeaks,
     sq_error: f64,
     command_trace: Vec<f64>,
     position_trace: Vec<f64>,
-    /// Per frame: (torque, speed, travel) flags within its window.
-    frame_flags: Vec<(bool, bool, bool)>,
+    /// Per frame: the step flags within its window.
+    frame_flags: Vec<LimitMap<bool>>,
 }
 
 impl ActuatorStats {
-    fn new(merge_gap: u64, steps: usize) -> Self {
+    fn new(merge_gap: u64, merge_gap_frames: u64, steps: usize) -> Self {
         ActuatorStats {
-            torque: EpisodeTracker::new(merge_gap),
-            speed: EpisodeTracker::new(merge_gap),
-            travel: EpisodeTracker::new(merge_gap),
-            torque_count: 0,
-            speed_count: 0,
-            travel_count: 0,
+            flags: LimitMap::from_fn(Subject::Actuator, |l| {
+                EpisodeTracker::new(if l.per_frame() {
+                    merge_gap_frames
+                } else {
+                    merge_gap
+                })
+            }),
             peaks: ActuatorPeaks::default(),
             sq_error: 0.0,
             command_trace: Vec::with_capacity(steps),
             position_trace: Vec::with_capacity(steps),
             frame_flags: Vec::new(),
+        }
+    }
+
+    /// Whether `limit` is set at this step and the value its episode's peak is taken of (see
+    /// [`Limit`]); `None` for a flag not evaluated per step.
+    fn step_flag(
+        limit: Limit,
+        s: &crate::actuator::ServoSample,
+        a: &crate::model::Actuator,
+    ) -> Option<(bool, f64)> {
+        let f = s.flags;
+        match limit {
+            Limit::Torque => Some((f.torque_saturated, s.torque_demand_nm.abs())),
+            Limit::Speed => Some((f.speed_saturated, s.velocity_rad_s.abs())),
+            Limit::Travel => {
+                let overtravel = (s.position_rad - a.travel_max_rad)
+                    .max(a.travel_min_rad - s.position_rad)
+                    .max(0.0);
+                Some((f.travel_limit, overtravel))
+            }
+            Limit::CommandClamp | Limit::CableSlack | Limit::CableOverTension => None,
         }
     }
 
@@ -514,18 +518,11 @@ impl ActuatorStats {
         s: &crate::actuator::ServoSample,
         a: &crate::model::Actuator,
     ) {
-        let f = s.flags;
-        let overtravel = (s.position_rad - a.travel_max_rad)
-            .max(a.travel_min_rad - s.position_rad)
-            .max(0.0);
-        self.torque
-            .record(n, f.torque_saturated, s.torque_demand_nm.abs());
-        self.speed
-            .record(n, f.speed_saturated, s.velocity_rad_s.abs());
-        self.travel.record(n, f.travel_limit, overtravel);
-        self.torque_count += u64::from(f.torque_saturated);
-        self.speed_count += u64::from(f.speed_saturated);
-        self.travel_count += u64::from(f.travel_limit);
+        for (limit, stats) in self.flags.iter_mut() {
+            if let Some((set, value)) = Self::step_flag(limit, s, a) {
+                stats.record(n, set, value);
+            }
+        }
         let bump = |p: &mut Peak, v: f64| {
             if v > p.value {
                 *p = Peak {
@@ -544,46 +541,64 @@ impl ActuatorStats {
         self.position_trace.push(s.position_rad);
     }
 
-    fn window_flags(&mut self, window: usize, s: &crate::actuator::ServoSample) {
+    fn window_flags(
+        &mut self,
+        window: usize,
+        s: &crate::actuator::ServoSample,
+        a: &crate::model::Actuator,
+    ) {
         while self.frame_flags.len() <= window {
-            self.frame_flags.push((false, false, false));
+            self.frame_flags
+                .push(LimitMap::from_fn(Subject::Actuator, |_| false));
         }
         if let Some(slot) = self.frame_flags.get_mut(window) {
-            slot.0 |= s.flags.torque_saturated;
-            slot.1 |= s.flags.speed_saturated;
-            slot.2 |= s.flags.travel_limit;
+            for (limit, flag) in slot.iter_mut() {
+                if let Some((set, _)) = Self::step_flag(limit, s, a) {
+                    *flag |= set;
+                }
+            }
+        }
+    }
+
+    /// The per-frame flags of actuator `a`: the command clamp of every frame.
+    fn record_clamps(&mut self, a: usize, commands: &CommandTrajectory) {
+        let tracker = &mut self.flags[Limit::CommandClamp];
+        for (f, frame) in commands.frames.iter().enumerate() {
+            let (clamped, excess) = match (
+                frame.clamped.get(a),
+                frame.unclamped.get(a),
+                frame.values.get(a),
+            ) {
+                (Some(&c), Some(u), Some(v)) => (c, (u - v).abs()),
+                _ => (false, 0.0),
+            };
+            tracker.record(f as u64, clamped, excess);
         }
     }
 }
 
 struct CableStats {
-    slack: EpisodeTracker,
-    over: EpisodeTracker,
-    slack_count: u64,
-    over_count: u64,
+    flags: LimitMap<EpisodeTracker>,
     peak: Peak,
     sum_tension: f64,
-    frame_flags: Vec<(bool, bool)>,
+    frame_flags: Vec<LimitMap<bool>>,
 }
 
 impl CableStats {
     fn new(merge_gap: u64) -> Self {
         CableStats {
-            slack: EpisodeTracker::new(merge_gap),
-            over: EpisodeTracker::new(merge_gap),
-            slack_count: 0,
-            over_count: 0,
+            flags: LimitMap::from_fn(Subject::Cable, |_| EpisodeTracker::new(merge_gap)),
             peak: Peak::default(),
             sum_tension: 0.0,
             frame_flags: Vec::new(),
         }
     }
 
-    fn record(&mut self, n: u64, t: f64, tension: f64, slack: bool, excess_m: f64, over: bool) {
-        self.slack.record(n, slack, excess_m);
-        self.over.record(n, over, tension);
-        self.slack_count += u64::from(slack);
-        self.over_count += u64::from(over);
+    /// Records step `n` at time `t`: `flags` holds each flag with its peak value.
+    fn record(&mut self, n: u64, t: f64, tension: f64, flags: &LimitMap<(bool, f64)>) {
+        for ((_, stats), (_, &(set, value))) in self.flags.iter_mut().zip(flags.iter()) {
+            stats.record(n, set, value);
+        }
         self.sum_tension += tension;
         if tension > self.peak.value {
             self.peak = Peak {
@@ -593,13 +608,15 @@ impl CableStats {
         }
     }
 
-    fn window(&mut self, window: usize, slack: bool, over: bool) {
+    fn window(&mut self, window: usize, flags: &LimitMap<(bool, f64)>) {
         while self.frame_flags.len() <= window {
-            self.frame_flags.push((false, false));
+            self.frame_flags
+                .push(LimitMap::from_fn(Subject::Cable, |_| false));
         }
         if let Some(slot) = self.frame_flags.get_mut(window) {
-            slot.0 |= slack;
-            slot.1 |= over;
+            for ((_, flag), (_, &(set, _))) in slot.iter_mut().zip(flags.iter()) {
+                *flag |= set;
+            }
         }
     }
 }

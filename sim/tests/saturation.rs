@@ -5,6 +5,7 @@ mod common;
 use std::f64::consts::TAU;
 
 use sim::config::SimConfig;
+use sim::report::Limit;
 use sim::run::simulate;
 
 #[test]
@@ -15,11 +16,12 @@ fn jaw_open_close_at_8_hz_full_travel_saturates() {
     let jaw = &run.report.actuators[model.jaw_actuator()];
     println!(
         "8 Hz: {:?} longest {:?}",
-        jaw.fractions, jaw.longest.torque_saturated
+        jaw.fractions,
+        jaw.longest[Limit::Torque]
     );
-    assert!(jaw.fractions.torque_saturated > 0.3, "{:?}", jaw.fractions);
+    assert!(jaw.fractions[Limit::Torque] > 0.3, "{:?}", jaw.fractions);
     assert!(jaw.saturated());
-    assert!(!jaw.episodes.torque_saturated.is_empty());
+    assert!(!jaw.episodes[Limit::Torque].is_empty());
     // The mechanism cannot follow: after the first second the jaw swings through well under
     // half of the commanded 0.35 rad (the servo's current limit caps its acceleration far
     // below the (2π·8 Hz)²·0.175 rad ≈ 440 rad/s² this asks for).
@@ -35,7 +37,7 @@ fn jaw_open_close_at_8_hz_full_travel_saturates() {
     assert!(
         run.frames
             .iter()
-            .any(|f| f.actuators[model.jaw_actuator()].torque_saturated)
+            .any(|f| f.actuators[model.jaw_actuator()].flags[Limit::Torque])
     );
     assert!(jaw.peaks.utilisation.value >= 1.0 - 1e-12);
 }
@@ -55,8 +57,8 @@ fn a_gentle_jaw_motion_is_not_saturated() {
         );
     }
     for c in &run.report.cables {
-        assert_eq!(c.fractions.slack, 0.0, "{}", c.name);
-        assert_eq!(c.fractions.over_tension, 0.0, "{}", c.name);
+        assert_eq!(c.fractions[Limit::CableSlack], 0.0, "{}", c.name);
+        assert_eq!(c.fractions[Limit::CableOverTension], 0.0, "{}", c.name);
     }
     let jaw = &run.report.actuators[model.jaw_actuator()];
     // It tracks: small error, a lag of tens of milliseconds.

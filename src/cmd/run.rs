@@ -23,6 +23,7 @@ use lipcore::generate::Method;
 use lipcore::library::VisemeLibrary;
 use serde::Serialize;
 use sim::model::HeadModel;
+use sim::report::Limit;
 
 use crate::cmd::syllables::ConfigArgs;
 use crate::job::{self, Job, JobResult, OutputSet};
@@ -313,7 +314,7 @@ fn run_task(s: &Scenario, task: &Task, resources: &Resources, record: bool) -> T
                     .iter()
                     .map(|a| {
                         let f = &a.fractions;
-                        (a.name.clone(), f.torque_saturated.max(f.speed_saturated))
+                        (a.name.clone(), f[Limit::Torque].max(f[Limit::Speed]))
                     })
                     .max_by(|a, b| a.1.total_cmp(&b.1))
             });

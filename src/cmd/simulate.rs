@@ -12,7 +12,7 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use lipcore::livelink;
 use sim::model::HeadModel;
-use sim::report::Episode;
+use sim::report::{Episode, LimitMap};
 use sim::run::SimRun;
 
 use crate::cmd::syllables::ConfigArgs;
@@ -158,6 +158,22 @@ pub fn write_run(dir: &Path, run: &SimRun, inputs: &[&Path]) -> anyhow::Result<(
     Ok(())
 }
 
+/// `torque 3.2 % (longest 0.120 s at 1.000–1.120 s)` for each flag that was ever set.
+fn flagged(fractions: &LimitMap<f64>, longest: &LimitMap<Option<Episode>>) -> Vec<String> {
+    fractions
+        .iter()
+        .filter(|(_, fraction)| **fraction > 0.0)
+        .map(|(limit, fraction)| {
+            format!(
+                "{} {:.1} % ({})",
+                limit.name(),
+                100.0 * fraction,
+                episode(&longest[limit])
+            )
+        })
+        .collect()
+}
+
 fn episode(e: &Option<Episode>) -> String {
     match e {
         Some(e) => format!(
@@ -183,63 +199,16 @@ pub fn summary(run: &SimRun) -> String {
             clean.push(a.name.as_str());
             continue;
         }
-        let mut parts = Vec::new();
-        for (label, fraction, longest) in [
-            (
-                "torque",
-                a.fractions.torque_saturated,
-                &a.longest.torque_saturated,
-            ),
-            (
-                "speed",
-                a.fractions.speed_saturated,
-                &a.longest.speed_saturated,
-            ),
-            (
-                "travel limit",
-                a.fractions.travel_limit,
-                &a.longest.travel_limit,
-            ),
-            (
-                "command clamp",
-                a.fractions.command_clamped,
-                &a.longest.command_clamped,
-            ),
-        ] {
-            if fraction > 0.0 {
-                parts.push(format!(
-                    "{label} {:.1} % ({})",
-                    100.0 * fraction,
-                    episode(longest)
-                ));
-            }
-        }
         let _ = writeln!(
             out,
             "  {}: {}; peak utilisation {:.2}",
             a.name,
-            parts.join(", "),
+            flagged(&a.fractions, &a.longest).join(", "),
             a.peaks.utilisation.value
         );
     }
     for c in &r.cables {
-        let mut parts = Vec::new();
-        for (label, fraction, longest) in [
-            ("slack", c.fractions.slack, &c.longest.slack),
-            (
-                "over-tension",
-                c.fractions.over_tension,
-                &c.longest.over_tension,
-            ),
-        ] {
-            if fraction > 0.0 {
-                parts.push(format!(
-                    "{label} {:.1} % ({})",
-                    100.0 * fraction,
-                    episode(longest)
-                ));
-            }
-        }
+        let parts = flagged(&c.fractions, &c.longest);
         if !parts.is_empty() {
             let _ = writeln!(
                 out,

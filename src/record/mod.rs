@@ -41,7 +41,6 @@
 //! would be. In a real run (`lipbench run scenarios/passage.toml`, 47 s of speech, release)
 //! the recordings take 19–22 % of the run's wall time.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 
 use lipcore::syllable::TimedSyllable;
@@ -134,57 +133,9 @@ pub struct ActuatorSeries {
     pub utilisation: Vec<f64>,
 }
 
-/// Which limit a saturation episode hit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Limit {
-    /// The torque–speed envelope. Peak: |τ|, N·m.
-    Torque,
-    /// The no-load speed. Peak: |ω|, rad/s.
-    Speed,
-    /// A travel hard stop. Peak: how far past the stop the motor was pressed, rad.
-    Travel,
-    /// The retargeting clamp cut the command. Peak: how far the command asked for lay outside
-    /// [0, 1], in normalised command units.
-    CommandClamp,
-    /// A cable went slack (it lost its hold on the anchor). Peak: the slack beyond the cable's
-    /// design slack, m.
-    CableSlack,
-    /// A cable exceeded its maximum tension. Peak: the tension, N.
-    CableOverTension,
-}
-
-impl Limit {
-    /// The words used in events: `torque`, `speed`, `travel`, `command clamp`, `cable slack`,
-    /// `cable over-tension`.
-    pub const fn label(self) -> &'static str {
-        match self {
-            Limit::Torque => "torque",
-            Limit::Speed => "speed",
-            Limit::Travel => "travel",
-            Limit::CommandClamp => "command clamp",
-            Limit::CableSlack => "cable slack",
-            Limit::CableOverTension => "cable over-tension",
-        }
-    }
-
-    /// The unit of [`Episode::peak`] for this limit.
-    pub const fn peak_unit(self) -> &'static str {
-        match self {
-            Limit::Torque => "N·m",
-            Limit::Speed => "rad/s",
-            Limit::Travel => "rad",
-            Limit::CommandClamp => "(command units)",
-            Limit::CableSlack => "m",
-            Limit::CableOverTension => "N",
-        }
-    }
-}
-
-impl fmt::Display for Limit {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.label())
-    }
-}
+/// Which limit a saturation episode hit: the simulator's limit flags, defined once there (with
+/// their words, [`Limit::label`], and the unit of an episode's peak, [`Limit::peak_unit`]).
+pub use sim::report::Limit;
 
 /// A span of time during which one actuator or cable was at a limit.
 #[derive(Debug, Clone, PartialEq)]

@@ -23,6 +23,7 @@ use lipcore::timing::{self, SourceAudio, TimingConfig, TimingFile, TimingSource}
 use lipcore::trajectory::Trajectory;
 use sim::config::SimConfig;
 use sim::model::HeadModel;
+use sim::report::Limit;
 use sim::run::SimRun;
 
 /// The scenario audio directory (`../scenarios/audio` from `sim/`), or `None` when the
@@ -230,33 +231,33 @@ pub fn digest(model: &HeadModel, generated: &Trajectory, run: &SimRun) -> Result
     )
     .map_err(|e| e.to_string())?;
     Ok(Digest {
-        lip_torque: Worst::of(lips().map(|a| (a.name.as_str(), a.fractions.torque_saturated))),
-        lip_speed: Worst::of(lips().map(|a| (a.name.as_str(), a.fractions.speed_saturated))),
-        jaw_torque: jaw_report.fractions.torque_saturated,
-        jaw_speed: jaw_report.fractions.speed_saturated,
+        lip_torque: Worst::of(lips().map(|a| (a.name.as_str(), a.fractions[Limit::Torque]))),
+        lip_speed: Worst::of(lips().map(|a| (a.name.as_str(), a.fractions[Limit::Speed]))),
+        jaw_torque: jaw_report.fractions[Limit::Torque],
+        jaw_speed: jaw_report.fractions[Limit::Speed],
         travel: Worst::of(
             report
                 .actuators
                 .iter()
-                .map(|a| (a.name.as_str(), a.fractions.travel_limit)),
+                .map(|a| (a.name.as_str(), a.fractions[Limit::Travel])),
         ),
         clamp: Worst::of(
             report
                 .actuators
                 .iter()
-                .map(|a| (a.name.as_str(), a.fractions.command_clamped)),
+                .map(|a| (a.name.as_str(), a.fractions[Limit::CommandClamp])),
         ),
         slack_s: Worst::of(report.cables.iter().map(|c| {
             (
                 c.name.as_str(),
-                c.longest.slack.map_or(0.0, |e| e.duration_s),
+                c.longest[Limit::CableSlack].map_or(0.0, |e| e.duration_s),
             )
         })),
         over_tension: Worst::of(
             report
                 .cables
                 .iter()
-                .map(|c| (c.name.as_str(), c.fractions.over_tension)),
+                .map(|c| (c.name.as_str(), c.fractions[Limit::CableOverTension])),
         ),
         lag_ms: Worst::of(
             report
