@@ -7,9 +7,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
-    /// Physics rate, Hz. Default 1000: ten times the servos' 100 Hz command rate and well above
-    /// the fastest mode of the default model (skin springs ≈ 260 rad/s, hard stops ≈ 450 rad/s),
-    /// so the explicit skin forces and servo loops are accurate to about 1 %.
+    /// Physics rate, Hz, in [`STEP_HZ_RANGE`] (100 Hz – 100 kHz; a model's own modes may ask
+    /// for more than the minimum, see `SimError::StepTooCoarse`). Default 1000: ten times the
+    /// servos' 100 Hz command rate and well above the fastest mode of the default model (skin
+    /// springs ≈ 260 rad/s, hard stops ≈ 450 rad/s), so the explicit skin forces and servo loops
+    /// are accurate to about 1 %. At 100 kHz a second of speech is 10⁵ steps (about 20 s of
+    /// computing on one core); beyond that a run takes hours and its per-step traces gigabytes.
     pub step_hz: f64,
     /// Rapier substeps per step (`IntegrationParameters::num_solver_iterations`). Default 1: with
     /// the hinges as multibody joints the loop closes to < 1 µm at one substep, and each extra
@@ -70,6 +73,15 @@ impl Default for SimConfig {
     }
 }
 
+/// The accepted physics rates, Hz (see [`SimConfig::step_hz`]).
+pub const STEP_HZ_RANGE: (f64, f64) = (100.0, 100_000.0);
+
+/// The accepted solver substeps and PGS iterations per step (each costs about one step).
+pub const ITERATIONS_RANGE: (usize, usize) = (1, 16);
+
+/// The longest settling time and the largest lag searched and episode merge gap, s.
+pub const MAX_TIME_SETTING_S: f64 = 60.0;
+
 /// A setting outside its range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("simulation setting `{field}`: {message}")]
@@ -98,14 +110,32 @@ impl SimConfig {
                 err(field, format!("must be ≥ 0, got {v}"))
             }
         };
-        positive("step_hz", self.step_hz)?;
-        if self.solver_substeps == 0 {
-            return err("solver_substeps", "must be ≥ 1".into());
+        let (lo, hi) = STEP_HZ_RANGE;
+        if !(self.step_hz >= lo && self.step_hz <= hi) {
+            return err(
+                "step_hz",
+                format!("must be in [{lo}, {hi}] Hz, got {}", self.step_hz),
+            );
         }
-        if self.pgs_iterations == 0 {
-            return err("pgs_iterations", "must be ≥ 1".into());
+        let (lo, hi) = ITERATIONS_RANGE;
+        for (field, n) in [
+            ("solver_substeps", self.solver_substeps),
+            ("pgs_iterations", self.pgs_iterations),
+        ] {
+            if !(lo..=hi).contains(&n) {
+                return err(field, format!("must be in [{lo}, {hi}], got {n}"));
+            }
         }
         positive("rod_constraint_hz", self.rod_constraint_hz)?;
+        for (field, v) in [
+            ("settle_s", self.settle_s),
+            ("episode_merge_gap_s", self.episode_merge_gap_s),
+            ("max_lag_s", self.max_lag_s),
+        ] {
+            if v > MAX_TIME_SETTING_S {
+                return err(field, format!("must be ≤ {MAX_TIME_SETTING_S} s, got {v}"));
+            }
+        }
         if !self.gravity_m_s2.iter().all(|g| g.is_finite()) {
             return err(
                 "gravity_m_s2",
@@ -124,5 +154,34 @@ impl SimConfig {
         non_negative("episode_merge_gap_s", self.episode_merge_gap_s)?;
         positive("max_lag_s", self.max_lag_s)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 16: `--step-hz 1e7` and `simulation.step_hz = 1e12` ran for minutes; the rate has a
+    /// documented range, checked with an error naming the field and the range.
+    #[test]
+    fn settings_outside_their_range_name_the_field_and_the_range() {
+        let with = |f: &dyn Fn(&mut SimConfig)| {
+            let mut c = SimConfig::default();
+            f(&mut c);
+            c.validate().map_err(|e| e.to_string())
+        };
+        assert_eq!(with(&|_| {}), Ok(()));
+        for hz in [1e7, 1e12, 50.0, f64::NAN, f64::INFINITY] {
+            let e = with(&|c| c.step_hz = hz).unwrap_err();
+            assert!(
+                e.starts_with("simulation setting `step_hz`: must be in [100, 100000] Hz"),
+                "{e}"
+            );
+        }
+        assert!(with(&|c| c.step_hz = 100_000.0).is_ok());
+        let e = with(&|c| c.solver_substeps = 1000).unwrap_err();
+        assert!(e.contains("`solver_substeps`: must be in [1, 16]"), "{e}");
+        let e = with(&|c| c.settle_s = 1e9).unwrap_err();
+        assert!(e.contains("`settle_s`: must be ≤ 60 s"), "{e}");
     }
 }

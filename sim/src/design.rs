@@ -501,6 +501,34 @@ pub fn derive(
         path,
         message,
     };
+    let primes = prime_movers(model, spec, &invalid)?;
+    // The reference: every cable slack, no command.
+    let k = model.actuators().len();
+    let all_slack = model.with_rest_slack(|_, _| Some(spec.measure_slack_m));
+    let rest = settle(&all_slack, &vec![0.0; k], spec)?;
+    let w_rad = weights_rad(model, spec, &primes, &rest)?;
+    let actuators = model
+        .actuators()
+        .iter()
+        .zip(&primes)
+        .zip(&w_rad)
+        .enumerate()
+        .map(|(a, ((actuator, (prime, full)), row))| {
+            actuator_design(
+                model, spec, envelope, &invalid, a, actuator, prime, *full, row,
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Design { actuators })
+}
+
+/// Each actuator's prime entry and its full-activation angle, model order (every actuator has
+/// exactly one).
+fn prime_movers<'a>(
+    model: &HeadModel,
+    spec: &'a DesignSpec,
+    invalid: &dyn Fn(String, String) -> DesignError,
+) -> Result<Vec<(&'a PrimeSpec, f64)>, DesignError> {
     let actuators = model.actuators();
     let k = actuators.len();
     let jaw = model.jaw_actuator();
@@ -535,6 +563,7 @@ pub fn derive(
             }
         };
         let Some(slot) = primes.get_mut(a) else {
+            debug_assert!(false, "actuator_index gave {a} of {k}");
             continue;
         };
         if slot.is_some() {
@@ -545,18 +574,34 @@ pub fn derive(
         }
         *slot = Some((p, full));
     }
-    if let Some(missing) = primes.iter().position(Option::is_none) {
-        let name = actuators.get(missing).map_or("?", |a| a.name.as_str());
-        return Err(invalid(
-            "primes".into(),
-            format!("no entry for actuator `{name}`; every actuator needs one"),
-        ));
-    }
 
-    // The reference: every cable slack, no command.
-    let all_slack = model.with_rest_slack(|_, _| Some(spec.measure_slack_m));
-    let rest = settle(&all_slack, &vec![0.0; k], spec)?;
+    primes
+        .into_iter()
+        .zip(actuators)
+        .map(|(p, a)| {
+            p.ok_or_else(|| {
+                invalid(
+                    "primes".into(),
+                    format!(
+                        "no entry for actuator `{}`; every actuator needs one",
+                        a.name
+                    ),
+                )
+            })
+        })
+        .collect()
+}
 
+/// W in radians: for each channel, its prime movers at their share of full activation, and
+/// every other cable servo following the distance its anchor moved (measured on the twin
+/// against `rest`, the anchors with every cable slack).
+fn weights_rad(
+    model: &HeadModel,
+    spec: &DesignSpec,
+    primes: &[(&PrimeSpec, f64)],
+    rest: &[f64],
+) -> Result<Vec<[f64; CHANNEL_COUNT]>, DesignError> {
+    let k = model.actuators().len();
     let mut w_rad = vec![[0.0f64; CHANNEL_COUNT]; k];
     for channel in Channel::ALL {
         // (actuator, share, full angle) of every prime mover of this channel.
@@ -564,7 +609,7 @@ pub fn derive(
             .iter()
             .enumerate()
             .filter_map(|(a, p)| {
-                let (p, full) = p.as_ref()?;
+                let (p, full) = p;
                 let share = p
                     .shares
                     .iter()
@@ -592,7 +637,7 @@ pub fn derive(
             model.with_rest_slack(|_, c| (!is_mover(c.actuator)).then_some(spec.measure_slack_m));
         let distance = settle(&variant, &commands, spec)?;
         let mut follow: BTreeMap<usize, (f64, usize)> = BTreeMap::new();
-        for ((cable, d), d0) in model.cables().iter().zip(&distance).zip(&rest) {
+        for ((cable, d), d0) in model.cables().iter().zip(&distance).zip(rest) {
             if is_mover(cable.actuator) {
                 continue;
             }
@@ -609,63 +654,75 @@ pub fn derive(
             }
         }
     }
+    Ok(w_rad)
+}
 
-    let mut out = Vec::with_capacity(k);
-    for (a, ((actuator, prime), row)) in actuators.iter().zip(&primes).zip(&w_rad).enumerate() {
-        let Some((prime, full)) = prime else { continue };
-        let (mut lo, mut hi) = (0.0f64, 0.0f64);
-        for (w, v) in row.iter().zip(envelope.upper) {
-            let x = w * v;
-            if x < 0.0 {
-                lo += x;
-            } else {
-                hi += x;
-            }
-        }
-        let design = if a == jaw {
-            if lo < actuator.command_min_rad - 1e-9 || hi > actuator.command_max_rad + 1e-9 {
-                return Err(invalid(
-                    format!("primes: `{}`", actuator.name),
-                    format!(
-                        "the library asks the jaw servo for [{lo:.3}, {hi:.3}] rad, outside its \
-                         command range [{}, {}] rad",
-                        actuator.command_min_rad, actuator.command_max_rad
-                    ),
-                ));
-            }
-            ActuatorDesign {
-                name: actuator.name.clone(),
-                note: prime.note.clone(),
-                weights_rad: *row,
-                envelope_rad: [lo, hi],
-                command_min_rad: actuator.command_min_rad,
-                command_max_rad: actuator.command_max_rad,
-                travel_min_rad: actuator.travel_min_rad,
-                travel_max_rad: actuator.travel_max_rad,
-                command_lead_s: command_lead_s(actuator),
-                derived_range: false,
-            }
+/// One actuator's design: its envelope over the library, and (for a cable servo) its command
+/// range and stops derived from it; the jaw servo's range must already hold the envelope.
+#[allow(clippy::too_many_arguments)]
+fn actuator_design(
+    model: &HeadModel,
+    spec: &DesignSpec,
+    envelope: &Envelope,
+    invalid: &dyn Fn(String, String) -> DesignError,
+    a: usize,
+    actuator: &crate::model::Actuator,
+    prime: &PrimeSpec,
+    full: f64,
+    row: &[f64; CHANNEL_COUNT],
+) -> Result<ActuatorDesign, DesignError> {
+    let jaw = model.jaw_actuator();
+    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    for (w, v) in row.iter().zip(envelope.upper) {
+        let x = w * v;
+        if x < 0.0 {
+            lo += x;
         } else {
-            let top = hi.max(*full);
-            let span = top - lo;
-            let command_min_rad = lo - spec.margin * span;
-            let command_max_rad = top + spec.margin * span;
-            ActuatorDesign {
-                name: actuator.name.clone(),
-                note: prime.note.clone(),
-                weights_rad: *row,
-                envelope_rad: [lo, hi],
-                command_min_rad,
-                command_max_rad,
-                travel_min_rad: command_min_rad - spec.stop_clearance_rad,
-                travel_max_rad: command_max_rad + spec.stop_clearance_rad,
-                command_lead_s: command_lead_s(actuator),
-                derived_range: true,
-            }
-        };
-        out.push(design);
+            hi += x;
+        }
     }
-    Ok(Design { actuators: out })
+    let design = if a == jaw {
+        if lo < actuator.command_min_rad - 1e-9 || hi > actuator.command_max_rad + 1e-9 {
+            return Err(invalid(
+                format!("primes: `{}`", actuator.name),
+                format!(
+                    "the library asks the jaw servo for [{lo:.3}, {hi:.3}] rad, outside its \
+                     command range [{}, {}] rad",
+                    actuator.command_min_rad, actuator.command_max_rad
+                ),
+            ));
+        }
+        ActuatorDesign {
+            name: actuator.name.clone(),
+            note: prime.note.clone(),
+            weights_rad: *row,
+            envelope_rad: [lo, hi],
+            command_min_rad: actuator.command_min_rad,
+            command_max_rad: actuator.command_max_rad,
+            travel_min_rad: actuator.travel_min_rad,
+            travel_max_rad: actuator.travel_max_rad,
+            command_lead_s: command_lead_s(actuator),
+            derived_range: false,
+        }
+    } else {
+        let top = hi.max(full);
+        let span = top - lo;
+        let command_min_rad = lo - spec.margin * span;
+        let command_max_rad = top + spec.margin * span;
+        ActuatorDesign {
+            name: actuator.name.clone(),
+            note: prime.note.clone(),
+            weights_rad: *row,
+            envelope_rad: [lo, hi],
+            command_min_rad,
+            command_max_rad,
+            travel_min_rad: command_min_rad - spec.stop_clearance_rad,
+            travel_max_rad: command_max_rad + spec.stop_clearance_rad,
+            command_lead_s: command_lead_s(actuator),
+            derived_range: true,
+        }
+    };
+    Ok(design)
 }
 
 /// A pose held statically on a model: the worst cable.

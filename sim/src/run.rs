@@ -19,7 +19,6 @@
 //! link's rate and latency as well as the servo's dynamics, and not the lead; the achieved
 //! blendshapes, on the trajectory's own timeline, show the mouth with the lead.
 
-use lipcore::blendshape::Pose;
 use lipcore::retarget::CommandTrajectory;
 use lipcore::trajectory::Trajectory;
 
@@ -119,16 +118,102 @@ pub fn simulate(
     if !(trajectory.frame_rate_hz.is_finite() && trajectory.frame_rate_hz > 0.0) {
         return Err(SimError::BadFrameRate(trajectory.frame_rate_hz));
     }
+    // The settings' ranges before anything is allocated for the run.
+    config.validate()?;
     let commands = model.retargeting().apply_trajectory(trajectory);
     simulate_commands(model, &commands, config)
 }
 
 /// Runs already retargeted commands (normalised, one set per frame) on `model`.
+///
+/// The phases: check the commands; build the host's command signal; settle the twin on the
+/// first frame; step through the run, recording every step into the statistics and the state
+/// at each frame's step into a frame record; set the frames' window flags; estimate the
+/// achieved blendshapes; summarise into the report.
 pub fn simulate_commands(
     model: &HeadModel,
     commands: &CommandTrajectory,
     config: &SimConfig,
 ) -> Result<SimRun, SimError> {
+    config.validate()?;
+    check_commands(model, commands)?;
+    let mut twin = Twin::new(model, config)?;
+    let signal = HostSignal::new(model, commands, config.interpolate_frames);
+    let grid = StepGrid::new(commands, config);
+
+    // Settle on the first frame's commands.
+    let mut delivered: Vec<f64> = signal.tracks.iter().map(|t| t.at(grid.start_s)).collect();
+    let settle_steps = (config.settle_s * config.step_hz).round() as u64;
+    // A divergence's time on the run's timeline (the twin counts from its first settling step).
+    let on_timeline = |e: SimError| match e {
+        SimError::Diverged {
+            time_s,
+            body,
+            problem,
+        } => SimError::Diverged {
+            time_s: grid.start_s + time_s - settle_steps as f64 / config.step_hz,
+            body,
+            problem,
+        },
+        other => other,
+    };
+    for _ in 0..settle_steps {
+        twin.step(&delivered).map_err(on_timeline)?;
+    }
+
+    let mut recorder = Recorder::new(model, config, &grid);
+    let links: Vec<CommandLink> = model.actuators().iter().map(CommandLink::of).collect();
+    for n in 0..grid.total_steps {
+        let t = grid.start_s + n as f64 / config.step_hz;
+        for ((d, link), track) in delivered.iter_mut().zip(&links).zip(&signal.tracks) {
+            *d = track.at(link.sample_time_s(t, grid.start_s));
+        }
+        // State at t_n, for the frame due now (taken before the step changes it).
+        let pending = grid
+            .frame_due(recorder.frames.len(), n)
+            .then(|| (twin.geometry(), twin.cable_states().to_vec()));
+        recorder.jaw_angle(twin.jaw_angle_rad());
+        twin.step(&delivered).map_err(on_timeline)?;
+        recorder.step(n, t, &grid, &twin, &signal);
+        if let Some((geometry, cables_now)) = pending {
+            recorder.frame(&grid, &twin, &signal, commands, geometry, &cables_now);
+        }
+    }
+    let Recorder {
+        mut act_stats,
+        cable_stats,
+        mut frames,
+        jaw,
+        ..
+    } = recorder;
+    set_frame_flags(&mut frames, &mut act_stats, &cable_stats, commands);
+    let achieved = achieved_blendshapes(model, &frames, &grid)?;
+    let report = SimReport {
+        version: REPORT_VERSION,
+        model: model.name().to_string(),
+        step_hz: config.step_hz,
+        frame_rate_hz: grid.fps,
+        start_s: grid.start_s,
+        duration_s: grid.duration_s,
+        frames: grid.frame_count,
+        steps: grid.total_steps,
+        config: config.clone(),
+        jaw,
+        actuators: actuator_reports(model, config, &grid, act_stats),
+        cables: cable_reports(model, &grid, cable_stats),
+    };
+    Ok(SimRun {
+        report,
+        frames,
+        commands: commands.clone(),
+        achieved,
+        static_geometry: StaticGeometry::of(model),
+    })
+}
+
+/// Rejects commands the run cannot execute: none, a bad frame rate, or a frame without one
+/// command (clamped and unclamped, and its clamp flag) per actuator.
+fn check_commands(model: &HeadModel, commands: &CommandTrajectory) -> Result<(), SimError> {
     let fps = commands.frame_rate_hz;
     if commands.frames.is_empty() {
         return Err(SimError::EmptyTrajectory);
@@ -136,8 +221,7 @@ pub fn simulate_commands(
     if !(fps.is_finite() && fps > 0.0) {
         return Err(SimError::BadFrameRate(fps));
     }
-    let actuators = model.actuators();
-    let k = actuators.len();
+    let k = model.actuators().len();
     for f in &commands.frames {
         if let Some(&found) = [f.values.len(), f.unclamped.len(), f.clamped.len()]
             .iter()
@@ -146,143 +230,214 @@ pub fn simulate_commands(
             return Err(SimError::CommandCount { expected: k, found });
         }
     }
-    let mut twin = Twin::new(model, config)?;
-    let start_s = commands.start_s;
-    let frame_count = commands.frames.len();
-    let duration_s = (frame_count - 1) as f64 / fps;
+    Ok(())
+}
 
-    // Host command signal, radians, frame by frame.
-    let frames_rad: Vec<Vec<f64>> = commands
-        .frames
-        .iter()
-        .map(|c| {
-            c.values
-                .iter()
-                .zip(actuators)
-                .map(|(m, a)| a.command_to_rad(*m))
-                .collect()
-        })
-        .collect();
-    // Host command signal of each actuator at host time t: the trajectory at t + its lead.
-    let leads: Vec<f64> = actuators.iter().map(|a| a.command_lead_s).collect();
-    let signal = |t: f64, actuator: usize| -> f64 {
-        let lead = leads.get(actuator).copied().unwrap_or(0.0);
-        let x = ((t + lead - start_s) * fps).max(0.0);
+/// The run's timeline (see the module documentation): frames, steps and the frame windows.
+struct StepGrid {
+    start_s: f64,
+    fps: f64,
+    step_hz: f64,
+    frame_count: usize,
+    duration_s: f64,
+    total_steps: u64,
+    /// Flag episodes: gaps of at most this many steps are merged.
+    merge_gap_steps: u64,
+    /// The same in frames (the command clamp).
+    merge_gap_frames: u64,
+}
+
+impl StepGrid {
+    fn new(commands: &CommandTrajectory, config: &SimConfig) -> Self {
+        let step_hz = config.step_hz;
+        let fps = commands.frame_rate_hz;
+        let frame_count = commands.frames.len();
+        let duration_s = frame_count.saturating_sub(1) as f64 / fps;
+        StepGrid {
+            start_s: commands.start_s,
+            fps,
+            step_hz,
+            frame_count,
+            duration_s,
+            total_steps: (duration_s * step_hz).round() as u64 + 1,
+            merge_gap_steps: (config.episode_merge_gap_s * step_hz).round() as u64,
+            merge_gap_frames: (config.episode_merge_gap_s * fps).round() as u64,
+        }
+    }
+
+    /// True when frame `frame` (the next one not yet recorded) records the state at step `n`.
+    fn frame_due(&self, frame: usize, n: u64) -> bool {
+        frame < self.frame_count && ((frame as f64 / self.fps) * self.step_hz).round() as u64 == n
+    }
+
+    /// The frame whose window `[t_i − ½/fps, t_i + ½/fps)` contains step `n`'s start.
+    fn window_of(&self, n: u64) -> usize {
+        let t = n as f64 / self.step_hz;
+        ((t * self.fps + 0.5).floor() as usize).min(self.frame_count - 1)
+    }
+}
+
+/// The host's command signal, per actuator, in radians.
+struct HostSignal {
+    tracks: Vec<CommandTrack>,
+}
+
+/// One actuator's command signal: the trajectory's frames in radians, played `lead_s` ahead.
+struct CommandTrack {
+    /// The frames' commands, rad (never empty).
+    rad: Vec<f64>,
+    lead_s: f64,
+    start_s: f64,
+    fps: f64,
+    interpolate: bool,
+}
+
+impl HostSignal {
+    fn new(model: &HeadModel, commands: &CommandTrajectory, interpolate: bool) -> Self {
+        let tracks = model
+            .actuators()
+            .iter()
+            .enumerate()
+            .map(|(i, a)| CommandTrack {
+                rad: commands
+                    .frames
+                    .iter()
+                    .flat_map(|c| c.values.get(i))
+                    .map(|m| a.command_to_rad(*m))
+                    .collect(),
+                lead_s: a.command_lead_s,
+                start_s: commands.start_s,
+                fps: commands.frame_rate_hz,
+                interpolate,
+            })
+            .collect();
+        HostSignal { tracks }
+    }
+}
+
+impl CommandTrack {
+    /// The signal at host time `t`: the trajectory at `t + lead`, linearly interpolated between
+    /// frames or held, the last frame beyond the end.
+    fn at(&self, t: f64) -> f64 {
+        let x = ((t + self.lead_s - self.start_s) * self.fps).max(0.0);
         let i = x.floor() as usize;
-        let at = |j: usize| {
-            frames_rad
-                .get(j.min(frame_count - 1))
-                .and_then(|f| f.get(actuator))
-                .copied()
-                .unwrap_or(0.0)
+        let last = self.rad.len().saturating_sub(1);
+        let frame = |j: usize| {
+            let v = self.rad.get(j.min(last)).copied();
+            debug_assert!(v.is_some(), "a command track is never empty");
+            // NaN, not a plausible command: the twin refuses it.
+            v.unwrap_or(f64::NAN)
         };
-        if config.interpolate_frames && i + 1 < frame_count {
+        if self.interpolate && i < last {
             let frac = x - i as f64;
-            at(i) * (1.0 - frac) + at(i + 1) * frac
+            frame(i) * (1.0 - frac) + frame(i + 1) * frac
         } else {
-            at(i)
+            frame(i)
         }
-    };
-    let links: Vec<CommandLink> = actuators.iter().map(CommandLink::of).collect();
-
-    // Settle on the first frame's commands.
-    let mut delivered = vec![0.0; k];
-    for (d, i) in delivered.iter_mut().zip(0..) {
-        *d = signal(start_s, i);
     }
-    let settle_steps = (config.settle_s * config.step_hz).round() as u64;
-    for _ in 0..settle_steps {
-        twin.step(&delivered)?;
-    }
+}
 
-    let last_step = ((duration_s) * config.step_hz).round() as u64;
-    let total_steps = last_step + 1;
-    let frame_step = |i: usize| ((i as f64 / fps) * config.step_hz).round() as u64;
-    let window_of = |n: u64| -> usize {
-        // The frame whose window [t_i − ½/fps, t_i + ½/fps) contains step n's start.
-        let t = n as f64 / config.step_hz;
-        ((t * fps + 0.5).floor() as usize).min(frame_count - 1)
-    };
-    let merge_gap = (config.episode_merge_gap_s * config.step_hz).round() as u64;
-    let merge_gap_frames = (config.episode_merge_gap_s * fps).round() as u64;
+/// What a run accumulates step by step: statistics of every step and the frame records.
+struct Recorder {
+    act_stats: Vec<ActuatorStats>,
+    cable_stats: Vec<CableStats>,
+    frames: Vec<FrameRecord>,
+    jaw: JawReport,
+    slack_margin_m: f64,
+    slack_tension_n: f64,
+}
 
-    let mut act_stats: Vec<ActuatorStats> = (0..k)
-        .map(|_| ActuatorStats::new(merge_gap, merge_gap_frames, total_steps as usize))
-        .collect();
-    let n_cables = model.cables().len();
-    let mut cable_stats: Vec<CableStats> =
-        (0..n_cables).map(|_| CableStats::new(merge_gap)).collect();
-    let mut frames: Vec<FrameRecord> = Vec::with_capacity(frame_count);
-    let mut jaw = JawReport {
-        min_angle_rad: f64::INFINITY,
-        max_angle_rad: f64::NEG_INFINITY,
-    };
-    let mut next_frame = 0usize;
-
-    for n in 0..total_steps {
-        let t = start_s + n as f64 / config.step_hz;
-        for ((d, link), i) in delivered.iter_mut().zip(&links).zip(0..) {
-            *d = signal(link.sample_time_s(t, start_s), i);
+impl Recorder {
+    fn new(model: &HeadModel, config: &SimConfig, grid: &StepGrid) -> Self {
+        Recorder {
+            act_stats: model
+                .actuators()
+                .iter()
+                .map(|_| {
+                    ActuatorStats::new(
+                        grid.merge_gap_steps,
+                        grid.merge_gap_frames,
+                        grid.total_steps as usize,
+                    )
+                })
+                .collect(),
+            cable_stats: model
+                .cables()
+                .iter()
+                .map(|_| CableStats::new(grid.merge_gap_steps))
+                .collect(),
+            frames: Vec::with_capacity(grid.frame_count),
+            jaw: JawReport {
+                min_angle_rad: f64::INFINITY,
+                max_angle_rad: f64::NEG_INFINITY,
+            },
+            slack_margin_m: config.slack_margin_m,
+            slack_tension_n: config.slack_tension_n,
         }
-        // State at t_n, for the frame due now (taken before the step changes it).
-        let due = next_frame < frame_count && frame_step(next_frame) == n;
-        let pending = if due {
-            Some((twin.geometry(), twin.cable_states().to_vec()))
-        } else {
-            None
-        };
-        let jaw_angle = twin.jaw_angle_rad();
-        jaw.min_angle_rad = jaw.min_angle_rad.min(jaw_angle);
-        jaw.max_angle_rad = jaw.max_angle_rad.max(jaw_angle);
+    }
 
-        twin.step(&delivered)?;
+    fn jaw_angle(&mut self, angle_rad: f64) {
+        self.jaw.min_angle_rad = self.jaw.min_angle_rad.min(angle_rad);
+        self.jaw.max_angle_rad = self.jaw.max_angle_rad.max(angle_rad);
+    }
 
-        let window = window_of(n);
-        for (i, ((stats, sample), a)) in act_stats
+    /// Records step `n` (starting at `t`), just taken.
+    fn step(&mut self, n: u64, t: f64, grid: &StepGrid, twin: &Twin, signal: &HostSignal) {
+        let window = grid.window_of(n);
+        let model = twin.model();
+        for (((stats, sample), a), track) in self
+            .act_stats
             .iter_mut()
             .zip(twin.actuator_samples())
-            .zip(actuators)
-            .enumerate()
+            .zip(model.actuators())
+            .zip(&signal.tracks)
         {
-            let command = signal(t, i);
-            stats.record(n, t, command, sample, a);
+            stats.record(n, t, track.at(t), sample, a);
             stats.window_flags(window, sample, a);
         }
-        for (stats, (cable, state)) in cable_stats
+        for (stats, (cable, state)) in self
+            .cable_stats
             .iter_mut()
             .zip(model.cables().iter().zip(twin.cable_states()))
         {
             let excess = state.free_length_m - state.distance_m - cable.rest_slack_m.max(0.0);
             let flags = LimitMap::from_fn(Subject::Cable, |limit| match limit {
-                Limit::CableSlack => (excess >= config.slack_margin_m, excess),
+                Limit::CableSlack => (excess >= self.slack_margin_m, excess),
                 Limit::CableOverTension => (state.tension_n > cable.max_tension_n, state.tension_n),
                 Limit::Torque | Limit::Speed | Limit::Travel | Limit::CommandClamp => (false, 0.0),
             });
             stats.record(n, t, state.tension_n, &flags);
             stats.window(window, &flags);
         }
+    }
 
-        if let Some((geometry, cables_now)) = pending {
-            let i = next_frame;
-            let frame_commands = commands.frames.get(i);
-            let actuator_frames = twin
-                .actuator_samples()
-                .iter()
-                .enumerate()
-                .map(|(a, s)| ActuatorFrame {
-                    command: frame_commands
-                        .and_then(|c| c.values.get(a))
-                        .copied()
-                        .unwrap_or(0.0),
-                    command_unclamped: frame_commands
-                        .and_then(|c| c.unclamped.get(a))
-                        .copied()
-                        .unwrap_or(0.0),
-                    command_rad: frames_rad
-                        .get(i)
-                        .and_then(|f| f.get(a))
-                        .copied()
-                        .unwrap_or(0.0),
+    /// Records the next frame: the servos after the step, the mouth and cables before it.
+    fn frame(
+        &mut self,
+        grid: &StepGrid,
+        twin: &Twin,
+        signal: &HostSignal,
+        commands: &CommandTrajectory,
+        geometry: MouthGeometry,
+        cables_now: &[crate::twin::CableState],
+    ) {
+        let i = self.frames.len();
+        let Some(frame_commands) = commands.frames.get(i) else {
+            debug_assert!(false, "frame {i} is due but there is no such frame");
+            return;
+        };
+        let actuators = twin
+            .actuator_samples()
+            .iter()
+            .zip(&frame_commands.values)
+            .zip(&frame_commands.unclamped)
+            .zip(&signal.tracks)
+            .map(
+                |(((s, &command), &command_unclamped), track)| ActuatorFrame {
+                    command,
+                    command_unclamped,
+                    // Frame i exists, so every track has it (NaN would show, never a plausible 0).
+                    command_rad: track.rad.get(i).copied().unwrap_or(f64::NAN),
                     delivered_command_rad: s.command_rad,
                     position_rad: s.position_rad,
                     velocity_rad_s: s.velocity_rad_s,
@@ -290,29 +445,35 @@ pub fn simulate_commands(
                     torque_limit_nm: s.torque_limit_nm,
                     utilisation: s.utilisation,
                     flags: LimitMap::from_fn(Subject::Actuator, |_| false),
-                })
-                .collect();
-            let cable_frames = cables_now
-                .iter()
-                .map(|c| CableFrame {
-                    tension_n: c.tension_n,
-                    free_length_m: c.free_length_m,
-                    taut: c.tension_n >= config.slack_tension_n,
-                    flags: LimitMap::from_fn(Subject::Cable, |_| false),
-                })
-                .collect();
-            frames.push(FrameRecord {
-                time_s: start_s + i as f64 / fps,
-                jaw_angle_rad: geometry.jaw_angle_rad,
-                actuators: actuator_frames,
-                cables: cable_frames,
-                geometry,
-            });
-            next_frame += 1;
-        }
+                },
+            )
+            .collect();
+        let cables = cables_now
+            .iter()
+            .map(|c| CableFrame {
+                tension_n: c.tension_n,
+                free_length_m: c.free_length_m,
+                taut: c.tension_n >= self.slack_tension_n,
+                flags: LimitMap::from_fn(Subject::Cable, |_| false),
+            })
+            .collect();
+        self.frames.push(FrameRecord {
+            time_s: grid.start_s + i as f64 / grid.fps,
+            jaw_angle_rad: geometry.jaw_angle_rad,
+            actuators,
+            cables,
+            geometry,
+        });
     }
+}
 
-    // Window flags onto frames; the command clamp is the frame's own.
+/// Sets each frame's flags: the step flags of its window; the command clamp is the frame's own.
+fn set_frame_flags(
+    frames: &mut [FrameRecord],
+    act_stats: &mut [ActuatorStats],
+    cable_stats: &[CableStats],
+    commands: &CommandTrajectory,
+) {
     for (a, stats) in act_stats.iter_mut().enumerate() {
         stats.record_clamps(a, commands);
         for ((frame, flags), clamps) in frames
@@ -334,30 +495,44 @@ pub fn simulate_commands(
             }
         }
     }
+}
 
-    // Achieved blendshapes from achieved positions.
-    let mut achieved = Trajectory::new(fps);
-    achieved.start_s = start_s;
+/// The achieved-blendshape estimate from the frames' achieved positions.
+fn achieved_blendshapes(
+    model: &HeadModel,
+    frames: &[FrameRecord],
+    grid: &StepGrid,
+) -> Result<Trajectory, SimError> {
+    let mut achieved = Trajectory::new(grid.fps);
+    achieved.start_s = grid.start_s;
     let retargeting = model.retargeting();
-    let mut m = vec![0.0; k];
-    for frame in &frames {
-        for ((slot, af), a) in m.iter_mut().zip(&frame.actuators).zip(actuators) {
+    let mut m = vec![0.0; model.actuators().len()];
+    for frame in frames {
+        for ((slot, af), a) in m.iter_mut().zip(&frame.actuators).zip(model.actuators()) {
             *slot = a.rad_to_command(af.position_rad);
         }
         achieved
             .frames
-            .push(retargeting.achieved_from_commands(&m).unwrap_or(Pose::ZERO));
+            .push(retargeting.achieved_from_commands(&m)?);
     }
+    Ok(achieved)
+}
 
-    // Report.
-    let steps_f = total_steps as f64;
+/// One report per actuator, model order.
+fn actuator_reports(
+    model: &HeadModel,
+    config: &SimConfig,
+    grid: &StepGrid,
+    act_stats: Vec<ActuatorStats>,
+) -> Vec<ActuatorReport> {
+    let steps_f = grid.total_steps as f64;
     let lag_stride = ((config.step_hz / 250.0).round() as usize).max(1);
     let max_lag = (config.max_lag_s * config.step_hz).round() as usize;
     let period = 1.0 / config.step_hz;
-    let frame_period = 1.0 / fps;
-    let actuator_reports = act_stats
+    let frame_period = 1.0 / grid.fps;
+    act_stats
         .into_iter()
-        .zip(actuators)
+        .zip(model.actuators())
         .map(|(stats, a)| {
             let lag = lag_samples(
                 &stats.command_trace,
@@ -370,12 +545,12 @@ pub fn simulate_commands(
             let (fractions, episodes, longest) = summarise(stats.flags, |limit| {
                 if limit.per_frame() {
                     (
-                        frame_count as f64,
-                        start_s - 0.5 * frame_period,
+                        grid.frame_count as f64,
+                        grid.start_s - 0.5 * frame_period,
                         frame_period,
                     )
                 } else {
-                    (steps_f, start_s, period)
+                    (steps_f, grid.start_s, period)
                 }
             });
             ActuatorReport {
@@ -393,16 +568,27 @@ pub fn simulate_commands(
                 longest,
             }
         })
-        .collect();
-    let cable_reports = cable_stats
+        .collect()
+}
+
+/// One report per cable, model order.
+fn cable_reports(
+    model: &HeadModel,
+    grid: &StepGrid,
+    cable_stats: Vec<CableStats>,
+) -> Vec<CableReport> {
+    let steps_f = grid.total_steps as f64;
+    let period = 1.0 / grid.step_hz;
+    cable_stats
         .into_iter()
         .zip(model.cables())
         .map(|(stats, c)| {
             let (fractions, episodes, longest) =
-                summarise(stats.flags, |_| (steps_f, start_s, period));
+                summarise(stats.flags, |_| (steps_f, grid.start_s, period));
             CableReport {
                 name: c.name.clone(),
-                actuator: actuators
+                actuator: model
+                    .actuators()
                     .get(c.actuator)
                     .map_or_else(String::new, |a| a.name.clone()),
                 anchor: model
@@ -417,28 +603,7 @@ pub fn simulate_commands(
                 longest,
             }
         })
-        .collect();
-    let report = SimReport {
-        version: REPORT_VERSION,
-        model: model.name().to_string(),
-        step_hz: config.step_hz,
-        frame_rate_hz: fps,
-        start_s,
-        duration_s,
-        frames: frame_count,
-        steps: total_steps,
-        config: config.clone(),
-        jaw,
-        actuators: actuator_reports,
-        cables: cable_reports,
-    };
-    Ok(SimRun {
-        report,
-        frames,
-        commands: commands.clone(),
-        achieved,
-        static_geometry: StaticGeometry::of(model),
-    })
+        .collect()
 }
 
 /// Per flag: the fraction of its samples that were flagged, its episodes and the longest;

@@ -46,7 +46,8 @@
 //!   jaw) and the anchor, built like the rod: one limited axis along the cable, re-aligned each
 //!   step, with limits `[−1 m, L_free]` and `L_free = L_rest − r·θ` set from the pulley angle. So
 //!   slack is possible and detected (a slack cable has no active row and transmits nothing).
-//!   Tension is the limit impulse over the substep length; its reaction `−T·r` loads the
+//!   Tension is the limit impulse over the substep length, reported as its mean over
+//!   [`TENSION_WINDOW_S`] (see there why); its per-step reaction `−T·r` loads the
 //!   pulley's servo at the next step. Rapier's rope joint is not used: in a world that contains a
 //!   multibody, rope joints lose their coupled axes and act as a limit on the routing frame's x
 //!   axis alone (anchors were thrown 3 mm per step at the maximum corrective velocity).
@@ -120,13 +121,19 @@ pub enum SimError {
         /// The value.
         value: f64,
     },
-    /// The state became non-finite (a bug or an unstable model).
-    #[error("the simulation diverged at t = {time_s:.4} s: {what} is not finite")]
+    /// The state left every physical bound (see [`Twin::step`]): a non-finite value, a speed
+    /// or a distance no mouth reaches, a servo beyond its travel by more than its hard stops
+    /// allow. An unstable model or step, never a result.
+    #[error("the simulation diverged at t = {time_s:.4} s: {body}: {problem}")]
     Diverged {
-        /// Time of the step.
+        /// Time of the step, s: on the run's timeline in [`crate::run`]'s results (negative
+        /// while settling before the first frame), since the twin was built in
+        /// [`Twin::step`]'s.
         time_s: f64,
-        /// Which body.
-        what: String,
+        /// Which body (`the jaw`, ``anchor `upper_center` ``, ``actuator `jaw` ``).
+        body: String,
+        /// What is wrong, with the value and the bound.
+        problem: String,
     },
     /// There is nothing to simulate.
     #[error("the trajectory has no frames")]
@@ -134,6 +141,9 @@ pub enum SimError {
     /// The trajectory's frame rate is not positive and finite.
     #[error("the trajectory's frame rate {0} Hz is not positive and finite")]
     BadFrameRate(f64),
+    /// The achieved-blendshape estimate could not be made.
+    #[error("achieved blendshapes: {0}")]
+    Retarget(#[from] lipcore::retarget::RetargetError),
 }
 
 /// A cable's state after a step.
@@ -163,8 +173,63 @@ struct NeighbourSpring {
     damping: f64,
 }
 
-/// The twin of one head model.
+/// The twin of one head model: the rapier world, the mechanism's handles in it, the skin, the
+/// servos and the cables' states.
 pub struct Twin {
+    world: World,
+    mechanism: Mechanism,
+    skin: Skin,
+    servos: Servos,
+    model: HeadModel,
+    cables: Vec<CableState>,
+    dt_s: f64,
+    dt_substep_s: f64,
+    steps: u64,
+    /// One per cable: the reported tension's averaging window.
+    tension_windows: Vec<TensionWindow>,
+}
+
+/// How long a cable's reported tension is averaged over, s: the bandwidth of a load cell,
+/// 1 kHz. A cable is an inextensible constraint, so when it snaps taut (or a skin force jerks
+/// it) its force is an impulse over a single step, whose peak grows as the step shrinks (×20
+/// from 1 to 20 kHz) while the impulse converges; the mean over a fixed window converges with
+/// the impulse. At the default 1 kHz the window is the step itself. The servo's load is the
+/// per-step force (momentum is exact); only the reported tension (`CableState::tension_n`, and
+/// with it the over-tension flag and the peaks) is averaged.
+pub const TENSION_WINDOW_S: f64 = 1e-3;
+
+/// The mean of a cable's last per-step forces over [`TENSION_WINDOW_S`].
+#[derive(Debug, Clone)]
+struct TensionWindow {
+    forces_n: Vec<f64>,
+    next: usize,
+}
+
+impl TensionWindow {
+    /// A window of `steps` steps (at least one).
+    fn new(steps: usize) -> Self {
+        TensionWindow {
+            forces_n: vec![0.0; steps.max(1)],
+            next: 0,
+        }
+    }
+
+    /// Adds the force of the step just taken, N; returns the mean over the window.
+    fn push(&mut self, force_n: f64) -> f64 {
+        if let Some(slot) = self.forces_n.get_mut(self.next) {
+            *slot = force_n;
+        }
+        self.next = (self.next + 1) % self.forces_n.len();
+        if self.forces_n.len() == 1 {
+            force_n
+        } else {
+            self.forces_n.iter().sum::<f64>() / self.forces_n.len() as f64
+        }
+    }
+}
+
+/// The rapier side: the pipeline, its parameters and every set it steps.
+struct World {
     pipeline: PhysicsPipeline,
     params: IntegrationParameters,
     gravity: GVec,
@@ -177,29 +242,60 @@ pub struct Twin {
     multibody_joints: MultibodyJointSet,
     soft_bodies: SoftBodySet,
     ccd: CCDSolver,
+}
 
+impl World {
+    /// One rapier step.
+    fn step(&mut self) {
+        self.pipeline.step(
+            self.gravity,
+            &self.params,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+    }
+}
+
+/// The mechanism in the world: its bodies and its distance constraints.
+struct Mechanism {
     jaw: RigidBodyHandle,
     horn: RigidBodyHandle,
+    /// One per anchor, model order.
     anchor_bodies: Vec<RigidBodyHandle>,
     rod: DistanceLink,
     rod_limits: [f32; 2],
+    /// One per cable, model order.
     links: Vec<DistanceLink>,
-
-    model: HeadModel,
+    /// The hinge axis (jaw and horn), skull frame.
     axis: Vec3,
-    skin: Vec<SkinRest>,
-    neighbours: Vec<NeighbourSpring>,
-    jaw_index: usize,
-    jaw_servo: ServoController,
-    cable_servos: Vec<Option<CableServo>>,
+}
 
-    samples: Vec<ServoSample>,
-    cables: Vec<CableState>,
-    loads_nm: Vec<f64>,
+/// The skin: each anchor's spring to its rest point and the springs between neighbours, with
+/// the force on each anchor (recomputed every step).
+struct Skin {
+    rest: Vec<SkinRest>,
+    neighbours: Vec<NeighbourSpring>,
     forces: Vec<Vec3>,
-    dt_s: f64,
-    dt_substep_s: f64,
-    steps: u64,
+}
+
+/// The servo models and what they exchange with the world each step.
+struct Servos {
+    jaw_index: usize,
+    jaw: ServoController,
+    /// One per actuator; `None` for the jaw's.
+    cables: Vec<Option<CableServo>>,
+    samples: Vec<ServoSample>,
+    /// Each servo's load from its cables' tensions of the last step, N·m.
+    loads_nm: Vec<f64>,
 }
 
 impl std::fmt::Debug for Twin {
@@ -295,6 +391,30 @@ impl DistanceLink {
     }
 }
 
+/// Fastest the jaw or the horn may turn before the state counts as diverged, rad/s: 20× the
+/// fastest hobby servo's no-load speed (and a human jaw peaks near 10 rad/s).
+pub const MAX_ANGULAR_SPEED_RAD_S: f64 = 200.0;
+
+/// Fastest an anchor may move before the state counts as diverged, m/s (lips move < 1 m/s).
+pub const MAX_ANCHOR_SPEED_M_S: f64 = 20.0;
+
+/// Farthest an anchor may be from its rest point before the state counts as diverged, m: the
+/// size of a whole face.
+pub const MAX_ANCHOR_EXCURSION_M: f64 = 0.1;
+
+/// A servo turning faster than this multiple of its no-load speed has diverged (back-driven by
+/// its load it may exceed the no-load speed, never by this much).
+pub const MAX_SPEED_OVER_NO_LOAD: f64 = 5.0;
+
+/// How far beyond its travel a servo may be before the state counts as diverged, rad: twice
+/// what its hard stop allows — the static penetration under stall torque, `τ_stall/k`, plus the
+/// dynamic one of the rotor arriving at no-load speed, `ω₀·√(J/k)` — plus 0.02 rad.
+pub fn overtravel_allowed_rad(a: &crate::model::Actuator) -> f64 {
+    let k = a.hard_stop_stiffness_nm_per_rad;
+    2.0 * (a.stall_torque_nm / k + a.no_load_speed_rad_s * (a.reflected_inertia_kg_m2() / k).sqrt())
+        + 0.02
+}
+
 /// Lower limit of the cable constraints, m: far below any distance, so only the upper limit
 /// (the free length) ever acts and the cable is tension-only.
 const NO_MIN_M: f32 = -1.0;
@@ -325,248 +445,88 @@ impl Twin {
             ..IntegrationParameters::default()
         };
         let gravity_m_s2 = Vec3::from(config.gravity_m_s2);
-
         let mut bodies = RigidBodySet::new();
         let mut impulse_joints = ImpulseJointSet::new();
+        let mut multibody_joints = MultibodyJointSet::new();
         let skull = bodies.insert(RigidBodyBuilder::fixed());
 
-        let jaw_model = model.jaw();
-        let axis = jaw_model.hinge_axis;
-        let jaw = bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .additional_mass_properties(MassProperties::new(
-                    g(&jaw_model.center_of_mass_m),
-                    jaw_model.mass_kg as f32,
-                    g(&jaw_model.inertia_kg_m2),
-                ))
-                .can_sleep(false),
-        );
-        let hinge = g(&jaw_model.hinge_position_m);
-        let mut multibody_joints = MultibodyJointSet::new();
-        let jaw_hinge = multibody_joints.insert(
-            skull,
-            jaw,
-            RevoluteJointBuilder::new(g(&axis))
-                .local_anchor1(hinge)
-                .local_anchor2(hinge),
-            true,
-        );
-
-        // The jaw servo: rotor (reflected motor inertia) → play → horn → rod → jaw.
-        let fb = model.four_bar();
-        let kin = &fb.kinematics;
-        let jaw_index = fb.actuator;
+        let jaw_index = model.four_bar().actuator;
         let Some(jaw_actuator) = model.actuators().get(jaw_index) else {
             return Err(SimError::CommandCount {
                 expected: jaw_index + 1,
                 found: model.actuators().len(),
             });
         };
-        let shaft = kin.servo_m + axis * (kin.horn_attachment_m - kin.servo_m).dot(&axis);
-        let horn_com = (shaft + kin.horn_attachment_m) * 0.5;
-        let horn_own = fb.horn_inertia_kg_m2
-            - fb.horn_mass_kg * (0.5 * kin.horn_length_m) * (0.5 * kin.horn_length_m);
-        let half_rod = 0.5 * fb.rod_mass_kg;
-        let point = |at: &Vec3, mass: f64| MassProperties::new(g(at), mass as f32, GVec::ZERO);
-        let horn_mass = MassProperties::new(
-            g(&horn_com),
-            fb.horn_mass_kg as f32,
-            GVec::splat(horn_own as f32),
-        ) + MassProperties::new(
-            g(&shaft),
-            // The motor's rotor: its mass is irrelevant (centred on the shaft), its inertia is
-            // the reflected J·N².
-            1e-3,
-            GVec::splat(jaw_actuator.reflected_inertia_kg_m2() as f32),
-        ) + point(&kin.horn_attachment_m, half_rod);
-        let horn = bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .additional_mass_properties(horn_mass)
-                .can_sleep(false),
-        );
-        let horn_hinge = multibody_joints.insert(
+        let linkage = build_linkage(
+            model,
+            jaw_actuator,
+            config,
             skull,
-            horn,
-            RevoluteJointBuilder::new(g(&axis))
-                .local_anchor1(g(&shaft))
-                .local_anchor2(g(&shaft)),
-            true,
+            &mut bodies,
+            &mut multibody_joints,
+            &mut impulse_joints,
         );
-        // Rapier gives every free angular DOF of a multibody a default damping of
-        // 0.1 N·m·s/rad (`MultibodyJoint::default_damping`). On the horn that is 2.4× the
-        // servo's own back-EMF damping τ_stall/ω₀ (0.048) and capped the jaw servo at 3.1 rad/s
-        // under stall torque instead of ≈ 10 rad/s. Every damping here is modelled explicitly
-        // (position loop, gearbox friction, skin), so the hinges get none.
-        for handle in [jaw_hinge, horn_hinge].into_iter().flatten() {
-            if let Some((multibody, _)) = multibody_joints.get_mut(handle) {
-                multibody.damping_mut().fill(0.0);
-            }
-        }
-        if let Some(b) = bodies.get_mut(jaw) {
-            let jaw_mass = MassProperties::new(
-                g(&jaw_model.center_of_mass_m),
-                jaw_model.mass_kg as f32,
-                g(&jaw_model.inertia_kg_m2),
-            ) + point(&kin.jaw_attachment_m, half_rod);
-            b.set_additional_mass_properties(jaw_mass, false);
-        }
-        let rod = kin.horn_attachment_m - kin.jaw_attachment_m;
-        let tip_speed = axis.cross(&(kin.horn_attachment_m - shaft));
-        let play_m =
-            0.5 * jaw_actuator.backlash_rad * tip_speed.dot(&(rod / kin.rod_length_m)).abs();
-        let rod_joint = impulse_joints.insert(
-            horn,
-            jaw,
-            GenericJointBuilder::new(JointAxesMask::empty())
-                .limits(
-                    JointAxis::LinY,
-                    [
-                        (kin.rod_length_m - play_m) as f32,
-                        (kin.rod_length_m + play_m) as f32,
-                    ],
-                )
-                .local_frame1(rapier3d::math::Pose::from_parts(
-                    g(&kin.horn_attachment_m),
-                    y_along(g(&(-rod / kin.rod_length_m))),
-                ))
-                .local_anchor2(g(&kin.jaw_attachment_m))
-                .softness(rapier3d::dynamics::SpringCoefficients::new(
-                    config.rod_constraint_hz as f32,
-                    1.0,
-                )),
-            true,
+        let (anchor_bodies, skin) = build_skin(model, gravity_m_s2, &mut bodies);
+        let (links, cables) = build_cables(
+            model,
+            [skull, linkage.jaw],
+            &anchor_bodies,
+            &mut impulse_joints,
         );
-
-        // Anchors and skin.
-        let mut anchor_bodies = Vec::with_capacity(model.anchors().len());
-        let mut skin = Vec::with_capacity(model.anchors().len());
-        for a in model.anchors() {
-            anchor_bodies.push(
-                bodies.insert(
-                    RigidBodyBuilder::dynamic()
-                        .translation(g(&a.rest_position_m))
-                        .additional_mass_properties(MassProperties::new(
-                            GVec::ZERO,
-                            a.mass_kg as f32,
-                            GVec::splat(1e-9),
-                        ))
-                        .lock_rotations()
-                        .can_sleep(false),
-                ),
-            );
-            skin.push(SkinRest {
-                body: a.body,
-                point: a.rest_position_m - gravity_m_s2 * (a.mass_kg / a.rest_stiffness_n_per_m),
-                stiffness: a.rest_stiffness_n_per_m,
-                damping: a.rest_damping_n_s_per_m,
-            });
-        }
-        let mut neighbours = Vec::new();
-        for contour in [model.upper_contour(), model.lower_contour()] {
-            for pair in contour.anchors.windows(2) {
-                let (Some(&a), Some(&b)) = (pair.first(), pair.get(1)) else {
-                    continue;
-                };
-                let (Some(pa), Some(pb)) = (model.anchors().get(a), model.anchors().get(b)) else {
-                    continue;
-                };
-                neighbours.push(NeighbourSpring {
-                    a,
-                    b,
-                    rest_length_m: (pa.rest_position_m - pb.rest_position_m).norm(),
-                    stiffness: contour.stiffness_n_per_m,
-                    damping: contour.damping_n_s_per_m,
-                });
-            }
-        }
-
-        // Cables.
-        let mut links = Vec::with_capacity(model.cables().len());
-        let mut cables = Vec::with_capacity(model.cables().len());
-        for c in model.cables() {
-            let body1 = match c.routing_body {
-                BodyId::Skull => skull,
-                BodyId::Jaw => jaw,
-            };
-            let Some(&anchor) = anchor_bodies.get(c.anchor) else {
-                continue;
-            };
-            let rest_anchor = model
-                .anchors()
-                .get(c.anchor)
-                .map_or(c.routing_point_m, |a| a.rest_position_m);
-            let joint = impulse_joints.insert(
-                body1,
-                anchor,
-                GenericJointBuilder::new(JointAxesMask::empty())
-                    .limits(JointAxis::LinY, [NO_MIN_M, c.rest_free_length_m as f32])
-                    .local_frame1(rapier3d::math::Pose::from_parts(
-                        g(&c.routing_point_m),
-                        y_along(g(&(rest_anchor - c.routing_point_m).normalize())),
-                    )),
-                true,
-            );
-            links.push(DistanceLink {
-                joint,
-                softness: SpringCoefficients::joint_defaults(),
-            });
-            cables.push(CableState {
-                tension_n: 0.0,
-                free_length_m: c.rest_free_length_m,
-                distance_m: model
-                    .anchors()
-                    .get(c.anchor)
-                    .map_or(0.0, |a| (a.rest_position_m - c.routing_point_m).norm()),
-            });
-        }
-
-        let cable_servos = model
-            .actuators()
-            .iter()
-            .enumerate()
-            .map(|(i, a)| {
-                (i != jaw_index).then(|| CableServo::new(a, config.speed_saturation_fraction))
-            })
-            .collect();
         let k = model.actuators().len();
         Ok(Twin {
-            pipeline: PhysicsPipeline::new(),
-            params,
-            gravity: g(&gravity_m_s2),
-            islands: IslandManager::new(),
-            broad_phase: DefaultBroadPhase::default(),
-            narrow_phase: NarrowPhase::new(),
-            bodies,
-            colliders: ColliderSet::new(),
-            impulse_joints,
-            multibody_joints,
-            soft_bodies: SoftBodySet::new(),
-            ccd: CCDSolver::new(),
-            jaw,
-            horn,
-            anchor_bodies,
-            rod: DistanceLink {
-                joint: rod_joint,
-                softness: SpringCoefficients::new(config.rod_constraint_hz as f32, 1.0),
+            world: World {
+                pipeline: PhysicsPipeline::new(),
+                params,
+                gravity: g(&gravity_m_s2),
+                islands: IslandManager::new(),
+                broad_phase: DefaultBroadPhase::default(),
+                narrow_phase: NarrowPhase::new(),
+                bodies,
+                colliders: ColliderSet::new(),
+                impulse_joints,
+                multibody_joints,
+                soft_bodies: SoftBodySet::new(),
+                ccd: CCDSolver::new(),
             },
-            rod_limits: [
-                (kin.rod_length_m - play_m) as f32,
-                (kin.rod_length_m + play_m) as f32,
-            ],
-            links,
-            axis,
+            mechanism: Mechanism {
+                jaw: linkage.jaw,
+                horn: linkage.horn,
+                anchor_bodies,
+                rod: DistanceLink {
+                    joint: linkage.rod_joint,
+                    softness: SpringCoefficients::new(config.rod_constraint_hz as f32, 1.0),
+                },
+                rod_limits: linkage.rod_limits,
+                links,
+                axis: model.jaw().hinge_axis,
+            },
             skin,
-            neighbours,
-            jaw_index,
-            jaw_servo: ServoController::new(jaw_actuator, config.speed_saturation_fraction),
-            cable_servos,
-            samples: vec![ServoSample::default(); k],
+            servos: Servos {
+                jaw_index,
+                jaw: ServoController::new(jaw_actuator, config.speed_saturation_fraction),
+                cables: model
+                    .actuators()
+                    .iter()
+                    .enumerate()
+                    .map(|(i, a)| {
+                        (i != jaw_index)
+                            .then(|| CableServo::new(a, config.speed_saturation_fraction))
+                    })
+                    .collect(),
+                samples: vec![ServoSample::default(); k],
+                loads_nm: vec![0.0; k],
+            },
             cables,
-            loads_nm: vec![0.0; k],
-            forces: vec![Vec3::zeros(); model.anchors().len()],
             dt_s,
             dt_substep_s: dt_s / config.solver_substeps as f64,
             steps: 0,
+            tension_windows: vec![
+                TensionWindow::new(
+                    (TENSION_WINDOW_S * config.step_hz).round() as usize
+                );
+                model.cables().len()
+            ],
             model: model.clone(),
         })
     }
@@ -588,7 +548,7 @@ impl Twin {
 
     /// Each actuator's sample of the last step (state at its start, torques applied during it).
     pub fn actuator_samples(&self) -> &[ServoSample] {
-        &self.samples
+        &self.servos.samples
     }
 
     /// Each cable's state after the last step.
@@ -598,16 +558,18 @@ impl Twin {
 
     /// Jaw angle about the hinge, rad.
     pub fn jaw_angle_rad(&self) -> f64 {
-        self.bodies
-            .get(self.jaw)
-            .map_or(0.0, |b| angle_about(b.rotation(), &self.axis))
+        self.world
+            .bodies
+            .get(self.mechanism.jaw)
+            .map_or(0.0, |b| angle_about(b.rotation(), &self.mechanism.axis))
     }
 
     /// The jaw servo's horn (output) angle, rad.
     pub fn jaw_servo_output_rad(&self) -> f64 {
-        self.bodies
-            .get(self.horn)
-            .map_or(0.0, |b| angle_about(b.rotation(), &self.axis))
+        self.world
+            .bodies
+            .get(self.mechanism.horn)
+            .map_or(0.0, |b| angle_about(b.rotation(), &self.mechanism.axis))
     }
 
     /// Output angle of every actuator after the last step, rad.
@@ -615,7 +577,8 @@ impl Twin {
         out.clear();
         let jaw = self.jaw_servo_output_rad();
         out.extend(
-            self.cable_servos
+            self.servos
+                .cables
                 .iter()
                 .map(|s| s.as_ref().map_or(jaw, CableServo::output_rad)),
         );
@@ -623,14 +586,39 @@ impl Twin {
 
     /// Anchor positions after the last step, model order.
     pub fn anchor_position_m(&self, index: usize) -> Option<Vec3> {
-        let h = self.anchor_bodies.get(index)?;
-        self.bodies.get(*h).map(|b| n(b.translation()))
+        let h = self.mechanism.anchor_bodies.get(index)?;
+        self.world.bodies.get(*h).map(|b| n(b.translation()))
     }
 
     /// Advances one step with the commands in effect at the servos (radians, one per actuator:
     /// after the link's rate and latency).
+    ///
+    /// The phases: check the commands; step the servo models (the jaw servo's torque onto the
+    /// horn, the lip servos against their cables' last tensions); align the distance
+    /// constraints with the rod and the cables; apply the skin forces; step rapier; read the
+    /// cables' tensions (and the loads they put on the servos); check the state is finite.
     pub fn step(&mut self, commands_rad: &[f64]) -> Result<(), SimError> {
-        let k = self.samples.len();
+        self.check_commands(commands_rad)?;
+        self.step_servos(commands_rad);
+        let Some(jaw_before) = self
+            .world
+            .bodies
+            .get(self.mechanism.jaw)
+            .map(|b| *b.position())
+        else {
+            return Err(self.diverged("the jaw"));
+        };
+        self.prepare_cables(&jaw_before);
+        self.prepare_rod(&jaw_before);
+        self.apply_skin_forces()?;
+        self.world.step();
+        self.steps += 1;
+        self.read_cables();
+        self.check_finite()
+    }
+
+    fn check_commands(&self, commands_rad: &[f64]) -> Result<(), SimError> {
+        let k = self.servos.samples.len();
         if commands_rad.len() != k {
             return Err(SimError::CommandCount {
                 expected: k,
@@ -649,48 +637,58 @@ impl Twin {
                 .map_or_else(String::new, |a| a.name.clone());
             return Err(SimError::NonFiniteCommand { actuator, value });
         }
+        Ok(())
+    }
+
+    /// The servo models' step: the jaw servo (horn and motor are one body; the loop closes on
+    /// its angle) puts its torque on the horn; the lip servos turn against the cable tensions
+    /// of the last step. `commands_rad` has one command per actuator (checked).
+    fn step_servos(&mut self, commands_rad: &[f64]) {
         let dt = self.dt_s;
-        let axis = self.axis;
-
-        // Jaw servo: horn and motor are one body; the loop closes on its angle.
-        let (horn_angle, horn_speed) = self.bodies.get(self.horn).map_or((0.0, 0.0), |b| {
-            (angle_about(b.rotation(), &axis), n(b.angvel()).dot(&axis))
-        });
-        let jaw_command = commands_rad.get(self.jaw_index).copied().unwrap_or(0.0);
-        let (sample, passive) =
-            self.jaw_servo
-                .step(jaw_command, horn_angle, horn_angle, horn_speed, dt);
-        if let Some(s) = self.samples.get_mut(self.jaw_index) {
-            *s = sample;
-        }
-        if let Some(b) = self.bodies.get_mut(self.horn) {
-            b.reset_torques(false);
-            b.add_torque(g(&(axis * (sample.torque_nm + passive))), false);
-        }
-
-        // Lip servos, loaded by the cable tensions of the last step.
-        for (i, servo) in self.cable_servos.iter_mut().enumerate() {
-            let Some(servo) = servo else { continue };
-            let command = commands_rad.get(i).copied().unwrap_or(0.0);
-            let load = self.loads_nm.get(i).copied().unwrap_or(0.0);
-            let sample = servo.step(command, load, dt);
-            if let Some(s) = self.samples.get_mut(i) {
-                *s = sample;
+        let axis = self.mechanism.axis;
+        let servos = &mut self.servos;
+        let (horn_angle, horn_speed) = self
+            .world
+            .bodies
+            .get(self.mechanism.horn)
+            .map_or((0.0, 0.0), |b| {
+                (angle_about(b.rotation(), &axis), n(b.angvel()).dot(&axis))
+            });
+        for (i, (((command, servo), sample), load)) in commands_rad
+            .iter()
+            .zip(&mut servos.cables)
+            .zip(&mut servos.samples)
+            .zip(&servos.loads_nm)
+            .enumerate()
+        {
+            if let Some(servo) = servo {
+                *sample = servo.step(*command, *load, dt);
+            } else if i == servos.jaw_index {
+                let (jaw_sample, passive) = servos
+                    .jaw
+                    .step(*command, horn_angle, horn_angle, horn_speed, dt);
+                *sample = jaw_sample;
+                if let Some(b) = self.world.bodies.get_mut(self.mechanism.horn) {
+                    b.reset_torques(false);
+                    b.add_torque(g(&(axis * (jaw_sample.torque_nm + passive))), false);
+                }
             }
         }
-        // Distance constraints (cables and rod) along their current directions.
-        let Some(jaw_before) = self.bodies.get(self.jaw).map(|b| *b.position()) else {
-            return Err(self.diverged("the jaw"));
-        };
+    }
+
+    /// Each cable's constraint along its current direction, its free length from the pulley.
+    fn prepare_cables(&mut self, jaw_before: &rapier3d::math::Pose) {
+        let m = &mut self.mechanism;
         for ((cable, state), link) in self
             .model
             .cables()
             .iter()
             .zip(&mut self.cables)
-            .zip(&mut self.links)
+            .zip(&m.links)
         {
             let angle = self
-                .cable_servos
+                .servos
+                .cables
                 .get(cable.actuator)
                 .and_then(Option::as_ref)
                 .map_or(0.0, CableServo::output_rad);
@@ -707,46 +705,62 @@ impl Twin {
                     rapier3d::math::Rotation::IDENTITY,
                 ),
             };
-            let Some(anchor) = self
+            let Some(anchor) = m
                 .anchor_bodies
                 .get(cable.anchor)
-                .and_then(|h| self.bodies.get(*h))
+                .and_then(|h| self.world.bodies.get(*h))
             else {
+                debug_assert!(false, "cable `{}` pulls no anchor body", cable.name);
                 continue;
             };
             let offset = anchor.translation() - routing;
             let along = offset.normalize_or_zero();
             link.prepare(
-                &mut self.impulse_joints,
+                &mut self.world.impulse_joints,
                 offset.length(),
                 [NO_MIN_M, free as f32],
                 body_rotation.inverse() * along,
             );
         }
+    }
+
+    /// The rod's constraint along its current direction.
+    fn prepare_rod(&mut self, jaw_before: &rapier3d::math::Pose) {
         let kin = &self.model.four_bar().kinematics;
-        if let Some(h) = self.bodies.get(self.horn) {
+        let m = &self.mechanism;
+        if let Some(h) = self.world.bodies.get(m.horn) {
             let tip = h.position().transform_point(g(&kin.horn_attachment_m));
             let end = jaw_before.transform_point(g(&kin.jaw_attachment_m));
             let offset = end - tip;
             let along = offset.normalize_or_zero();
             let local = h.rotation().inverse() * along;
-            self.rod.prepare(
-                &mut self.impulse_joints,
+            m.rod.prepare(
+                &mut self.world.impulse_joints,
                 offset.length(),
-                self.rod_limits,
+                m.rod_limits,
                 local,
             );
         }
+    }
 
-        // Skin forces.
-        let (jaw_pose, jaw_linvel, jaw_angvel, jaw_com) = match self.bodies.get(self.jaw) {
+    /// The skin springs' forces on the anchors, and their reactions on the jaw.
+    fn apply_skin_forces(&mut self) -> Result<(), SimError> {
+        let m = &self.mechanism;
+        let bodies = &mut self.world.bodies;
+        let (jaw_pose, jaw_linvel, jaw_angvel, jaw_com) = match bodies.get(m.jaw) {
             Some(b) => (*b.position(), b.linvel(), b.angvel(), b.center_of_mass()),
             None => return Err(self.diverged("jaw")),
         };
         let mut jaw_force = Vec3::zeros();
         let mut jaw_torque = Vec3::zeros();
-        for (i, (handle, rest)) in self.anchor_bodies.iter().zip(&self.skin).enumerate() {
-            let Some(b) = self.bodies.get(*handle) else {
+        for ((handle, rest), slot) in m
+            .anchor_bodies
+            .iter()
+            .zip(&self.skin.rest)
+            .zip(&mut self.skin.forces)
+        {
+            let Some(b) = bodies.get(*handle) else {
+                debug_assert!(false, "an anchor body is missing");
                 continue;
             };
             let p = n(b.translation());
@@ -764,16 +778,14 @@ impl Twin {
                 jaw_force -= f;
                 jaw_torque -= (rest_world - n(jaw_com)).cross(&f);
             }
-            if let Some(slot) = self.forces.get_mut(i) {
-                *slot = f;
-            }
+            *slot = f;
         }
-        for s in &self.neighbours {
-            let (Some(ha), Some(hb)) = (self.anchor_bodies.get(s.a), self.anchor_bodies.get(s.b))
-            else {
-                continue;
-            };
-            let (Some(ba), Some(bb)) = (self.bodies.get(*ha), self.bodies.get(*hb)) else {
+        for s in &self.skin.neighbours {
+            let (Some(ba), Some(bb)) = (
+                m.anchor_bodies.get(s.a).and_then(|h| bodies.get(*h)),
+                m.anchor_bodies.get(s.b).and_then(|h| bodies.get(*h)),
+            ) else {
+                debug_assert!(false, "a neighbour spring's anchor is missing");
                 continue;
             };
             let d = n(bb.translation()) - n(ba.translation());
@@ -784,98 +796,164 @@ impl Twin {
             let u = d / length;
             let closing = (n(bb.linvel()) - n(ba.linvel())).dot(&u);
             let f = u * (s.stiffness * (length - s.rest_length_m) + s.damping * closing);
-            if let Some(fa) = self.forces.get_mut(s.a) {
+            if let Some(fa) = self.skin.forces.get_mut(s.a) {
                 *fa += f;
             }
-            if let Some(fb) = self.forces.get_mut(s.b) {
+            if let Some(fb) = self.skin.forces.get_mut(s.b) {
                 *fb -= f;
             }
         }
-        for (handle, f) in self.anchor_bodies.iter().zip(&self.forces) {
-            if let Some(b) = self.bodies.get_mut(*handle) {
+        for (handle, f) in m.anchor_bodies.iter().zip(&self.skin.forces) {
+            if let Some(b) = bodies.get_mut(*handle) {
                 b.reset_forces(false);
                 b.add_force(g(f), false);
             }
         }
-        if let Some(b) = self.bodies.get_mut(self.jaw) {
+        if let Some(b) = bodies.get_mut(m.jaw) {
             b.reset_forces(false);
             b.reset_torques(false);
             b.add_force(g(&jaw_force), false);
             b.add_torque(g(&jaw_torque), false);
         }
+        Ok(())
+    }
 
-        self.pipeline.step(
-            self.gravity,
-            &self.params,
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &mut self.impulse_joints,
-            &mut self.multibody_joints,
-            &mut self.soft_bodies,
-            &mut self.ccd,
-            &(),
-            &(),
-        );
-        self.steps += 1;
-
-        // Tensions and the servo loads they make.
-        for load in &mut self.loads_nm {
+    /// Tensions after the step, the servo loads they make, and each cable's distance.
+    fn read_cables(&mut self) {
+        let servos = &mut self.servos;
+        let m = &self.mechanism;
+        for load in &mut servos.loads_nm {
             *load = 0.0;
         }
-        let jaw_after = self.bodies.get(self.jaw).map(|b| *b.position());
-        for ((cable, state), link) in self
+        let jaw_after = self.world.bodies.get(m.jaw).map(|b| *b.position());
+        for (((cable, state), link), window) in self
             .model
             .cables()
             .iter()
             .zip(&mut self.cables)
-            .zip(&self.links)
+            .zip(&m.links)
+            .zip(&mut self.tension_windows)
         {
-            state.tension_n = link
-                .force_n(&self.impulse_joints, self.dt_substep_s)
+            let force_n = link
+                .force_n(&self.world.impulse_joints, self.dt_substep_s)
                 .max(0.0);
-            if let Some(load) = self.loads_nm.get_mut(cable.actuator) {
-                *load -= cable.pulley_radius_m * state.tension_n;
+            if let Some(load) = servos.loads_nm.get_mut(cable.actuator) {
+                *load -= cable.pulley_radius_m * force_n;
             }
+            state.tension_n = window.push(force_n);
             let routing = match (cable.routing_body, jaw_after) {
                 (BodyId::Jaw, Some(pose)) => n(pose.transform_point(g(&cable.routing_point_m))),
                 _ => cable.routing_point_m,
             };
-            let anchor = self
+            let anchor = m
                 .anchor_bodies
                 .get(cable.anchor)
-                .and_then(|h| self.bodies.get(*h))
+                .and_then(|h| self.world.bodies.get(*h))
                 .map(|b| n(b.translation()));
             if let Some(p) = anchor {
                 state.distance_m = (p - routing).norm();
             }
         }
-        let jaw_ok = self
-            .bodies
-            .get(self.jaw)
-            .is_some_and(|b| b.position().is_finite());
-        if !jaw_ok {
-            return Err(self.diverged("the jaw"));
+    }
+
+    /// Fails when the state has left every physical bound: a body's pose or velocity is not
+    /// finite, the jaw or horn turns faster than [`MAX_ANGULAR_SPEED_RAD_S`], an anchor moves
+    /// faster than [`MAX_ANCHOR_SPEED_M_S`] or further than [`MAX_ANCHOR_EXCURSION_M`] from its
+    /// rest point, or a servo is beyond its travel by more than its hard stops allow
+    /// ([`overtravel_allowed_rad`]) or turns faster than [`MAX_SPEED_OVER_NO_LOAD`] times its
+    /// no-load speed.
+    fn check_finite(&self) -> Result<(), SimError> {
+        let bodies = &self.world.bodies;
+        for (handle, body) in [
+            (self.mechanism.jaw, "the jaw"),
+            (self.mechanism.horn, "the jaw servo's horn"),
+        ] {
+            let Some(b) = bodies.get(handle) else {
+                return Err(self.diverged(body));
+            };
+            if !(b.position().is_finite() && b.angvel().is_finite()) {
+                return Err(self.diverged(body));
+            }
+            let speed = f64::from(b.angvel().length());
+            if speed > MAX_ANGULAR_SPEED_RAD_S {
+                return Err(self.diverged_because(
+                    body,
+                    format!("turns at {speed:.3e} rad/s (bound {MAX_ANGULAR_SPEED_RAD_S} rad/s)"),
+                ));
+            }
         }
-        for (i, h) in self.anchor_bodies.iter().enumerate() {
-            if !self
-                .bodies
-                .get(*h)
-                .is_some_and(|b| b.translation().is_finite())
+        for (h, a) in self
+            .mechanism
+            .anchor_bodies
+            .iter()
+            .zip(self.model.anchors())
+        {
+            let body = || format!("anchor `{}`", a.name);
+            let Some(b) = bodies.get(*h) else {
+                return Err(self.diverged(&body()));
+            };
+            if !(b.translation().is_finite() && b.linvel().is_finite()) {
+                return Err(self.diverged(&body()));
+            }
+            let speed = f64::from(b.linvel().length());
+            if speed > MAX_ANCHOR_SPEED_M_S {
+                return Err(self.diverged_because(
+                    &body(),
+                    format!("moves at {speed:.3e} m/s (bound {MAX_ANCHOR_SPEED_M_S} m/s)"),
+                ));
+            }
+            let excursion = (n(b.translation()) - a.rest_position_m).norm();
+            if excursion > MAX_ANCHOR_EXCURSION_M {
+                return Err(self.diverged_because(
+                    &body(),
+                    format!(
+                        "is {excursion:.3e} m from its rest point (bound {MAX_ANCHOR_EXCURSION_M} m)"
+                    ),
+                ));
+            }
+        }
+        for (s, a) in self.servos.samples.iter().zip(self.model.actuators()) {
+            let body = || format!("actuator `{}`", a.name);
+            if !(s.position_rad.is_finite() && s.velocity_rad_s.is_finite()) {
+                return Err(self.diverged(&body()));
+            }
+            let allowed = overtravel_allowed_rad(a);
+            if s.position_rad < a.travel_min_rad - allowed
+                || s.position_rad > a.travel_max_rad + allowed
             {
-                let name = self.model.anchors().get(i).map_or("?", |a| a.name.as_str());
-                return Err(self.diverged(&format!("anchor `{name}`")));
+                return Err(self.diverged_because(
+                    &body(),
+                    format!(
+                        "at {:.4} rad, beyond its travel [{}, {}] rad by more than its hard stops \
+                         allow ({allowed:.4} rad)",
+                        s.position_rad, a.travel_min_rad, a.travel_max_rad
+                    ),
+                ));
+            }
+            let max_speed = MAX_SPEED_OVER_NO_LOAD * a.no_load_speed_rad_s;
+            if s.velocity_rad_s.abs() > max_speed {
+                return Err(self.diverged_because(
+                    &body(),
+                    format!(
+                        "turns at {:.3e} rad/s, over {MAX_SPEED_OVER_NO_LOAD}× its no-load speed \
+                         ({max_speed:.3} rad/s)",
+                        s.velocity_rad_s
+                    ),
+                ));
             }
         }
         Ok(())
     }
 
-    fn diverged(&self, what: &str) -> SimError {
+    fn diverged(&self, body: &str) -> SimError {
+        self.diverged_because(body, "its state is not finite".into())
+    }
+
+    fn diverged_because(&self, body: &str, problem: String) -> SimError {
         SimError::Diverged {
             time_s: self.steps as f64 * self.dt_s,
-            what: what.to_string(),
+            body: body.to_string(),
+            problem,
         }
     }
 
@@ -883,15 +961,16 @@ impl Twin {
         match body {
             BodyId::Skull => *point,
             BodyId::Jaw => self
+                .world
                 .bodies
-                .get(self.jaw)
+                .get(self.mechanism.jaw)
                 .map_or(*point, |b| n(b.position().transform_point(g(point)))),
         }
     }
 
     /// The mouth's moving geometry now.
     pub fn geometry(&self) -> MouthGeometry {
-        let (world_from_jaw, jaw_pose) = match self.bodies.get(self.jaw) {
+        let (world_from_jaw, jaw_pose) = match self.world.bodies.get(self.mechanism.jaw) {
             Some(b) => {
                 let p = *b.position();
                 (
@@ -911,15 +990,16 @@ impl Twin {
         };
         let kin = &self.model.four_bar().kinematics;
         let horn_tip = self
+            .world
             .bodies
-            .get(self.horn)
+            .get(self.mechanism.horn)
             .map_or(kin.horn_attachment_m, |b| {
                 n(b.position().transform_point(g(&kin.horn_attachment_m)))
             });
         let rod_end = jaw_pose.map_or(kin.jaw_attachment_m, |p| {
             n(p.transform_point(g(&kin.jaw_attachment_m)))
         });
-        let anchors_m: Vec<[f64; 3]> = (0..self.anchor_bodies.len())
+        let anchors_m: Vec<[f64; 3]> = (0..self.mechanism.anchor_bodies.len())
             .map(|i| arr(&self.anchor_position_m(i).unwrap_or_else(Vec3::zeros)))
             .collect();
         let cables = self
@@ -943,6 +1023,233 @@ impl Twin {
             cables,
         }
     }
+}
+
+/// The jaw linkage's parts in the world.
+struct Linkage {
+    jaw: RigidBodyHandle,
+    horn: RigidBodyHandle,
+    rod_joint: ImpulseJointHandle,
+    rod_limits: [f32; 2],
+}
+
+/// The jaw on its hinge and the jaw servo: rotor (reflected motor inertia) → play → horn → rod
+/// → jaw (see the module documentation).
+fn build_linkage(
+    model: &HeadModel,
+    jaw_actuator: &crate::model::Actuator,
+    config: &SimConfig,
+    skull: RigidBodyHandle,
+    bodies: &mut RigidBodySet,
+    multibody_joints: &mut MultibodyJointSet,
+    impulse_joints: &mut ImpulseJointSet,
+) -> Linkage {
+    let jaw_model = model.jaw();
+    let axis = jaw_model.hinge_axis;
+    let jaw = bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .additional_mass_properties(MassProperties::new(
+                g(&jaw_model.center_of_mass_m),
+                jaw_model.mass_kg as f32,
+                g(&jaw_model.inertia_kg_m2),
+            ))
+            .can_sleep(false),
+    );
+    let hinge = g(&jaw_model.hinge_position_m);
+    let jaw_hinge = multibody_joints.insert(
+        skull,
+        jaw,
+        RevoluteJointBuilder::new(g(&axis))
+            .local_anchor1(hinge)
+            .local_anchor2(hinge),
+        true,
+    );
+
+    let fb = model.four_bar();
+    let kin = &fb.kinematics;
+    let shaft = kin.servo_m + axis * (kin.horn_attachment_m - kin.servo_m).dot(&axis);
+    let horn_com = (shaft + kin.horn_attachment_m) * 0.5;
+    let horn_own = fb.horn_inertia_kg_m2
+        - fb.horn_mass_kg * (0.5 * kin.horn_length_m) * (0.5 * kin.horn_length_m);
+    let half_rod = 0.5 * fb.rod_mass_kg;
+    let point = |at: &Vec3, mass: f64| MassProperties::new(g(at), mass as f32, GVec::ZERO);
+    let horn_mass = MassProperties::new(
+        g(&horn_com),
+        fb.horn_mass_kg as f32,
+        GVec::splat(horn_own as f32),
+    ) + MassProperties::new(
+        g(&shaft),
+        // The motor's rotor: its mass is irrelevant (centred on the shaft), its inertia is
+        // the reflected J·N².
+        1e-3,
+        GVec::splat(jaw_actuator.reflected_inertia_kg_m2() as f32),
+    ) + point(&kin.horn_attachment_m, half_rod);
+    let horn = bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .additional_mass_properties(horn_mass)
+            .can_sleep(false),
+    );
+    let horn_hinge = multibody_joints.insert(
+        skull,
+        horn,
+        RevoluteJointBuilder::new(g(&axis))
+            .local_anchor1(g(&shaft))
+            .local_anchor2(g(&shaft)),
+        true,
+    );
+    // Rapier gives every free angular DOF of a multibody a default damping of
+    // 0.1 N·m·s/rad (`MultibodyJoint::default_damping`). On the horn that is 2.4× the
+    // servo's own back-EMF damping τ_stall/ω₀ (0.048) and capped the jaw servo at 3.1 rad/s
+    // under stall torque instead of ≈ 10 rad/s. Every damping here is modelled explicitly
+    // (position loop, gearbox friction, skin), so the hinges get none.
+    for handle in [jaw_hinge, horn_hinge].into_iter().flatten() {
+        if let Some((multibody, _)) = multibody_joints.get_mut(handle) {
+            multibody.damping_mut().fill(0.0);
+        }
+    }
+    if let Some(b) = bodies.get_mut(jaw) {
+        let jaw_mass = MassProperties::new(
+            g(&jaw_model.center_of_mass_m),
+            jaw_model.mass_kg as f32,
+            g(&jaw_model.inertia_kg_m2),
+        ) + point(&kin.jaw_attachment_m, half_rod);
+        b.set_additional_mass_properties(jaw_mass, false);
+    }
+    let rod = kin.horn_attachment_m - kin.jaw_attachment_m;
+    let tip_speed = axis.cross(&(kin.horn_attachment_m - shaft));
+    let play_m = 0.5 * jaw_actuator.backlash_rad * tip_speed.dot(&(rod / kin.rod_length_m)).abs();
+    let rod_limits = [
+        (kin.rod_length_m - play_m) as f32,
+        (kin.rod_length_m + play_m) as f32,
+    ];
+    let rod_joint = impulse_joints.insert(
+        horn,
+        jaw,
+        GenericJointBuilder::new(JointAxesMask::empty())
+            .limits(JointAxis::LinY, rod_limits)
+            .local_frame1(rapier3d::math::Pose::from_parts(
+                g(&kin.horn_attachment_m),
+                y_along(g(&(-rod / kin.rod_length_m))),
+            ))
+            .local_anchor2(g(&kin.jaw_attachment_m))
+            .softness(rapier3d::dynamics::SpringCoefficients::new(
+                config.rod_constraint_hz as f32,
+                1.0,
+            )),
+        true,
+    );
+    Linkage {
+        jaw,
+        horn,
+        rod_joint,
+        rod_limits,
+    }
+}
+
+/// The anchors (point masses at rest) and the skin springs.
+fn build_skin(
+    model: &HeadModel,
+    gravity_m_s2: Vec3,
+    bodies: &mut RigidBodySet,
+) -> (Vec<RigidBodyHandle>, Skin) {
+    let mut anchor_bodies = Vec::with_capacity(model.anchors().len());
+    let mut rest = Vec::with_capacity(model.anchors().len());
+    for a in model.anchors() {
+        anchor_bodies.push(
+            bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(g(&a.rest_position_m))
+                    .additional_mass_properties(MassProperties::new(
+                        GVec::ZERO,
+                        a.mass_kg as f32,
+                        GVec::splat(1e-9),
+                    ))
+                    .lock_rotations()
+                    .can_sleep(false),
+            ),
+        );
+        rest.push(SkinRest {
+            body: a.body,
+            point: a.rest_position_m - gravity_m_s2 * (a.mass_kg / a.rest_stiffness_n_per_m),
+            stiffness: a.rest_stiffness_n_per_m,
+            damping: a.rest_damping_n_s_per_m,
+        });
+    }
+    let mut neighbours = Vec::new();
+    for contour in [model.upper_contour(), model.lower_contour()] {
+        let positions: Vec<Option<Vec3>> = contour
+            .anchors
+            .iter()
+            .map(|&i| model.anchors().get(i).map(|a| a.rest_position_m))
+            .collect();
+        for (pair, ends) in contour.anchors.windows(2).zip(positions.windows(2)) {
+            // Validated: contours name existing anchors.
+            if let ([a, b], [Some(pa), Some(pb)]) = (pair, ends) {
+                neighbours.push(NeighbourSpring {
+                    a: *a,
+                    b: *b,
+                    rest_length_m: (pa - pb).norm(),
+                    stiffness: contour.stiffness_n_per_m,
+                    damping: contour.damping_n_s_per_m,
+                });
+            } else {
+                debug_assert!(false, "contour anchors {pair:?} not in the model");
+            }
+        }
+    }
+    let skin = Skin {
+        rest,
+        neighbours,
+        forces: vec![Vec3::zeros(); model.anchors().len()],
+    };
+    (anchor_bodies, skin)
+}
+
+/// The cables: a tension-only distance constraint from each routing point (`[skull, jaw]`
+/// body) to its anchor, at its rest free length.
+fn build_cables(
+    model: &HeadModel,
+    [skull, jaw]: [RigidBodyHandle; 2],
+    anchor_bodies: &[RigidBodyHandle],
+    impulse_joints: &mut ImpulseJointSet,
+) -> (Vec<DistanceLink>, Vec<CableState>) {
+    let mut links = Vec::with_capacity(model.cables().len());
+    let mut cables = Vec::with_capacity(model.cables().len());
+    for c in model.cables() {
+        let body1 = match c.routing_body {
+            BodyId::Skull => skull,
+            BodyId::Jaw => jaw,
+        };
+        // Validated: a cable pulls an existing anchor.
+        let (Some(&anchor), Some(anchor_model)) =
+            (anchor_bodies.get(c.anchor), model.anchors().get(c.anchor))
+        else {
+            debug_assert!(false, "cable `{}` pulls no anchor", c.name);
+            continue;
+        };
+        let rest_anchor = anchor_model.rest_position_m;
+        let joint = impulse_joints.insert(
+            body1,
+            anchor,
+            GenericJointBuilder::new(JointAxesMask::empty())
+                .limits(JointAxis::LinY, [NO_MIN_M, c.rest_free_length_m as f32])
+                .local_frame1(rapier3d::math::Pose::from_parts(
+                    g(&c.routing_point_m),
+                    y_along(g(&(rest_anchor - c.routing_point_m).normalize())),
+                )),
+            true,
+        );
+        links.push(DistanceLink {
+            joint,
+            softness: SpringCoefficients::joint_defaults(),
+        });
+        cables.push(CableState {
+            tension_n: 0.0,
+            free_length_m: c.rest_free_length_m,
+            distance_m: (rest_anchor - c.routing_point_m).norm(),
+        });
+    }
+    (links, cables)
 }
 
 /// Rejects a physics rate that cannot resolve the model's fastest modes with explicit forces:
@@ -1015,4 +1322,58 @@ fn check_resolution(model: &HeadModel, config: &SimConfig) -> Result<(), SimErro
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 16: the twin detects divergence at run time and names the time and the body.
+    #[test]
+    fn divergence_names_the_time_and_the_body() {
+        let model = HeadModel::embedded_default().unwrap();
+        let rest = vec![0.0; model.actuators().len()];
+        let diverge = |poke: &dyn Fn(&mut Twin)| {
+            let mut twin = Twin::new(&model, &SimConfig::default()).unwrap();
+            for _ in 0..10 {
+                twin.step(&rest).unwrap();
+            }
+            poke(&mut twin);
+            match twin.step(&rest) {
+                Err(SimError::Diverged {
+                    time_s,
+                    body,
+                    problem,
+                }) => (time_s, body, problem),
+                other => panic!("expected a divergence, got {other:?}"),
+            }
+        };
+        let (time_s, body, problem) = diverge(&|twin| {
+            let anchor = twin.mechanism.anchor_bodies[3];
+            if let Some(b) = twin.world.bodies.get_mut(anchor) {
+                b.set_linvel(GVec::new(0.0, 0.0, 1e4), true);
+            }
+        });
+        assert!((time_s - 0.011).abs() < 1e-9, "{time_s}");
+        assert!(body.starts_with("anchor `"), "{body}");
+        assert!(problem.contains("m/s (bound 20 m/s)"), "{problem}");
+        let (_, body, problem) = diverge(&|twin| {
+            let anchor = twin.mechanism.anchor_bodies[0];
+            if let Some(b) = twin.world.bodies.get_mut(anchor) {
+                b.set_translation(GVec::new(f32::NAN, 0.0, 0.0), true);
+            }
+        });
+        assert!(body.starts_with("anchor `"), "{body}");
+        assert!(problem.contains("not finite"), "{problem}");
+        let message = SimError::Diverged {
+            time_s: 1.25,
+            body: "actuator `jaw`".into(),
+            problem: "at 6.2 rad".into(),
+        }
+        .to_string();
+        assert_eq!(
+            message,
+            "the simulation diverged at t = 1.2500 s: actuator `jaw`: at 6.2 rad"
+        );
+    }
 }

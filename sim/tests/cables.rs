@@ -107,3 +107,52 @@ fn a_slack_cable_transmits_no_force() {
     );
     assert!(skin.norm() < 1e-3, "{}", skin.norm());
 }
+
+/// Issue 16: `--step-hz 100000` reported cable tensions of 70–118 N where 1 kHz reported the
+/// same motion within the 8 N limit. The reported tension (its peak, its mean) converges as the
+/// step shrinks: 1–20 kHz on 0.6 s of speech-like motion. (250 and 500 Hz are below what the
+/// default model's skin springs and servo damping resolve, and refused.)
+#[test]
+fn reported_tensions_converge_as_the_step_shrinks() {
+    let model = common::head14();
+    let trajectory = sim::synthetic::utterance(0.6, 3);
+    let run = |step_hz: f64| {
+        let config = sim::config::SimConfig {
+            step_hz,
+            settle_s: 0.2,
+            ..Default::default()
+        };
+        sim::run::simulate(&model, &trajectory, &config)
+            .unwrap()
+            .report
+    };
+    let rates = [1000.0, 2000.0, 5000.0, 10_000.0, 20_000.0];
+    let reports: Vec<_> = rates.iter().map(|&hz| run(hz)).collect();
+    let finest = reports.last().unwrap();
+    for (hz, report) in rates.iter().zip(&reports) {
+        let peaks: Vec<String> = report
+            .cables
+            .iter()
+            .map(|c| format!("{:.2}", c.peak_tension.value))
+            .collect();
+        println!("{hz:>6} Hz: peak tensions {} N", peaks.join(" "));
+        for (c, f) in report.cables.iter().zip(&finest.cables) {
+            let (peak, reference) = (c.peak_tension.value, f.peak_tension.value);
+            // A peak over one 1 kHz step carries a whole impact impulse (no averaging), so
+            // 1 kHz may read up to twice the converged peak; finer rates agree to 35 %.
+            let tolerance = if *hz < 2000.0 { 1.0 } else { 0.35 };
+            assert!(
+                (peak - reference).abs() <= tolerance * reference + 0.05,
+                "{} at {hz} Hz: peak {peak:.3} N vs {reference:.3} N at 20 kHz",
+                c.name
+            );
+            assert!(
+                (c.mean_tension_n - f.mean_tension_n).abs() <= 0.1 * f.mean_tension_n + 0.005,
+                "{} at {hz} Hz: mean {:.4} N vs {:.4} N at 20 kHz",
+                c.name,
+                c.mean_tension_n,
+                f.mean_tension_n
+            );
+        }
+    }
+}

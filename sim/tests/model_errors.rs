@@ -295,3 +295,37 @@ fn retargeting_rows_drive_their_prime_movers() {
         );
     }
 }
+
+/// Issue 16: a jaw `gear_ratio = 1e12` "succeeded" with the jaw at ±6.2 rad, and a jaw of
+/// `mass_kg = 1e300` or `1e-300` reported "within limits". Physical quantities have documented
+/// ranges (`sim::model::PHYSICAL_RANGES`); the error names the field and the range.
+#[test]
+fn physical_quantities_outside_their_range_name_the_field_and_the_range() {
+    check(
+        &[("gear_ratio = 288.35", "gear_ratio = 1e12")],
+        "actuators[0].gear_ratio: 1e12 is outside the physically sensible range [1e0, 1e4]",
+    );
+    check(
+        &[("mass_kg = 0.15", "mass_kg = 1e300")],
+        "jaw.mass_kg: 1e300 kg is outside the physically sensible range [1e-5, 1e1] kg",
+    );
+    check(
+        &[("mass_kg = 0.15", "mass_kg = 1e-300")],
+        "jaw.mass_kg: 1e-300 kg is outside the physically sensible range",
+    );
+    check(
+        &[(
+            "inertia_kg_m2 = [2.5e-4, 2.0e-4, 1.5e-4]",
+            "inertia_kg_m2 = [2.5e4, 2.0e4, 1.5e4]",
+        )],
+        "jaw.inertia_kg_m2[0]: 2.5e4 kg·m² is outside",
+    );
+    check(
+        &[("pulley_radius_m = 0.016", "pulley_radius_m = 3.0")],
+        "cables[0].pulley_radius_m: 3e0 m is outside the physically sensible range [1e-4, 1e-1] m",
+    );
+    // Every range holds the default model (it loads) and is a real interval.
+    for (field, min, max, _) in sim::model::PHYSICAL_RANGES {
+        assert!(min < max && *min >= 0.0, "{field}");
+    }
+}

@@ -35,6 +35,47 @@ pub const EMBEDDED_DEFAULT_NAME: &str = "models/head14.toml (embedded)";
 /// The format version this crate reads.
 pub const FORMAT_VERSION: u32 = 1;
 
+/// The physically sensible range of each scalar quantity of a model, by field name:
+/// `(field, min, max, unit)`. A value outside is refused with the field's path and the range.
+/// The ranges are wide — a robot mouth from a few grams of lip to a 10 kg jaw, hobby micro
+/// servos to industrial gearmotors — and exist to stop numbers no mechanism has (a gear ratio
+/// of 10¹², a jaw of 10³⁰⁰ kg) before they reach the physics, where they diverge or, worse,
+/// report "within limits". The default model sits well inside every range.
+pub const PHYSICAL_RANGES: &[(&str, f64, f64, &str)] = &[
+    // Masses and inertias.
+    ("mass_kg", 1e-5, 10.0, "kg"),
+    ("horn_mass_kg", 1e-5, 1.0, "kg"),
+    ("rod_mass_kg", 1e-5, 1.0, "kg"),
+    ("inertia_kg_m2", 1e-10, 1.0, "kg·m²"),
+    ("horn_inertia_kg_m2", 1e-12, 1e-2, "kg·m²"),
+    ("rotor_inertia_kg_m2", 1e-12, 1e-3, "kg·m²"),
+    // Servos.
+    ("gear_ratio", 1.0, 1e4, ""),
+    ("stall_torque_nm", 1e-4, 100.0, "N·m"),
+    ("torque_limit_nm", 1e-4, 100.0, "N·m"),
+    ("no_load_speed_rad_s", 0.1, 1e3, "rad/s"),
+    ("kp_nm_per_rad", 1e-6, 1e4, "N·m/rad"),
+    ("kd_nm_s_per_rad", 0.0, 100.0, "N·m·s/rad"),
+    ("ki_nm_per_rad_s", 0.0, 1e4, "N·m/(rad·s)"),
+    ("integral_limit_nm", 0.0, 100.0, "N·m"),
+    ("command_rate_hz", 1.0, 1e4, "Hz"),
+    ("latency_s", 0.0, 1.0, "s"),
+    ("command_lead_s", 0.0, 1.0, "s"),
+    ("deadband_rad", 0.0, 0.5, "rad"),
+    ("backlash_rad", 0.0, 0.5, "rad"),
+    ("viscous_friction_nm_s_per_rad", 0.0, 10.0, "N·m·s/rad"),
+    ("hard_stop_stiffness_nm_per_rad", 1e-2, 1e5, "N·m/rad"),
+    ("hard_stop_damping_nm_s_per_rad", 0.0, 100.0, "N·m·s/rad"),
+    // Skin.
+    ("rest_stiffness_n_per_m", 1e-3, 1e5, "N/m"),
+    ("rest_damping_n_s_per_m", 0.0, 1e3, "N·s/m"),
+    ("stiffness_n_per_m", 0.0, 1e5, "N/m"),
+    ("damping_n_s_per_m", 0.0, 1e3, "N·s/m"),
+    // Cables.
+    ("pulley_radius_m", 1e-4, 0.1, "m"),
+    ("max_tension_n", 1e-3, 1e4, "N"),
+];
+
 /// The smallest free cable length allowed anywhere in an actuator's travel, metres: a cable
 /// wound shorter would pull its anchor into the sheath.
 pub const MIN_FREE_CABLE_LENGTH_M: f64 = 0.5e-3;
@@ -172,6 +213,12 @@ pub struct Cable {
 }
 
 /// A position-controlled servo (Dynamixel class): motor, gearbox, controller, link.
+///
+/// Its 22 fields are kept flat on purpose: each is one key of an `[[actuators]]` table of the
+/// model file (`actuators[3].kp_nm_per_rad` in errors and in `models/README.md`), read and
+/// validated one by one, and the servo model reads them across groups (the loop's gains with
+/// the envelope, the stops with the travel); sub-structs would add a level to every path
+/// without making any of them easier to find.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Actuator {
     /// Name.
@@ -419,6 +466,9 @@ fn syntax(source: &str, text: &str, e: &toml::de::Error) -> ModelError {
     }
 }
 
+/// A retargeting map as read: W by rows, the offsets and each row's note.
+type RetargetingRows = (Vec<[f64; CHANNEL_COUNT]>, Vec<f64>, Vec<String>);
+
 /// Turns a raw model into a [`HeadModel`], naming the field path of every problem.
 struct Validator<'a> {
     source: &'a str,
@@ -445,7 +495,7 @@ impl Validator<'_> {
 
     fn positive(&self, path: &str, v: f64) -> Result<f64> {
         if self.finite(path, v)? > 0.0 {
-            Ok(v)
+            self.sensible(path, v)
         } else {
             Err(self.invalid(path, format!("must be > 0, got {v}")))
         }
@@ -453,9 +503,32 @@ impl Validator<'_> {
 
     fn non_negative(&self, path: &str, v: f64) -> Result<f64> {
         if self.finite(path, v)? >= 0.0 {
-            Ok(v)
+            self.sensible(path, v)
         } else {
             Err(self.invalid(path, format!("must be ≥ 0, got {v}")))
+        }
+    }
+
+    /// `v` when it lies in the [`PHYSICAL_RANGES`] entry of `path`'s last field (if any).
+    fn sensible(&self, path: &str, v: f64) -> Result<f64> {
+        let last = path.rsplit('.').next().unwrap_or(path);
+        let field = last.split('[').next().unwrap_or(last);
+        match PHYSICAL_RANGES.iter().find(|(f, ..)| *f == field) {
+            Some(&(_, min, max, unit)) if !(min..=max).contains(&v) => {
+                let unit = if unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {unit}")
+                };
+                Err(self.invalid(
+                    path,
+                    format!(
+                        "{v:e}{unit} is outside the physically sensible range \
+                         [{min:e}, {max:e}]{unit} (sim::model::PHYSICAL_RANGES)"
+                    ),
+                ))
+            }
+            _ => Ok(v),
         }
     }
 
@@ -532,158 +605,24 @@ impl Validator<'_> {
         }
         let skull = self.skull(&raw.skull)?;
         let actuators = self.actuators(&raw.actuators)?;
-        let actuator_index = |path: &str, name: &str| -> Result<usize> {
-            actuators
-                .iter()
-                .position(|a| a.name == name)
-                .ok_or_else(|| {
-                    let names: Vec<&str> = actuators.iter().map(|a| a.name.as_str()).collect();
-                    self.invalid(
-                        path,
-                        format!(
-                            "no actuator named `{name}` (actuators are: {})",
-                            names.join(", ")
-                        ),
-                    )
-                })
-        };
         let jaw = self.jaw(&raw.jaw)?;
-        let four_bar_actuator =
-            actuator_index("jaw.four_bar.actuator", &raw.jaw.four_bar.actuator)?;
+        let four_bar_actuator = self.actuator_index(
+            &actuators,
+            "jaw.four_bar.actuator",
+            &raw.jaw.four_bar.actuator,
+        )?;
         let four_bar = self.four_bar(&raw.jaw.four_bar, &jaw, four_bar_actuator, &actuators)?;
         let anchors = self.anchors(&raw.anchors)?;
-        let anchor_index = |path: &str, name: &str| -> Result<usize> {
-            anchors
-                .iter()
-                .position(|a| a.name == name)
-                .ok_or_else(|| self.invalid(path, format!("no anchor named `{name}`")))
-        };
-        let contour = |name: &str, c: &Option<raw::RawContour>| -> Result<Contour> {
-            let Some(c) = c else {
-                return Ok(Contour::default());
-            };
-            let path = format!("contours.{name}");
-            if c.anchors.len() < 2 {
-                return Err(self.invalid(
-                    format!("{path}.anchors"),
-                    format!(
-                        "a contour needs at least 2 anchors, got {}",
-                        c.anchors.len()
-                    ),
-                ));
-            }
-            let mut indices = Vec::with_capacity(c.anchors.len());
-            for (i, a) in c.anchors.iter().enumerate() {
-                let index = anchor_index(&format!("{path}.anchors[{i}]"), a)?;
-                if indices.contains(&index) {
-                    return Err(self.invalid(
-                        format!("{path}.anchors[{i}]"),
-                        format!("anchor `{a}` appears twice in the contour"),
-                    ));
-                }
-                indices.push(index);
-            }
-            for w in indices.windows(2) {
-                if let (Some(a), Some(b)) = (
-                    w.first().and_then(|&i| anchors.get(i)),
-                    w.get(1).and_then(|&i| anchors.get(i)),
-                ) && (a.rest_position_m - b.rest_position_m).norm() < 1e-4
-                {
-                    return Err(self.invalid(
-                        format!("{path}.anchors"),
-                        format!("neighbours `{}` and `{}` coincide at rest", a.name, b.name),
-                    ));
-                }
-            }
-            Ok(Contour {
-                anchors: indices,
-                stiffness_n_per_m: self
-                    .non_negative(&format!("{path}.stiffness_n_per_m"), c.stiffness_n_per_m)?,
-                damping_n_s_per_m: self
-                    .non_negative(&format!("{path}.damping_n_s_per_m"), c.damping_n_s_per_m)?,
-            })
-        };
-        let upper_contour = contour("upper", &raw.contours.upper)?;
-        let lower_contour = contour("lower", &raw.contours.lower)?;
+        let upper_contour = self.contour("upper", &raw.contours.upper, &anchors)?;
+        let lower_contour = self.contour("lower", &raw.contours.lower, &anchors)?;
 
         self.unique("cables", raw.cables.iter().map(|c| c.name.as_str()))?;
-        let mut cables = Vec::with_capacity(raw.cables.len());
-        for (i, c) in raw.cables.iter().enumerate() {
-            let path = format!("cables[{i}]");
-            let actuator = actuator_index(&format!("{path}.actuator"), &c.actuator)?;
-            if actuator == four_bar_actuator {
-                return Err(self.invalid(
-                    format!("{path}.actuator"),
-                    format!(
-                        "`{}` drives the jaw's four-bar; it cannot also wind a cable",
-                        c.actuator
-                    ),
-                ));
-            }
-            let anchor = anchor_index(&format!("{path}.anchor"), &c.anchor)?;
-            let routing_body = self.body(&format!("{path}.routing_body"), &c.routing_body)?;
-            let routing_point_m =
-                self.vec3(&format!("{path}.routing_point_m"), c.routing_point_m)?;
-            let pulley_radius_m =
-                self.positive(&format!("{path}.pulley_radius_m"), c.pulley_radius_m)?;
-            let max_tension_n = self.positive(&format!("{path}.max_tension_n"), c.max_tension_n)?;
-            let rest_slack_m = self.finite(&format!("{path}.rest_slack_m"), c.rest_slack_m)?;
-            let Some(anchor_rest) = anchors.get(anchor).map(|a| a.rest_position_m) else {
-                return Err(self.invalid(format!("{path}.anchor"), "no such anchor"));
-            };
-            let distance = (anchor_rest - routing_point_m).norm();
-            if distance < 1e-3 {
-                return Err(self.invalid(
-                    format!("{path}.routing_point_m"),
-                    format!(
-                        "is {:.2} mm from anchor `{}`; a free cable segment needs ≥ 1 mm",
-                        distance * 1e3,
-                        c.anchor
-                    ),
-                ));
-            }
-            let rest_free_length_m = distance + rest_slack_m;
-            if rest_free_length_m < 1e-3 {
-                return Err(self.invalid(
-                    format!("{path}.rest_slack_m"),
-                    format!(
-                        "leaves a free length of {:.2} mm at rest; it must be ≥ 1 mm",
-                        rest_free_length_m * 1e3
-                    ),
-                ));
-            }
-            let Some(act) = actuators.get(actuator) else {
-                return Err(self.invalid(format!("{path}.actuator"), "no such actuator"));
-            };
-            for (field, angle) in [
-                ("travel_min_rad", act.travel_min_rad),
-                ("travel_max_rad", act.travel_max_rad),
-            ] {
-                let free = rest_free_length_m - pulley_radius_m * angle;
-                if free < MIN_FREE_CABLE_LENGTH_M {
-                    return Err(self.invalid(
-                        format!("{path}.pulley_radius_m"),
-                        format!(
-                            "at actuators[{actuator}].{field} = {angle} rad the pulley (r = {pulley_radius_m} m) \
-                             leaves a free length of {:.2} mm; it must stay ≥ {:.1} mm",
-                            free * 1e3,
-                            MIN_FREE_CABLE_LENGTH_M * 1e3
-                        ),
-                    ));
-                }
-            }
-            cables.push(Cable {
-                name: c.name.clone(),
-                actuator,
-                anchor,
-                routing_body,
-                routing_point_m,
-                pulley_radius_m,
-                max_tension_n,
-                rest_slack_m,
-                rest_free_length_m,
-            });
-        }
+        let cables = raw
+            .cables
+            .iter()
+            .enumerate()
+            .map(|(i, c)| self.cable(i, c, &actuators, four_bar_actuator, &anchors))
+            .collect::<Result<Vec<_>>>()?;
         for (i, a) in actuators.iter().enumerate() {
             if i != four_bar_actuator && !cables.iter().any(|c| c.actuator == i) {
                 return Err(self.invalid(
@@ -709,6 +648,168 @@ impl Validator<'_> {
             actuators,
             retargeting,
             retargeting_notes,
+        })
+    }
+
+    /// The index of the actuator named `name` (`path` is the field that names it).
+    fn actuator_index(&self, actuators: &[Actuator], path: &str, name: &str) -> Result<usize> {
+        actuators
+            .iter()
+            .position(|a| a.name == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = actuators.iter().map(|a| a.name.as_str()).collect();
+                self.invalid(
+                    path,
+                    format!(
+                        "no actuator named `{name}` (actuators are: {})",
+                        names.join(", ")
+                    ),
+                )
+            })
+    }
+
+    /// The index of the anchor named `name` (`path` is the field that names it).
+    fn anchor_index(&self, anchors: &[Anchor], path: &str, name: &str) -> Result<usize> {
+        anchors
+            .iter()
+            .position(|a| a.name == name)
+            .ok_or_else(|| self.invalid(path, format!("no anchor named `{name}`")))
+    }
+
+    /// `contours.<name>`: at least two distinct anchors, no two neighbours at one point.
+    fn contour(
+        &self,
+        name: &str,
+        c: &Option<raw::RawContour>,
+        anchors: &[Anchor],
+    ) -> Result<Contour> {
+        let Some(c) = c else {
+            return Ok(Contour::default());
+        };
+        let path = format!("contours.{name}");
+        if c.anchors.len() < 2 {
+            return Err(self.invalid(
+                format!("{path}.anchors"),
+                format!(
+                    "a contour needs at least 2 anchors, got {}",
+                    c.anchors.len()
+                ),
+            ));
+        }
+        let mut indices = Vec::with_capacity(c.anchors.len());
+        for (i, a) in c.anchors.iter().enumerate() {
+            let index = self.anchor_index(anchors, &format!("{path}.anchors[{i}]"), a)?;
+            if indices.contains(&index) {
+                return Err(self.invalid(
+                    format!("{path}.anchors[{i}]"),
+                    format!("anchor `{a}` appears twice in the contour"),
+                ));
+            }
+            indices.push(index);
+        }
+        for w in indices.windows(2) {
+            if let (Some(a), Some(b)) = (
+                w.first().and_then(|&i| anchors.get(i)),
+                w.get(1).and_then(|&i| anchors.get(i)),
+            ) && (a.rest_position_m - b.rest_position_m).norm() < 1e-4
+            {
+                return Err(self.invalid(
+                    format!("{path}.anchors"),
+                    format!("neighbours `{}` and `{}` coincide at rest", a.name, b.name),
+                ));
+            }
+        }
+        Ok(Contour {
+            anchors: indices,
+            stiffness_n_per_m: self
+                .non_negative(&format!("{path}.stiffness_n_per_m"), c.stiffness_n_per_m)?,
+            damping_n_s_per_m: self
+                .non_negative(&format!("{path}.damping_n_s_per_m"), c.damping_n_s_per_m)?,
+        })
+    }
+
+    /// `cables[i]`: its servo (not the jaw's), its anchor, a free segment of at least 1 mm at
+    /// rest and at least [`MIN_FREE_CABLE_LENGTH_M`] over the servo's whole travel.
+    fn cable(
+        &self,
+        i: usize,
+        c: &raw::RawCable,
+        actuators: &[Actuator],
+        four_bar_actuator: usize,
+        anchors: &[Anchor],
+    ) -> Result<Cable> {
+        let path = format!("cables[{i}]");
+        let actuator = self.actuator_index(actuators, &format!("{path}.actuator"), &c.actuator)?;
+        if actuator == four_bar_actuator {
+            return Err(self.invalid(
+                format!("{path}.actuator"),
+                format!(
+                    "`{}` drives the jaw's four-bar; it cannot also wind a cable",
+                    c.actuator
+                ),
+            ));
+        }
+        let anchor = self.anchor_index(anchors, &format!("{path}.anchor"), &c.anchor)?;
+        let routing_body = self.body(&format!("{path}.routing_body"), &c.routing_body)?;
+        let routing_point_m = self.vec3(&format!("{path}.routing_point_m"), c.routing_point_m)?;
+        let pulley_radius_m =
+            self.positive(&format!("{path}.pulley_radius_m"), c.pulley_radius_m)?;
+        let max_tension_n = self.positive(&format!("{path}.max_tension_n"), c.max_tension_n)?;
+        let rest_slack_m = self.finite(&format!("{path}.rest_slack_m"), c.rest_slack_m)?;
+        let Some(anchor_rest) = anchors.get(anchor).map(|a| a.rest_position_m) else {
+            return Err(self.invalid(format!("{path}.anchor"), "no such anchor"));
+        };
+        let distance = (anchor_rest - routing_point_m).norm();
+        if distance < 1e-3 {
+            return Err(self.invalid(
+                format!("{path}.routing_point_m"),
+                format!(
+                    "is {:.2} mm from anchor `{}`; a free cable segment needs ≥ 1 mm",
+                    distance * 1e3,
+                    c.anchor
+                ),
+            ));
+        }
+        let rest_free_length_m = distance + rest_slack_m;
+        if rest_free_length_m < 1e-3 {
+            return Err(self.invalid(
+                format!("{path}.rest_slack_m"),
+                format!(
+                    "leaves a free length of {:.2} mm at rest; it must be ≥ 1 mm",
+                    rest_free_length_m * 1e3
+                ),
+            ));
+        }
+        let Some(act) = actuators.get(actuator) else {
+            return Err(self.invalid(format!("{path}.actuator"), "no such actuator"));
+        };
+        for (field, angle) in [
+            ("travel_min_rad", act.travel_min_rad),
+            ("travel_max_rad", act.travel_max_rad),
+        ] {
+            let free = rest_free_length_m - pulley_radius_m * angle;
+            if free < MIN_FREE_CABLE_LENGTH_M {
+                return Err(self.invalid(
+                    format!("{path}.pulley_radius_m"),
+                    format!(
+                        "at actuators[{actuator}].{field} = {angle} rad the pulley (r = {pulley_radius_m} m) \
+                         leaves a free length of {:.2} mm; it must stay ≥ {:.1} mm",
+                        free * 1e3,
+                        MIN_FREE_CABLE_LENGTH_M * 1e3
+                    ),
+                ));
+            }
+        }
+        Ok(Cable {
+            name: c.name.clone(),
+            actuator,
+            anchor,
+            routing_body,
+            routing_point_m,
+            pulley_radius_m,
+            max_tension_n,
+            rest_slack_m,
+            rest_free_length_m,
         })
     }
 
@@ -744,12 +845,7 @@ impl Validator<'_> {
         }
         let inertia = self.vec3("jaw.inertia_kg_m2", raw.inertia_kg_m2)?;
         for (i, c) in inertia.iter().enumerate() {
-            if *c <= 0.0 {
-                return Err(self.invalid(
-                    format!("jaw.inertia_kg_m2[{i}]"),
-                    format!("must be > 0, got {c}"),
-                ));
-            }
+            self.positive(&format!("jaw.inertia_kg_m2[{i}]"), *c)?;
         }
         if !(inertia.x + inertia.y >= inertia.z
             && inertia.y + inertia.z >= inertia.x
@@ -1022,49 +1118,7 @@ impl Validator<'_> {
                     "no map: give `[[retargeting.rows]]` (one per actuator) or `w`",
                 ));
             }
-            (Some(dense), true) => {
-                if dense.len() != k {
-                    return Err(self.invalid(
-                        "retargeting.w",
-                        format!(
-                            "has {} rows; expected {k}, one per actuator in [[actuators]] order",
-                            dense.len()
-                        ),
-                    ));
-                }
-                let mut w = Vec::with_capacity(k);
-                for (r, row) in dense.iter().enumerate() {
-                    if row.len() != CHANNEL_COUNT {
-                        return Err(self.invalid(
-                            format!("retargeting.w[{r}]"),
-                            format!(
-                                "has {} columns; expected {CHANNEL_COUNT} (the ARKit lip channels from jawForward to mouthUpperUpRight)",
-                                row.len()
-                            ),
-                        ));
-                    }
-                    let mut out = [0.0; CHANNEL_COUNT];
-                    for (c, (o, v)) in out.iter_mut().zip(row).enumerate() {
-                        *o = self.finite(&format!("retargeting.w[{r}][{c}]"), *v)?;
-                    }
-                    w.push(out);
-                }
-                let offset = match &raw.offset {
-                    Some(o) if o.len() != k => {
-                        return Err(self.invalid(
-                            "retargeting.offset",
-                            format!("has {} entries; expected {k}, one per actuator", o.len()),
-                        ));
-                    }
-                    Some(o) => o
-                        .iter()
-                        .enumerate()
-                        .map(|(i, v)| self.finite(&format!("retargeting.offset[{i}]"), *v))
-                        .collect::<Result<Vec<_>>>()?,
-                    None => vec![0.0; k],
-                };
-                (w, offset, vec![String::new(); k])
-            }
+            (Some(dense), true) => self.dense_map(dense, raw.offset.as_deref(), k)?,
             (None, false) => {
                 if raw.offset.is_some() {
                     return Err(self.invalid(
@@ -1072,66 +1126,125 @@ impl Validator<'_> {
                         "with `rows`, give each row's `offset` instead",
                     ));
                 }
-                let mut w: Vec<Option<[f64; CHANNEL_COUNT]>> = vec![None; k];
-                let mut offset = vec![0.0; k];
-                let mut notes = vec![String::new(); k];
-                for (r, row) in raw.rows.iter().enumerate() {
-                    let p = format!("retargeting.rows[{r}]");
-                    let Some(index) = names.iter().position(|n| *n == row.actuator) else {
-                        return Err(self.invalid(
-                            format!("{p}.actuator"),
-                            format!(
-                                "no actuator named `{}` (actuators are: {})",
-                                row.actuator,
-                                names.join(", ")
-                            ),
-                        ));
-                    };
-                    let Some(slot) = w.get_mut(index) else {
-                        return Err(self.invalid(format!("{p}.actuator"), "no such actuator"));
-                    };
-                    if slot.is_some() {
-                        return Err(self.invalid(
-                            format!("{p}.actuator"),
-                            format!("actuator `{}` already has a row", row.actuator),
-                        ));
-                    }
-                    let mut out = [0.0; CHANNEL_COUNT];
-                    for (name, v) in &row.weights {
-                        let Some(channel) = Channel::from_name(name) else {
-                            return Err(self.invalid(
-                                format!("{p}.weights.{name}"),
-                                format!("`{name}` is not an ARKit lip blendshape"),
-                            ));
-                        };
-                        if let Some(o) = out.get_mut(channel.index()) {
-                            *o = self.finite(&format!("{p}.weights.{name}"), *v)?;
-                        }
-                    }
-                    *slot = Some(out);
-                    if let Some(o) = offset.get_mut(index) {
-                        *o = self.finite(&format!("{p}.offset"), row.offset)?;
-                    }
-                    if let Some(n) = notes.get_mut(index) {
-                        n.clone_from(&row.note);
-                    }
-                }
-                let mut rows = Vec::with_capacity(k);
-                for (i, (row, name)) in w.into_iter().zip(&names).enumerate() {
-                    let Some(row) = row else {
-                        return Err(self.invalid(
-                            "retargeting.rows",
-                            format!("no row for actuator `{name}` (actuators[{i}]); every actuator needs one"),
-                        ));
-                    };
-                    rows.push(row);
-                }
-                (rows, offset, notes)
+                self.row_map(&raw.rows, &names)?
             }
         };
         let map = Retargeting::with_inverse_ridge(names, w, offset, ridge)
             .map_err(|e| self.invalid("retargeting", e.to_string()))?;
         Ok((map, notes))
+    }
+
+    /// A dense `retargeting.w` (one row of [`CHANNEL_COUNT`] weights per actuator) and its
+    /// `offset`.
+    fn dense_map(
+        &self,
+        dense: &[Vec<f64>],
+        offset: Option<&[f64]>,
+        k: usize,
+    ) -> Result<RetargetingRows> {
+        if dense.len() != k {
+            return Err(self.invalid(
+                "retargeting.w",
+                format!(
+                    "has {} rows; expected {k}, one per actuator in [[actuators]] order",
+                    dense.len()
+                ),
+            ));
+        }
+        let mut w = Vec::with_capacity(k);
+        for (r, row) in dense.iter().enumerate() {
+            if row.len() != CHANNEL_COUNT {
+                return Err(self.invalid(
+                    format!("retargeting.w[{r}]"),
+                    format!(
+                        "has {} columns; expected {CHANNEL_COUNT} (the ARKit lip channels from jawForward to mouthUpperUpRight)",
+                        row.len()
+                    ),
+                ));
+            }
+            let mut out = [0.0; CHANNEL_COUNT];
+            for (c, (o, v)) in out.iter_mut().zip(row).enumerate() {
+                *o = self.finite(&format!("retargeting.w[{r}][{c}]"), *v)?;
+            }
+            w.push(out);
+        }
+        let offset = match offset {
+            Some(o) if o.len() != k => {
+                return Err(self.invalid(
+                    "retargeting.offset",
+                    format!("has {} entries; expected {k}, one per actuator", o.len()),
+                ));
+            }
+            Some(o) => o
+                .iter()
+                .enumerate()
+                .map(|(i, v)| self.finite(&format!("retargeting.offset[{i}]"), *v))
+                .collect::<Result<Vec<_>>>()?,
+            None => vec![0.0; k],
+        };
+        Ok((w, offset, vec![String::new(); k]))
+    }
+
+    /// `[[retargeting.rows]]`: one row per actuator, by name, with its weights by channel name.
+    fn row_map(&self, rows_in: &[raw::RawRow], names: &[String]) -> Result<RetargetingRows> {
+        let k = names.len();
+        let mut w: Vec<Option<[f64; CHANNEL_COUNT]>> = vec![None; k];
+        let mut offset = vec![0.0; k];
+        let mut notes = vec![String::new(); k];
+        for (r, row) in rows_in.iter().enumerate() {
+            let p = format!("retargeting.rows[{r}]");
+            let Some(index) = names.iter().position(|n| *n == row.actuator) else {
+                return Err(self.invalid(
+                    format!("{p}.actuator"),
+                    format!(
+                        "no actuator named `{}` (actuators are: {})",
+                        row.actuator,
+                        names.join(", ")
+                    ),
+                ));
+            };
+            let Some(slot) = w.get_mut(index) else {
+                return Err(self.invalid(format!("{p}.actuator"), "no such actuator"));
+            };
+            if slot.is_some() {
+                return Err(self.invalid(
+                    format!("{p}.actuator"),
+                    format!("actuator `{}` already has a row", row.actuator),
+                ));
+            }
+            let mut out = [0.0; CHANNEL_COUNT];
+            for (name, v) in &row.weights {
+                let Some(channel) = Channel::from_name(name) else {
+                    return Err(self.invalid(
+                        format!("{p}.weights.{name}"),
+                        format!("`{name}` is not an ARKit lip blendshape"),
+                    ));
+                };
+                if let Some(o) = out.get_mut(channel.index()) {
+                    *o = self.finite(&format!("{p}.weights.{name}"), *v)?;
+                }
+            }
+            *slot = Some(out);
+            if let Some(o) = offset.get_mut(index) {
+                *o = self.finite(&format!("{p}.offset"), row.offset)?;
+            }
+            if let Some(n) = notes.get_mut(index) {
+                n.clone_from(&row.note);
+            }
+        }
+        let mut rows = Vec::with_capacity(k);
+        for (i, (row, name)) in w.into_iter().zip(names).enumerate() {
+            let Some(row) = row else {
+                return Err(self.invalid(
+                    "retargeting.rows",
+                    format!(
+                        "no row for actuator `{name}` (actuators[{i}]); every actuator needs one"
+                    ),
+                ));
+            };
+            rows.push(row);
+        }
+        Ok((rows, offset, notes))
     }
 }
 

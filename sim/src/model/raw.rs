@@ -116,6 +116,8 @@ pub(crate) struct RawCable {
     pub rest_slack_m: f64,
 }
 
+/// One `[[actuators]]` table as written. Flat, with one field per key of the file (22), because
+/// the file's tables are flat (see [`crate::model::Actuator`]).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawActuator {

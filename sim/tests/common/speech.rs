@@ -4,11 +4,12 @@
 //! envelope → method D with the embedded viseme library → `sim::run::simulate` on a model → a
 //! one-line digest against the limits of a normal-speech check.
 //!
-//! It mirrors `src/pipeline.rs` and `src/job.rs` of the root package (front end, energy
-//! envelope on the generation grid, generation, simulation, achieved-vs-generated comparison
-//! with no lag search), so a model can be checked on speech in seconds without building the
-//! application (and its recording SDK). Shared by `examples/speech_check.rs` and
-//! `tests/speech.rs`.
+//! It calls lipcore's stages directly, with the default settings ([`generate_clip`] is the
+//! whole chain, eight calls), so a model can be checked on speech in seconds without the
+//! application: `sim` cannot depend on the root package (that is a dependency cycle, and it
+//! would pull the recording SDK into sim's tests). What the application adds around these
+//! calls — reading files, configuration, choosing the timing source and the method — is not
+//! repeated here. Shared by `examples/speech_check.rs` and `tests/speech.rs`.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
