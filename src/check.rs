@@ -13,34 +13,29 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use sim::report::{ActuatorReport, CableReport};
+use sim::report::{ActuatorReport, CableReport, Limit, Subject as LimitSubject};
 
 use crate::results::{JobResult, RunMetrics};
 
 /// A check made for every actuator (and overridable per actuator).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum ActuatorCheck {
-    /// Largest fraction of the run with the torque demand beyond the envelope.
-    TorqueSaturation,
-    /// Largest fraction of the run at or beyond the speed-saturation threshold.
-    SpeedSaturation,
-    /// Largest fraction of the run against a hard stop (0: no hits allowed).
-    TravelLimit,
-    /// Largest fraction of frames whose retargeted command was clamped to [0, 1].
-    CommandClamp,
+    /// Largest fraction of the run with an actuator limit flag set (one check per flag of
+    /// `sim::report::Limit` for actuators: torque, speed, travel, command clamp).
+    Fraction(Limit),
     /// Largest RMS tracking error, normalised command units.
     TrackingRmse,
     /// Largest lag of position behind command, ms (skipped where the command never moves).
     LagMs,
 }
 
-/// A check made for every cable.
+/// A check made for every cable (two per cable limit flag).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum CableCheck {
-    /// Longest slack episode, ms.
-    SlackMs,
-    /// Largest fraction of the run above the cable's maximum tension.
-    OverTension,
+    /// Longest episode of a cable flag, ms.
+    LongestMs(Limit),
+    /// Largest fraction of the run with a cable flag set.
+    Fraction(Limit),
 }
 
 /// A check made once per run against the capture.
@@ -149,25 +144,18 @@ impl Subject {
 pub const MOTIONS: [&str; 2] = ["generated", "achieved"];
 
 impl ActuatorCheck {
-    /// Every actuator check, in evaluation order.
-    pub const ALL: [ActuatorCheck; 6] = [
-        ActuatorCheck::TorqueSaturation,
-        ActuatorCheck::SpeedSaturation,
-        ActuatorCheck::TravelLimit,
-        ActuatorCheck::CommandClamp,
-        ActuatorCheck::TrackingRmse,
-        ActuatorCheck::LagMs,
-    ];
+    /// Every actuator check, in evaluation order: one per actuator flag, then tracking.
+    pub fn all() -> impl Iterator<Item = ActuatorCheck> {
+        Limit::of(LimitSubject::Actuator)
+            .map(ActuatorCheck::Fraction)
+            .chain([ActuatorCheck::TrackingRmse, ActuatorCheck::LagMs])
+    }
 
     /// Its value for actuator `a`; `None` where it does not apply (the lag of a command that
     /// never moves is undefined, so that check is skipped).
     pub fn value(self, a: &ActuatorReport) -> Option<f64> {
-        let f = &a.fractions;
         match self {
-            ActuatorCheck::TorqueSaturation => Some(f.torque_saturated),
-            ActuatorCheck::SpeedSaturation => Some(f.speed_saturated),
-            ActuatorCheck::TravelLimit => Some(f.travel_limit),
-            ActuatorCheck::CommandClamp => Some(f.command_clamped),
+            ActuatorCheck::Fraction(limit) => Some(a.fractions[limit]),
             ActuatorCheck::TrackingRmse => Some(a.tracking.rms_error_normalised),
             ActuatorCheck::LagMs => a.tracking.lag_ms,
         }
@@ -175,14 +163,18 @@ impl ActuatorCheck {
 }
 
 impl CableCheck {
-    /// Every cable check, in evaluation order.
-    pub const ALL: [CableCheck; 2] = [CableCheck::SlackMs, CableCheck::OverTension];
+    /// Every cable check, in evaluation order: per cable flag its longest episode, then per
+    /// flag its fraction.
+    pub fn all() -> impl Iterator<Item = CableCheck> {
+        let flags = Limit::of(LimitSubject::Cable);
+        (flags.clone().map(CableCheck::LongestMs)).chain(flags.map(CableCheck::Fraction))
+    }
 
     /// Its value for cable `c`.
     pub fn value(self, c: &CableReport) -> f64 {
         match self {
-            CableCheck::SlackMs => c.longest.slack.map_or(0.0, |e| e.duration_s * 1000.0),
-            CableCheck::OverTension => c.fractions.over_tension,
+            CableCheck::LongestMs(limit) => c.longest[limit].map_or(0.0, |e| e.duration_s * 1000.0),
+            CableCheck::Fraction(limit) => c.fractions[limit],
         }
     }
 }
@@ -211,36 +203,39 @@ impl CaptureCheck {
 
 impl CheckKind {
     /// Every kind, in evaluation order.
-    pub const ALL: [CheckKind; 13] = [
-        CheckKind::Actuator(ActuatorCheck::TorqueSaturation),
-        CheckKind::Actuator(ActuatorCheck::SpeedSaturation),
-        CheckKind::Actuator(ActuatorCheck::TravelLimit),
-        CheckKind::Actuator(ActuatorCheck::CommandClamp),
-        CheckKind::Actuator(ActuatorCheck::TrackingRmse),
-        CheckKind::Actuator(ActuatorCheck::LagMs),
-        CheckKind::Cable(CableCheck::SlackMs),
-        CheckKind::Cable(CableCheck::OverTension),
-        CheckKind::Maj,
-        CheckKind::Capture(CaptureCheck::Pcc),
-        CheckKind::Capture(CaptureCheck::Rmse),
-        CheckKind::Capture(CaptureCheck::PccGenerated),
-        CheckKind::Capture(CaptureCheck::RmseGenerated),
-    ];
+    pub fn all() -> Vec<CheckKind> {
+        ActuatorCheck::all()
+            .map(CheckKind::Actuator)
+            .chain(CableCheck::all().map(CheckKind::Cable))
+            .chain([CheckKind::Maj])
+            .chain(CaptureCheck::ALL.map(CheckKind::Capture))
+            .collect()
+    }
 
     /// The key in scenario files and reports.
     pub const fn key(self) -> &'static str {
         match self {
             CheckKind::Actuator(c) => match c {
-                ActuatorCheck::TorqueSaturation => "max_torque_saturation",
-                ActuatorCheck::SpeedSaturation => "max_speed_saturation",
-                ActuatorCheck::TravelLimit => "max_travel_limit",
-                ActuatorCheck::CommandClamp => "max_command_clamp",
+                ActuatorCheck::Fraction(limit) => match limit {
+                    Limit::Torque => "max_torque_saturation",
+                    Limit::Speed => "max_speed_saturation",
+                    Limit::Travel => "max_travel_limit",
+                    Limit::CommandClamp => "max_command_clamp",
+                    // Not actuator flags (`all` never makes these).
+                    Limit::CableSlack => "max_slack",
+                    Limit::CableOverTension => "max_over_tension",
+                },
                 ActuatorCheck::TrackingRmse => "max_tracking_rmse",
                 ActuatorCheck::LagMs => "max_lag_ms",
             },
             CheckKind::Cable(c) => match c {
-                CableCheck::SlackMs => "max_cable_slack_ms",
-                CableCheck::OverTension => "max_cable_over_tension",
+                CableCheck::LongestMs(Limit::CableSlack) => "max_cable_slack_ms",
+                CableCheck::LongestMs(Limit::CableOverTension) => "max_cable_over_tension_ms",
+                CableCheck::Fraction(Limit::CableSlack) => "max_cable_slack",
+                CableCheck::Fraction(Limit::CableOverTension) => "max_cable_over_tension",
+                // Not cable flags (`all` never makes these).
+                CableCheck::LongestMs(_) => "max_cable_actuator_flag_ms",
+                CableCheck::Fraction(_) => "max_cable_actuator_flag",
             },
             CheckKind::Maj => "max_maj",
             CheckKind::Capture(c) => match c {
@@ -254,7 +249,7 @@ impl CheckKind {
 
     /// The kind with key `key`.
     pub fn from_key(key: &str) -> Option<CheckKind> {
-        CheckKind::ALL.into_iter().find(|k| k.key() == key)
+        CheckKind::all().into_iter().find(|k| k.key() == key)
     }
 
     /// Which side of the threshold passes.
@@ -270,18 +265,13 @@ impl CheckKind {
     /// The values its threshold may take.
     pub const fn range(self) -> ValidRange {
         match self {
-            CheckKind::Actuator(
-                ActuatorCheck::TorqueSaturation
-                | ActuatorCheck::SpeedSaturation
-                | ActuatorCheck::TravelLimit
-                | ActuatorCheck::CommandClamp,
-            )
-            | CheckKind::Cable(CableCheck::OverTension) => ValidRange::Fraction,
+            CheckKind::Actuator(ActuatorCheck::Fraction(_))
+            | CheckKind::Cable(CableCheck::Fraction(_)) => ValidRange::Fraction,
             CheckKind::Capture(CaptureCheck::Pcc | CaptureCheck::PccGenerated) => {
                 ValidRange::Correlation
             }
             CheckKind::Actuator(ActuatorCheck::TrackingRmse | ActuatorCheck::LagMs)
-            | CheckKind::Cable(CableCheck::SlackMs)
+            | CheckKind::Cable(CableCheck::LongestMs(_))
             | CheckKind::Maj
             | CheckKind::Capture(CaptureCheck::Rmse | CaptureCheck::RmseGenerated) => {
                 ValidRange::NonNegative
@@ -457,7 +447,7 @@ fn thresholds_of(
         let kind = CheckKind::from_key(key)
             .filter(|k| allowed(*k))
             .ok_or_else(|| {
-                let known: Vec<&str> = CheckKind::ALL
+                let known: Vec<&str> = CheckKind::all()
                     .into_iter()
                     .filter(|k| allowed(*k))
                     .map(CheckKind::key)
@@ -722,21 +712,30 @@ mod tests {
 
     #[test]
     fn every_kind_round_trips_through_its_key() {
-        for kind in CheckKind::ALL {
-            assert_eq!(CheckKind::from_key(kind.key()), Some(kind));
+        let all = CheckKind::all();
+        for kind in &all {
+            assert_eq!(CheckKind::from_key(kind.key()), Some(*kind));
             assert_eq!(
                 kind.direction() == Direction::AtLeast,
                 kind.key().starts_with("min_")
             );
         }
-        let mut sorted = CheckKind::ALL;
+        let mut sorted = all.clone();
         sorted.sort_unstable();
-        assert_eq!(
-            sorted,
-            CheckKind::ALL,
-            "ALL is in declaration (evaluation) order"
-        );
+        sorted.dedup();
+        assert_eq!(sorted, all, "all() is in evaluation order, without repeats");
         assert_eq!(CheckKind::from_key("max_pcc"), None);
+        // The scenario files' keys of the flag checks.
+        for key in [
+            "max_torque_saturation",
+            "max_speed_saturation",
+            "max_travel_limit",
+            "max_command_clamp",
+            "max_cable_slack_ms",
+            "max_cable_over_tension",
+        ] {
+            assert!(CheckKind::from_key(key).is_some(), "{key}");
+        }
     }
 
     fn pattern(text: &str) -> CheckPattern {
@@ -752,13 +751,13 @@ mod tests {
             50.0,
         );
         let fail = CheckResult::new(
-            CheckKind::Actuator(ActuatorCheck::TorqueSaturation),
+            CheckKind::Actuator(ActuatorCheck::Fraction(Limit::Torque)),
             Some("jaw"),
             Some(0.2),
             0.05,
         );
         let other_fail = CheckResult::new(
-            CheckKind::Actuator(ActuatorCheck::TorqueSaturation),
+            CheckKind::Actuator(ActuatorCheck::Fraction(Limit::Torque)),
             Some("lip"),
             Some(0.2),
             0.05,

@@ -383,12 +383,15 @@ mod tests {
         ))
         .unwrap();
         let jaw = s.checks.for_actuator("jaw");
-        assert_eq!(jaw.get(&ActuatorCheck::TorqueSaturation), Some(&0.3));
+        assert_eq!(
+            jaw.get(&ActuatorCheck::Fraction(sim::report::Limit::Torque)),
+            Some(&0.3)
+        );
         assert_eq!(jaw.get(&ActuatorCheck::LagMs), Some(&50.0));
         assert_eq!(
             s.checks
                 .for_actuator("lip")
-                .get(&ActuatorCheck::TorqueSaturation),
+                .get(&ActuatorCheck::Fraction(sim::report::Limit::Torque)),
             Some(&0.01)
         );
         let (actuators, cables) = (vec!["jaw".to_string()], vec!["c1".to_string()]);

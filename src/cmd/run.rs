@@ -22,6 +22,7 @@ use lipcore::generate::Method;
 use lipcore::library::VisemeLibrary;
 use serde::Serialize;
 use sim::model::HeadModel;
+use sim::report::Limit;
 
 use super::ConfigArgs;
 use crate::config::PipelineConfig;
@@ -386,7 +387,7 @@ fn run_task(task: &Task<'_>, resources: &Resources, record: bool) -> TaskSummary
                     .iter()
                     .map(|a| {
                         let f = &a.fractions;
-                        (a.name.clone(), f.torque_saturated.max(f.speed_saturated))
+                        (a.name.clone(), f[Limit::Torque].max(f[Limit::Speed]))
                     })
                     .max_by(|a, b| a.1.total_cmp(&b.1))
             });

@@ -4,11 +4,12 @@
 //! envelope → method D with the embedded viseme library → `sim::run::simulate` on a model → a
 //! one-line digest against the limits of a normal-speech check.
 //!
-//! It mirrors `src/pipeline.rs` and `src/job.rs` of the root package (front end, energy
-//! envelope on the generation grid, generation, simulation, achieved-vs-generated comparison
-//! with no lag search), so a model can be checked on speech in seconds without building the
-//! application (and its recording SDK). Shared by `examples/speech_check.rs` and
-//! `tests/speech.rs`.
+//! It calls lipcore's stages directly, with the default settings ([`generate_clip`] is the
+//! whole chain, eight calls), so a model can be checked on speech in seconds without the
+//! application: `sim` cannot depend on the root package (that is a dependency cycle, and it
+//! would pull the recording SDK into sim's tests). What the application adds around these
+//! calls — reading files, configuration, choosing the timing source and the method — is not
+//! repeated here. Shared by `examples/speech_check.rs` and `tests/speech.rs`.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -23,6 +24,7 @@ use lipcore::timing::{self, SourceAudio, TimingConfig, TimingFile, TimingSource}
 use lipcore::trajectory::Trajectory;
 use sim::config::SimConfig;
 use sim::model::HeadModel;
+use sim::report::Limit;
 use sim::run::SimRun;
 
 /// The scenario audio directory (`../scenarios/audio` from `sim/`), or `None` when the
@@ -230,33 +232,33 @@ pub fn digest(model: &HeadModel, generated: &Trajectory, run: &SimRun) -> Result
     )
     .map_err(|e| e.to_string())?;
     Ok(Digest {
-        lip_torque: Worst::of(lips().map(|a| (a.name.as_str(), a.fractions.torque_saturated))),
-        lip_speed: Worst::of(lips().map(|a| (a.name.as_str(), a.fractions.speed_saturated))),
-        jaw_torque: jaw_report.fractions.torque_saturated,
-        jaw_speed: jaw_report.fractions.speed_saturated,
+        lip_torque: Worst::of(lips().map(|a| (a.name.as_str(), a.fractions[Limit::Torque]))),
+        lip_speed: Worst::of(lips().map(|a| (a.name.as_str(), a.fractions[Limit::Speed]))),
+        jaw_torque: jaw_report.fractions[Limit::Torque],
+        jaw_speed: jaw_report.fractions[Limit::Speed],
         travel: Worst::of(
             report
                 .actuators
                 .iter()
-                .map(|a| (a.name.as_str(), a.fractions.travel_limit)),
+                .map(|a| (a.name.as_str(), a.fractions[Limit::Travel])),
         ),
         clamp: Worst::of(
             report
                 .actuators
                 .iter()
-                .map(|a| (a.name.as_str(), a.fractions.command_clamped)),
+                .map(|a| (a.name.as_str(), a.fractions[Limit::CommandClamp])),
         ),
         slack_s: Worst::of(report.cables.iter().map(|c| {
             (
                 c.name.as_str(),
-                c.longest.slack.map_or(0.0, |e| e.duration_s),
+                c.longest[Limit::CableSlack].map_or(0.0, |e| e.duration_s),
             )
         })),
         over_tension: Worst::of(
             report
                 .cables
                 .iter()
-                .map(|c| (c.name.as_str(), c.fractions.over_tension)),
+                .map(|c| (c.name.as_str(), c.fractions[Limit::CableOverTension])),
         ),
         lag_ms: Worst::of(
             report
