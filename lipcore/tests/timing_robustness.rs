@@ -557,30 +557,3 @@ fn bad_input_gets_a_diagnostic_not_a_panic() {
         println!("long speech: {}", d.message);
     }
 }
-
-#[test]
-#[ignore]
-fn debug_features() {
-    let clips = load();
-    let id = std::env::var("CLIP").unwrap_or("dev08".into());
-    let clip = clips.iter().find(|c| c.id == id).unwrap();
-    let cond = match std::env::var("COND").as_deref() {
-        Ok("babble") => Condition::Noise(Noise::Babble, 20.0),
-        Ok("white") => Condition::Noise(Noise::White, 10.0),
-        Ok("clicks") => Condition::Clicks,
-        _ => Condition::Clean,
-    };
-    let d = degrade(clip, cond, &clips, 7);
-    let f = lipcore::timing::segment::analyze(&d.audio, &Default::default());
-    for k in (0..f.total_db.len()).step_by(2) {
-        println!(
-            "{:6.3} tot {:7.1} floor {:7.1} low {:7.1} high {:7.1} voi {:4.2}",
-            k as f64 * f.hop_s,
-            f.total_db[k],
-            f.floor_db[k],
-            f.low_db[k],
-            f.high_db[k],
-            f.voicing[k]
-        );
-    }
-}
