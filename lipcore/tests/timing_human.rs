@@ -69,6 +69,7 @@ fn syllable(pinyin: &str, position: usize) -> Syllable {
         initial: initial.to_string(),
         final_: toneless.get(initial.len()..).unwrap_or("").to_string(),
         visemes: vec![lipcore::viseme::VisemeId::V8A],
+        lang: Default::default(),
     }
 }
 
