@@ -74,16 +74,22 @@ fn a_reading_in_brackets_after_a_character_overrides_it() {
     assert_eq!(pinyin("他在银行(xing2)"), "ta1 zai4 yin2 xing2");
     assert_eq!(pinyin("重（chong2）新开始"), "chong2 xin1 kai1 shi3");
     assert_eq!(pinyin("绿(lu:4)色"), "lv4 se4");
-    // Not a reading: the brackets stay silent and the letters are skipped with a diagnostic.
-    let t = read("行(xyz)", &TextConfig::default()).unwrap();
-    assert_eq!(t.syllables().count(), 1);
-    assert_eq!(t.diagnostics.len(), 1);
-    // No tone: not an override either.
-    assert_eq!(
-        read("行(hang)", &TextConfig::default())
+    // Not a reading: no override. 行 keeps its own reading and the letters in the brackets are
+    // read as the Latin text they are (no Latin span is skipped): `xyz` by spelling rules, with a
+    // diagnostic saying so; `hang` (no tone) as the English word.
+    let syllables = |text: &str| -> Vec<(String, String)> {
+        read(text, &TextConfig::default())
             .unwrap()
-            .diagnostics
-            .len(),
-        1
-    );
+            .syllables()
+            .map(|s| (s.text.clone(), s.pinyin.clone()))
+            .collect()
+    };
+    for text in ["行(xyz)", "行(hang)"] {
+        let got = syllables(text);
+        assert_eq!(got.len(), 2, "{text}: {got:?}");
+        assert_eq!(got[0], ("行".to_string(), "xing2".to_string()), "{text}");
+    }
+    let t = read("行(xyz)", &TextConfig::default()).unwrap();
+    assert_eq!(t.diagnostics.len(), 1);
+    assert!(t.diagnostics[0].message.contains("spelling rules"));
 }
