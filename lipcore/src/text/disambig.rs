@@ -40,13 +40,15 @@ use super::polyphone::{PhraseDictionary, Segment};
 const MODEL: &[u8] = include_bytes!("../../data/polyphone_model.bin");
 const MAGIC: &[u8; 4] = b"LPM1";
 
-/// The characters of the context rules (`polyphone`'s table), and 为: their readings are
+/// The characters of the context rules (`polyphone`'s table), 为 and 传: their readings are
 /// grammatical constructions (particles, verb or classifier, V不了; 为 wèi "for" or wéi "be, as")
 /// that twenty Wikipedia sentences a character cannot teach, and the rules and defaults read
-/// everyday text better than the model (为人民服务).
+/// everyday text better than the model (为人民服务). 传 is the verb chuán in running text;
+/// zhuàn "biography" comes in words the lexicon reads (传记, 自传, 水浒传), while CPP's balanced
+/// sampling taught the model zhuàn before verb complements (上传到, 传给).
 const RULED: &[char] = &[
     '得', '地', '了', '着', '长', '数', '教', '还', '背', '行', '种', '觉', '削', '剥', '嚼', '系',
-    '盛', '为',
+    '盛', '为', '传',
 ];
 
 /// The model changes the system reading only when the best candidate beats it by at least
