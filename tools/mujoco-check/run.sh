@@ -12,7 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 MUJOCO_VERSION=4.1.0 # the newest on PyPI when written (pip index versions mujoco)
-out=${OUT:-target/mujoco-check}
+out=$(realpath -m "${OUT:-target/mujoco-check}") # absolute: check.py reads each case from inside it
 venv=${MUJOCO_CHECK_VENV:-target/mujoco-check/venv}
 cases=("$@")
 [ ${#cases[@]} -gt 0 ] || cases=(s1 fast hold)
