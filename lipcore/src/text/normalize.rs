@@ -392,19 +392,7 @@ fn digits_said(chars: &[char], a: usize, b: usize, yao: bool) -> String {
         .get(a..b)
         .unwrap_or_default()
         .iter()
-        .map(|&d| match d {
-            '0' => '零',
-            '1' if yao => '幺',
-            '1' => '一',
-            '2' => '二',
-            '3' => '三',
-            '4' => '四',
-            '5' => '五',
-            '6' => '六',
-            '7' => '七',
-            '8' => '八',
-            _ => '九',
-        })
+        .map(|&d| numerals::digit_hanzi(d, yao))
         .collect()
 }
 

@@ -332,7 +332,8 @@ pub(crate) fn followed_by_any(chars: &[char], at: usize, words: &[&str]) -> bool
     })
 }
 
-fn digit_hanzi(d: char, one_as_yao: bool) -> char {
+/// The Han numeral of an ASCII digit, 1 as 幺 when `one_as_yao` (codes, phone numbers).
+pub(crate) fn digit_hanzi(d: char, one_as_yao: bool) -> char {
     match d {
         '0' => '零',
         '1' if one_as_yao => '幺',
