@@ -567,10 +567,7 @@ impl CheckResult {
     /// Evaluates `value` against `threshold` in `kind`'s direction.
     pub fn new(kind: CheckKind, subject: Option<&str>, value: Option<f64>, threshold: f64) -> Self {
         CheckResult {
-            id: match subject {
-                Some(s) => format!("{kind}:{s}"),
-                None => kind.key().to_string(),
-            },
+            id: check_id(kind, subject),
             kind,
             subject: subject.map(str::to_string),
             value,
@@ -578,52 +575,140 @@ impl CheckResult {
             passed: kind.passes(value, threshold),
         }
     }
+
+    /// How far the value is inside its threshold, in the check's unit: `threshold − value`
+    /// for an upper bound, `value − threshold` for a lower one; negative past it, `None` for
+    /// an undefined value.
+    pub fn margin(&self) -> Option<f64> {
+        let v = self.value?;
+        Some(match self.kind.direction() {
+            Direction::AtMost => self.threshold - v,
+            Direction::AtLeast => v - self.threshold,
+        })
+    }
+
+    /// For ranking checks of different units by nearness to their limit (smaller is nearer):
+    /// the margin relative to the threshold's size. An undefined value ranks first (it
+    /// fails), a check with a threshold of 0 that passes last (its margin has no scale).
+    pub fn rank_key(&self) -> f64 {
+        match self.margin() {
+            None => f64::NEG_INFINITY,
+            Some(m) if self.threshold == 0.0 => {
+                if m < 0.0 {
+                    m
+                } else {
+                    f64::MAX
+                }
+            }
+            Some(m) => m / self.threshold.abs(),
+        }
+    }
 }
+
+/// A configured check that was not evaluated on a run, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SkippedCheck {
+    /// `KEY` or `KEY:SUBJECT`, as a [`CheckResult`]'s id would be.
+    pub id: String,
+    /// The kind.
+    pub kind: CheckKind,
+    /// Why it does not apply to this run.
+    pub reason: &'static str,
+}
+
+impl SkippedCheck {
+    fn new(kind: CheckKind, subject: Option<&str>, reason: &'static str) -> SkippedCheck {
+        SkippedCheck {
+            id: check_id(kind, subject),
+            kind,
+            reason,
+        }
+    }
+}
+
+/// `KEY:SUBJECT`, or `KEY` for a check without a subject.
+fn check_id(kind: CheckKind, subject: Option<&str>) -> String {
+    match subject {
+        Some(s) => format!("{kind}:{s}"),
+        None => kind.key().to_string(),
+    }
+}
+
+/// Every check of a run: those evaluated, in evaluation order, and those that do not apply.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Evaluation {
+    /// The evaluated checks ([`evaluate`]'s order).
+    pub results: Vec<CheckResult>,
+    /// The configured checks that do not apply to this run.
+    pub skipped: Vec<SkippedCheck>,
+}
+
+const NO_SIMULATION: &str = "the run was not simulated";
+const STILL_COMMAND: &str = "the command never moves, so its lag is undefined";
 
 /// Evaluates every check on a run's results, in a fixed order: per actuator (model order) its
 /// actuator checks, per cable its cable checks, then MAJ, then the capture checks. A lag check
-/// is skipped for an actuator whose command never moves (its lag is undefined).
-pub fn evaluate(checks: &Checks, result: &JobResult) -> Vec<CheckResult> {
-    let mut out = Vec::new();
-    if let Some(run) = &result.sim {
-        for a in &run.report.actuators {
-            for (check, threshold) in checks.for_actuator(&a.name) {
-                if let Some(value) = check.value(a) {
+/// is skipped for an actuator whose command never moves (its lag is undefined); actuator and
+/// cable checks and the achieved motion's MAJ are skipped when the run was not simulated.
+pub fn evaluate(checks: &Checks, result: &JobResult) -> Evaluation {
+    let mut out = Evaluation::default();
+    match &result.sim {
+        Some(run) => {
+            for a in &run.report.actuators {
+                for (check, threshold) in checks.for_actuator(&a.name) {
                     let kind = CheckKind::Actuator(check);
-                    out.push(CheckResult::new(
-                        kind,
-                        Some(&a.name),
-                        Some(value),
-                        threshold,
-                    ));
+                    match check.value(a) {
+                        Some(value) => out.results.push(CheckResult::new(
+                            kind,
+                            Some(&a.name),
+                            Some(value),
+                            threshold,
+                        )),
+                        None => {
+                            out.skipped
+                                .push(SkippedCheck::new(kind, Some(&a.name), STILL_COMMAND))
+                        }
+                    }
+                }
+            }
+            for cable in &run.report.cables {
+                for (&check, &threshold) in &checks.cable {
+                    let kind = CheckKind::Cable(check);
+                    let value = Some(check.value(cable));
+                    out.results
+                        .push(CheckResult::new(kind, Some(&cable.name), value, threshold));
                 }
             }
         }
-        for cable in &run.report.cables {
-            for (&check, &threshold) in &checks.cable {
-                let kind = CheckKind::Cable(check);
-                let value = Some(check.value(cable));
-                out.push(CheckResult::new(kind, Some(&cable.name), value, threshold));
-            }
+        None => {
+            let kinds = (checks.kinds().into_iter())
+                .filter(|k| matches!(k.subject(), Subject::Actuator | Subject::Cable));
+            out.skipped
+                .extend(kinds.map(|k| SkippedCheck::new(k, None, NO_SIMULATION)));
         }
     }
     let m = &result.metrics;
     if let Some(threshold) = checks.maj {
         let [generated, achieved] = MOTIONS;
         let (kind, value) = (CheckKind::Maj, Some(m.generated_maj_1e3_per_s3));
-        out.push(CheckResult::new(kind, Some(generated), value, threshold));
-        if let Some(value) = m.achieved_maj_1e3_per_s3 {
-            out.push(CheckResult::new(
+        out.results
+            .push(CheckResult::new(kind, Some(generated), value, threshold));
+        match m.achieved_maj_1e3_per_s3 {
+            Some(value) => out.results.push(CheckResult::new(
                 kind,
                 Some(achieved),
                 Some(value),
                 threshold,
-            ));
+            )),
+            None => out
+                .skipped
+                .push(SkippedCheck::new(kind, Some(achieved), NO_SIMULATION)),
         }
     }
     for (&check, &threshold) in &checks.capture {
         let kind = CheckKind::Capture(check);
-        out.push(CheckResult::new(kind, None, check.value(m), threshold));
+        out.results
+            .push(CheckResult::new(kind, None, check.value(m), threshold));
     }
     out
 }

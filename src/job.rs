@@ -14,7 +14,7 @@ use lipcore::generate::Method;
 use lipcore::library::VisemeLibrary;
 use sim::model::HeadModel;
 
-use crate::check::{self, CheckResult, Verdict};
+use crate::check::{self, CheckResult, SkippedCheck, Verdict};
 use crate::config::PipelineConfig;
 use crate::pipeline::{self, Inputs};
 use crate::results::{self, JobResult, StageTimes};
@@ -176,6 +176,8 @@ pub struct ScenarioRun {
     pub result: JobResult,
     /// Every check, in evaluation order.
     pub checks: Vec<CheckResult>,
+    /// The configured checks that do not apply to this run.
+    pub skipped: Vec<SkippedCheck>,
     /// Whether the run met the scenario's expectation.
     pub verdict: Verdict,
     /// The files written, the report's included.
@@ -194,7 +196,10 @@ pub fn run_scenario(
 ) -> anyhow::Result<ScenarioRun> {
     let job = Job::of_scenario(scenario, library, model, method);
     let result = execute(&job).with_context(|| scenario.path.display().to_string())?;
-    let checks = check::evaluate(&scenario.checks, &result);
+    let check::Evaluation {
+        results: checks,
+        skipped,
+    } = check::evaluate(&scenario.checks, &result);
     let verdict = check::judge(&scenario.expect, &checks);
     let mut written = write_outputs(dir, &scenario.name, &result, &scenario.inputs(), set)?;
     written.manifest =
@@ -202,6 +207,7 @@ pub fn run_scenario(
     Ok(ScenarioRun {
         result,
         checks,
+        skipped,
         verdict,
         written,
     })

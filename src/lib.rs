@@ -18,7 +18,7 @@
 //! | 2 | [`pipeline`] | the stages with their file handling |
 //! | 3 | [`results`] | what a run produced and its metrics |
 //! | 4 | [`load`], [`run_record`], [`check`] | loading inputs; a run → what the recordings draw; checks as data |
-//! | 5 | [`run_dir`], [`scenario`] | the output directory (every file name, writer, manifest); scenario files |
+//! | 5 | [`run_dir`], [`scenario`], [`summary`] | the output directory (every file name, writer, manifest); scenario files; a suite's summary, its merging and JUnit XML |
 //! | 6 | [`report`] | `report.json`, `report.md`, the plots |
 //! | 7 | [`job`] | one run, one scenario run: orchestration |
 //! | 8 | [`cmd`] | the subcommands (only `main.rs` uses them; they never import each other) |
@@ -40,3 +40,4 @@ pub mod run_dir;
 pub mod run_record;
 pub mod scenario;
 pub mod suite;
+pub mod summary;

@@ -32,6 +32,8 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Runs scenario files: generate, retarget, simulate, check, record.
     Run(cmd::run::Args),
+    /// Merges the summaries of a suite's shards into one (summary, JUnit, ablation table).
+    Merge(cmd::merge::Args),
     /// Robot head model tools (export to MuJoCo's MJCF).
     #[command(subcommand)]
     Model(cmd::model::Command),
@@ -46,6 +48,7 @@ fn main() -> ExitCode {
         Command::Visemes(command) => cmd::visemes::run(command),
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Run(args) => cmd::run::run(args),
+        Command::Merge(args) => cmd::merge::run(args),
         Command::Model(command) => cmd::model::run(command),
     };
     match result {

@@ -148,50 +148,92 @@ pub fn render(figure: &Figure) -> String {
     svg
 }
 
+/// Where a panel's plot area is on the page and how it maps data to pixels.
+struct PlotArea {
+    /// Left and top edge of the plot area, px.
+    px: f64,
+    py: f64,
+    plot_w: f64,
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+}
+
+impl PlotArea {
+    fn new(panel: &Panel, x0: f64, y0: f64, plot_w: f64) -> PlotArea {
+        let widen = |(lo, hi): (f64, f64)| if hi > lo { (lo, hi) } else { (lo, lo + 1.0) };
+        PlotArea {
+            px: x0 + PLOT_LEFT,
+            py: y0 + PLOT_TOP,
+            plot_w,
+            x_range: widen(panel.x_range),
+            y_range: widen(panel.y_range),
+        }
+    }
+
+    /// Page x of data x.
+    fn sx(&self, x: f64) -> f64 {
+        let (lo, hi) = self.x_range;
+        self.px + (x - lo) / (hi - lo) * self.plot_w
+    }
+
+    /// Page y of data y (clamped to the y range).
+    fn sy(&self, y: f64) -> f64 {
+        let (lo, hi) = self.y_range;
+        self.py + PLOT_H - ((y.clamp(lo, hi) - lo) / (hi - lo)) * PLOT_H
+    }
+}
+
 fn render_panel(svg: &mut String, panel: &Panel, x0: f64, y0: f64, plot_w: f64) {
-    let legend_x = PLOT_LEFT + plot_w + LEGEND_GAP;
-    let (px, py) = (x0 + PLOT_LEFT, y0 + PLOT_TOP);
-    let (xmin, xmax) = panel.x_range;
-    let (ymin, ymax) = panel.y_range;
-    let xspan = if xmax > xmin { xmax - xmin } else { 1.0 };
-    let yspan = if ymax > ymin { ymax - ymin } else { 1.0 };
-    let sx = |x: f64| px + (x - xmin) / xspan * plot_w;
-    let sy = |y: f64| py + PLOT_H - ((y.clamp(ymin, ymax) - ymin) / yspan) * PLOT_H;
+    let area = PlotArea::new(panel, x0, y0, plot_w);
     let _ = writeln!(svg, "<g>");
     let _ = writeln!(
         svg,
         r#"<text x="{}" y="{}" font-size="12" font-weight="bold">{}</text>"#,
-        num(px, 1),
+        num(area.px, 1),
         num(y0 + 15.0, 1),
         escape(&panel.title)
     );
-    // Grid and y ticks: quarters of the y range.
-    for q in 0..=4 {
-        let y = ymin + yspan * q as f64 / 4.0;
+    render_axes(svg, &area, &panel.x_label);
+    render_markers(svg, &area, &panel.markers);
+    for series in &panel.series {
+        render_series(svg, &area, series);
+    }
+    render_legend(
+        svg,
+        &panel.series,
+        x0 + PLOT_LEFT + plot_w + LEGEND_GAP,
+        area.py,
+    );
+    let _ = writeln!(svg, "</g>");
+}
+
+/// The grid with round y ticks, the round x ticks, the x label and the frame.
+fn render_axes(svg: &mut String, area: &PlotArea, x_label: &str) {
+    let (px, py, plot_w) = (area.px, area.py, area.plot_w);
+    for y in nice_ticks(area.y_range, 6) {
         let _ = writeln!(
             svg,
             r##"<line x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="#ddd" stroke-width="0.6"/>"##,
             num(px, 1),
             num(px + plot_w, 1),
-            y = num(sy(y), 1)
+            y = num(area.sy(y), 1)
         );
         let _ = writeln!(
             svg,
             r##"<text x="{}" y="{}" font-size="9" text-anchor="end" fill="#555">{}</text>"##,
             num(px - 4.0, 1),
-            num(sy(y) + 3.0, 1),
-            num(y, 2)
+            num(area.sy(y) + 3.0, 1),
+            num(y, 6)
         );
     }
-    // x ticks: ends and middle.
-    for q in 0..=2 {
-        let x = xmin + xspan * q as f64 / 2.0;
+    let x_ticks = ((plot_w / 45.0).floor() as usize).clamp(3, 12);
+    for x in nice_ticks(area.x_range, x_ticks) {
         let _ = writeln!(
             svg,
             r##"<text x="{}" y="{}" font-size="9" text-anchor="middle" fill="#555">{}</text>"##,
-            num(sx(x), 1),
+            num(area.sx(x), 1),
             num(py + PLOT_H + 11.0, 1),
-            num(x, 2)
+            num(x, 6)
         );
     }
     let _ = writeln!(
@@ -199,7 +241,7 @@ fn render_panel(svg: &mut String, panel: &Panel, x0: f64, y0: f64, plot_w: f64) 
         r##"<text x="{}" y="{}" font-size="9" text-anchor="middle" fill="#555">{}</text>"##,
         num(px + plot_w / 2.0, 1),
         num(py + PLOT_H + 23.0, 1),
-        escape(&panel.x_label)
+        escape(x_label)
     );
     let _ = writeln!(
         svg,
@@ -208,53 +250,64 @@ fn render_panel(svg: &mut String, panel: &Panel, x0: f64, y0: f64, plot_w: f64) 
         num(py, 1),
         num(plot_w, 1)
     );
-    for &m in &panel.markers {
+}
+
+/// Faint dashed vertical lines at `markers` (those inside the x range).
+fn render_markers(svg: &mut String, area: &PlotArea, markers: &[f64]) {
+    let (xmin, xmax) = area.x_range;
+    for &m in markers {
         if m.is_finite() && m >= xmin && m <= xmax {
             let _ = writeln!(
                 svg,
                 r##"<line x1="{x}" y1="{}" x2="{x}" y2="{}" stroke="#999" stroke-width="0.8" stroke-dasharray="2,2"/>"##,
-                num(py, 1),
-                num(py + PLOT_H, 1),
-                x = num(sx(m), 1)
+                num(area.py, 1),
+                num(area.py + PLOT_H, 1),
+                x = num(area.sx(m), 1)
             );
         }
     }
-    for series in &panel.series {
-        let n = series.values.len();
-        if n == 0 {
-            continue;
-        }
-        let mut points = String::new();
-        for (i, v) in series.values.iter().enumerate() {
-            let x = if n > 1 {
-                xmin + xspan * i as f64 / (n - 1) as f64
-            } else {
-                xmin
-            };
-            let v = if v.is_finite() { *v } else { ymin };
-            let _ = write!(points, "{},{} ", num(sx(x), 2), num(sy(v), 2));
-        }
-        let dash = if series.dashed {
-            r#" stroke-dasharray="4,2""#
-        } else {
-            ""
-        };
-        let _ = writeln!(
-            svg,
-            r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="1.4"{dash}/>"#,
-            points.trim_end(),
-            escape(&series.color)
-        );
+}
+
+/// One series as a polyline, its values spaced uniformly over the x range.
+fn render_series(svg: &mut String, area: &PlotArea, series: &Series) {
+    let n = series.values.len();
+    if n == 0 {
+        return;
     }
-    // Legend: one entry per distinct label, in order.
+    let (xmin, xmax) = area.x_range;
+    let mut points = String::new();
+    for (i, v) in series.values.iter().enumerate() {
+        let x = if n > 1 {
+            xmin + (xmax - xmin) * i as f64 / (n - 1) as f64
+        } else {
+            xmin
+        };
+        let v = if v.is_finite() { *v } else { area.y_range.0 };
+        let _ = write!(points, "{},{} ", num(area.sx(x), 2), num(area.sy(v), 2));
+    }
+    let dash = if series.dashed {
+        r#" stroke-dasharray="4,2""#
+    } else {
+        ""
+    };
+    let _ = writeln!(
+        svg,
+        r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="1.4"{dash}/>"#,
+        points.trim_end(),
+        escape(&series.color)
+    );
+}
+
+/// The legend at page x `x`, top `y`: one entry per distinct label, in order.
+fn render_legend(svg: &mut String, series: &[Series], x: f64, top: f64) {
     let mut labels: Vec<(&str, &str, bool)> = Vec::new();
-    for s in &panel.series {
+    for s in series {
         if !s.label.is_empty() && !labels.iter().any(|(l, _, _)| *l == s.label) {
             labels.push((&s.label, &s.color, s.dashed));
         }
     }
     for (i, (label, color, dashed)) in labels.iter().enumerate() {
-        let y = py + 6.0 + i as f64 * 14.0;
+        let y = top + 6.0 + i as f64 * 14.0;
         let dash = if *dashed {
             r#" stroke-dasharray="4,2""#
         } else {
@@ -263,20 +316,64 @@ fn render_panel(svg: &mut String, panel: &Panel, x0: f64, y0: f64, plot_w: f64) 
         let _ = writeln!(
             svg,
             r#"<line x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-width="2"{dash}/>"#,
-            num(x0 + legend_x, 1),
-            num(x0 + legend_x + 14.0, 1),
+            num(x, 1),
+            num(x + 14.0, 1),
             escape(color),
             y = num(y, 1)
         );
         let _ = writeln!(
             svg,
             r#"<text x="{}" y="{}" font-size="9.5">{}</text>"#,
-            num(x0 + legend_x + 18.0, 1),
+            num(x + 18.0, 1),
             num(y + 3.0, 1),
             escape(label)
         );
     }
-    let _ = writeln!(svg, "</g>");
+}
+
+/// Round tick values inside `range` (ends included when they fall on a tick): a step of 1, 2
+/// or 5 × 10ⁿ chosen so that there are at most `max_ticks` ticks and as many as possible —
+/// `0, 0.1, 0.2 …` on a 0–0.44 axis, whole or half seconds on a time axis. Ticks are computed
+/// as integer multiples of the step, so they print exactly (`0.3`, not `0.30000000000000004`).
+pub fn nice_ticks(range: (f64, f64), max_ticks: usize) -> Vec<f64> {
+    let (lo, hi) = range;
+    if !(lo.is_finite() && hi.is_finite()) || hi <= lo || max_ticks < 2 {
+        return if lo.is_finite() { vec![lo] } else { Vec::new() };
+    }
+    let span = hi - lo;
+    let rough = span / (max_ticks - 1) as f64;
+    let mut exponent = rough.log10().floor() as i32;
+    let step = loop {
+        let power = 10f64.powi(exponent);
+        let found = [1.0, 2.0, 5.0]
+            .into_iter()
+            .map(|m| m * power)
+            .find(|&step| {
+                let first = (lo / step - 1e-9).ceil();
+                let last = (hi / step + 1e-9).floor();
+                last - first + 1.0 <= max_ticks as f64
+            });
+        if let Some(step) = found {
+            break (step, exponent);
+        }
+        exponent += 1;
+    };
+    let (step, exponent) = step;
+    let first = (lo / step - 1e-9).ceil() as i64;
+    let last = (hi / step + 1e-9).floor() as i64;
+    // A tick is k × step; with a negative exponent divide by 10^-exponent instead of
+    // multiplying by 10^exponent, which rounds exactly to the printed decimal.
+    let mantissa = step / 10f64.powi(exponent);
+    (first..=last)
+        .map(|k| {
+            let units = k as f64 * mantissa;
+            if exponent < 0 {
+                units / 10f64.powi(-exponent)
+            } else {
+                units * 10f64.powi(exponent)
+            }
+        })
+        .collect()
 }
 
 /// One row of a [`Timeline`]: a label and the spans during which something held.
@@ -361,14 +458,13 @@ pub fn render_timeline(timeline: &Timeline) -> String {
         num(chart_top, 1),
         num(rows * ROW_H, 1)
     );
-    for q in 0..=4 {
-        let x = xmin + xspan * q as f64 / 4.0;
+    for x in nice_ticks((xmin, xmax), 12) {
         let _ = writeln!(
             svg,
             r##"<text x="{}" y="{}" font-size="9" text-anchor="middle" fill="#555">{}</text>"##,
             num(sx(x), 1),
             num(bottom + 11.0, 1),
-            num(x, 2)
+            num(x, 6)
         );
     }
     let _ = writeln!(
@@ -560,6 +656,41 @@ mod tests {
         for c in Channel::ALL {
             assert_ne!(channel_style(c).0, "#333333", "{c} has no colour");
         }
+    }
+
+    #[test]
+    fn ticks_are_round_and_inside_the_range() {
+        assert_eq!(nice_ticks((0.0, 0.44), 6), vec![0.0, 0.1, 0.2, 0.3, 0.4]);
+        assert_eq!(
+            nice_ticks((0.0, 1.1), 6),
+            vec![0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
+        );
+        assert_eq!(
+            nice_ticks((0.0, 3.52), 8),
+            vec![0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5]
+        );
+        assert_eq!(nice_ticks((0.88, 4.4), 5), vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(
+            nice_ticks((0.0, 47.0), 12),
+            vec![0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0]
+        );
+        assert_eq!(nice_ticks((-1.0, 1.0), 5), vec![-1.0, -0.5, 0.0, 0.5, 1.0]);
+        for (lo, hi, n) in [
+            (0.0, 0.13, 5),
+            (0.3, 0.9, 4),
+            (2.0, 1234.5, 7),
+            (0.0, 1e-3, 6),
+        ] {
+            let ticks = nice_ticks((lo, hi), n);
+            assert!(ticks.len() >= 2 && ticks.len() <= n, "{lo}–{hi}: {ticks:?}");
+            assert!(ticks.iter().all(|t| *t >= lo - 1e-12 && *t <= hi + 1e-12));
+            for t in &ticks {
+                let printed = num(*t, 6);
+                assert!(printed.len() <= 6, "{t} prints as {printed}");
+            }
+        }
+        assert_eq!(nice_ticks((1.0, 1.0), 5), vec![1.0]);
+        assert!(nice_ticks((f64::NAN, 1.0), 5).is_empty());
     }
 
     #[test]

@@ -181,16 +181,26 @@ fn opt(value: Option<f64>, decimals: usize) -> String {
     value.map_or("—".to_string(), |v| format!("{v:.decimals$}"))
 }
 
-/// `report.md`.
+/// `report.md`: first what a reader wants — the outcome and, per check kind, its worst
+/// subject and margin (failed checks first, then those nearest their limit) — then what was
+/// run, every check, the actuators and cables, the metrics and the files.
 pub fn markdown(report: &ScenarioReport<'_>) -> String {
     let mut md = String::new();
-    for section in [md_outcome, md_checks, md_actuators, md_metrics, md_files] {
+    for section in [
+        md_outcome,
+        md_glance,
+        md_run,
+        md_checks,
+        md_actuators,
+        md_metrics,
+        md_files,
+    ] {
         section(&mut md, report);
     }
     md
 }
 
-/// The title, the outcome and what was run.
+/// The title and the outcome.
 fn md_outcome(md: &mut String, report: &ScenarioReport<'_>) {
     let s = &report.scenario;
     let _ = writeln!(md, "# Scenario {}\n", s.name);
@@ -214,8 +224,105 @@ fn md_outcome(md: &mut String, report: &ScenarioReport<'_>) {
         }
         md.push('\n');
     }
+}
+
+/// One row per check kind: its worst subject, value, threshold and margin; failed checks
+/// first, then by how near their limit they are.
+fn md_glance(md: &mut String, report: &ScenarioReport<'_>) {
+    let rows = glance(report.checks, report.outcome.expected_failures);
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "## At a glance\n\nPer check, the worst of its subjects; failed first, then nearest to \
+         the limit. Margin: how far inside the threshold (negative: past it).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| check | worst | value | threshold | margin | |\n|---|---|---:|---:|---:|---|"
+    );
+    for row in &rows {
+        let c = row.worst;
+        let verdict = match (c.passed, row.expected) {
+            (true, _) => "pass".to_string(),
+            (false, true) => "fail (expected)".to_string(),
+            (false, false) => "**fail**".to_string(),
+        };
+        let of = if row.count > 1 {
+            format!(" (of {})", row.count)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {}{of} | {} | {} {} | {} | {verdict} |",
+            c.kind,
+            c.subject.as_deref().unwrap_or("—"),
+            opt(c.value, 4),
+            c.kind.direction().symbol(),
+            c.threshold,
+            opt(c.margin(), 4),
+        );
+    }
+    let failed = report.checks.iter().filter(|c| !c.passed).count();
+    let _ = writeln!(
+        md,
+        "\n{} checks in all, {failed} past their threshold; every one is under Checks below.\n",
+        report.checks.len()
+    );
+}
+
+/// A row of the at-a-glance table.
+struct GlanceRow<'a> {
+    /// The check of this kind nearest to (or furthest past) its limit.
+    worst: &'a CheckResult,
+    /// How many checks of this kind the run made.
+    count: usize,
+    /// Whether the worst one failing is what the scenario expects.
+    expected: bool,
+}
+
+/// Per kind its worst check, sorted: unexpected failures, expected failures, then passes by
+/// relative margin (those with a threshold of 0, which have no scale, after the others).
+fn glance<'a>(checks: &'a [CheckResult], expected_failures: &[CheckPattern]) -> Vec<GlanceRow<'a>> {
+    let mut rows: Vec<GlanceRow<'a>> = Vec::new();
+    for c in checks {
+        match rows.iter_mut().find(|r| r.worst.kind == c.kind) {
+            Some(row) => {
+                row.count += 1;
+                if c.rank_key() < row.worst.rank_key() {
+                    row.worst = c;
+                }
+            }
+            None => rows.push(GlanceRow {
+                worst: c,
+                count: 1,
+                expected: false,
+            }),
+        }
+    }
+    for row in &mut rows {
+        row.expected = expected_failures.iter().any(|p| p.matches(row.worst));
+    }
+    let class = |r: &GlanceRow<'_>| match (r.worst.passed, r.expected) {
+        (false, false) => 0,
+        (false, true) => 1,
+        (true, _) => 2,
+    };
+    rows.sort_by(|a, b| {
+        class(a)
+            .cmp(&class(b))
+            .then(a.worst.rank_key().total_cmp(&b.worst.rank_key()))
+    });
+    rows
+}
+
+/// What was run: text, syllables, method, inputs; the front end's notes.
+fn md_run(md: &mut String, report: &ScenarioReport<'_>) {
+    let s = &report.scenario;
     let y = &report.syllables;
-    let _ = writeln!(md, "| | |\n|---|---|");
+    let _ = writeln!(md, "## Run\n\n| | |\n|---|---|");
     let _ = writeln!(md, "| text | {} |", s.text);
     let _ = writeln!(
         md,
@@ -247,7 +354,7 @@ fn md_checks(md: &mut String, report: &ScenarioReport<'_>) {
     if !report.checks.is_empty() {
         let _ = writeln!(
             md,
-            "## Checks\n\n| check | value | threshold | |\n|---|---:|---:|---|"
+            "## Checks\n\nEvery check, in evaluation order.\n\n| check | value | threshold | |\n|---|---:|---:|---|"
         );
         for c in report.checks {
             let _ = writeln!(
@@ -264,50 +371,56 @@ fn md_checks(md: &mut String, report: &ScenarioReport<'_>) {
     }
 }
 
-/// The twin's flag fractions, tracking and peaks per actuator and cable.
+/// The twin's flag fractions, tracking and peaks per actuator and cable; one column per limit
+/// flag of `sim::limit::Limit`.
 fn md_actuators(md: &mut String, report: &ScenarioReport<'_>) {
-    if let Some(sim) = report.simulation {
+    let Some(sim) = report.simulation else {
+        return;
+    };
+    let _ = writeln!(
+        md,
+        "## Actuators\n\nTime fractions at each limit, tracking and peaks ({} at {} Hz).\n",
+        sim.model, sim.step_hz
+    );
+    let flags: Vec<Limit> = Limit::of(Subject::Actuator).collect();
+    let names: String = flags.iter().map(|l| format!(" {} |", l.name())).collect();
+    let _ = writeln!(
+        md,
+        "| actuator |{names} RMS error | lag ms | peak util. |\n|---|{}---:|---:|---:|",
+        "---:|".repeat(flags.len())
+    );
+    for a in &sim.actuators {
+        let cells: String = (flags.iter())
+            .map(|l| format!(" {} |", percent(a.fractions[*l])))
+            .collect();
         let _ = writeln!(
             md,
-            "## Actuators\n\nTime fractions at each limit, tracking and peaks ({} at {} Hz).\n",
-            sim.model, sim.step_hz
+            "| {} |{cells} {:.3} | {} | {:.2} |",
+            a.name,
+            a.tracking.rms_error_normalised,
+            opt(a.tracking.lag_ms, 0),
+            a.peaks.utilisation.value
         );
-        let _ = writeln!(
-            md,
-            "| actuator | torque sat. | speed sat. | travel limit | command clamp | RMS error | lag ms | peak util. |\n|---|---:|---:|---:|---:|---:|---:|---:|"
-        );
-        for a in &sim.actuators {
-            let f = &a.fractions;
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {} | {} | {:.3} | {} | {:.2} |",
-                a.name,
-                percent(f[Limit::Torque]),
-                percent(f[Limit::Speed]),
-                percent(f[Limit::Travel]),
-                percent(f[Limit::CommandClamp]),
-                a.tracking.rms_error_normalised,
-                opt(a.tracking.lag_ms, 0),
-                a.peaks.utilisation.value
-            );
-        }
-        let _ = writeln!(
-            md,
-            "\n| cable | slack | longest slack ms | over-tension | peak tension N |\n|---|---:|---:|---:|---:|"
-        );
-        for c in &sim.cables {
-            let _ = writeln!(
-                md,
-                "| {} | {} | {:.0} | {} | {:.2} |",
-                c.name,
-                percent(c.fractions[Limit::CableSlack]),
-                c.longest[Limit::CableSlack].map_or(0.0, |e| e.duration_s * 1000.0),
-                percent(c.fractions[Limit::CableOverTension]),
-                c.peak_tension.value
-            );
-        }
-        md.push('\n');
     }
+    let flags: Vec<Limit> = Limit::of(Subject::Cable).collect();
+    let names: String = (flags.iter())
+        .map(|l| format!(" {n} | longest {n} ms |", n = l.name()))
+        .collect();
+    let _ = writeln!(
+        md,
+        "\n| cable |{names} peak tension N |\n|---|{}---:|",
+        "---:|---:|".repeat(flags.len())
+    );
+    for c in &sim.cables {
+        let cells: String = (flags.iter())
+            .map(|l| {
+                let longest_ms = c.longest[*l].map_or(0.0, |e| e.duration_s * 1000.0);
+                format!(" {} | {longest_ms:.0} |", percent(c.fractions[*l]))
+            })
+            .collect();
+        let _ = writeln!(md, "| {} |{cells} {:.2} |", c.name, c.peak_tension.value);
+    }
+    md.push('\n');
 }
 
 /// MAJ and the comparisons.

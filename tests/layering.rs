@@ -17,7 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["pipeline"],
     &["results"],
     &["load", "run_record", "check"],
-    &["run_dir", "scenario"],
+    &["run_dir", "scenario", "summary"],
     &["report"],
     &["job"],
     &["cmd"],

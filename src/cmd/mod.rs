@@ -3,15 +3,19 @@
 //! this module; nothing else in the crate imports `cmd`, and no subcommand imports another.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::io::IsTerminal as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 
 use sim::report::{Episode, LimitMap};
 use sim::run::SimRun;
 
 use crate::config::PipelineConfig;
+use crate::summary::{self, CheckOutcome, Status, Summary, one_line};
 
 pub mod compare;
 pub mod generate;
+pub mod merge;
 pub mod model;
 pub mod run;
 pub mod simulate;
@@ -103,4 +107,160 @@ pub fn sim_summary(run: &SimRun) -> String {
         let _ = writeln!(out, "  within limits: {}", clean.join(", "));
     }
     out
+}
+
+/// What the terminal a suite command writes to can show.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Terminal {
+    /// No progress bar and no colour, one line per run: in CI (`CI` set to anything but
+    /// `false`/`0`) or when stderr is not a terminal.
+    pub plain: bool,
+    /// Print GitHub Actions annotations (`GITHUB_ACTIONS=true`).
+    pub github: bool,
+}
+
+impl Terminal {
+    /// From the environment and stderr.
+    pub fn detect() -> Terminal {
+        let set = |name: &str| {
+            std::env::var(name).is_ok_and(|v| !v.is_empty() && v != "false" && v != "0")
+        };
+        Terminal {
+            plain: set("CI") || !std::io::stderr().is_terminal(),
+            github: std::env::var("GITHUB_ACTIONS").is_ok_and(|v| v == "true"),
+        }
+    }
+}
+
+/// `DIR/summary.md`, `DIR/summary.json`, with `--ablation` `DIR/ablation.md` and `.json`, and
+/// the JUnit XML at `junit` when asked for.
+pub fn write_summary_files(
+    dir: &Path,
+    summary: &Summary,
+    junit: Option<&Path>,
+) -> anyhow::Result<()> {
+    let table = summary::summary_table(&summary.runs);
+    crate::io::write_atomic(&dir.join("summary.md"), table.as_bytes())?;
+    let json = serde_json::to_string_pretty(summary)? + "\n";
+    crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    if summary.suite.ablation {
+        let (md, json) = summary::ablation_table(&summary.runs);
+        crate::io::write_atomic(&dir.join("ablation.md"), md.as_bytes())?;
+        crate::io::write_atomic(&dir.join("ablation.json"), json.as_bytes())?;
+        println!("ablation table: {}", dir.join("ablation.md").display());
+    }
+    if let Some(path) = junit {
+        let xml = summary::junit::render(summary)
+            .map_err(|e| anyhow::anyhow!("cannot write the JUnit report: {e}"))?;
+        crate::io::write_atomic(path, xml.as_bytes())?;
+        println!("JUnit report: {}", path.display());
+    }
+    Ok(())
+}
+
+/// Prints the annotations (GitHub Actions) and the closing message of a suite, and returns its
+/// exit code: 2 when a run could not be carried out, 1 when a judged run missed its
+/// expectation, else 0.
+pub fn finish(summary: &Summary, terminal: Terminal) -> ExitCode {
+    if terminal.github {
+        for line in github_annotations(summary) {
+            println!("{line}");
+        }
+    }
+    let (code, message) = summary::exit_status(&summary.runs);
+    if let Some(message) = message {
+        eprintln!("{message}");
+    }
+    ExitCode::from(code)
+}
+
+/// One `::error file=…,line=…,title=…::message` per failed check, unmet expectation and run
+/// that could not be carried out, of judged runs; the line is the scenario file's line that
+/// sets the check (its key), when the file can be read and names it.
+fn github_annotations(summary: &Summary) -> Vec<String> {
+    let mut out = Vec::new();
+    for run in summary.runs.iter().filter(|r| r.judged) {
+        let text = std::fs::read_to_string(&run.file).unwrap_or_default();
+        let title = format!("lipbench {}", run.title(summary.suite.ablation));
+        let mut annotate = |key: Option<&str>, message: String| {
+            let line = key.and_then(|k| line_of(&text, k));
+            out.push(annotation(&run.file, line, &title, &message));
+        };
+        if run.status == Status::Error {
+            for p in &run.problems {
+                annotate(None, one_line(p));
+            }
+            continue;
+        }
+        for check in run
+            .checks
+            .iter()
+            .filter(|c| c.outcome == CheckOutcome::Fail)
+        {
+            annotate(Some(&check.key), summary::junit::failure_message(check));
+        }
+        for e in run.expectations.iter().filter(|e| !e.met) {
+            annotate(
+                Some("[expect]"),
+                format!("{} was expected to fail but passed", e.pattern),
+            );
+        }
+    }
+    out
+}
+
+/// The 1-based line of `text` that starts with `key` (a check key before `=`, or a table
+/// header).
+fn line_of(text: &str, key: &str) -> Option<usize> {
+    text.lines()
+        .position(|l| {
+            let l = l.trim_start();
+            l.strip_prefix(key)
+                .is_some_and(|rest| key.starts_with('[') || rest.trim_start().starts_with('='))
+        })
+        .map(|i| i + 1)
+}
+
+/// A GitHub Actions workflow command, escaped as the runner expects.
+fn annotation(file: &str, line: Option<usize>, title: &str, message: &str) -> String {
+    let data = |s: &str| {
+        s.replace('%', "%25")
+            .replace('\r', "%0D")
+            .replace('\n', "%0A")
+    };
+    let property = |s: &str| data(s).replace(':', "%3A").replace(',', "%2C");
+    let mut props = format!("file={}", property(file));
+    if let Some(line) = line {
+        let _ = write!(props, ",line={line}");
+    }
+    let _ = write!(props, ",title={}", property(title));
+    format!("::error {props}::{}", data(message))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn annotations_are_escaped_and_find_the_line_that_sets_the_check() {
+        let text =
+            "name = \"fast\"\n[checks]\nmax_torque_saturation = 0.02\nmax_lag_ms=80\n[expect]\n";
+        assert_eq!(line_of(text, "max_torque_saturation"), Some(3));
+        assert_eq!(line_of(text, "max_lag_ms"), Some(4));
+        assert_eq!(line_of(text, "[expect]"), Some(5));
+        assert_eq!(line_of(text, "max_travel_limit"), None);
+        assert_eq!(
+            line_of("max_torque_saturation_x = 1", "max_torque_saturation"),
+            None
+        );
+        assert_eq!(
+            annotation(
+                "scenarios/a,b.toml",
+                Some(3),
+                "lipbench fast",
+                "50% off:\nnow"
+            ),
+            "::error file=scenarios/a%2Cb.toml,line=3,title=lipbench fast::50%25 off:%0Anow"
+        );
+    }
 }

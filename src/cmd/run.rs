@@ -6,12 +6,16 @@
 //!
 //! Per scenario, `DIR/<name>/` (with `--ablation`, `DIR/<name>/<method>/`) holds `report.json`,
 //! `report.md`, the plots, `blendshapes.csv`, the twin's CSVs and `sim.json`, and the recordings.
-//! `DIR/summary.md` lists every run; with `--ablation`, `DIR/ablation.md` and `.json` hold the
-//! paper-shaped table.
+//! `DIR/summary.md` lists every run and `DIR/summary.json` holds every run's checks (what
+//! `lipbench merge` puts back together from shards); `--junit FILE` writes them as JUnit XML;
+//! with `--ablation`, `DIR/ablation.md` and `.json` hold the paper-shaped table.
+//!
+//! On a terminal a progress bar; with `CI` set (or no terminal) one plain line per run, and
+//! with `GITHUB_ACTIONS=true` an `::error file=…` annotation for every failed check, on the
+//! line of the scenario file that sets it.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -20,15 +24,15 @@ use std::time::Instant;
 use anyhow::{Context as _, bail};
 use lipcore::generate::Method;
 use lipcore::library::VisemeLibrary;
-use serde::Serialize;
 use sim::model::HeadModel;
 use sim::report::Limit;
 
-use super::ConfigArgs;
+use super::{ConfigArgs, Terminal};
 use crate::config::PipelineConfig;
 use crate::job::{self, OutputSet, ScenarioRun};
 use crate::scenario::Scenario;
 use crate::suite::{self, Shard};
+use crate::summary::{self, RunSummary, Status, SuiteInfo, Summary};
 
 /// Arguments of `lipbench run`.
 #[derive(Debug, clap::Args)]
@@ -55,6 +59,9 @@ pub struct Args {
     /// Do not write the recordings (recording.rrd, run.mcap, run.ros2.mcap).
     #[arg(long)]
     pub no_record: bool,
+    /// Also write every check of every run as JUnit XML to FILE, for CI test reports.
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
     /// Base configuration under every scenario's own [config] overrides.
     #[command(flatten)]
     pub config: ConfigArgs,
@@ -64,67 +71,12 @@ pub struct Args {
 #[derive(Debug, Clone)]
 struct Task<'a> {
     scenario: &'a Scenario,
+    /// The scenario's position in the whole (unsharded) suite.
+    suite_index: usize,
     method: Method,
     /// Whether this run's outcome is judged (with --ablation only the scenario's own method).
     judged: bool,
     dir: PathBuf,
-}
-
-/// How a task ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Status {
-    /// It ran and met the scenario's expectation.
-    AsExpected,
-    /// It ran and did not.
-    Unexpected,
-    /// It could not run (bad input).
-    Error,
-}
-
-impl Status {
-    /// The word in the summaries: `as expected`, `UNEXPECTED`, `ERROR`.
-    const fn label(self) -> &'static str {
-        match self {
-            Status::AsExpected => "as expected",
-            Status::Unexpected => "UNEXPECTED",
-            Status::Error => "ERROR",
-        }
-    }
-}
-
-impl std::fmt::Display for Status {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.label())
-    }
-}
-
-impl Serialize for Status {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(self.label())
-    }
-}
-
-/// What a task produced, for the summary.
-#[derive(Debug, Clone, Serialize)]
-struct TaskSummary {
-    scenario: String,
-    method: String,
-    judged: bool,
-    status: Status,
-    problems: Vec<String>,
-    syllables: usize,
-    duration_s: f64,
-    worst_saturation: Option<(String, f64)>,
-    pcc_vs_capture: Option<f64>,
-    rmse_vs_capture: Option<f64>,
-    generated_maj_1e3: Option<f64>,
-    achieved_maj_1e3: Option<f64>,
-    tracking_pcc: Option<f64>,
-    report: String,
-    #[serde(skip)]
-    wall_s: f64,
-    #[serde(skip)]
-    recordings_s: f64,
 }
 
 /// Loaded shared inputs, so ten scenarios on one model parse it once.
@@ -168,40 +120,61 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let files = suite::discover(&args.paths)?;
     let shard = args.shard.unwrap_or(Shard::ALL);
     let total = files.len();
-    let files = shard.select(files);
-    if files.is_empty() {
-        println!("shard {shard} of {total} scenario(s) is empty: nothing to run");
-        return Ok(ExitCode::SUCCESS);
-    }
+    let suite = SuiteInfo {
+        scenarios: files.iter().map(|f| f.display().to_string()).collect(),
+        shard: shard.to_string(),
+        ablation: args.ablation,
+        method: args.method.map(|m| m.to_string()),
+        merged_from: Vec::new(),
+    };
+    let (indices, files): (Vec<usize>, Vec<PathBuf>) = shard
+        .select(files.into_iter().enumerate().collect())
+        .into_iter()
+        .unzip();
+    let terminal = Terminal::detect();
     let scenarios = load_scenarios(&files, &base)?;
     let resources = Resources::load(&scenarios)?;
-    let tasks = plan(&args, &scenarios);
+    let tasks = plan(&args, &scenarios, &indices);
     let workers = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, tasks.len().max(1));
     let started = Instant::now();
     let record = !args.no_record;
-    let summaries = run_tasks(&tasks, &resources, record, workers);
+    let runs = run_tasks(&tasks, &resources, record, workers, terminal);
+    let summary = Summary {
+        version: summary::SUMMARY_VERSION,
+        suite,
+        runs,
+    };
 
-    let table = summary_table(&summaries);
-    print!("{table}");
+    if summary.runs.is_empty() {
+        println!("shard {shard} of {total} scenario(s) is empty: nothing to run");
+    } else {
+        print!("{}", summary::summary_table(&summary.runs));
+    }
     let wall_s = started.elapsed().as_secs_f64();
-    let record_s: f64 = summaries.iter().map(|s| s.recordings_s).sum();
-    let busy_s: f64 = summaries.iter().map(|s| s.wall_s).sum();
-    println!(
-        "{} run(s) of {} scenario(s) (shard {shard} of {total}) in {wall_s:.2} s on {workers} \
-         worker(s); recordings took {:.0} % of the runs' time",
-        summaries.len(),
-        scenarios.len(),
-        if busy_s > 0.0 {
-            100.0 * record_s / busy_s
-        } else {
-            0.0
-        }
-    );
-    write_suite_files(&args, &scenarios, &summaries, &table)?;
-    if let Some(first) = summaries.iter().find(|s| s.judged) {
+    let record_s: f64 = summary.runs.iter().map(|s| s.recordings_s).sum();
+    let busy_s: f64 = summary.runs.iter().map(|s| s.wall_s).sum();
+    if !summary.runs.is_empty() {
+        println!(
+            "{} run(s) of {} scenario(s) (shard {shard} of {total}) in {wall_s:.2} s on {workers} \
+             worker(s); recordings took {:.0} % of the runs' time",
+            summary.runs.len(),
+            scenarios.len(),
+            if busy_s > 0.0 {
+                100.0 * record_s / busy_s
+            } else {
+                0.0
+            }
+        );
+    }
+    super::write_summary_files(&args.out, &summary, args.junit.as_deref())?;
+    if let Some(first) = summary
+        .runs
+        .iter()
+        .find(|s| s.judged && !s.report.is_empty())
+    {
         let dir = Path::new(&first.report)
             .parent()
             .map(Path::to_path_buf)
@@ -210,7 +183,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             println!("{}", crate::run_dir::how_to_open_recordings(&dir));
         }
     }
-    Ok(exit_code(&summaries))
+    Ok(super::finish(&summary, terminal))
 }
 
 /// Loads every scenario file, refusing two scenarios of one name (they name the output
@@ -237,9 +210,9 @@ fn load_scenarios(files: &[PathBuf], base: &PipelineConfig) -> anyhow::Result<Ve
 
 /// The runs to make: each scenario with its own method, or with `--ablation` with every method
 /// (D only with audio), judged on its own.
-fn plan<'a>(args: &Args, scenarios: &'a [Scenario]) -> Vec<Task<'a>> {
+fn plan<'a>(args: &Args, scenarios: &'a [Scenario], indices: &[usize]) -> Vec<Task<'a>> {
     let mut tasks = Vec::new();
-    for s in scenarios {
+    for (s, &suite_index) in scenarios.iter().zip(indices) {
         let (own, _) = crate::pipeline::choose_method(
             args.method.or(s.method),
             s.config.generation.method,
@@ -252,6 +225,7 @@ fn plan<'a>(args: &Args, scenarios: &'a [Scenario]) -> Vec<Task<'a>> {
                 }
                 tasks.push(Task {
                     scenario: s,
+                    suite_index,
                     method: m,
                     judged: m == own,
                     dir: args.out.join(&s.name).join(m.name()),
@@ -260,6 +234,7 @@ fn plan<'a>(args: &Args, scenarios: &'a [Scenario]) -> Vec<Task<'a>> {
         } else {
             tasks.push(Task {
                 scenario: s,
+                suite_index,
                 method: own,
                 judged: true,
                 dir: args.out.join(&s.name),
@@ -276,10 +251,11 @@ fn run_tasks(
     resources: &Resources,
     record: bool,
     workers: usize,
-) -> Vec<TaskSummary> {
-    let progress = Progress::new(tasks.len());
+    terminal: Terminal,
+) -> Vec<RunSummary> {
+    let progress = Progress::new(tasks.len(), terminal);
     let next = AtomicUsize::new(0);
-    let mut done: Vec<(usize, TaskSummary)> = std::thread::scope(|scope| {
+    let mut done: Vec<(usize, RunSummary)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..workers)
             .map(|_| {
                 scope.spawn(|| {
@@ -305,111 +281,68 @@ fn run_tasks(
     done.into_iter().map(|(_, s)| s).collect()
 }
 
-/// `summary.md`, `summary.json` and, with `--ablation`, `ablation.md` and `ablation.json`.
-fn write_suite_files(
-    args: &Args,
-    scenarios: &[Scenario],
-    summaries: &[TaskSummary],
-    table: &str,
-) -> anyhow::Result<()> {
-    crate::io::write_atomic(&args.out.join("summary.md"), table.as_bytes())?;
-    let json = serde_json::to_string_pretty(summaries)? + "\n";
-    crate::io::write_atomic(&args.out.join("summary.json"), json.as_bytes())?;
-    if args.ablation {
-        let (md, json) = ablation_table(scenarios, summaries);
-        crate::io::write_atomic(&args.out.join("ablation.md"), md.as_bytes())?;
-        crate::io::write_atomic(&args.out.join("ablation.json"), json.as_bytes())?;
-        println!("ablation table: {}", args.out.join("ablation.md").display());
-    }
-    Ok(())
-}
-
-/// 2 when a run could not be carried out, 1 when a judged run missed its expectation, else 0.
-fn exit_code(summaries: &[TaskSummary]) -> ExitCode {
-    let errors = summaries
-        .iter()
-        .filter(|s| s.status == Status::Error)
-        .count();
-    let unexpected = summaries
-        .iter()
-        .filter(|s| s.judged && s.status == Status::Unexpected)
-        .count();
-    if errors > 0 {
-        eprintln!("error: {errors} run(s) could not be carried out (bad input; see above)");
-        ExitCode::from(2)
-    } else if unexpected > 0 {
-        eprintln!("{unexpected} scenario(s) did not meet their expected outcome");
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    }
-}
-
-fn run_task(task: &Task<'_>, resources: &Resources, record: bool) -> TaskSummary {
+fn run_task(task: &Task<'_>, resources: &Resources, record: bool) -> RunSummary {
     let s = task.scenario;
     let started = Instant::now();
-    let mut summary = TaskSummary {
-        scenario: s.name.clone(),
-        method: task.method.to_string(),
-        judged: task.judged,
-        status: Status::Error,
-        problems: Vec::new(),
-        syllables: 0,
-        duration_s: 0.0,
-        worst_saturation: None,
-        pcc_vs_capture: None,
-        rmse_vs_capture: None,
-        generated_maj_1e3: None,
-        achieved_maj_1e3: None,
-        tracking_pcc: None,
-        report: task.dir.join("report.md").display().to_string(),
-        wall_s: 0.0,
-        recordings_s: 0.0,
-    };
+    let mut summary = RunSummary::error(
+        &s.name,
+        &s.path.display().to_string(),
+        task.suite_index,
+        task.method.to_string(),
+    );
+    summary.judged = task.judged;
+    summary.report = task.dir.join("report.md").display().to_string();
     match execute_task(task, resources, record) {
-        Ok(ScenarioRun {
-            result,
-            verdict,
-            written,
-            ..
-        }) => {
-            summary.status = if verdict.met() {
-                Status::AsExpected
-            } else {
-                Status::Unexpected
-            };
-            summary.problems = verdict.problems.iter().map(|p| p.to_string()).collect();
-            summary.syllables = result.front.utterance.syllables.len();
-            summary.duration_s = result.front.utterance.duration_s;
-            summary.worst_saturation = result.sim.as_ref().and_then(|run| {
-                run.report
-                    .actuators
-                    .iter()
-                    .map(|a| {
-                        let f = &a.fractions;
-                        (a.name.clone(), f[Limit::Torque].max(f[Limit::Speed]))
-                    })
-                    .max_by(|a, b| a.1.total_cmp(&b.1))
-            });
-            let m = &result.metrics;
-            let vs = m
-                .achieved_vs_capture
-                .as_ref()
-                .or(m.generated_vs_capture.as_ref());
-            summary.pcc_vs_capture = vs.and_then(|c| c.active.mean_pcc);
-            summary.rmse_vs_capture = vs.map(|c| c.active.mean_rmse);
-            summary.generated_maj_1e3 = Some(m.generated_maj_1e3_per_s3);
-            summary.achieved_maj_1e3 = m.achieved_maj_1e3_per_s3;
-            summary.tracking_pcc = m
-                .achieved_vs_generated
-                .as_ref()
-                .and_then(|c| c.active.mean_pcc);
-            summary.recordings_s = written.recordings_s;
-        }
+        Ok(run) => fill(&mut summary, s, &run),
         Err(e) => summary.problems = vec![format!("{e:#}")],
     }
     summary.wall_s = started.elapsed().as_secs_f64();
     summary
+}
+
+/// The summary of a run that was carried out.
+fn fill(summary: &mut RunSummary, s: &Scenario, run: &ScenarioRun) {
+    let ScenarioRun {
+        result,
+        checks,
+        skipped,
+        verdict,
+        written,
+    } = run;
+    summary.status = if verdict.met() {
+        Status::AsExpected
+    } else {
+        Status::Unexpected
+    };
+    summary.problems = verdict.problems.iter().map(|p| p.to_string()).collect();
+    (summary.checks, summary.expectations) =
+        summary::check_records(&s.expect, verdict, checks, skipped);
+    summary.syllables = result.front.utterance.syllables.len();
+    summary.duration_s = result.front.utterance.duration_s;
+    summary.worst_saturation = result.sim.as_ref().and_then(|run| {
+        run.report
+            .actuators
+            .iter()
+            .map(|a| {
+                let f = &a.fractions;
+                (a.name.clone(), f[Limit::Torque].max(f[Limit::Speed]))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    });
+    let m = &result.metrics;
+    let vs = m
+        .achieved_vs_capture
+        .as_ref()
+        .or(m.generated_vs_capture.as_ref());
+    summary.pcc_vs_capture = vs.and_then(|c| c.active.mean_pcc);
+    summary.rmse_vs_capture = vs.map(|c| c.active.mean_rmse);
+    summary.generated_maj_1e3 = Some(m.generated_maj_1e3_per_s3);
+    summary.achieved_maj_1e3 = m.achieved_maj_1e3_per_s3;
+    summary.tracking_pcc = m
+        .achieved_vs_generated
+        .as_ref()
+        .and_then(|c| c.active.mean_pcc);
+    summary.recordings_s = written.recordings_s;
 }
 
 fn execute_task(
@@ -428,7 +361,7 @@ fn execute_task(
     job::run_scenario(s, library, model, task.method, &task.dir, set)
 }
 
-/// A progress bar on a terminal, plain lines otherwise.
+/// A progress bar on an interactive terminal; one plain line per run in CI or without one.
 struct Progress {
     bar: Option<indicatif::ProgressBar>,
     total: usize,
@@ -436,8 +369,8 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(total: usize) -> Progress {
-        let bar = std::io::stderr().is_terminal().then(|| {
+    fn new(total: usize, terminal: Terminal) -> Progress {
+        let bar = (!terminal.plain).then(|| {
             let bar = indicatif::ProgressBar::new(total as u64);
             if let Ok(style) = indicatif::ProgressStyle::with_template(
                 "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}",
@@ -453,22 +386,29 @@ impl Progress {
         }
     }
 
-    fn done(&self, s: &TaskSummary) {
+    fn done(&self, s: &RunSummary) {
         let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
         let mut line = format!(
             "[{n}/{}] {} (method {}): {} in {:.2} s",
             self.total, s.scenario, s.method, s.status, s.wall_s
         );
-        for p in &s.problems {
-            let _ = write!(line, "\n    {p}");
-        }
         match &self.bar {
             Some(bar) => {
+                for p in &s.problems {
+                    let _ = write!(line, "\n    {p}");
+                }
                 bar.println(line);
                 bar.set_message(s.scenario.clone());
                 bar.inc(1);
             }
-            None => eprintln!("{line}"),
+            None => {
+                if !s.problems.is_empty() {
+                    let problems: Vec<String> =
+                        s.problems.iter().map(|p| summary::one_line(p)).collect();
+                    let _ = write!(line, ": {}", problems.join("; "));
+                }
+                eprintln!("{line}");
+            }
         }
     }
 
@@ -477,130 +417,4 @@ impl Progress {
             bar.finish_and_clear();
         }
     }
-}
-
-fn opt(value: Option<f64>, decimals: usize) -> String {
-    value.map_or("—".to_string(), |v| format!("{v:.decimals$}"))
-}
-
-fn summary_table(summaries: &[TaskSummary]) -> String {
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "| scenario | method | syllables | s | result | worst saturation | PCC vs capture | \
-         MAJ gen./ach. | tracking PCC |"
-    );
-    let _ = writeln!(out, "|---|---|---:|---:|---|---|---:|---:|---:|");
-    for s in summaries {
-        let status = if s.judged {
-            s.status.to_string()
-        } else {
-            format!("({})", s.status)
-        };
-        let worst = s
-            .worst_saturation
-            .as_ref()
-            .map_or("—".to_string(), |(name, f)| {
-                format!("{name} {:.1} %", 100.0 * f)
-            });
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {:.1} | {} | {} | {} | {}/{} | {} |",
-            s.scenario,
-            s.method,
-            s.syllables,
-            s.duration_s,
-            status,
-            worst,
-            opt(s.pcc_vs_capture, 3),
-            opt(s.generated_maj_1e3, 2),
-            opt(s.achieved_maj_1e3, 2),
-            opt(s.tracking_pcc, 3),
-        );
-    }
-    out
-}
-
-/// One cell of the ablation table.
-#[derive(Debug, Serialize)]
-struct AblationCell {
-    scenario: String,
-    method: String,
-    pcc_vs_capture: Option<f64>,
-    rmse_vs_capture: Option<f64>,
-    generated_maj_1e3: Option<f64>,
-    achieved_maj_1e3: Option<f64>,
-    tracking_pcc: Option<f64>,
-    worst_saturation: Option<(String, f64)>,
-}
-
-/// The ablation table in the paper's shape — a row per method, per sentence its PCC, RMSE
-/// and MAJ — plus the saturation and tracking of each method, as Markdown and JSON.
-fn ablation_table(scenarios: &[Scenario], summaries: &[TaskSummary]) -> (String, String) {
-    let mut md = String::new();
-    let _ = writeln!(
-        md,
-        "# Ablation: methods A–D\n\nPCC and RMSE: mean over the 9 most active channels of the \
-         capture, achieved motion against the capture (— where a scenario has no capture). \
-         MAJ: mean absolute jerk of the generated / achieved motion, 10³/s³. Tracking: PCC of \
-         achieved against generated motion. Saturation: the actuator with the largest fraction \
-         of time at its torque or speed limit.\n"
-    );
-    let names: Vec<&str> = scenarios.iter().map(|s| s.name.as_str()).collect();
-    let cell = |scenario: &str, method: Method| {
-        summaries
-            .iter()
-            .find(|s| s.scenario == scenario && s.method == method.name())
-    };
-    for (title, f) in [
-        (
-            "PCC ↑",
-            &(|s: &TaskSummary| opt(s.pcc_vs_capture, 3)) as &dyn Fn(&TaskSummary) -> String,
-        ),
-        ("RMSE ↓", &|s: &TaskSummary| opt(s.rmse_vs_capture, 4)),
-        ("MAJ generated / achieved ↓", &|s: &TaskSummary| {
-            format!(
-                "{} / {}",
-                opt(s.generated_maj_1e3, 2),
-                opt(s.achieved_maj_1e3, 2)
-            )
-        }),
-        ("tracking PCC ↑", &|s: &TaskSummary| {
-            opt(s.tracking_pcc, 3)
-        }),
-        ("worst saturation ↓", &|s: &TaskSummary| {
-            s.worst_saturation
-                .as_ref()
-                .map_or("—".to_string(), |(n, f)| {
-                    format!("{n} {:.1} %", 100.0 * f)
-                })
-        }),
-    ] {
-        let _ = writeln!(md, "## {title}\n");
-        let _ = writeln!(md, "| method | {} |", names.join(" | "));
-        let _ = writeln!(md, "|---|{}", "---:|".repeat(names.len()));
-        for m in Method::ALL {
-            let cells: Vec<String> = names
-                .iter()
-                .map(|n| cell(n, m).map_or("—".to_string(), f))
-                .collect();
-            let _ = writeln!(md, "| {} | {} |", m.name(), cells.join(" | "));
-        }
-        md.push('\n');
-    }
-    let cells: Vec<AblationCell> = summaries
-        .iter()
-        .map(|s| AblationCell {
-            scenario: s.scenario.clone(),
-            method: s.method.clone(),
-            pcc_vs_capture: s.pcc_vs_capture,
-            rmse_vs_capture: s.rmse_vs_capture,
-            generated_maj_1e3: s.generated_maj_1e3,
-            achieved_maj_1e3: s.achieved_maj_1e3,
-            tracking_pcc: s.tracking_pcc,
-            worst_saturation: s.worst_saturation.clone(),
-        })
-        .collect();
-    let json = serde_json::to_string_pretty(&cells).unwrap_or_else(|_| "[]".to_string()) + "\n";
-    (md, json)
 }

@@ -71,3 +71,24 @@ pub fn stand_in_capture(dir: &Path, id: &str, text: &str) -> PathBuf {
     );
     out.join("blendshapes.csv")
 }
+
+/// Writes a scenario file speaking S1 from the committed audio, with `extra` TOML appended.
+pub fn scenario(dir: &Path, name: &str, extra: &str) -> PathBuf {
+    let path = dir.join(format!("{name}.toml"));
+    let audio = repo("scenarios/audio/s1.wav");
+    let timing = repo("scenarios/audio/s1.json");
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"{name}\"\ntext = \"一个大西瓜\"\naudio = \"{}\"\ntiming = \"{}\"\n{extra}",
+            s(&audio),
+            s(&timing)
+        ),
+    )
+    .unwrap();
+    path
+}
+
+/// Checks every scenario must pass, and a MAJ bound no motion meets.
+pub const PASSING: &str = "[checks]\nmax_lag_ms = 10000\nmax_travel_limit = 1.0\n";
+pub const FAILING_MAJ: &str = "[checks]\nmax_maj = 0.0\n";

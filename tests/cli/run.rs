@@ -3,30 +3,11 @@
 //! read back.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use super::common::{expect_exit, repo, s, scratch, stand_in_capture};
-
-/// Writes a scenario file speaking S1 from the committed audio, with `extra` TOML appended.
-fn scenario(dir: &Path, name: &str, extra: &str) -> PathBuf {
-    let path = dir.join(format!("{name}.toml"));
-    let audio = repo("scenarios/audio/s1.wav");
-    let timing = repo("scenarios/audio/s1.json");
-    std::fs::write(
-        &path,
-        format!(
-            "name = \"{name}\"\ntext = \"一个大西瓜\"\naudio = \"{}\"\ntiming = \"{}\"\n{extra}",
-            s(&audio),
-            s(&timing)
-        ),
-    )
-    .unwrap();
-    path
-}
-
-/// Checks every scenario must pass, and a MAJ bound no motion meets.
-const PASSING: &str = "[checks]\nmax_lag_ms = 10000\nmax_travel_limit = 1.0\n";
-const FAILING_MAJ: &str = "[checks]\nmax_maj = 0.0\n";
+use super::common::{
+    FAILING_MAJ, PASSING, expect_exit, repo, s, scenario, scratch, stand_in_capture,
+};
 
 fn report(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
@@ -393,5 +374,81 @@ fn runs_are_deterministic_and_their_recordings_read_back() {
         "a syllable event each"
     );
     assert!(rows.keys().any(|k| k.starts_with("/mouth")), "{rows:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Issue 18: a reader sees the outcome and the failed or nearest-to-limit checks first, and the
+/// plots' axes carry round values.
+#[test]
+fn report_md_puts_the_failing_check_on_the_first_screen() {
+    let dir = scratch("run-first-screen");
+    let out = dir.join("out");
+    expect_exit(
+        &[
+            "run",
+            s(&repo("scenarios/fast.toml")),
+            "--no-record",
+            "--out",
+            s(&out),
+        ],
+        0,
+    );
+    let md = std::fs::read_to_string(out.join("fast/report.md")).unwrap();
+    let first: Vec<&str> = md.lines().take(25).collect();
+    let row = first
+        .iter()
+        .find(|l| l.starts_with("| max_torque_saturation |"))
+        .unwrap_or_else(|| panic!("no torque row in the first 25 lines:\n{}", first.join("\n")));
+    assert!(
+        row.contains("| jaw (of 14) |") && row.contains("fail (expected)"),
+        "{row}"
+    );
+    let glance = first
+        .iter()
+        .position(|l| l.starts_with("| check | worst |"));
+    let torque = first.iter().position(|l| l == row);
+    assert_eq!(
+        glance.map(|g| g + 2),
+        torque,
+        "the failed check is the first row"
+    );
+    // Round ticks: on every axis of every plot the labels are evenly spaced by a step of 1, 2
+    // or 5 × 10ⁿ and each is a whole multiple of it (not `0.13, 0.26, 0.39` or `0.88`).
+    for plot in ["jaw_open.svg", "utilisation.svg", "saturation.svg"] {
+        let svg = std::fs::read_to_string(out.join("fast").join(plot)).unwrap();
+        let mut axes = 0;
+        for panel in svg.split("<g>").skip(usize::from(svg.contains("<g>"))) {
+            for anchor in ["end", "middle"] {
+                let marker = format!(r##"text-anchor="{anchor}" fill="#555">"##);
+                let ticks: Vec<f64> = (panel.split(marker.as_str()).skip(1))
+                    .filter_map(|rest| rest.split('<').next()?.parse::<f64>().ok())
+                    .collect();
+                if ticks.len() < 2 {
+                    continue;
+                }
+                axes += 1;
+                let step = ticks[1] - ticks[0];
+                let power = 10f64.powf(step.log10().floor());
+                assert!(
+                    [1.0, 2.0, 5.0, 10.0]
+                        .iter()
+                        .any(|m| (step / power - m).abs() < 1e-6),
+                    "{plot}: step {step} of {ticks:?}"
+                );
+                for t in &ticks {
+                    let k = t / step;
+                    assert!((k - k.round()).abs() < 1e-6, "{plot}: {t} in {ticks:?}");
+                }
+                for pair in ticks.windows(2) {
+                    assert!(
+                        ((pair[1] - pair[0]) - step).abs() < 1e-9,
+                        "{plot}: {ticks:?}"
+                    );
+                }
+            }
+        }
+        let least = if plot == "saturation.svg" { 1 } else { 2 }; // a timeline has only x
+        assert!(axes >= least, "{plot}: {axes} axes with ticks");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
