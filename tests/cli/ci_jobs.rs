@@ -392,3 +392,61 @@ fn the_job_files_shard_and_merge_to_the_unsharded_summary() {
     same_as_unsharded(&dir.join("slurm/merged"), &whole, "docs/ci/slurm-*.sh");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn ci_terminal_prints_one_line_per_run_and_github_annotations() {
+    let dir = scratch("ci-terminal");
+    let suite = suite(&dir, false);
+    let out = Command::new(env!("CARGO_BIN_EXE_lipbench"))
+        .args([
+            "run",
+            s(&suite),
+            "--no-record",
+            "--out",
+            s(&dir.join("out")),
+        ])
+        .env("CI", "true")
+        .env("GITHUB_ACTIONS", "true")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    let progress: Vec<&str> = stderr.lines().filter(|l| l.starts_with('[')).collect();
+    assert_eq!(progress.len(), 4, "one line per run:\n{stderr}");
+    assert!(
+        !stderr.contains('\u{1b}'),
+        "no escape sequences (bars, colour) in CI"
+    );
+    let failing = progress.iter().find(|l| l.contains("d_fails")).unwrap();
+    assert!(
+        failing.contains("UNEXPECTED in") && failing.contains(": max_maj:generated failed"),
+        "{failing}"
+    );
+    // The annotation points at the line of the scenario file that sets `max_maj`.
+    let file = suite.join("d_fails.toml");
+    let line = std::fs::read_to_string(&file)
+        .unwrap()
+        .lines()
+        .position(|l| l.starts_with("max_maj"))
+        .unwrap()
+        + 1;
+    let annotations: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("::error "))
+        .collect();
+    assert_eq!(annotations.len(), 2, "{stdout}");
+    assert_eq!(
+        annotations[0],
+        format!(
+            "::error file={},line={line},title=lipbench d_fails::max_maj:generated = {}",
+            s(&file),
+            annotations[0].rsplit(" = ").next().unwrap()
+        )
+    );
+    assert!(
+        annotations[0].ends_with("must be ≤ 0"),
+        "{}",
+        annotations[0]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
