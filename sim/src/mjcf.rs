@@ -300,7 +300,30 @@ fn servo_fields(a: &Actuator) -> [(&'static str, f64); 17] {
 }
 
 /// Writes `model` as an MJCF document (see the module documentation for the mapping).
+///
+/// The phases, in document order: check the options, lay out one reel per lip servo (or name
+/// the field that cannot be expressed), then write the header (compiler, options, defaults),
+/// the body tree (skull, jaw servo horn, anchors, reels and sheath exits, jaw), the tendons
+/// (rod, contours, cables), the rod's closure, the motors and the custom numerics.
 pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfError> {
+    check_options(options)?;
+    let export = Export::new(model, options, reels(model)?);
+    let mut x = Xml {
+        out: String::new(),
+        depth: 0,
+    };
+    export.header(&mut x);
+    export.worldbody(&mut x);
+    export.tendons(&mut x);
+    export.equality(&mut x);
+    export.actuators(&mut x);
+    export.custom(&mut x);
+    x.close("mujoco");
+    Ok(x.out)
+}
+
+/// The options' ranges: a positive finite step, finite gravity.
+fn check_options(options: &MjcfOptions) -> Result<(), MjcfError> {
     if !(options.timestep_s.is_finite() && options.timestep_s > 0.0) {
         return Err(MjcfError::BadOption {
             field: "timestep_s",
@@ -313,8 +336,13 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
             reason: format!("must be finite, got {:?}", options.gravity_m_s2),
         });
     }
-    let jaw_index = model.jaw_actuator();
-    // One reel per lip servo: its cables must share a pulley radius and a routing body.
+    Ok(())
+}
+
+/// One reel per lip servo, per actuator: its pulley radius (m) and the body its sheath exits
+/// are on; `None` for an actuator without cables (the jaw servo). The cables of one servo must
+/// share a pulley radius and a routing body, or the field that differs is the error.
+fn reels(model: &HeadModel) -> Result<Vec<Option<(f64, BodyId)>>, MjcfError> {
     let mut reels: Vec<Option<(f64, BodyId)>> = vec![None; model.actuators().len()];
     for (i, c) in model.cables().iter().enumerate() {
         let Some(slot) = reels.get_mut(c.actuator) else {
@@ -344,86 +372,245 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
             }
         }
     }
+    Ok(reels)
+}
 
-    let dt = options.timestep_s;
-    let g = Vec3::from(options.gravity_m_s2);
-    let gw = skull_to_world(options.gravity_m_s2);
-    let stiff_solref = nums(&[STIFF_TIME_CONSTANT_STEPS * dt, 1.0]);
-    let mut x = Xml {
-        out: String::new(),
-        depth: 0,
-    };
-    x.out
-        .push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let _ = writeln!(
-        x.out,
-        "<!-- {} exported by lipbench (sim::mjcf). SI units. World: x forward, y left, z up; \
-         skull frame (x left, y up, z forward) = the skull body, quat 0.5 0.5 0.5 0.5. -->",
-        comment(model.name())
-    );
-    x.open("mujoco", &[("model", model.name().to_string())]);
-    x.empty(
-        "compiler",
-        &[
-            ("angle", "radian".into()),
-            ("autolimits", "true".into()),
-            ("inertiafromgeom", "false".into()),
-        ],
-    );
-    x.empty(
-        "option",
-        &[
-            ("timestep", num(dt)),
-            ("gravity", nums(&gw)),
-            ("integrator", "Euler".into()),
-        ],
-    );
-    if !model.description().is_empty() {
-        x.open("custom", &[]);
+/// What every phase of the export reads: the model, its reels and the settings derived from
+/// the options.
+struct Export<'a> {
+    model: &'a HeadModel,
+    options: &'a MjcfOptions,
+    /// Per actuator, see [`reels`].
+    reels: Vec<Option<(f64, BodyId)>>,
+    /// Gravity in the skull frame, m/s².
+    gravity_m_s2: Vec3,
+    /// `solref` of the rod closure and the cable limits: [`STIFF_TIME_CONSTANT_STEPS`] steps,
+    /// critically damped.
+    stiff_solref: String,
+    /// The jaw servo's name (its horn body, joint, rod tendon and sites are named after it);
+    /// `jaw` when the model's jaw actuator index names no actuator.
+    jaw_servo_name: String,
+}
+
+impl<'a> Export<'a> {
+    fn new(
+        model: &'a HeadModel,
+        options: &'a MjcfOptions,
+        reels: Vec<Option<(f64, BodyId)>>,
+    ) -> Self {
+        Export {
+            model,
+            options,
+            reels,
+            gravity_m_s2: Vec3::from(options.gravity_m_s2),
+            stiff_solref: nums(&[STIFF_TIME_CONSTANT_STEPS * options.timestep_s, 1.0]),
+            jaw_servo_name: model
+                .actuators()
+                .get(model.jaw_actuator())
+                .map_or_else(|| "jaw".to_string(), |a| a.name.clone()),
+        }
+    }
+
+    /// The XML declaration, the frame comment, `<mujoco>` opened, the compiler settings, the
+    /// options (step, gravity in the world, Euler), the model's description and the defaults.
+    fn header(&self, x: &mut Xml) {
+        let model = self.model;
+        x.out
+            .push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+        let _ = writeln!(
+            x.out,
+            "<!-- {} exported by lipbench (sim::mjcf). SI units. World: x forward, y left, z up; \
+             skull frame (x left, y up, z forward) = the skull body, quat 0.5 0.5 0.5 0.5. -->",
+            comment(model.name())
+        );
+        x.open("mujoco", &[("model", model.name().to_string())]);
         x.empty(
-            "text",
+            "compiler",
             &[
-                ("name", "description".into()),
-                ("data", model.description().to_string()),
+                ("angle", "radian".into()),
+                ("autolimits", "true".into()),
+                ("inertiafromgeom", "false".into()),
             ],
         );
-        x.close("custom");
+        x.empty(
+            "option",
+            &[
+                ("timestep", num(self.options.timestep_s)),
+                ("gravity", nums(&skull_to_world(self.options.gravity_m_s2))),
+                ("integrator", "Euler".into()),
+            ],
+        );
+        if !model.description().is_empty() {
+            x.open("custom", &[]);
+            x.empty(
+                "text",
+                &[
+                    ("name", "description".into()),
+                    ("data", model.description().to_string()),
+                ],
+            );
+            x.close("custom");
+        }
+        x.open("default", &[]);
+        x.empty(
+            "geom",
+            &[
+                ("contype", "0".into()),
+                ("conaffinity", "0".into()),
+                ("group", "1".into()),
+            ],
+        );
+        x.empty("site", &[("size", "0.0015".into())]);
+        x.empty("tendon", &[("width", "0.0005".into())]);
+        x.close("default");
     }
-    x.open("default", &[]);
-    x.empty(
-        "geom",
-        &[
-            ("contype", "0".into()),
-            ("conaffinity", "0".into()),
-            ("group", "1".into()),
-        ],
-    );
-    x.empty("site", &[("size", "0.0015".into())]);
-    x.empty("tendon", &[("width", "0.0005".into())]);
-    x.close("default");
 
-    x.open("worldbody", &[]);
-    x.open(
-        "body",
-        &[("name", "skull".into()), ("quat", nums(&SKULL_QUAT_WXYZ))],
-    );
-    for l in &model.skull().landmarks {
+    /// The body tree: the skull (its landmarks, the jaw servo's horn, the anchors, reels and
+    /// sheath exits that ride on it) and within it the jaw with its own.
+    fn worldbody(&self, x: &mut Xml) {
+        x.open("worldbody", &[]);
+        x.open(
+            "body",
+            &[("name", "skull".into()), ("quat", nums(&SKULL_QUAT_WXYZ))],
+        );
+        for l in &self.model.skull().landmarks {
+            x.empty(
+                "site",
+                &[("name", l.name.clone()), ("pos", v3(&l.position_m))],
+            );
+        }
+        self.horn(x);
+        self.anchors(x, BodyId::Skull);
+        self.cable_ends(x, BodyId::Skull);
+        self.jaw(x);
+        x.close("body");
+        x.close("worldbody");
+    }
+
+    /// The jaw servo's horn on its hinge about the servo shaft (nothing without a jaw servo).
+    fn horn(&self, x: &mut Xml) {
+        let Some(a) = self.model.actuators().get(self.model.jaw_actuator()) else {
+            return;
+        };
+        let fb = self.model.four_bar();
+        let kin = &fb.kinematics;
+        let name = &self.jaw_servo_name;
+        let shaft = kin.servo_m + kin.axis * (kin.horn_attachment_m - kin.servo_m).dot(&kin.axis);
+        let horn_com = (shaft + kin.horn_attachment_m) * 0.5;
+        let horn_own = fb.horn_inertia_kg_m2 - fb.horn_mass_kg * (0.5 * kin.horn_length_m).powi(2);
+        let horn = MassProps::body(
+            fb.horn_mass_kg,
+            horn_com,
+            Matrix3::identity() * horn_own.max(POINT_INERTIA_KG_M2),
+        )
+        .add(MassProps::point(
+            0.5 * fb.rod_mass_kg,
+            kin.horn_attachment_m,
+        ));
+        x.comment(&format!(
+            "{}: the jaw servo's horn; armature = reflected rotor inertia J·N²",
+            a.name
+        ));
+        x.open("body", &[("name", format!("{name}_servo"))]);
+        horn.inertial(x);
+        x.empty(
+            "joint",
+            &[
+                ("name", format!("{name}_servo")),
+                ("type", "hinge".into()),
+                ("pos", v3(&shaft)),
+                ("axis", v3(&kin.axis)),
+                ("armature", num(a.reflected_inertia_kg_m2())),
+                ("damping", num(a.viscous_friction_nm_s_per_rad)),
+                ("limited", "true".into()),
+                ("range", nums(&[a.travel_min_rad, a.travel_max_rad])),
+                ("solreflimit", stop_solref(a, a.reflected_inertia_kg_m2())),
+                ("solimplimit", STIFF_IMPEDANCE.into()),
+            ],
+        );
+        x.empty(
+            "geom",
+            &[
+                ("type", "capsule".into()),
+                (
+                    "fromto",
+                    format!("{} {}", v3(&shaft), v3(&kin.horn_attachment_m)),
+                ),
+                ("size", "0.002".into()),
+                ("rgba", "0.3 0.3 0.8 1".into()),
+            ],
+        );
         x.empty(
             "site",
-            &[("name", l.name.clone()), ("pos", v3(&l.position_m))],
+            &[
+                ("name", format!("{name}_horn_tip")),
+                ("pos", v3(&kin.horn_attachment_m)),
+            ],
         );
+        x.close("body");
     }
 
-    let jaw = model.jaw();
-    let fb = model.four_bar();
-    let kin = &fb.kinematics;
-    let half_rod = 0.5 * fb.rod_mass_kg;
-    let jaw_actuator = model.actuators().get(jaw_index);
-    let jaw_servo_name = jaw_actuator.map_or_else(|| "jaw".to_string(), |a| a.name.clone());
+    /// The jaw on its hinge, with half the rod's mass at the rod end, its outline, the rod-end
+    /// site and the anchors, reels and sheath exits that ride on it.
+    fn jaw(&self, x: &mut Xml) {
+        let jaw = self.model.jaw();
+        let kin = &self.model.four_bar().kinematics;
+        let props = MassProps::body(
+            jaw.mass_kg,
+            jaw.center_of_mass_m,
+            Matrix3::from_diagonal(&jaw.inertia_kg_m2),
+        )
+        .add(MassProps::point(
+            0.5 * self.model.four_bar().rod_mass_kg,
+            kin.jaw_attachment_m,
+        ));
+        x.open("body", &[("name", "jaw".into())]);
+        props.inertial(x);
+        x.empty(
+            "joint",
+            &[
+                ("name", "jaw_hinge".into()),
+                ("type", "hinge".into()),
+                ("pos", v3(&jaw.hinge_position_m)),
+                ("axis", v3(&jaw.hinge_axis)),
+                ("limited", "true".into()),
+                ("range", nums(&[jaw.travel_min_rad, jaw.travel_max_rad])),
+            ],
+        );
+        if jaw.outline_m.len() >= 2 {
+            for pair in jaw.outline_m.windows(2) {
+                if let [p, q] = pair
+                    && (p - q).norm() > 1e-6
+                {
+                    x.empty(
+                        "geom",
+                        &[
+                            ("type", "capsule".into()),
+                            ("fromto", format!("{} {}", v3(p), v3(q))),
+                            ("size", "0.001".into()),
+                            ("rgba", "0.8 0.8 0.7 1".into()),
+                        ],
+                    );
+                }
+            }
+        }
+        x.empty(
+            "site",
+            &[
+                ("name", format!("{}_rod_end", self.jaw_servo_name)),
+                ("pos", v3(&kin.jaw_attachment_m)),
+            ],
+        );
+        self.anchors(x, BodyId::Jaw);
+        self.cable_ends(x, BodyId::Jaw);
+        x.close("body");
+    }
 
-    // Anchors on a body (skull or jaw).
-    let write_anchors = |x: &mut Xml, on: BodyId| {
-        for a in model.anchors().iter().filter(|a| a.body == on) {
+    /// The lip anchors resting on body `on`: point masses on three slide joints whose
+    /// stiffness and damping are the skin to rest (`springref` pre-loaded by `m·g/k`).
+    fn anchors(&self, x: &mut Xml, on: BodyId) {
+        let g = &self.gravity_m_s2;
+        for a in self.model.anchors().iter().filter(|a| a.body == on) {
             x.open(
                 "body",
                 &[("name", a.name.clone()), ("pos", v3(&a.rest_position_m))],
@@ -464,64 +651,19 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
             x.empty("site", &[("name", a.name.clone())]);
             x.close("body");
         }
-    };
-    // Sheath exits and reels on a body.
-    let write_cable_ends = |x: &mut Xml, on: BodyId| {
-        for (i, a) in model.actuators().iter().enumerate() {
-            let Some(Some((r, body))) = reels.get(i) else {
-                continue;
-            };
-            if *body != on {
-                continue;
+    }
+
+    /// The reels of the lip servos whose sheath exits are on body `on`, then the exit sites of
+    /// the cables routed on it.
+    fn cable_ends(&self, x: &mut Xml, on: BodyId) {
+        for (i, a) in self.model.actuators().iter().enumerate() {
+            if let Some(Some((r, body))) = self.reels.get(i)
+                && *body == on
+            {
+                self.reel(x, i, a, *r);
             }
-            let mut cables = model.cables_of(i).peekable();
-            let Some((_, first)) = cables.peek() else {
-                continue;
-            };
-            let origin = first.routing_point_m - Vec3::z() * REEL_OFFSET_M;
-            let r = *r;
-            x.comment(&format!(
-                "{}: reel of pulley radius {r} m; slide = cable wound r·θ (m)",
-                a.name
-            ));
-            x.open(
-                "body",
-                &[("name", format!("{}_servo", a.name)), ("pos", v3(&origin))],
-            );
-            x.empty(
-                "inertial",
-                &[
-                    ("pos", "0 0 0".into()),
-                    ("mass", num(REEL_MASS_KG)),
-                    ("diaginertia", nums(&[POINT_INERTIA_KG_M2; 3])),
-                ],
-            );
-            let armature = a.reflected_inertia_kg_m2() / (r * r);
-            x.empty(
-                "joint",
-                &[
-                    ("name", format!("{}_servo", a.name)),
-                    ("type", "slide".into()),
-                    ("axis", "0 0 -1".into()),
-                    ("armature", num(armature)),
-                    ("damping", num(a.viscous_friction_nm_s_per_rad / (r * r))),
-                    ("limited", "true".into()),
-                    ("range", nums(&[r * a.travel_min_rad, r * a.travel_max_rad])),
-                    ("solreflimit", stop_solref(a, a.reflected_inertia_kg_m2())),
-                    ("solimplimit", STIFF_IMPEDANCE.into()),
-                ],
-            );
-            for (_, c) in model.cables_of(i) {
-                let exit = c.routing_point_m - origin;
-                let reel = exit - Vec3::z() * REEL_OFFSET_M;
-                x.empty(
-                    "site",
-                    &[("name", format!("{}_reel", c.name)), ("pos", v3(&reel))],
-                );
-            }
-            x.close("body");
         }
-        for c in model.cables().iter().filter(|c| c.routing_body == on) {
+        for c in self.model.cables().iter().filter(|c| c.routing_body == on) {
             x.empty(
                 "site",
                 &[
@@ -530,249 +672,205 @@ pub fn to_mjcf(model: &HeadModel, options: &MjcfOptions) -> Result<String, MjcfE
                 ],
             );
         }
-    };
+    }
 
-    // Jaw servo horn.
-    if let Some(a) = jaw_actuator {
-        let shaft = kin.servo_m + kin.axis * (kin.horn_attachment_m - kin.servo_m).dot(&kin.axis);
-        let horn_com = (shaft + kin.horn_attachment_m) * 0.5;
-        let horn_own = fb.horn_inertia_kg_m2 - fb.horn_mass_kg * (0.5 * kin.horn_length_m).powi(2);
-        let horn = MassProps::body(
-            fb.horn_mass_kg,
-            horn_com,
-            Matrix3::identity() * horn_own.max(POINT_INERTIA_KG_M2),
-        )
-        .add(MassProps::point(half_rod, kin.horn_attachment_m));
+    /// Lip servo `a` (actuator `i`) as a reel of pulley radius `r` m: a slide along −z,
+    /// [`REEL_OFFSET_M`] behind its first cable's sheath exit, carrying each cable's reel site.
+    fn reel(&self, x: &mut Xml, i: usize, a: &Actuator, r: f64) {
+        let mut cables = self.model.cables_of(i).peekable();
+        let Some((_, first)) = cables.peek() else {
+            return;
+        };
+        let origin = first.routing_point_m - Vec3::z() * REEL_OFFSET_M;
         x.comment(&format!(
-            "{}: the jaw servo's horn; armature = reflected rotor inertia J·N²",
+            "{}: reel of pulley radius {r} m; slide = cable wound r·θ (m)",
             a.name
         ));
-        x.open("body", &[("name", format!("{jaw_servo_name}_servo"))]);
-        horn.inertial(&mut x);
+        x.open(
+            "body",
+            &[("name", format!("{}_servo", a.name)), ("pos", v3(&origin))],
+        );
+        x.empty(
+            "inertial",
+            &[
+                ("pos", "0 0 0".into()),
+                ("mass", num(REEL_MASS_KG)),
+                ("diaginertia", nums(&[POINT_INERTIA_KG_M2; 3])),
+            ],
+        );
+        let armature = a.reflected_inertia_kg_m2() / (r * r);
         x.empty(
             "joint",
             &[
-                ("name", format!("{jaw_servo_name}_servo")),
-                ("type", "hinge".into()),
-                ("pos", v3(&shaft)),
-                ("axis", v3(&kin.axis)),
-                ("armature", num(a.reflected_inertia_kg_m2())),
-                ("damping", num(a.viscous_friction_nm_s_per_rad)),
+                ("name", format!("{}_servo", a.name)),
+                ("type", "slide".into()),
+                ("axis", "0 0 -1".into()),
+                ("armature", num(armature)),
+                ("damping", num(a.viscous_friction_nm_s_per_rad / (r * r))),
                 ("limited", "true".into()),
-                ("range", nums(&[a.travel_min_rad, a.travel_max_rad])),
+                ("range", nums(&[r * a.travel_min_rad, r * a.travel_max_rad])),
                 ("solreflimit", stop_solref(a, a.reflected_inertia_kg_m2())),
                 ("solimplimit", STIFF_IMPEDANCE.into()),
             ],
         );
-        x.empty(
-            "geom",
-            &[
-                ("type", "capsule".into()),
-                (
-                    "fromto",
-                    format!("{} {}", v3(&shaft), v3(&kin.horn_attachment_m)),
-                ),
-                ("size", "0.002".into()),
-                ("rgba", "0.3 0.3 0.8 1".into()),
-            ],
-        );
-        x.empty(
-            "site",
-            &[
-                ("name", format!("{jaw_servo_name}_horn_tip")),
-                ("pos", v3(&kin.horn_attachment_m)),
-            ],
-        );
+        for (_, c) in self.model.cables_of(i) {
+            let exit = c.routing_point_m - origin;
+            let reel = exit - Vec3::z() * REEL_OFFSET_M;
+            x.empty(
+                "site",
+                &[("name", format!("{}_reel", c.name)), ("pos", v3(&reel))],
+            );
+        }
         x.close("body");
     }
 
-    write_anchors(&mut x, BodyId::Skull);
-    write_cable_ends(&mut x, BodyId::Skull);
-
-    // Jaw.
-    let jaw_props = MassProps::body(
-        jaw.mass_kg,
-        jaw.center_of_mass_m,
-        Matrix3::from_diagonal(&jaw.inertia_kg_m2),
-    )
-    .add(MassProps::point(half_rod, kin.jaw_attachment_m));
-    x.open("body", &[("name", "jaw".into())]);
-    jaw_props.inertial(&mut x);
-    x.empty(
-        "joint",
-        &[
-            ("name", "jaw_hinge".into()),
-            ("type", "hinge".into()),
-            ("pos", v3(&jaw.hinge_position_m)),
-            ("axis", v3(&jaw.hinge_axis)),
-            ("limited", "true".into()),
-            ("range", nums(&[jaw.travel_min_rad, jaw.travel_max_rad])),
-        ],
-    );
-    if jaw.outline_m.len() >= 2 {
-        for pair in jaw.outline_m.windows(2) {
-            if let [p, q] = pair
-                && (p - q).norm() > 1e-6
-            {
-                x.empty(
-                    "geom",
+    /// The rod (horn tip to rod end), the contour springs between neighbouring anchors, and
+    /// each cable from its anchor through its sheath exit to its reel, limited above.
+    fn tendons(&self, x: &mut Xml) {
+        let model = self.model;
+        let name = &self.jaw_servo_name;
+        x.open("tendon", &[]);
+        x.empty_with_sites(
+            &[("name", format!("{name}_rod"))],
+            &[format!("{name}_horn_tip"), format!("{name}_rod_end")],
+        );
+        for (label, contour) in [
+            ("upper", model.upper_contour()),
+            ("lower", model.lower_contour()),
+        ] {
+            for pair in contour.anchors.windows(2) {
+                let (Some(a), Some(b)) = (
+                    pair.first().and_then(|i| model.anchors().get(*i)),
+                    pair.get(1).and_then(|i| model.anchors().get(*i)),
+                ) else {
+                    continue;
+                };
+                x.empty_with_sites(
                     &[
-                        ("type", "capsule".into()),
-                        ("fromto", format!("{} {}", v3(p), v3(q))),
-                        ("size", "0.001".into()),
-                        ("rgba", "0.8 0.8 0.7 1".into()),
+                        ("name", format!("{label}_lip_{}__{}", a.name, b.name)),
+                        ("stiffness", num(contour.stiffness_n_per_m)),
+                        ("damping", num(contour.damping_n_s_per_m)),
+                        (
+                            "springlength",
+                            num((a.rest_position_m - b.rest_position_m).norm()),
+                        ),
+                    ],
+                    &[a.name.clone(), b.name.clone()],
+                );
+            }
+        }
+        for c in model.cables() {
+            let Some(anchor) = model.anchors().get(c.anchor) else {
+                continue;
+            };
+            let total = c.rest_free_length_m + REEL_OFFSET_M;
+            x.empty_with_sites(
+                &[
+                    ("name", c.name.clone()),
+                    ("limited", "true".into()),
+                    ("range", nums(&[0.0, total])),
+                    ("solreflimit", self.stiff_solref.clone()),
+                    ("solimplimit", STIFF_IMPEDANCE.into()),
+                    ("rgba", "0.2 0.7 0.2 1".into()),
+                ],
+                &[
+                    anchor.name.clone(),
+                    format!("{}_exit", c.name),
+                    format!("{}_reel", c.name),
+                ],
+            );
+        }
+        x.close("tendon");
+    }
+
+    /// The loop's closure: the rod tendon held at its rest length.
+    fn equality(&self, x: &mut Xml) {
+        let name = &self.jaw_servo_name;
+        x.open("equality", &[]);
+        x.empty(
+            "tendon",
+            &[
+                ("name", format!("{name}_rod")),
+                ("tendon1", format!("{name}_rod")),
+                ("polycoef", "0 0 0 0 0".into()),
+                ("solref", self.stiff_solref.clone()),
+                ("solimp", STIFF_IMPEDANCE.into()),
+            ],
+        );
+        x.close("equality");
+    }
+
+    /// A `motor` per actuator: gear 1 on the jaw servo's hinge, `1/r` on a reel, so `ctrl` is
+    /// the output torque, N·m, limited to the current limit.
+    fn actuators(&self, x: &mut Xml) {
+        x.open("actuator", &[]);
+        for (i, a) in self.model.actuators().iter().enumerate() {
+            let gear = match self.reels.get(i) {
+                Some(Some((r, _))) => 1.0 / r,
+                _ => 1.0,
+            };
+            x.empty(
+                "motor",
+                &[
+                    ("name", a.name.clone()),
+                    ("joint", format!("{}_servo", a.name)),
+                    ("gear", num(gear)),
+                    ("ctrllimited", "true".into()),
+                    ("ctrlrange", nums(&[-a.torque_limit_nm, a.torque_limit_nm])),
+                ],
+            );
+        }
+        x.close("actuator");
+    }
+
+    /// The parameters without an MJCF element, as `<numeric>` fields: the jaw actuator's
+    /// index, each servo's law and backlash (`<actuator>.<field>`), each cable's geometry.
+    fn custom(&self, x: &mut Xml) {
+        let model = self.model;
+        x.open("custom", &[]);
+        x.empty(
+            "numeric",
+            &[
+                ("name", "jaw_actuator".into()),
+                ("data", num(model.jaw_actuator() as f64)),
+            ],
+        );
+        for a in model.actuators() {
+            for (field, value) in servo_fields(a) {
+                x.empty(
+                    "numeric",
+                    &[
+                        ("name", format!("{}.{field}", a.name)),
+                        ("data", num(value)),
+                    ],
+                );
+            }
+            x.empty(
+                "numeric",
+                &[
+                    ("name", format!("{}.backlash_rad", a.name)),
+                    ("data", num(a.backlash_rad)),
+                ],
+            );
+        }
+        for c in model.cables() {
+            for (field, value) in [
+                ("pulley_radius_m", c.pulley_radius_m),
+                ("max_tension_n", c.max_tension_n),
+                ("rest_slack_m", c.rest_slack_m),
+                ("rest_free_length_m", c.rest_free_length_m),
+            ] {
+                x.empty(
+                    "numeric",
+                    &[
+                        ("name", format!("{}.{field}", c.name)),
+                        ("data", num(value)),
                     ],
                 );
             }
         }
+        x.close("custom");
     }
-    x.empty(
-        "site",
-        &[
-            ("name", format!("{jaw_servo_name}_rod_end")),
-            ("pos", v3(&kin.jaw_attachment_m)),
-        ],
-    );
-    write_anchors(&mut x, BodyId::Jaw);
-    write_cable_ends(&mut x, BodyId::Jaw);
-    x.close("body");
-    x.close("body");
-    x.close("worldbody");
-
-    // Tendons.
-    x.open("tendon", &[]);
-    x.empty_with_sites(
-        &[("name", format!("{jaw_servo_name}_rod"))],
-        &[
-            format!("{jaw_servo_name}_horn_tip"),
-            format!("{jaw_servo_name}_rod_end"),
-        ],
-    );
-    for (label, contour) in [
-        ("upper", model.upper_contour()),
-        ("lower", model.lower_contour()),
-    ] {
-        for pair in contour.anchors.windows(2) {
-            let (Some(a), Some(b)) = (
-                pair.first().and_then(|i| model.anchors().get(*i)),
-                pair.get(1).and_then(|i| model.anchors().get(*i)),
-            ) else {
-                continue;
-            };
-            x.empty_with_sites(
-                &[
-                    ("name", format!("{label}_lip_{}__{}", a.name, b.name)),
-                    ("stiffness", num(contour.stiffness_n_per_m)),
-                    ("damping", num(contour.damping_n_s_per_m)),
-                    (
-                        "springlength",
-                        num((a.rest_position_m - b.rest_position_m).norm()),
-                    ),
-                ],
-                &[a.name.clone(), b.name.clone()],
-            );
-        }
-    }
-    for c in model.cables() {
-        let Some(anchor) = model.anchors().get(c.anchor) else {
-            continue;
-        };
-        let total = c.rest_free_length_m + REEL_OFFSET_M;
-        x.empty_with_sites(
-            &[
-                ("name", c.name.clone()),
-                ("limited", "true".into()),
-                ("range", nums(&[0.0, total])),
-                ("solreflimit", stiff_solref.clone()),
-                ("solimplimit", STIFF_IMPEDANCE.into()),
-                ("rgba", "0.2 0.7 0.2 1".into()),
-            ],
-            &[
-                anchor.name.clone(),
-                format!("{}_exit", c.name),
-                format!("{}_reel", c.name),
-            ],
-        );
-    }
-    x.close("tendon");
-
-    x.open("equality", &[]);
-    x.empty(
-        "tendon",
-        &[
-            ("name", format!("{jaw_servo_name}_rod")),
-            ("tendon1", format!("{jaw_servo_name}_rod")),
-            ("polycoef", "0 0 0 0 0".into()),
-            ("solref", stiff_solref.clone()),
-            ("solimp", STIFF_IMPEDANCE.into()),
-        ],
-    );
-    x.close("equality");
-
-    x.open("actuator", &[]);
-    for (i, a) in model.actuators().iter().enumerate() {
-        let gear = match reels.get(i) {
-            Some(Some((r, _))) => 1.0 / r,
-            _ => 1.0,
-        };
-        x.empty(
-            "motor",
-            &[
-                ("name", a.name.clone()),
-                ("joint", format!("{}_servo", a.name)),
-                ("gear", num(gear)),
-                ("ctrllimited", "true".into()),
-                ("ctrlrange", nums(&[-a.torque_limit_nm, a.torque_limit_nm])),
-            ],
-        );
-    }
-    x.close("actuator");
-
-    x.open("custom", &[]);
-    x.empty(
-        "numeric",
-        &[
-            ("name", "jaw_actuator".into()),
-            ("data", num(jaw_index as f64)),
-        ],
-    );
-    for a in model.actuators() {
-        for (field, value) in servo_fields(a) {
-            x.empty(
-                "numeric",
-                &[
-                    ("name", format!("{}.{field}", a.name)),
-                    ("data", num(value)),
-                ],
-            );
-        }
-        x.empty(
-            "numeric",
-            &[
-                ("name", format!("{}.backlash_rad", a.name)),
-                ("data", num(a.backlash_rad)),
-            ],
-        );
-    }
-    for c in model.cables() {
-        for (field, value) in [
-            ("pulley_radius_m", c.pulley_radius_m),
-            ("max_tension_n", c.max_tension_n),
-            ("rest_slack_m", c.rest_slack_m),
-            ("rest_free_length_m", c.rest_free_length_m),
-        ] {
-            x.empty(
-                "numeric",
-                &[
-                    ("name", format!("{}.{field}", c.name)),
-                    ("data", num(value)),
-                ],
-            );
-        }
-    }
-    x.close("custom");
-    x.close("mujoco");
-    Ok(x.out)
 }
 
 impl Xml {
