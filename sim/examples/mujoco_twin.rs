@@ -15,6 +15,10 @@
 //! `commands.csv`, `actuators.csv`, `cables.csv` (as `lipbench simulate`), `sim.json` (the
 //! report), `jaw.csv` (`time_s,jaw_angle_rad` per frame) and `twin.json` (step rate, settle
 //! time, interpolation, slack margin, the wall time of the run and its simulated time).
+//!
+//! For convergence studies the environment overrides the twin's solver settings:
+//! `TWIN_PGS_ITERATIONS`, `TWIN_SUBSTEPS` and `TWIN_STEP_HZ` (the exported model's timestep
+//! follows the step, so MuJoCo runs at the same step).
 
 #[path = "../tests/common/speech.rs"]
 mod speech;
@@ -57,6 +61,9 @@ fn main() -> Result<()> {
     }
     if let Ok(v) = std::env::var("TWIN_SUBSTEPS") {
         config.solver_substeps = v.parse()?;
+    }
+    if let Ok(v) = std::env::var("TWIN_STEP_HZ") {
+        config.step_hz = v.parse()?;
     }
     for case in &cases {
         let dir = out.join(case);

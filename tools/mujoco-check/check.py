@@ -63,12 +63,13 @@ def numeric(model, name):
 def load_model(path):
     """Loads the MJCF and fails on any warning (compiler or first steps)."""
     cwd = os.getcwd()
-    log = os.path.join(os.path.dirname(os.path.abspath(path)), "MUJOCO_LOG.TXT")
+    path = os.path.abspath(path)  # before entering its directory
+    log = os.path.join(os.path.dirname(path), "MUJOCO_LOG.TXT")
     if os.path.exists(log):
         os.remove(log)
-    os.chdir(os.path.dirname(os.path.abspath(path)))
+    os.chdir(os.path.dirname(path))
     try:
-        spec = mujoco.MjSpec.from_file(os.path.abspath(path))
+        spec = mujoco.MjSpec.from_file(path)
         model = spec.compile()
     finally:
         os.chdir(cwd)
