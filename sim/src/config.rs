@@ -16,10 +16,24 @@ pub struct SimConfig {
     pub step_hz: f64,
     /// Rapier substeps per step (`IntegrationParameters::num_solver_iterations`). Default 1: with
     /// the hinges as multibody joints the loop closes to < 1 µm at one substep, and each extra
-    /// substep costs about as much as the first.
+    /// substep costs about as much as the first. More substeps do not serve the cables: their
+    /// constraints are aligned, and their free lengths set, once per step, and the tension
+    /// read from the last substep's impulse; at 2 or 4 substeps the reported mean tension of a
+    /// lone cable moved by 2× between 1 and 20 kHz (at one substep by 2 %), and at 1 kHz a lone
+    /// cable read 20 % above MuJoCo (`tools/mujoco-check/README.md`).
     pub solver_substeps: usize,
     /// Projected Gauss–Seidel iterations per substep
-    /// (`IntegrationParameters::num_internal_pgs_iterations`). Default 1, for the same reason.
+    /// (`IntegrationParameters::num_internal_pgs_iterations`). Default 8: the cables that pull
+    /// one anchor from opposite sides (the corner stretch cables and the corner pulls against
+    /// the pucker drawstring) are coupled rows Gauss–Seidel converges on slowly. On the MuJoCo
+    /// cross-check's 60 s random-command run one sweep carried half their tension (1.4 N where
+    /// MuJoCo carries 2.8 N), let them stretch 3 mm past their free length, put the pucker
+    /// servo 4 % of its travel off MuJoCo's and showed 31 slack episodes MuJoCo did not; 8
+    /// sweeps carry 2.6–2.8 N and keep every servo within 1 % of travel of MuJoCo's, at 1.15×
+    /// the cost of one (each sweep ≈ 2.5 % of a step: 15 ms of CPU per simulated second
+    /// against 13, where MuJoCo's `mj_step` alone takes 17–22). 16 sweeps gain another 0.4 %
+    /// of travel for 1.35× and would tie MuJoCo's speed. `tools/mujoco-check/README.md` has
+    /// the convergence study.
     pub pgs_iterations: usize,
     /// Natural frequency of the rod's distance constraint, Hz (rapier joint softness, critically
     /// damped): how fast a violation of the rod length is corrected. Default 500: rapier's
@@ -59,7 +73,7 @@ impl Default for SimConfig {
         SimConfig {
             step_hz: 1000.0,
             solver_substeps: 1,
-            pgs_iterations: 1,
+            pgs_iterations: 8,
             rod_constraint_hz: 500.0,
             gravity_m_s2: [0.0, -9.81, 0.0],
             settle_s: 0.5,

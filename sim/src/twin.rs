@@ -1,5 +1,6 @@
 //! The physical twin: a rapier3d world of the jaw linkage and the lip anchors, driven by the
-//! servo models of [`crate::actuator`], stepped at a fixed rate (default 1 kHz, one substep).
+//! servo models of [`crate::actuator`], stepped at a fixed rate (default 1 kHz, one substep of
+//! 8 projected Gauss–Seidel iterations: `SimConfig::pgs_iterations` says why).
 //!
 //! # What is in rapier, and why so
 //! Every choice below was measured on rapier 0.36.1; `tests/rapier_probe.rs` keeps the probes.
