@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use criterion::{Criterion, criterion_group, criterion_main};
 use lipbench::config::PipelineConfig;
 use lipbench::job::{self, Job, OutputSet};
-use lipbench::run_dir::{self, Manifest, OutputFile};
+use lipbench::run_dir::{self, Manifest, OutputFile, RunDir};
 use lipbench::run_record::Sources;
 use lipbench::scenario::Scenario;
 
@@ -37,14 +37,10 @@ fn bench(c: &mut Criterion) {
     });
     group.bench_function("outputs without recordings", |b| {
         b.iter(|| {
-            job::write_outputs(
-                &dir,
-                "passage",
-                &result,
-                &inputs,
-                OutputSet { recordings: false },
-            )
-            .unwrap_or_else(|e| panic!("{e:#}"))
+            let out = RunDir::open(&dir, &inputs).unwrap_or_else(|e| panic!("{e:#}"));
+            job::write_outputs(&out, "passage", &result, OutputSet { recordings: false })
+                .unwrap_or_else(|e| panic!("{e:#}"));
+            out.finish().unwrap_or_else(|e| panic!("{e:#}"))
         })
     });
     group.bench_function("recordings (rrd, mcap, ros2 mcap)", |b| {

@@ -41,12 +41,17 @@ impl PipelineConfig {
     /// Reads a configuration from TOML text; missing keys keep their defaults. `source_name`
     /// is quoted in errors.
     pub fn from_toml(source_name: &str, text: &str) -> anyhow::Result<PipelineConfig> {
+        let table: toml::Table =
+            toml::from_str(text).map_err(|e| anyhow::anyhow!("{source_name}: {e}"))?;
+        refuse_non_finite(source_name, "", &table)?;
+        // Parsed again as the configuration itself, so errors keep their line and column.
         toml::from_str(text).map_err(|e| anyhow::anyhow!("{source_name}: {e}"))
     }
 
     /// Applies `overrides` (a TOML table shaped like this configuration) on top of `self`.
     /// `source_name` is quoted in errors.
     pub fn overlay(&self, source_name: &str, overrides: &toml::Table) -> anyhow::Result<Self> {
+        refuse_non_finite(source_name, "", overrides)?;
         let mut tree = toml::Table::try_from(self).context("cannot serialise the configuration")?;
         merge(&mut tree, overrides);
         PipelineConfig::deserialize(toml::Value::Table(tree))
@@ -63,6 +68,9 @@ impl PipelineConfig {
         let (key, value) = (key.trim(), value.trim());
         if key.is_empty() || key.split('.').any(str::is_empty) {
             bail!("--set `{assignment}`: `{key}` is not a dotted key");
+        }
+        if value.parse::<f64>().is_ok_and(|v| !v.is_finite()) {
+            bail!("--set {key}: `{value}` is not a finite number; every setting is finite");
         }
         let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
             .ok()
@@ -99,6 +107,31 @@ impl PipelineConfig {
         }
         Ok(out)
     }
+}
+
+/// Refuses NaN and infinities anywhere in `table` (TOML spells them `nan` and `inf`): no
+/// setting means anything with them, and downstream range checks would not all catch them.
+fn refuse_non_finite(source_name: &str, prefix: &str, table: &toml::Table) -> anyhow::Result<()> {
+    for (key, value) in table {
+        let path = format!("{prefix}{key}");
+        match value {
+            toml::Value::Float(v) if !v.is_finite() => {
+                bail!("{source_name}: `{path}` = {v}: not a finite number; every setting is finite")
+            }
+            toml::Value::Table(t) => refuse_non_finite(source_name, &format!("{path}."), t)?,
+            toml::Value::Array(items) => {
+                for item in items {
+                    if let toml::Value::Float(v) = item
+                        && !v.is_finite()
+                    {
+                        bail!("{source_name}: `{path}` holds {v}: not a finite number");
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// Merges `overrides` into `base`, table by table; other values replace.

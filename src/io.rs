@@ -6,7 +6,12 @@
 //! per-process sequence number `n` keeps two threads writing the same file apart), syncs it and
 //! renames it over the target. An interrupted or failed write never leaves a truncated file under
 //! the final name, and an existing output is replaced only by a complete one; a failed write
-//! removes its temporary.
+//! removes its temporary; a temporary left by a killed process is removed by the next run into
+//! its directory ([`sweep_stale_temporaries`]). Only regular files are ever replaced: a symbolic
+//! link, FIFO, device, socket or directory under an output's name is refused by kind.
+//!
+//! **Inputs** are read only from regular files (or links to them) of at most
+//! [`MAX_INPUT_BYTES`]; `/dev/zero`, a FIFO or a directory is refused by kind before reading.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -14,8 +19,54 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::Context as _;
 
-/// Reads a whole file, with an error naming it.
+/// The largest input file lipbench reads, bytes (1 GiB: an hour of 48 kHz stereo 16-bit WAV
+/// is 0.69 GB; a longer or wider recording is better converted first, e.g. with
+/// `sox in.wav -r 16000 -c 1 out.wav`).
+pub const MAX_INPUT_BYTES: u64 = 1 << 30;
+
+/// What kind of file system object `meta` describes, in words.
+fn kind_of(meta: &fs::Metadata) -> &'static str {
+    use std::os::unix::fs::FileTypeExt as _;
+    let t = meta.file_type();
+    if t.is_dir() {
+        "a directory"
+    } else if t.is_symlink() {
+        "a symbolic link"
+    } else if t.is_fifo() {
+        "a FIFO (named pipe)"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_socket() {
+        "a socket"
+    } else if t.is_file() {
+        "a regular file"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Reads a whole file, with an error naming it: only a regular file (or a link to one) of at
+/// most [`MAX_INPUT_BYTES`], checked before reading.
 pub fn read_bytes(path: &Path) -> anyhow::Result<Vec<u8>> {
+    let meta = fs::metadata(path).with_context(|| format!("cannot read {}", path.display()))?;
+    if !meta.is_file() {
+        anyhow::bail!(
+            "{}: is {}, not a regular file; lipbench reads its inputs from regular files",
+            path.display(),
+            kind_of(&meta)
+        );
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        anyhow::bail!(
+            "{}: {:.2} GB is larger than the {:.2} GB lipbench reads (for audio, convert it \
+             first: sox IN.wav -r 16000 -c 1 OUT.wav)",
+            path.display(),
+            meta.len() as f64 / 1e9,
+            MAX_INPUT_BYTES as f64 / 1e9
+        );
+    }
     fs::read(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
@@ -67,6 +118,7 @@ pub fn replace<E: From<FsError>>(
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         fs::create_dir_all(parent).map_err(FsError::on(parent, "create directory"))?;
     }
+    refuse_special(path)?;
     let tmp = temporary_sibling(path);
     let result = fill(&tmp).and_then(|()| {
         sync(&tmp)?;
@@ -87,6 +139,62 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
         fs::write(tmp, contents).map_err(FsError::on(tmp, "write"))?;
         Ok(())
     })
+}
+
+/// Refuses to replace anything at `path` that is not a regular file.
+fn refuse_special(path: &Path) -> Result<(), FsError> {
+    match fs::symlink_metadata(path) {
+        Ok(meta) if !meta.file_type().is_file() => Err(FsError {
+            path: path.to_path_buf(),
+            action: format!(
+                "replace it: it is {}, and lipbench replaces only regular files (remove it or \
+                 choose another output path)",
+                kind_of(&meta)
+            ),
+            source: std::io::Error::from(std::io::ErrorKind::AlreadyExists),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Removes the temporaries ([`replace`]'s `.<name>.<pid>.<n>.tmp`) that a process which no
+/// longer runs left in `dir` (killed mid-write), and returns their names so the caller can say
+/// so. A temporary of a live process, or any other file, is left alone. Liveness is read from
+/// `/proc`; where there is none nothing is removed.
+pub fn sweep_stale_temporaries(dir: &Path) -> Vec<String> {
+    let proc = Path::new("/proc/self");
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    if !proc.exists() {
+        return Vec::new();
+    }
+    let mut removed = Vec::new();
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let Some(pid) = temporary_pid(&name) else {
+            continue;
+        };
+        let alive = pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists();
+        let regular = entry.file_type().is_ok_and(|t| t.is_file());
+        if !alive && regular && fs::remove_file(entry.path()).is_ok() {
+            removed.push(name);
+        }
+    }
+    removed.sort();
+    removed
+}
+
+/// The writer's pid of a temporary's name `.<name>.<pid>.<n>.tmp`.
+fn temporary_pid(name: &str) -> Option<u32> {
+    let inner = name.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let mut parts = inner.rsplitn(3, '.');
+    let n = parts.next()?;
+    let pid = parts.next()?;
+    let base = parts.next()?;
+    (!base.is_empty() && n.bytes().all(|b| b.is_ascii_digit()) && !n.is_empty())
+        .then(|| pid.parse().ok())
+        .flatten()
 }
 
 fn sync(path: &Path) -> Result<(), FsError> {
@@ -160,14 +268,67 @@ mod tests {
     }
 
     #[test]
-    fn a_failed_rename_names_the_file_and_removes_the_temporary() {
+    fn special_files_are_neither_read_nor_replaced() {
+        let dir = std::env::temp_dir().join(format!("lipbench-io-special-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("target.txt");
+        fs::write(&target, b"keep").unwrap();
+        let link = dir.join("link.svg");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        let message = format!("{:#}", write_atomic(&link, b"x").unwrap_err());
+        assert!(
+            message.contains("symbolic link") && message.contains("link.svg"),
+            "{message}"
+        );
+        assert!(
+            fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(fs::read(&target).unwrap(), b"keep");
+        let message = format!("{:#}", read_bytes(Path::new("/dev/zero")).unwrap_err());
+        assert!(message.contains("character device"), "{message}");
+        let message = format!("{:#}", read_bytes(&dir).unwrap_err());
+        assert!(message.contains("a directory"), "{message}");
+        assert_eq!(
+            read_bytes(&link).unwrap(),
+            b"keep",
+            "a link to a regular file is read"
+        );
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn stale_temporaries_of_dead_processes_are_swept() {
+        let dir = std::env::temp_dir().join(format!("lipbench-io-sweep-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        // pid 4194304 is above Linux's pid_max limit, so never alive.
+        let dead = ".recording.rrd.4194304.6.tmp";
+        let mine = format!(".report.json.{}.0.tmp", std::process::id());
+        for name in [dead, mine.as_str(), "notes.tmp", ".a.b.tmp"] {
+            fs::write(dir.join(name), b"x").unwrap();
+        }
+        assert_eq!(sweep_stale_temporaries(&dir), [dead]);
+        assert!(!dir.join(dead).exists());
+        for kept in [mine.as_str(), "notes.tmp", ".a.b.tmp"] {
+            assert!(dir.join(kept).exists(), "{kept}");
+        }
+        assert_eq!(temporary_pid(".blendshapes.json.123.4.tmp"), Some(123));
+        assert_eq!(temporary_pid(".x.tmp"), None);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_output_in_the_way_names_the_file_and_removes_the_temporary() {
         let dir = std::env::temp_dir().join(format!("lipbench-io-rename-{}", std::process::id()));
         let obstacle = dir.join("out.txt");
         fs::create_dir_all(obstacle.join("inside")).unwrap();
         let error = write_atomic(&obstacle, b"x").unwrap_err();
         let message = format!("{error:#}");
+        // A directory in the way is refused by kind before anything is written.
         assert!(
-            message.contains("rename to") && message.contains("out.txt"),
+            message.contains("it is a directory") && message.contains("out.txt"),
             "{message}"
         );
         assert!(temporaries(&dir).is_empty());

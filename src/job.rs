@@ -18,7 +18,7 @@ use crate::check::{self, CheckResult, SkippedCheck, Verdict};
 use crate::config::PipelineConfig;
 use crate::pipeline::{self, Inputs};
 use crate::results::{self, JobResult, StageTimes};
-use crate::run_dir::{self, Manifest};
+use crate::run_dir::{self, Manifest, RunDir};
 use crate::run_record::Sources;
 use crate::scenario::Scenario;
 
@@ -136,17 +136,15 @@ pub struct Written {
     pub recordings_s: f64,
 }
 
-/// Writes a run's files into `dir`, each atomically: `blendshapes.csv` and `.json`; with a
-/// simulation the twin's files; and the recordings. Refuses, before writing anything, to
-/// replace one of `inputs`.
+/// Writes a run's files into `out`, each atomically: `blendshapes.csv` and `.json`; with a
+/// simulation the twin's files; and the recordings.
 pub fn write_outputs(
-    dir: &Path,
+    out: &RunDir,
     name: &str,
     result: &JobResult,
-    inputs: &[&Path],
     set: OutputSet,
 ) -> anyhow::Result<Written> {
-    run_dir::refuse_to_overwrite(dir, inputs)?;
+    let dir = out.path();
     let mut manifest = Manifest::default();
     run_dir::write_blendshapes(
         dir,
@@ -201,9 +199,11 @@ pub fn run_scenario(
         skipped,
     } = check::evaluate(&scenario.checks, &result);
     let verdict = check::judge(&scenario.expect, &checks);
-    let mut written = write_outputs(dir, &scenario.name, &result, &scenario.inputs(), set)?;
+    let out = RunDir::open(dir, &scenario.inputs())?;
+    let mut written = write_outputs(&out, &scenario.name, &result, set)?;
     written.manifest =
         crate::report::write(dir, scenario, &result, &checks, &verdict, &written.manifest)?;
+    out.finish()?;
     Ok(ScenarioRun {
         result,
         checks,

@@ -1,13 +1,21 @@
 //! The `lipbench` command line: glue between files, terminals and the library crates.
 //!
-//! Every subcommand lives in `cmd/<name>.rs` with its own `Args` and `run`. Exit codes: 0 for
-//! success, 1 when a run completed but did not meet its expected outcome, 2 for bad input.
+//! Every subcommand lives in `cmd/<name>.rs` with its own `Args` and `run`. Exit codes:
+//!
+//! | code | meaning |
+//! |---|---|
+//! | 0 | success (also when the reader of stdout went away, as `lipbench syllables … \| head` does) |
+//! | 1 | a run completed but did not meet its expected outcome |
+//! | 2 | bad input: a file, option or setting lipbench cannot use (the message names it) |
+//! | 3 | an I/O failure writing outputs (disk full, permissions, a special file in the way) |
+//! | 4 | an internal error: a bug in lipbench (please report the message) |
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
 use lipbench::cmd;
+use lipbench::record::RecordError;
 
 /// Speech-driven lip motion for robot heads: generate, simulate, record, check.
 #[derive(Debug, Parser)]
@@ -39,8 +47,41 @@ enum Command {
     Model(cmd::model::Command),
 }
 
+/// Exit code for an I/O failure writing outputs.
+const EXIT_IO: u8 = 3;
+/// Exit code for an internal error (a panic).
+const EXIT_INTERNAL: u8 = 4;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    std::panic::set_hook(Box::new(|info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        // Printing to a closed pipe (`lipbench syllables … | head`): the reader has what it
+        // wanted; stop quietly, as command-line tools do.
+        if message.contains("Broken pipe") || message.contains("failed printing to stdout") {
+            std::process::exit(0);
+        }
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        eprintln!(
+            "internal error (a bug in lipbench; please report it with the command that caused \
+             it): {message}{at}"
+        );
+    }));
+    match std::panic::catch_unwind(|| run(cli)) {
+        Ok(code) => code,
+        Err(_) => ExitCode::from(EXIT_INTERNAL),
+    }
+}
+
+fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Command::Syllables(args) => cmd::syllables::run(args),
         Command::Generate(args) => cmd::generate::run(args),
@@ -55,7 +96,14 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(error) => {
             eprintln!("error: {error:#}");
-            ExitCode::from(2)
+            let writing = error.chain().any(|cause| {
+                cause.downcast_ref::<lipbench::io::FsError>().is_some()
+                    || matches!(
+                        cause.downcast_ref::<lipbench::record::RecordError>(),
+                        Some(RecordError::Io(_) | RecordError::Rerun { .. })
+                    )
+            });
+            ExitCode::from(if writing { EXIT_IO } else { 2 })
         }
     }
 }

@@ -36,14 +36,56 @@ pub struct FrontEnd {
     pub timing_source: &'static str,
 }
 
-/// Reads and decodes a WAV file.
+/// The longest speech lipbench takes, s (2 hours). A run's memory grows with its length
+/// (about 0.4 GB per hour of speech with the twin, measured in the README); this bound is
+/// checked before the work that would allocate for it: on the WAV header, on the timed
+/// utterance and on a trajectory to simulate.
+pub const MAX_SPEECH_S: f64 = 2.0 * 3600.0;
+
+/// The longest text lipbench reads, characters (two hours of speech at a brisk 6
+/// syllables per second is 43 200 syllables).
+pub const MAX_TEXT_CHARS: usize = 50_000;
+
+/// Refuses `duration_s` of speech (from `source`) beyond [`MAX_SPEECH_S`], or not finite.
+pub fn check_speech_length(source: &str, duration_s: f64) -> anyhow::Result<()> {
+    if duration_s.is_finite() && duration_s <= MAX_SPEECH_S {
+        return Ok(());
+    }
+    let hours = duration_s / 3600.0;
+    let shown = if hours.is_finite() && hours < 1e4 {
+        format!("{hours:.2} h")
+    } else if hours.is_finite() {
+        format!("{hours:.1e} h")
+    } else {
+        "of unbounded length".to_string()
+    };
+    anyhow::bail!(
+        "{source}: the speech is {shown}; lipbench takes at most {:.0} h at a time (split it)",
+        MAX_SPEECH_S / 3600.0
+    )
+}
+
+/// Reads and decodes a WAV file; its length is checked on the header, before decoding.
 pub fn read_wav(path: &Path) -> anyhow::Result<Audio> {
     let bytes = crate::io::read_bytes(path)?;
-    Ok(audio::decode_wav(&path.display().to_string(), &bytes)?)
+    let name = path.display().to_string();
+    if let Ok(reader) = hound::WavReader::new(std::io::Cursor::new(&bytes)) {
+        let spec = reader.spec();
+        let duration_s = f64::from(reader.duration()) / f64::from(spec.sample_rate.max(1));
+        check_speech_length(&name, duration_s)?;
+    } // A header hound cannot read: decode_wav says what is wrong with it.
+    Ok(audio::decode_wav(&name, &bytes)?)
 }
 
 /// Text (+ audio, + timing file) → timed syllables, by the best timing source given.
 pub fn front_end(inputs: Inputs<'_>, config: &PipelineConfig) -> anyhow::Result<FrontEnd> {
+    let chars = inputs.text.chars().count();
+    if chars > MAX_TEXT_CHARS {
+        anyhow::bail!(
+            "the text is {chars} characters long; lipbench reads at most {MAX_TEXT_CHARS} at a \
+             time (about two hours of speech: split it)"
+        );
+    }
     let transcript = text::read(inputs.text, &config.text).context("cannot read the text")?;
     let audio = inputs.wav.map(read_wav).transpose()?;
     let wav_name = inputs.wav.map(|p| p.display().to_string());
@@ -71,6 +113,11 @@ pub fn front_end(inputs: Inputs<'_>, config: &PipelineConfig) -> anyhow::Result<
         (None, None) => (TimingSource::Text, "speaking rate"),
     };
     let utterance = timing::time(&transcript, source, &config.timing)?;
+    let source_name = match (inputs.timing, inputs.wav) {
+        (Some(path), _) | (None, Some(path)) => path.display().to_string(),
+        (None, None) => "the text, timed from the speaking rate,".to_string(),
+    };
+    check_speech_length(&source_name, utterance.duration_s)?;
     Ok(FrontEnd {
         utterance,
         audio,

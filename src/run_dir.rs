@@ -2,12 +2,19 @@
 //! and the [`Manifest`] of what one run actually wrote (which `report.json` lists, so no other
 //! module restates which files exist under which conditions).
 //!
-//! Every file is written atomically through [`crate::io`]; before anything is written, a run
-//! refuses ([`refuse_to_overwrite`]) when one of its outputs would replace an input.
+//! Every file is written atomically through [`crate::io`]. A run writes through a [`RunDir`],
+//! which first refuses ([`refuse_to_overwrite`]) when one of its outputs would replace an input,
+//! and keeps the directory consistent: it holds a lock for the whole run (a second run into the
+//! same directory is refused, naming it), removes the temporaries a killed run left, removes
+//! the previous run's files before writing any (so a directory never mixes two runs: a report
+//! of method D beside blendshapes of method A), and marks the directory incomplete
+//! (`.lipbench-incomplete`) until the run's last file is written — an interrupted run is
+//! reported by the next.
 
-use std::path::Path;
+use std::fs;
+use std::path::{Path, PathBuf};
 
-use anyhow::Context as _;
+use anyhow::{Context as _, bail};
 use lipcore::blendshape::Channel;
 use lipcore::generate::Generated;
 use lipcore::livelink;
@@ -175,6 +182,90 @@ pub fn write(
 /// one of `inputs`.
 pub fn refuse_to_overwrite(dir: &Path, inputs: &[&Path]) -> anyhow::Result<()> {
     crate::io::refuse_to_overwrite(dir, &OutputFile::names(&OutputFile::ALL), inputs)
+}
+
+/// The lock file of a run directory (empty; held with an advisory lock while a run writes).
+pub const LOCK_FILE: &str = ".lipbench.lock";
+/// Present while a run is writing the directory, and after one was interrupted.
+pub const INCOMPLETE_MARKER: &str = ".lipbench-incomplete";
+
+/// A run's output directory, open for one run's writing (see the module documentation).
+#[derive(Debug)]
+pub struct RunDir {
+    dir: PathBuf,
+    _lock: fs::File,
+}
+
+impl RunDir {
+    /// Opens `dir` (created if need be) for one run that reads `inputs`: refuses when an output
+    /// would replace an input or another run holds the directory; sweeps stale temporaries;
+    /// removes the previous run's files; marks the directory incomplete. Warnings (an
+    /// interrupted previous run, swept temporaries) go to stderr.
+    pub fn open(dir: &Path, inputs: &[&Path]) -> anyhow::Result<RunDir> {
+        refuse_to_overwrite(dir, inputs)?;
+        fs::create_dir_all(dir).map_err(crate::io::FsError::on(dir, "create directory"))?;
+        let lock_path = dir.join(LOCK_FILE);
+        let lock = fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(crate::io::FsError::on(&lock_path, "open the lock file"))?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(fs::TryLockError::WouldBlock) => bail!(
+                "{}: another lipbench run is writing this directory; wait for it or choose \
+                 another output directory",
+                dir.display()
+            ),
+            Err(fs::TryLockError::Error(e)) => {
+                return Err(crate::io::FsError::on(&lock_path, "lock")(e).into());
+            }
+        }
+        let swept = crate::io::sweep_stale_temporaries(dir);
+        if !swept.is_empty() {
+            eprintln!(
+                "warning: {}: removed {} temporary file(s) an interrupted run left: {}",
+                dir.display(),
+                swept.len(),
+                swept.join(", ")
+            );
+        }
+        let marker = dir.join(INCOMPLETE_MARKER);
+        if marker.exists() {
+            eprintln!(
+                "warning: {}: the previous run into this directory was interrupted; its files \
+                 are replaced by this run's",
+                dir.display()
+            );
+        }
+        crate::io::write_atomic(&marker, format!("{}\n", std::process::id()).as_bytes())?;
+        for file in OutputFile::ALL {
+            let path = dir.join(file.name());
+            if fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file()) {
+                fs::remove_file(&path).map_err(crate::io::FsError::on(
+                    &path,
+                    "remove the previous run's file",
+                ))?;
+            }
+        }
+        Ok(RunDir {
+            dir: dir.to_path_buf(),
+            _lock: lock,
+        })
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Marks the run complete (removes the incomplete marker) and releases the directory.
+    pub fn finish(self) -> anyhow::Result<()> {
+        let marker = self.dir.join(INCOMPLETE_MARKER);
+        fs::remove_file(&marker).map_err(crate::io::FsError::on(&marker, "remove"))?;
+        Ok(())
+    }
 }
 
 /// The line every command prints after writing recordings into `dir`: how to open them.

@@ -21,11 +21,11 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// Search this many milliseconds either way for the lag that maximises the mean PCC of the
-    /// nine most active channels; 0 compares as the files are.
-    #[arg(long, default_value_t = 200.0)]
+    /// nine most active channels; 0 compares as the files are (0–2000).
+    #[arg(long, default_value_t = 200.0, value_parser = super::max_lag_ms)]
     pub max_lag_ms: f64,
-    /// Frame rate of both files' timecodes and of the comparison grid, Hz.
-    #[arg(long, default_value_t = 60.0)]
+    /// Frame rate of both files' timecodes and of the comparison grid, Hz (1–1000).
+    #[arg(long, default_value_t = 60.0, value_parser = super::frame_rate_hz)]
     pub fps: f64,
 }
 
@@ -53,15 +53,6 @@ fn read_capture(path: &Path, fps: f64) -> anyhow::Result<livelink::Capture> {
 
 /// Runs `lipbench compare`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    if !(args.fps.is_finite() && args.fps >= 1.0) {
-        anyhow::bail!("--fps {} must be a frame rate of at least 1 Hz", args.fps);
-    }
-    if !(args.max_lag_ms.is_finite() && args.max_lag_ms >= 0.0) {
-        anyhow::bail!(
-            "--max-lag-ms {} must be a non-negative number",
-            args.max_lag_ms
-        );
-    }
     let generated = read_capture(&args.generated, args.fps)?.resample(args.fps);
     let capture = read_capture(&args.capture, args.fps)?;
     let options = CompareOptions {

@@ -13,7 +13,7 @@ use lipcore::generate::Method;
 use super::ConfigArgs;
 use crate::job::{self, Job, OutputSet};
 use crate::pipeline::{self, Inputs};
-use crate::run_dir::{self, OutputFile};
+use crate::run_dir::{self, OutputFile, RunDir};
 
 /// Arguments of `lipbench generate`.
 #[derive(Debug, clap::Args)]
@@ -99,15 +99,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .flatten()
         .map(PathBuf::as_path)
         .collect();
+    let out = RunDir::open(&args.out, &inputs)?;
     let written = job::write_outputs(
-        &args.out,
+        &out,
         job.name,
         &result,
-        &inputs,
         OutputSet {
             recordings: !args.no_record,
         },
     )?;
+    out.finish()?;
     let utterance = &result.front.utterance;
     let trajectory = &result.generated.trajectory;
     println!(

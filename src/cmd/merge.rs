@@ -10,7 +10,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context as _, bail};
+use anyhow::Context as _;
 
 use super::Terminal;
 use crate::summary::{self, Summary};
@@ -21,7 +21,8 @@ pub struct Args {
     /// The shards' output directories (each with its `summary.json`), or `summary.json` files.
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    /// Where the merged summary goes (created if need be; must not be one of the inputs).
+    /// Where the merged summary goes (created if need be; a shard's summary in it is never
+    /// overwritten).
     #[arg(long)]
     pub out: PathBuf,
     /// The merged JUnit XML (default `OUT/junit.xml`).
@@ -53,11 +54,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         })?;
         parts.push((file.display().to_string(), part));
     }
-    refuse_input_as_output(&args)?;
-    let merged = summary::merge(&parts)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
     let junit = args.junit.unwrap_or_else(|| args.out.join("junit.xml"));
+    let files: Vec<PathBuf> = parts.iter().map(|(f, _)| PathBuf::from(f)).collect();
+    let inputs: Vec<&std::path::Path> = files.iter().map(PathBuf::as_path).collect();
+    super::prepare_suite_output(&args.out, Some(&junit), &inputs)?;
+    let merged = summary::merge(&parts)?;
     super::write_summary_files(&args.out, &merged, Some(&junit))?;
     println!(
         "merged {} shard(s): {} run(s) of {} scenario(s) into {}",
@@ -67,28 +68,4 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         args.out.display()
     );
     Ok(super::finish(&merged, Terminal::detect()))
-}
-
-/// Merging into one of the shards' own directories would overwrite its summary.
-fn refuse_input_as_output(args: &Args) -> anyhow::Result<()> {
-    let Ok(out) = args.out.canonicalize() else {
-        return Ok(()); // does not exist yet, so it is no input
-    };
-    for dir in &args.dirs {
-        let input = if dir.is_dir() {
-            dir.canonicalize().ok()
-        } else {
-            dir.canonicalize()
-                .ok()
-                .and_then(|f| f.parent().map(PathBuf::from))
-        };
-        if input.as_ref() == Some(&out) {
-            bail!(
-                "--out {} is one of the shards being merged; its summary would be overwritten \
-                 (choose another directory)",
-                args.out.display()
-            );
-        }
-    }
-    Ok(())
 }

@@ -109,6 +109,47 @@ pub fn sim_summary(run: &SimRun) -> String {
     out
 }
 
+/// A number option in `[lo, hi]`, for clap's `value_parser`: anything else (NaN, ±inf, out of
+/// range, not a number) is refused with the option's range in words, before any work.
+fn number_in(text: &str, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
+    let value: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number (expected {lo}–{hi} {unit})"))?;
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(format!("{text} is out of range: expected {lo}–{hi} {unit}"))
+    }
+}
+
+/// Frame rate of a trajectory or capture, Hz: 1–1000 (Live Link Face records 60).
+pub fn frame_rate_hz(text: &str) -> Result<f64, String> {
+    number_in(text, 1.0, 1000.0, "Hz")
+}
+
+/// The largest lag a comparison searches, ms: 0–2000 (a lip-sync lag beyond two seconds is a
+/// different recording, not a lag).
+pub fn max_lag_ms(text: &str) -> Result<f64, String> {
+    number_in(text, 0.0, 2000.0, "ms")
+}
+
+/// The twin's step rate, Hz: what `sim::config` accepts (100–100 000).
+pub fn step_hz(text: &str) -> Result<f64, String> {
+    let (lo, hi) = sim::config::STEP_HZ_RANGE;
+    number_in(text, lo, hi, "Hz")
+}
+
+/// Worker threads: 1–1024.
+pub fn workers(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (1..=1024).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "`{text}` is not a number of workers from 1 to 1024"
+        )),
+    }
+}
+
 /// What the terminal a suite command writes to can show.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Terminal {
@@ -132,6 +173,34 @@ impl Terminal {
     }
 }
 
+/// Refuses, before a suite runs or a merge writes, when its files in `dir` (and the JUnit file
+/// `junit`) would replace one of `inputs`; removes the temporaries a killed suite left in `dir`.
+pub fn prepare_suite_output(
+    dir: &Path,
+    junit: Option<&Path>,
+    inputs: &[&Path],
+) -> anyhow::Result<()> {
+    crate::io::refuse_to_overwrite(dir, &summary::FILES, inputs)?;
+    if let Some(junit) = junit {
+        let parent = junit.parent().unwrap_or(Path::new("."));
+        let name = junit
+            .file_name()
+            .map(|n| n.to_string_lossy())
+            .unwrap_or_default();
+        crate::io::refuse_to_overwrite(parent, &[&name], inputs)?;
+    }
+    let swept = crate::io::sweep_stale_temporaries(dir);
+    if !swept.is_empty() {
+        eprintln!(
+            "warning: {}: removed {} temporary file(s) an interrupted run left: {}",
+            dir.display(),
+            swept.len(),
+            swept.join(", ")
+        );
+    }
+    Ok(())
+}
+
 /// `DIR/summary.md`, `DIR/summary.json`, with `--ablation` `DIR/ablation.md` and `.json`, and
 /// the JUnit XML at `junit` when asked for.
 pub fn write_summary_files(
@@ -139,14 +208,15 @@ pub fn write_summary_files(
     summary: &Summary,
     junit: Option<&Path>,
 ) -> anyhow::Result<()> {
+    let [summary_json, summary_md, ablation_md, ablation_json] = summary::FILES;
     let table = summary::summary_table(&summary.runs);
-    crate::io::write_atomic(&dir.join("summary.md"), table.as_bytes())?;
+    crate::io::write_atomic(&dir.join(summary_md), table.as_bytes())?;
     let json = serde_json::to_string_pretty(summary)? + "\n";
-    crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    crate::io::write_atomic(&dir.join(summary_json), json.as_bytes())?;
     if summary.suite.ablation {
         let (md, json) = summary::ablation_table(&summary.runs);
-        crate::io::write_atomic(&dir.join("ablation.md"), md.as_bytes())?;
-        crate::io::write_atomic(&dir.join("ablation.json"), json.as_bytes())?;
+        crate::io::write_atomic(&dir.join(ablation_md), md.as_bytes())?;
+        crate::io::write_atomic(&dir.join(ablation_json), json.as_bytes())?;
         println!("ablation table: {}", dir.join("ablation.md").display());
     }
     if let Some(path) = junit {

@@ -54,7 +54,7 @@ pub struct Args {
     #[arg(long)]
     pub method: Option<Method>,
     /// Scenarios run at once (default: the machine's cores).
-    #[arg(long, short = 'j', value_name = "N")]
+    #[arg(long, short = 'j', value_name = "N", value_parser = super::workers)]
     pub jobs: Option<usize>,
     /// Do not write the recordings (recording.rrd, run.mcap, run.ros2.mcap).
     #[arg(long)]
@@ -133,6 +133,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .unzip();
     let terminal = Terminal::detect();
     let scenarios = load_scenarios(&files, &base)?;
+    let inputs: Vec<&Path> = scenarios.iter().flat_map(Scenario::inputs).collect();
+    super::prepare_suite_output(&args.out, args.junit.as_deref(), &inputs)?;
     let resources = Resources::load(&scenarios)?;
     let tasks = plan(&args, &scenarios, &indices);
     let workers = args

@@ -13,7 +13,7 @@ use lipcore::livelink;
 
 use super::ConfigArgs;
 use crate::io;
-use crate::run_dir::{self, Manifest, OutputFile};
+use crate::run_dir::{self, Manifest, OutputFile, RunDir};
 use crate::run_record::Sources;
 
 /// Arguments of `lipbench simulate`.
@@ -25,11 +25,11 @@ pub struct Args {
     /// Robot head model (TOML); the built-in head14 when absent.
     #[arg(long, value_name = "F.toml")]
     pub model: Option<PathBuf>,
-    /// Physics rate, Hz (default: the configuration's, 1000).
-    #[arg(long, value_name = "N")]
+    /// Physics rate, Hz (100–100 000; default: the configuration's, 1000).
+    #[arg(long, value_name = "N", value_parser = super::step_hz)]
     pub step_hz: Option<f64>,
-    /// Frame rate the trajectory is resampled to, Hz.
-    #[arg(long, value_name = "N", default_value_t = 60.0)]
+    /// Frame rate the trajectory is resampled to, Hz (1–1000).
+    #[arg(long, value_name = "N", default_value_t = 60.0, value_parser = super::frame_rate_hz)]
     pub fps: f64,
     /// A Live Link Face capture to compare the achieved motion with and show in the recordings.
     #[arg(long, value_name = "F.csv")]
@@ -46,11 +46,12 @@ pub struct Args {
     pub config: ConfigArgs,
 }
 
+/// The fewest frames a trajectory must have to be simulated and compared with what the twin
+/// achieved (the comparison's lag search needs four).
+const MIN_FRAMES: usize = 4;
+
 /// Runs `lipbench simulate`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    if !(args.fps.is_finite() && args.fps > 0.0) {
-        anyhow::bail!("--fps must be a positive number, got {}", args.fps);
-    }
     let model = crate::load::model(args.model.as_deref())?;
     let source = args.blendshapes.display().to_string();
     let text = io::read_text(&args.blendshapes)?;
@@ -59,6 +60,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         eprintln!("warning: {warning}");
     }
     let trajectory = capture.resample(args.fps);
+    crate::pipeline::check_speech_length(&source, trajectory.duration_s())?;
+    if trajectory.len() < MIN_FRAMES {
+        anyhow::bail!(
+            "{source}: at --fps {} the trajectory has {} frame(s) ({:.3} s); simulating and \
+             comparing it needs at least {MIN_FRAMES}",
+            args.fps,
+            trajectory.len(),
+            trajectory.duration_s()
+        );
+    }
     let mut config = args.config.load()?.simulation;
     if let Some(step_hz) = args.step_hz {
         config.step_hz = step_hz;
@@ -84,7 +95,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     .flatten()
     .map(PathBuf::as_path)
     .collect();
-    run_dir::refuse_to_overwrite(&args.out, &inputs)?;
+    let out = RunDir::open(&args.out, &inputs)?;
     let mut manifest = Manifest::default();
     run_dir::write_sim(&args.out, &run, &mut manifest)?;
     if !args.no_record {
@@ -99,6 +110,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         };
         run_dir::write_recordings(&args.out, sources, &mut manifest)?;
     }
+    out.finish()?;
     print!("{}", super::sim_summary(&run));
     if let Some(c) = &metrics.achieved_vs_capture {
         println!(

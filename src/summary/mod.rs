@@ -17,6 +17,10 @@ use crate::suite::Shard;
 pub use merge::{MergeError, merge};
 pub use tables::{ablation_table, summary_table};
 
+/// The files a suite writes into its output directory ([`ablation_table`]'s only with
+/// `--ablation`); a merge also writes `junit.xml` there by default.
+pub const FILES: [&str; 4] = ["summary.json", "summary.md", "ablation.md", "ablation.json"];
+
 /// Version of the `summary.json` layout; it changes whenever a field changes meaning or goes.
 pub const SUMMARY_VERSION: u32 = 2;
 

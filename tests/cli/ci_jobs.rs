@@ -244,7 +244,10 @@ fn merge_refuses_overlapping_missing_and_foreign_shards_by_name() {
         ],
         2,
     );
-    assert!(stderr.contains("would be overwritten"), "{stderr}");
+    assert!(
+        stderr.contains("refusing to overwrite the input") && stderr.contains("summary.json"),
+        "{stderr}"
+    );
     assert!(!merged.exists(), "nothing written by a refused merge");
     std::fs::remove_dir_all(&dir).unwrap();
 }
