@@ -327,15 +327,19 @@ pub fn write_blendshapes(
 /// Writes the twin's files ([`OutputFile::SIM`]) into `dir`: `sim.json` (the report, see
 /// `sim/REPORT.md`), `commands.csv`, `actuators.csv`, `cables.csv` and `achieved.csv`.
 pub fn write_sim(dir: &Path, run: &SimRun, manifest: &mut Manifest) -> anyhow::Result<()> {
-    let json = serde_json::to_string_pretty(&run.report).context("cannot encode the report")?;
-    let contents = [
-        json + "\n",
-        sim::csv::commands_csv(run),
-        sim::csv::actuators_csv(run),
-        sim::csv::cables_csv(run),
-        livelink::write(&run.achieved),
-    ];
-    for (file, text) in OutputFile::SIM.into_iter().zip(contents) {
+    // One file at a time, each dropped once written: an hour's CSVs are hundreds of MB each.
+    for file in OutputFile::SIM {
+        let text = match file {
+            OutputFile::SimJson => {
+                serde_json::to_string_pretty(&run.report).context("cannot encode the report")?
+                    + "\n"
+            }
+            OutputFile::CommandsCsv => sim::csv::commands_csv(run),
+            OutputFile::ActuatorsCsv => sim::csv::actuators_csv(run),
+            OutputFile::CablesCsv => sim::csv::cables_csv(run),
+            OutputFile::AchievedCsv => livelink::write(&run.achieved),
+            other => bail!("{}: not one of the twin's files", other.name()),
+        };
         write(dir, file, text.as_bytes(), manifest)?;
     }
     Ok(())
