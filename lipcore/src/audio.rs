@@ -83,6 +83,10 @@ pub enum AudioError {
     Empty { source_name: String },
 }
 
+/// What a 64-bit float WAV (valid, just not read here) is told.
+const SIXTY_FOUR_BIT_FLOAT: &str = "64-bit float samples (or float of another width than 32 \
+     bits); expected integer PCM or 32-bit float (convert with `sox IN.wav -b 16 OUT.wav`)";
+
 /// Decodes the bytes of a WAV file into mono [`Audio`], averaging the channels.
 ///
 /// `source_name` names the file in errors. See the module documentation for what is accepted.
@@ -93,6 +97,14 @@ pub fn decode_wav(source_name: &str, bytes: &[u8]) -> Result<Audio, AudioError> 
             source_name: name(),
             what: "only integer PCM and 32-bit IEEE float are read".to_string(),
         },
+        // hound refuses float samples of any width but 32 with this message; say it in the
+        // user's terms (a 64-bit float WAV is a valid WAV, just not one we read).
+        hound::Error::FormatError(m) if m.contains("bits per sample is not 32") => {
+            AudioError::Unsupported {
+                source_name: name(),
+                what: SIXTY_FOUR_BIT_FLOAT.to_string(),
+            }
+        }
         other => AudioError::NotWav {
             source_name: name(),
             reason: describe(&other),
@@ -132,6 +144,12 @@ pub fn decode_wav(source_name: &str, bytes: &[u8]) -> Result<Audio, AudioError> 
         (hound::SampleFormat::Int, 17..=24, 3) => Encoding::I24,
         (hound::SampleFormat::Int, 9..=32, 4) => Encoding::I32,
         (hound::SampleFormat::Float, 32, 4) => Encoding::F32,
+        (hound::SampleFormat::Float, _, 8) => {
+            return Err(AudioError::Unsupported {
+                source_name: name(),
+                what: SIXTY_FOUR_BIT_FLOAT.to_string(),
+            });
+        }
         (format, bits, container) => {
             return Err(AudioError::Unsupported {
                 source_name: name(),

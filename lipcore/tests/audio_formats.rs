@@ -232,7 +232,12 @@ fn empty_truncated_and_foreign_files_are_errors() {
     f64_wav[34] = 64; // bits per sample
     f64_wav[32] = 8; // block align
     f64_wav[28..32].copy_from_slice(&(16_000u32 * 8).to_le_bytes());
-    assert!(error(&f64_wav).starts_with("speech.wav: "));
+    // Issue 16: it said "bits per sample is not 32"; it says what the file is and what to do.
+    let msg = error(&f64_wav);
+    assert!(
+        msg.starts_with("speech.wav: unsupported WAV encoding: ") && msg.contains("64-bit float"),
+        "{msg}"
+    );
 }
 
 #[test]

@@ -415,10 +415,12 @@ fn han_characters_without_a_reading_are_diagnosed() {
 fn empty_and_unspeakable_text() {
     assert_eq!(error(""), TextError::Empty);
     assert_eq!(error("  \n\t\u{3000}"), TextError::Empty);
-    assert!(matches!(
-        error("，。！"),
-        TextError::NothingToSpeak { skipped: 0, .. }
-    ));
+    // Issue 16: this said "(0 character(s) skipped; first: only punctuation and spaces)".
+    assert_eq!(error("，。！？"), TextError::OnlyPunctuation);
+    assert_eq!(
+        error("，。！？").to_string(),
+        "the text is only punctuation and spaces: nothing to speak"
+    );
     assert!(matches!(
         error("😀"),
         TextError::NothingToSpeak { skipped: 1, .. }
@@ -428,7 +430,7 @@ fn empty_and_unspeakable_text() {
         error("😀😀 😀"),
         TextError::NothingToSpeak { skipped: 3, .. }
     ));
-    assert!(matches!(error("“”"), TextError::NothingToSpeak { .. }));
+    assert_eq!(error("“”"), TextError::OnlyPunctuation);
     let message = error("😀").to_string();
     assert!(message.contains("U+1F600"), "{message}");
 }

@@ -145,12 +145,15 @@ pub enum TextError {
     /// The text is empty or only whitespace.
     #[error("the text is empty or only whitespace: nothing to speak")]
     Empty,
+    /// The text is only punctuation, symbols and spaces.
+    #[error("the text is only punctuation and spaces: nothing to speak")]
+    OnlyPunctuation,
     /// The text has characters, but none that can be spoken.
     #[error("the text has no speakable syllable ({skipped} character(s) skipped; first: {first})")]
     NothingToSpeak {
         /// How many characters were skipped with a diagnostic (a diagnostic covers a run).
         skipped: usize,
-        /// The first diagnostic's message, or a note that only punctuation was found.
+        /// The first diagnostic's message.
         first: String,
     },
     /// A word of pinyin input is not pinyin.
@@ -200,11 +203,13 @@ pub fn read(text: &str, config: &TextConfig) -> Result<Transcript, TextError> {
         }
     }
     if transcript.syllables().next().is_none() {
-        let first = transcript.diagnostics.first().map_or_else(
-            || "only punctuation and spaces".to_string(),
-            |d| d.message.clone(),
-        );
-        return Err(TextError::NothingToSpeak { skipped, first });
+        return Err(match transcript.diagnostics.first() {
+            Some(d) => TextError::NothingToSpeak {
+                skipped,
+                first: d.message.clone(),
+            },
+            None => TextError::OnlyPunctuation,
+        });
     }
     Ok(transcript)
 }

@@ -36,9 +36,26 @@ fn tokenize(source_name: &str, text: &str) -> Result<Vec<Located>, TimingError> 
     let mut tokens = Vec::new();
     let mut line = 1;
     let mut chars = text.chars().peekable();
+    // After `=` comes a value: a number, a string or a flag. A bare word there (`xmin = NaN`)
+    // is an error on its own line, not a label to skip (which reported the next value's line).
+    let mut expect_value = false;
     while let Some(c) = chars.next() {
+        let was_expecting = std::mem::take(&mut expect_value);
         match c {
             '\n' => line += 1,
+            '=' => expect_value = true,
+            ' ' | '\t' | '\r' => expect_value = was_expecting,
+            c if was_expecting && c.is_alphabetic() => {
+                let mut word = String::from(c);
+                while let Some(&next) = chars.peek().filter(|n| !n.is_whitespace()) {
+                    word.push(next);
+                    chars.next();
+                }
+                return Err(error(
+                    line,
+                    format!("`{word}` is not a value (expected a number or a quoted string)"),
+                ));
+            }
             '"' => {
                 let start_line = line;
                 let mut s = String::new();
@@ -107,6 +124,17 @@ fn tokenize(source_name: &str, text: &str) -> Result<Vec<Located>, TimingError> 
                     } else {
                         break;
                     }
+                }
+                // `0.69x8776`: letters glued to a number make it no number.
+                if chars
+                    .peek()
+                    .is_some_and(|n| n.is_alphanumeric() || *n == '_')
+                {
+                    while let Some(&next) = chars.peek().filter(|n| !n.is_whitespace()) {
+                        number.push(next);
+                        chars.next();
+                    }
+                    return Err(error(line, format!("`{number}` is not a number")));
                 }
                 let value: f64 = number
                     .parse()
@@ -364,5 +392,28 @@ mod tests {
                 .to_string()
                 .contains("line 2")
         );
+    }
+
+    /// Issue 16: `xmin = NaN` on line 2 was reported at the next value's line as "found the
+    /// string"; `0.69x8776` at the next line.
+    #[test]
+    fn a_bad_value_is_reported_on_its_own_line() {
+        let text = "xmin = 0\nxmin = NaN\nxmax = 1.0\ntext = \"好\"\n";
+        let message = tokenize("t", text).unwrap_err().to_string();
+        assert!(
+            message.contains("line 2") && message.contains("`NaN` is not a value"),
+            "{message}"
+        );
+        let message = tokenize("t", "a = 1\nxmin = 0.69x8776\nxmax = 2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("line 2") && message.contains("`0.69x8776`"),
+            "{message}"
+        );
+        // Labels without `=` and values after it still read.
+        let tokens =
+            tokenize("t", "tiers? <exists>\nsize = 1\nclass = \"IntervalTier\"\n").unwrap();
+        assert_eq!(tokens.len(), 3);
     }
 }
