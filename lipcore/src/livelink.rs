@@ -217,10 +217,9 @@ impl Capture {
     /// inside a held (long) tracking gap, or before the first tracked row, so that its value is
     /// not a measurement.
     pub fn gap_mask(&self, frame_rate_hz: f64) -> Vec<bool> {
-        let Some(&last_t) = self.times_s.last() else {
+        let (Some(&first_t), Some(&last_t)) = (self.times_s.first(), self.times_s.last()) else {
             return Vec::new();
         };
-        let first_t = self.times_s.first().copied().unwrap_or(0.0);
         let n = (last_t * frame_rate_hz + 1e-9).floor() as usize + 1;
         (0..n)
             .map(|i| {
@@ -242,7 +241,6 @@ pub fn parse(
     text: &str,
     options: &ParseOptions,
 ) -> Result<Capture, LiveLinkError> {
-    let name = || source_name.to_string();
     let mut lines = text
         .lines()
         .enumerate()
@@ -250,147 +248,315 @@ pub fn parse(
         .filter(|(_, l)| !l.trim().is_empty());
     let Some((_, header)) = lines.next() else {
         return Err(LiveLinkError::Empty {
-            source_name: name(),
+            source_name: source_name.to_string(),
         });
     };
-    let header: Vec<&str> = header
-        .trim_start_matches('\u{feff}')
-        .split(',')
-        .map(str::trim)
-        .collect();
-    for (i, column) in header.iter().enumerate() {
-        if header.iter().skip(i + 1).any(|other| other == column) && !column.is_empty() {
-            return Err(LiveLinkError::DuplicateColumn {
-                source_name: name(),
-                column: column.to_string(),
-            });
-        }
+    let header = Header::parse(source_name, header)?;
+    let mut reader = Reader::new(source_name, &header, options);
+    for (row, line) in lines {
+        reader.row(row, line)?;
     }
-    let find = |column: &str| header.iter().position(|h| *h == column);
-    let timecode_col = find("Timecode").ok_or_else(|| LiveLinkError::MissingColumn {
-        source_name: name(),
-        column: "Timecode".to_string(),
-    })?;
-    let mut channel_cols = [0usize; CHANNEL_COUNT];
-    for channel in Channel::ALL {
-        let col = header
+    reader.finish()
+}
+
+/// The header line: where each column the reader needs is.
+struct Header<'a> {
+    /// The column names, trimmed.
+    columns: Vec<&'a str>,
+    /// The `Timecode` column.
+    timecode: usize,
+    /// The column of each lip channel, by [`Channel::index`].
+    channels: [usize; CHANNEL_COUNT],
+    /// The `BlendShapeCount` column (any capitalisation), if there is one.
+    count: Option<usize>,
+}
+
+impl<'a> Header<'a> {
+    fn parse(source_name: &str, line: &'a str) -> Result<Header<'a>, LiveLinkError> {
+        let name = || source_name.to_string();
+        let columns: Vec<&str> = line
+            .trim_start_matches('\u{feff}')
+            .split(',')
+            .map(str::trim)
+            .collect();
+        for (i, column) in columns.iter().enumerate() {
+            if columns.iter().skip(i + 1).any(|other| other == column) && !column.is_empty() {
+                return Err(LiveLinkError::DuplicateColumn {
+                    source_name: name(),
+                    column: column.to_string(),
+                });
+            }
+        }
+        let timecode = columns
             .iter()
-            .position(|h| Channel::from_name(h) == Some(channel))
+            .position(|h| *h == "Timecode")
             .ok_or_else(|| LiveLinkError::MissingColumn {
                 source_name: name(),
-                column: channel.live_link_name(),
+                column: "Timecode".to_string(),
             })?;
-        channel_cols[channel.index()] = col;
+        let mut channels = [0usize; CHANNEL_COUNT];
+        for channel in Channel::ALL {
+            channels[channel.index()] = columns
+                .iter()
+                .position(|h| Channel::from_name(h) == Some(channel))
+                .ok_or_else(|| LiveLinkError::MissingColumn {
+                    source_name: name(),
+                    column: channel.live_link_name(),
+                })?;
+        }
+        let count = columns
+            .iter()
+            .position(|h| h.eq_ignore_ascii_case("BlendShapeCount"));
+        Ok(Header {
+            columns,
+            timecode,
+            channels,
+            count,
+        })
     }
 
-    let count_col = header
-        .iter()
-        .position(|h| h.eq_ignore_ascii_case("BlendShapeCount"));
-    let mut times_s = Vec::new();
-    let mut poses = Vec::new();
-    let mut gaps: Vec<Gap> = Vec::new();
-    let mut pending: Option<(usize, usize, String, String)> = None; // rows, line, first, last
-    let mut dropped_leading = 0usize;
-    let mut clamped = [0usize; CHANNEL_COUNT];
-    let mut first_clamp_row = [0usize; CHANNEL_COUNT];
-    let mut repeated = 0usize;
-    let mut first_seconds: Option<f64> = None;
-    let mut previous: Option<(f64, String)> = None;
-    let mut day_offset = 0.0;
-    for (row, line) in lines {
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let count_is_zero = count_col
+    fn len(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Whether a row's `fields` say tracking was lost: a count of 0, or a bare
+    /// `timecode[,0]` row shorter than the header.
+    fn is_lost(&self, fields: &[&str]) -> bool {
+        let count_is_zero = self
+            .count
             .and_then(|c| fields.get(c))
             .is_some_and(|f| f.parse::<f64>().ok() == Some(0.0));
         let bare = fields.len() <= 2
-            && fields.len() < header.len()
+            && fields.len() < self.len()
             && fields
                 .get(1)
                 .is_none_or(|f| f.parse::<f64>().ok() == Some(0.0));
-        let lost = count_is_zero || bare;
-        if fields.len() != header.len() && !lost {
-            return Err(LiveLinkError::FieldCount {
-                source_name: name(),
-                row,
-                expected: header.len(),
-                found: fields.len(),
-            });
-        }
-        let tc_col = if fields.len() == header.len() {
-            timecode_col
-        } else {
-            0
-        };
-        let tc_text = fields.get(tc_col).copied().unwrap_or_default();
-        let mut seconds = parse_timecode(tc_text, options.timecode_fps).ok_or_else(|| {
-            LiveLinkError::BadTimecode {
-                source_name: name(),
-                row,
-                text: tc_text.to_string(),
-            }
-        })? + day_offset;
-        if let Some((prev_s, prev_text)) = &previous {
+        count_is_zero || bare
+    }
+}
+
+/// A run of lost rows not yet closed by a tracked row.
+struct PendingGap {
+    /// Time of the last tracked row before it (capture seconds).
+    start_s: f64,
+    /// Lost rows so far.
+    rows: usize,
+    /// File line of the first lost row.
+    first_line: usize,
+    /// The first and the latest lost row's timecodes, as written.
+    first: String,
+    last: String,
+}
+
+/// The timeline of the rows read so far: midnight, backward steps, repeats, the origin.
+#[derive(Default)]
+struct Clock {
+    /// The first row's absolute seconds: capture time 0.
+    origin: Option<f64>,
+    /// The previous row's absolute seconds and timecode text.
+    previous: Option<(f64, String)>,
+    /// 86 400 s per midnight crossed.
+    day_offset: f64,
+    /// Tracked rows that repeat the previous row's timecode.
+    repeated: usize,
+}
+
+impl Clock {
+    /// The capture time of the row `row` with timecode `text` (`lost` for a lost row).
+    fn advance(
+        &mut self,
+        source_name: &str,
+        row: usize,
+        text: &str,
+        lost: bool,
+        fps: f64,
+    ) -> Result<f64, LiveLinkError> {
+        let mut seconds = parse_timecode(text, fps).ok_or_else(|| LiveLinkError::BadTimecode {
+            source_name: source_name.to_string(),
+            row,
+            text: text.to_string(),
+        })? + self.day_offset;
+        if let Some((prev_s, prev_text)) = &self.previous {
             if seconds < *prev_s && *prev_s - seconds > 12.0 * 3600.0 {
                 // Past midnight: the clock starts again at 00:00:00:00.
-                day_offset += 86_400.0;
+                self.day_offset += 86_400.0;
                 seconds += 86_400.0;
             }
             if seconds < *prev_s {
                 return Err(LiveLinkError::TimecodeBackwards {
-                    source_name: name(),
+                    source_name: source_name.to_string(),
                     row,
-                    text: tc_text.to_string(),
+                    text: text.to_string(),
                     previous: prev_text.clone(),
                 });
             }
             if seconds == *prev_s && !lost {
-                repeated += 1;
+                self.repeated += 1;
             }
         }
-        previous = Some((seconds, tc_text.to_string()));
-        let origin = *first_seconds.get_or_insert(seconds);
-        if lost {
-            if poses.is_empty() {
-                dropped_leading += 1;
-                continue;
-            }
-            match &mut pending {
-                Some((rows, _, _, last)) => {
-                    *rows += 1;
-                    *last = tc_text.to_string();
-                }
-                None => pending = Some((1, row, tc_text.to_string(), tc_text.to_string())),
-            }
-            continue;
+        self.previous = Some((seconds, text.to_string()));
+        let origin = *self.origin.get_or_insert(seconds);
+        Ok(seconds - origin)
+    }
+}
+
+/// Values clamped into `[0, 1]`, per channel: how many, and the first line.
+struct Clamps {
+    count: [usize; CHANNEL_COUNT],
+    first_row: [usize; CHANNEL_COUNT],
+}
+
+impl Clamps {
+    fn record(&mut self, channel: Channel, row: usize) {
+        if self.count[channel.index()] == 0 {
+            self.first_row[channel.index()] = row;
         }
-        if let Some((rows, first_line, first, last)) = pending.take() {
-            let start_s = times_s.last().copied().unwrap_or(0.0);
-            let end_s = seconds - origin;
-            gaps.push(Gap {
-                start_s,
-                end_s,
-                rows,
-                first_line,
-                timecodes: (first, last),
-                held: end_s - start_s > options.max_bridge_s,
+        self.count[channel.index()] += 1;
+    }
+
+    /// One warning per channel with clamped values.
+    fn warnings<'s>(&'s self, source_name: &'s str) -> impl Iterator<Item = String> + 's {
+        Channel::ALL.into_iter().filter_map(move |channel| {
+            let n = self.count[channel.index()];
+            (n > 0).then(|| {
+                format!(
+                    "{source_name}: column {}: {n} value(s) slightly outside [0, 1] clamped \
+                     (first at line {})",
+                    channel.live_link_name(),
+                    self.first_row[channel.index()]
+                )
+            })
+        })
+    }
+}
+
+/// The rows read so far.
+struct Reader<'h, 'a> {
+    source_name: &'a str,
+    header: &'h Header<'a>,
+    options: &'a ParseOptions,
+    times_s: Vec<f64>,
+    poses: Vec<Pose>,
+    gaps: Vec<Gap>,
+    pending: Option<PendingGap>,
+    dropped_leading: usize,
+    clamps: Clamps,
+    clock: Clock,
+}
+
+impl<'h, 'a> Reader<'h, 'a> {
+    fn new(source_name: &'a str, header: &'h Header<'a>, options: &'a ParseOptions) -> Self {
+        Reader {
+            source_name,
+            header,
+            options,
+            times_s: Vec::new(),
+            poses: Vec::new(),
+            gaps: Vec::new(),
+            pending: None,
+            dropped_leading: 0,
+            clamps: Clamps {
+                count: [0; CHANNEL_COUNT],
+                first_row: [0; CHANNEL_COUNT],
+            },
+            clock: Clock::default(),
+        }
+    }
+
+    /// Reads data line `row`: a tracked row, or a lost one (a gap, or dropped at the start).
+    fn row(&mut self, row: usize, line: &str) -> Result<(), LiveLinkError> {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let lost = self.header.is_lost(&fields);
+        if fields.len() != self.header.len() && !lost {
+            return Err(LiveLinkError::FieldCount {
+                source_name: self.source_name.to_string(),
+                row,
+                expected: self.header.len(),
+                found: fields.len(),
             });
         }
-        times_s.push(seconds - origin);
+        // A bare lost row has its timecode first; `split` always gives a field 0.
+        let tc_col = if fields.len() == self.header.len() {
+            self.header.timecode
+        } else {
+            0
+        };
+        let tc_text = fields.get(tc_col).copied().unwrap_or_default();
+        let time_s = self.clock.advance(
+            self.source_name,
+            row,
+            tc_text,
+            lost,
+            self.options.timecode_fps,
+        )?;
+        if lost {
+            self.lost(row, tc_text);
+            return Ok(());
+        }
+        if let Some(p) = self.pending.take() {
+            self.gaps.push(Gap {
+                start_s: p.start_s,
+                end_s: time_s,
+                rows: p.rows,
+                first_line: p.first_line,
+                timecodes: (p.first, p.last),
+                held: time_s - p.start_s > self.options.max_bridge_s,
+            });
+        }
+        self.times_s.push(time_s);
+        let pose = self.pose(row, &fields)?;
+        self.poses.push(pose);
+        Ok(())
+    }
 
+    /// A lost row: dropped before the first tracked row, else part of a gap.
+    fn lost(&mut self, row: usize, tc_text: &str) {
+        let Some(&start_s) = self.times_s.last() else {
+            self.dropped_leading += 1;
+            return;
+        };
+        match &mut self.pending {
+            Some(p) => {
+                p.rows += 1;
+                p.last = tc_text.to_string();
+            }
+            None => {
+                self.pending = Some(PendingGap {
+                    start_s,
+                    rows: 1,
+                    first_line: row,
+                    first: tc_text.to_string(),
+                    last: tc_text.to_string(),
+                })
+            }
+        }
+    }
+
+    /// The lip pose of a tracked row (as many fields as the header), values checked and
+    /// clamped.
+    fn pose(&mut self, row: usize, fields: &[&str]) -> Result<Pose, LiveLinkError> {
+        let (source_name, header, options) = (self.source_name, self.header, self.options);
         let mut pose = Pose::ZERO;
         for channel in Channel::ALL {
-            let col = channel_cols[channel.index()];
-            let column = || header.get(col).copied().unwrap_or_default().to_string();
+            let col = header.channels[channel.index()];
+            let column = || {
+                header
+                    .columns
+                    .get(col)
+                    .copied()
+                    .unwrap_or_default()
+                    .to_string()
+            };
             let text = fields.get(col).copied().unwrap_or_default();
             let value: f64 = text.parse().map_err(|_| LiveLinkError::NotANumber {
-                source_name: name(),
+                source_name: source_name.to_string(),
                 row,
                 column: column(),
                 text: text.to_string(),
             })?;
             if !value.is_finite() {
                 return Err(LiveLinkError::NotFinite {
-                    source_name: name(),
+                    source_name: source_name.to_string(),
                     row,
                     column: column(),
                     value,
@@ -399,56 +565,54 @@ pub fn parse(
             if !(0.0..=1.0).contains(&value) {
                 if value < -options.clamp_tolerance || value > 1.0 + options.clamp_tolerance {
                     return Err(LiveLinkError::OutOfRange {
-                        source_name: name(),
+                        source_name: source_name.to_string(),
                         row,
                         column: column(),
                         value,
                         tolerance: options.clamp_tolerance,
                     });
                 }
-                if clamped[channel.index()] == 0 {
-                    first_clamp_row[channel.index()] = row;
-                }
-                clamped[channel.index()] += 1;
+                self.clamps.record(channel, row);
             }
             pose.set(channel, value.clamp(0.0, 1.0));
         }
-        poses.push(pose);
+        Ok(pose)
     }
-    if poses.len() < 2 {
-        return Err(LiveLinkError::TooFewFrames {
-            source_name: name(),
-            found: poses.len(),
-        });
-    }
-    let mut warnings = Vec::new();
-    for channel in Channel::ALL {
-        let n = clamped[channel.index()];
-        if n > 0 {
+
+    /// The capture, with its warnings; at least two tracked rows are needed.
+    fn finish(self) -> Result<Capture, LiveLinkError> {
+        let source_name = self.source_name;
+        if self.poses.len() < 2 {
+            return Err(LiveLinkError::TooFewFrames {
+                source_name: source_name.to_string(),
+                found: self.poses.len(),
+            });
+        }
+        let mut warnings: Vec<String> = self.clamps.warnings(source_name).collect();
+        let repeated = self.clock.repeated;
+        if repeated > 0 {
             warnings.push(format!(
-                "{source_name}: column {}: {n} value(s) slightly outside [0, 1] clamped (first at \
-                 line {})",
-                channel.live_link_name(),
-                first_clamp_row[channel.index()]
+                "{source_name}: {repeated} row(s) repeat the previous row's timecode; the later \
+                 row is used"
             ));
         }
+        let trailing = self.pending.map_or(0, |p| p.rows);
+        if let Some(w) = gap_warning(
+            source_name,
+            &self.gaps,
+            self.dropped_leading,
+            trailing,
+            self.options,
+        ) {
+            warnings.push(w);
+        }
+        Ok(Capture {
+            times_s: self.times_s,
+            poses: self.poses,
+            gaps: self.gaps,
+            warnings,
+        })
     }
-    if repeated > 0 {
-        warnings.push(format!(
-            "{source_name}: {repeated} row(s) repeat the previous row's timecode; the later row is \
-             used"
-        ));
-    }
-    let trailing = pending.map_or(0, |p| p.0);
-    if let Some(w) = gap_warning(source_name, &gaps, dropped_leading, trailing, options) {
-        warnings.push(w);
-    }
-    Ok(Capture {
-        times_s,
-        poses,
-        gaps,
-        warnings,
-    })
 }
 
 /// The one warning about tracking gaps: every span (the first 8, then a count), how it is

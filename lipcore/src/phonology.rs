@@ -570,6 +570,10 @@ impl Final {
     }
 
     /// The final's viseme mapping and its reason (the table of `visemes/README.md`).
+    ///
+    /// A data table, not logic: one arm per final, each the four viseme sequences and the
+    /// reason for them, read as a whole against the README's table (hence one function, kept
+    /// long on purpose; there is nothing in it to split into phases).
     pub const fn mapping(self) -> FinalMapping {
         const NONE: &[VisemeId] = &[];
         match self {

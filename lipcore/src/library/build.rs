@@ -455,8 +455,9 @@ pub fn build_library(
 
 /// One take, resampled and filtered, column-major.
 struct Signal {
-    /// `raw[c][i]`: channel `c` at frame `i` (before filtering).
-    filtered: Vec<Vec<f64>>,
+    /// `filtered[c][i]`: channel `c` at frame `i` (after filtering); every column as long as
+    /// `mask`.
+    filtered: [Vec<f64>; CHANNEL_COUNT],
     /// Frames inside held gaps.
     mask: Vec<bool>,
     /// Seconds of frame 0 on the take's capture timeline.
@@ -468,14 +469,20 @@ impl Signal {
         self.mask.len()
     }
 
+    /// Every frame of channel `c`.
+    fn column(&self, c: Channel) -> &[f64] {
+        &self.filtered[c.index()]
+    }
+
+    /// Channel `c` at frame `i`. Callers index frames below [`Signal::len`] only (every column
+    /// has that length); a frame past the end is a bug, caught in debug builds, and reads 0.
+    fn value(&self, c: Channel, i: usize) -> f64 {
+        debug_assert!(i < self.len(), "frame {i} of a {}-frame take", self.len());
+        self.column(c).get(i).copied().unwrap_or(0.0)
+    }
+
     fn pose(&self, i: usize) -> Pose {
-        let mut p = Pose::ZERO;
-        for (c, col) in self.filtered.iter().enumerate() {
-            if let (Some(slot), Some(v)) = (p.0.get_mut(c), col.get(i)) {
-                *slot = *v;
-            }
-        }
-        p
+        Pose(Channel::ALL.map(|c| self.value(c, i)))
     }
 }
 
@@ -494,15 +501,10 @@ fn signal(take: &Take<'_>, config: &BuildConfig) -> Signal {
     };
     let frames = trajectory.frames.get(lo..hi).unwrap_or_default();
     let mask = mask.get(lo..hi).map(<[bool]>::to_vec).unwrap_or_default();
-    let filtered = (0..CHANNEL_COUNT)
-        .map(|c| {
-            let column: Vec<f64> = frames
-                .iter()
-                .map(|p| p.0.get(c).copied().unwrap_or(0.0))
-                .collect();
-            lowpass(&column, config.lowpass_hz, rate)
-        })
-        .collect();
+    let filtered = Channel::ALL.map(|c| {
+        let column: Vec<f64> = frames.iter().map(|p| p.get(c)).collect();
+        lowpass(&column, config.lowpass_hz, rate)
+    });
     Signal {
         filtered,
         mask,
@@ -513,6 +515,9 @@ fn signal(take: &Take<'_>, config: &BuildConfig) -> Signal {
 /// Zero-phase second-order Butterworth low-pass (forwards and backwards, ends reflected).
 pub fn lowpass(x: &[f64], cutoff_hz: f64, rate_hz: f64) -> Vec<f64> {
     let n = x.len();
+    let (Some(&first), Some(&last)) = (x.first(), x.last()) else {
+        return Vec::new();
+    };
     if n < 3 || cutoff_hz <= 0.0 || cutoff_hz >= 0.45 * rate_hz {
         return x.to_vec();
     }
@@ -525,21 +530,14 @@ pub fn lowpass(x: &[f64], cutoff_hz: f64, rate_hz: f64) -> Vec<f64> {
     let a1 = 2.0 * (k * k - 1.0) * norm;
     let a2 = (1.0 - sqrt2 * k + k * k) * norm;
     let pad = ((3.0 * rate_hz / cutoff_hz).ceil() as usize).min(n - 1);
-    let (first, last) = (
-        x.first().copied().unwrap_or(0.0),
-        x.last().copied().unwrap_or(0.0),
-    );
-    // Odd reflection about the end values keeps the slope at the ends.
+    // Odd reflection about the end values keeps the slope at the ends: x[pad] … x[1] before,
+    // x[n − 2] … x[n − 1 − pad] after (pad ≤ n − 1).
     let mut ext = Vec::with_capacity(n + 2 * pad);
-    ext.extend(
-        (1..=pad)
-            .rev()
-            .map(|i| 2.0 * first - x.get(i).copied().unwrap_or(first)),
-    );
+    ext.extend(x.iter().skip(1).take(pad).rev().map(|v| 2.0 * first - v));
     ext.extend_from_slice(x);
-    ext.extend((1..=pad).map(|i| 2.0 * last - x.get(n - 1 - i).copied().unwrap_or(last)));
+    ext.extend(x.iter().rev().skip(1).take(pad).map(|v| 2.0 * last - v));
     let run = |v: &mut Vec<f64>| {
-        let x0 = v.first().copied().unwrap_or(0.0);
+        let Some(&x0) = v.first() else { return };
         let (mut z1, mut z2) = ((1.0 - b0) * x0, (b2 - a2) * x0);
         for s in v.iter_mut() {
             let xi = *s;
@@ -558,6 +556,8 @@ pub fn lowpass(x: &[f64], cutoff_hz: f64, rate_hz: f64) -> Vec<f64> {
         .unwrap_or_default()
 }
 
+/// The `q`-quantile of the finite `values`, linearly interpolated; 0 when there are none (an
+/// empty series has no spread and no level: every caller reads 0 as "nothing there").
 fn percentile(values: &[f64], q: f64) -> f64 {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
     if v.is_empty() {
@@ -574,15 +574,14 @@ fn percentile(values: &[f64], q: f64) -> f64 {
     }
 }
 
+/// The per-channel median of `poses` (all zero for none).
 fn median_pose(poses: &[Pose]) -> Pose {
     let mut out = Pose::ZERO;
     let mut column = Vec::with_capacity(poses.len());
-    for c in 0..CHANNEL_COUNT {
+    for c in Channel::ALL {
         column.clear();
-        column.extend(poses.iter().map(|p| p.0.get(c).copied().unwrap_or(0.0)));
-        if let Some(slot) = out.0.get_mut(c) {
-            *slot = percentile(&column, 0.5);
-        }
+        column.extend(poses.iter().map(|p| p.get(c)));
+        out.set(c, percentile(&column, 0.5));
     }
     out
 }
@@ -603,7 +602,7 @@ fn robust_ranges(s: &Signal) -> [f64; CHANNEL_COUNT] {
 }
 
 /// Speed over the `active` channels, units per second, central differences.
-fn speed(s: &Signal, active: &[usize], rate: f64) -> Vec<f64> {
+fn speed(s: &Signal, active: &[Channel], rate: f64) -> Vec<f64> {
     let n = s.len();
     (0..n)
         .map(|i| {
@@ -611,11 +610,8 @@ fn speed(s: &Signal, active: &[usize], rate: f64) -> Vec<f64> {
             let dt = (b - a).max(1) as f64 / rate;
             active
                 .iter()
-                .filter_map(|&c| s.filtered.get(c))
-                .map(|col| {
-                    let d = (col.get(b).copied().unwrap_or(0.0)
-                        - col.get(a).copied().unwrap_or(0.0))
-                        / dt;
+                .map(|&c| {
+                    let d = (s.value(c, b) - s.value(c, a)) / dt;
                     d * d
                 })
                 .sum::<f64>()
@@ -625,23 +621,21 @@ fn speed(s: &Signal, active: &[usize], rate: f64) -> Vec<f64> {
 }
 
 /// Rest from the quiet stretches (module documentation, step 4). `None` without quiet frames.
-fn quiet_rest(s: &Signal, active: &[usize], config: &BuildConfig) -> Option<Pose> {
+fn quiet_rest(s: &Signal, active: &[Channel], config: &BuildConfig) -> Option<Pose> {
     let sp = speed(s, active, config.sample_rate_hz);
     let threshold = config.quiet_fraction * percentile(&sp, 0.95);
-    let quiet: Vec<usize> = (0..s.len())
-        .filter(|&i| {
-            !s.mask.get(i).copied().unwrap_or(true) && sp.get(i).is_some_and(|v| *v <= threshold)
-        })
+    let quiet: Vec<usize> = s
+        .mask
+        .iter()
+        .zip(&sp)
+        .enumerate()
+        .filter(|(_, (lost, v))| !**lost && **v <= threshold)
+        .map(|(i, _)| i)
         .collect();
     if quiet.is_empty() {
         return None;
     }
-    let activation = |i: usize| -> f64 {
-        active
-            .iter()
-            .filter_map(|&c| s.filtered.get(c).and_then(|col| col.get(i)))
-            .sum()
-    };
+    let activation = |i: usize| -> f64 { active.iter().map(|&c| s.value(c, i)).sum() };
     let sums: Vec<f64> = quiet.iter().map(|&i| activation(i)).collect();
     let cut = percentile(&sums, 0.25);
     let poses: Vec<Pose> = quiet
@@ -653,19 +647,14 @@ fn quiet_rest(s: &Signal, active: &[usize], config: &BuildConfig) -> Option<Pose
     Some(median_pose(&poses))
 }
 
-fn activity(s: &Signal, active: &[usize], rest: &Pose) -> Vec<f64> {
+/// The distance from `rest` over the `active` channels, per frame.
+fn activity(s: &Signal, active: &[Channel], rest: &Pose) -> Vec<f64> {
     (0..s.len())
         .map(|i| {
             active
                 .iter()
                 .map(|&c| {
-                    let v = s
-                        .filtered
-                        .get(c)
-                        .and_then(|col| col.get(i))
-                        .copied()
-                        .unwrap_or(0.0);
-                    let d = v - rest.0.get(c).copied().unwrap_or(0.0);
+                    let d = s.value(c, i) - rest.get(c);
                     d * d
                 })
                 .sum::<f64>()
@@ -740,7 +729,12 @@ fn segments(
         (config.min_period_s * config.sample_rate_hz).round() as usize,
         |p| p / 2,
     );
-    let at = |i: usize| a.get(i).copied().unwrap_or(0.0);
+    // Every frame read below is in `0..n` (runs, their neighbours guarded by `s`/`e`, and
+    // extensions bounded by `lo` and `ceil`).
+    let at = |i: usize| {
+        debug_assert!(i < n, "frame {i} of {n}");
+        a.get(i).copied().unwrap_or(0.0)
+    };
     // Excursions above the departure threshold; a dip below it shorter than the shortest
     // hold does not end one (noise on a small articulation).
     let bridge = ((config.hold_min_s * config.sample_rate_hz).round() as usize).max(1);
@@ -834,7 +828,7 @@ fn segments(
 /// Trims transitions into and out of holds (module documentation, step 7).
 fn trim_to_articulation(
     s: &Signal,
-    active: &[usize],
+    active: &[Channel],
     seg: Segment,
     a: &[f64],
     noise: f64,
@@ -844,12 +838,8 @@ fn trim_to_articulation(
     let hold = ((config.hold_min_s * rate).round() as usize).max(2);
     let transition = (config.transition_max_s * rate).round() as usize;
     // Ranges of the active channels over the segment: the scale of holds and of motion.
-    let channel_range = |c: usize| -> f64 {
-        let col = s
-            .filtered
-            .get(c)
-            .and_then(|col| col.get(seg.start..=seg.end))
-            .unwrap_or_default();
+    let channel_range = |c: Channel| -> f64 {
+        let col = s.column(c).get(seg.start..=seg.end).unwrap_or_default();
         let (lo, hi) = col
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
@@ -860,7 +850,11 @@ fn trim_to_articulation(
     let scale = active.iter().map(|&c| channel_range(c)).fold(0.0, f64::max);
     let tol = config.hold_tolerance * scale;
     let level = 0.3 * seg.peak;
-    let at = |i: usize| a.get(i).copied().unwrap_or(0.0);
+    // Frames read are inside the segment, which lies in the take.
+    let at = |i: usize| {
+        debug_assert!(i < a.len(), "frame {i} of {}", a.len());
+        a.get(i).copied().unwrap_or(0.0)
+    };
     // The flat stretch starting at `j` going forwards (or ending at `j` going backwards):
     // its far end, with every active channel within `tol`.
     let flat_extent = |j: usize, forwards: bool, limit: usize| -> usize {
@@ -870,13 +864,8 @@ fn trim_to_articulation(
         loop {
             let mut ok = true;
             for &c in active {
-                let v = s
-                    .filtered
-                    .get(c)
-                    .and_then(|col| col.get(k))
-                    .copied()
-                    .unwrap_or(0.0);
-                if let (Some(l), Some(h)) = (lo.get_mut(c), hi.get_mut(c)) {
+                let v = s.value(c, k);
+                if let (Some(l), Some(h)) = (lo.get_mut(c.index()), hi.get_mut(c.index())) {
                     *l = l.min(v);
                     *h = h.max(v);
                     if *h - *l > tol {
@@ -917,9 +906,9 @@ fn trim_to_articulation(
             let last = flat_extent(j, true, out.end);
             // A lead hold is followed by real motion, not a creep within a few tolerances.
             let moves_after = active.iter().any(|&c| {
-                let col = s.filtered.get(c);
-                let at_hold = col.and_then(|col| col.get(last)).copied().unwrap_or(0.0);
-                col.and_then(|col| col.get(last..=out.end))
+                let at_hold = s.value(c, last);
+                s.column(c)
+                    .get(last..=out.end)
                     .unwrap_or_default()
                     .iter()
                     .any(|v| (v - at_hold).abs() > 0.25 * scale)
@@ -958,11 +947,12 @@ fn resample_poses(poses: &[Pose], n: usize) -> Vec<Pose> {
         .collect()
 }
 
-fn dist2(a: &Pose, b: &Pose, active: &[usize]) -> f64 {
+/// Squared distance of two poses over the `active` channels.
+fn dist2(a: &Pose, b: &Pose, active: &[Channel]) -> f64 {
     active
         .iter()
         .map(|&c| {
-            let d = a.0.get(c).copied().unwrap_or(0.0) - b.0.get(c).copied().unwrap_or(0.0);
+            let d = a.get(c) - b.get(c);
             d * d
         })
         .sum()
@@ -973,7 +963,7 @@ fn dist2(a: &Pose, b: &Pose, active: &[usize]) -> f64 {
 fn dtw_align(
     x: &[Pose],
     reference: &[Pose],
-    active: &[usize],
+    active: &[Channel],
     band: usize,
     cost: &mut Vec<f64>,
 ) -> Vec<Pose> {
@@ -1088,17 +1078,11 @@ fn mean_of(cycles: &[&Vec<Pose>], n: usize) -> Vec<Pose> {
 
 /// Pearson correlation of two cycles over the active channels, each channel centred on its
 /// own mean (so the shape counts, not the level). `None` when either is flat.
-fn similarity(x: &[Pose], y: &[Pose], active: &[usize]) -> Option<f64> {
+fn similarity(x: &[Pose], y: &[Pose], active: &[Channel]) -> Option<f64> {
     let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
     for &c in active {
-        let xs: Vec<f64> = x
-            .iter()
-            .map(|p| p.0.get(c).copied().unwrap_or(0.0))
-            .collect();
-        let ys: Vec<f64> = y
-            .iter()
-            .map(|p| p.0.get(c).copied().unwrap_or(0.0))
-            .collect();
+        let xs: Vec<f64> = x.iter().map(|p| p.get(c)).collect();
+        let ys: Vec<f64> = y.iter().map(|p| p.get(c)).collect();
         let mx = xs.iter().sum::<f64>() / xs.len().max(1) as f64;
         let my = ys.iter().sum::<f64>() / ys.len().max(1) as f64;
         for (a, b) in xs.iter().zip(&ys) {
@@ -1128,148 +1112,35 @@ pub fn build_viseme(
     }
     let rate = config.sample_rate_hz;
     let signals: Vec<Signal> = takes.iter().map(|t| signal(t, config)).collect();
-    let mut warnings = Vec::new();
-
-    // Active channels: pooled robust ranges over the takes.
     let ranges: Vec<[f64; CHANNEL_COUNT]> = signals.iter().map(robust_ranges).collect();
-    let mut pooled = [0.0; CHANNEL_COUNT];
-    for r in &ranges {
-        for (p, v) in pooled.iter_mut().zip(r) {
-            *p += v / ranges.len() as f64;
-        }
-    }
-    let mut order: Vec<usize> = (0..CHANNEL_COUNT).collect();
-    order.sort_by(|a, b| {
-        pooled
-            .get(*b)
-            .unwrap_or(&0.0)
-            .total_cmp(pooled.get(*a).unwrap_or(&0.0))
-            .then(a.cmp(b))
-    });
-    let active: Vec<usize> = order.iter().copied().take(config.active_channels).collect();
-    let active_channels: Vec<Channel> = active
-        .iter()
-        .filter_map(|&c| Channel::from_index(c))
-        .collect();
+    let builder = Builder {
+        viseme,
+        active: active_channels(&ranges, config.active_channels),
+        neutral,
+        config,
+    };
 
+    // Steps 4 to 8 take by take: rest, activity, period, cycles, tracking gaps.
+    let mut warnings = Vec::new();
     let mut take_reports = Vec::new();
     let mut cycles: Vec<CycleReport> = Vec::new();
     let mut cycle_poses: Vec<Vec<Pose>> = Vec::new();
     let mut rests = Vec::new();
-    for (ti, (take, s)) in takes.iter().zip(&signals).enumerate() {
-        let take_range = ranges
-            .get(ti)
-            .map_or(0.0, |r| r.iter().copied().fold(0.0, f64::max));
-        let gap_s = s.mask.iter().filter(|m| **m).count() as f64 / rate;
-        let still = take_range < config.min_motion || s.len() < 3;
-        let quiet = if neutral.is_none() && !still {
-            quiet_rest(s, &active, config)
-        } else {
-            None
-        };
-        let rest = neutral.or(quiet).unwrap_or_else(|| {
-            let poses: Vec<Pose> = (0..s.len()).map(|i| s.pose(i)).collect();
-            median_pose(&poses)
-        });
-        let rest_from = if neutral.is_some() {
-            "neutral capture"
-        } else if quiet.is_some() {
-            "quiet stretches"
-        } else {
-            "median of the take"
-        };
-        let mut report = TakeReport {
-            name: take.name.to_string(),
-            duration_s: s.len().saturating_sub(1) as f64 / rate,
-            period_s: None,
-            gap_s,
-            rest_from: rest_from.to_string(),
-            noise_floor: 0.0,
-            cycles_found: 0,
-            still,
-        };
-        if still {
-            warnings.push(format!(
-                "{}: viseme {viseme}: take {} has no motion (largest channel range {:.3}, below \
-                 min_motion {}); left out",
-                take.name, take.name, take_range, config.min_motion
-            ));
-            rests.push(rest);
-            take_reports.push(report);
-            continue;
-        }
-        // Refine a rest from quiet stretches: the median of the frames between the cycles
-        // found with it (the least activated quiet pose can be a cycle's lead posture).
-        let rest = if quiet.is_some() {
-            let a = activity(s, &active, &rest);
-            let (segs, _) = segments(
-                &a,
-                noise_floor(&a, config),
-                period_frames(&a, config),
-                config,
-            );
-            let mut inside = vec![false; s.len()];
-            for seg in &segs {
-                for f in inside.iter_mut().take(seg.end + 1).skip(seg.start) {
-                    *f = true;
-                }
-            }
-            let between: Vec<Pose> = (0..s.len())
-                .filter(|&i| {
-                    !inside.get(i).copied().unwrap_or(true)
-                        && !s.mask.get(i).copied().unwrap_or(true)
-                })
-                .map(|i| s.pose(i))
-                .collect();
-            if between.len() >= 10 {
-                median_pose(&between)
-            } else {
-                rest
-            }
-        } else {
-            rest
-        };
-        rests.push(rest);
-        let a = activity(s, &active, &rest);
-        let period = period_frames(&a, config);
-        report.period_s = period.map(|p| p as f64 / rate);
-        let noise = noise_floor(&a, config);
-        report.noise_floor = noise;
-        let (segs, _) = segments(&a, noise, period, config);
-        report.cycles_found = segs.len();
-        for seg in segs {
-            let seg = match config.ends {
-                Ends::Articulation => trim_to_articulation(s, &active, seg, &a, noise, config),
-                Ends::Rest => seg,
-            };
-            let poses: Vec<Pose> = (seg.start..=seg.end).map(|i| s.pose(i)).collect();
-            let lost = (seg.start..=seg.end)
-                .filter(|&i| s.mask.get(i).copied().unwrap_or(false))
-                .count();
-            cycles.push(CycleReport {
-                take: ti,
-                start_s: s.offset_s + seg.start as f64 / rate,
-                end_s: s.offset_s + seg.end as f64 / rate,
-                peak_activity: seg.peak,
-                similarity: None,
-                kept: lost == 0,
-                rejected_because: (lost > 0).then(|| {
-                    format!(
-                        "tracking lost for {:.2} s inside the cycle",
-                        lost as f64 / rate
-                    )
-                }),
-            });
+    for (ti, ((take, s), range)) in takes.iter().zip(&signals).zip(&ranges).enumerate() {
+        let cut = builder.cut_take(ti, take, s, range);
+        warnings.extend(cut.warning);
+        rests.push(cut.rest);
+        for (cycle, poses) in cut.cycles {
+            cycles.push(cycle);
             cycle_poses.push(poses);
         }
-        take_reports.push(report);
+        take_reports.push(cut.report);
     }
     let rest = median_pose(&rests);
     let rest_values: Vec<ChannelValue> = rest
         .iter()
         .map(|(channel, value)| ChannelValue { channel, value })
         .collect();
-
     if take_reports.iter().all(|t| t.still) {
         warnings.push(format!(
             "viseme {viseme}: no motion in any take; built as the rest pose held (a still mouth)"
@@ -1278,7 +1149,7 @@ pub fn build_viseme(
             viseme,
             frames: vec![rest.clamped(); config.frames],
             aligned_cycles: Vec::new(),
-            active_channels,
+            active_channels: builder.active,
             rest: rest_values,
             takes: take_reports,
             cycles,
@@ -1295,60 +1166,8 @@ pub fn build_viseme(
         });
     }
 
-    // Duration and amplitude outliers, against the medians of the cycles still in.
-    let reject = |cycles: &mut Vec<CycleReport>, k: usize, why: String| {
-        if let Some(c) = cycles.get_mut(k) {
-            c.kept = false;
-            c.rejected_because = Some(why);
-        }
-    };
-    let in_play: Vec<usize> = (0..cycles.len())
-        .filter(|&k| cycles.get(k).is_some_and(|c| c.kept))
-        .collect();
-    let durations: Vec<f64> = in_play
-        .iter()
-        .filter_map(|&k| cycles.get(k).map(CycleReport::duration_s))
-        .collect();
-    let peaks: Vec<f64> = in_play
-        .iter()
-        .filter_map(|&k| cycles.get(k).map(|c| c.peak_activity))
-        .collect();
-    let (median_d, median_a) = (percentile(&durations, 0.5), percentile(&peaks, 0.5));
-    for &k in &in_play {
-        let Some(c) = cycles.get(k) else { continue };
-        let (d, a) = (c.duration_s(), c.peak_activity);
-        let min_d = (config.min_duration_ratio * median_d).max(2.0 / rate);
-        if d < min_d {
-            reject(
-                &mut cycles,
-                k,
-                format!(
-                    "too short: {d:.2} s, below {min_d:.2} s ({} × the median {median_d:.2} s)",
-                    config.min_duration_ratio
-                ),
-            );
-        } else if d > config.max_duration_ratio * median_d {
-            reject(
-                &mut cycles,
-                k,
-                format!(
-                    "too long: {d:.2} s, above {} × the median {median_d:.2} s",
-                    config.max_duration_ratio
-                ),
-            );
-        } else if a < config.min_amplitude_ratio * median_a {
-            reject(
-                &mut cycles,
-                k,
-                format!(
-                    "too weak: peak activity {a:.3}, below {} × the median {median_a:.3}",
-                    config.min_amplitude_ratio
-                ),
-            );
-        }
-    }
-
-    // Alignment and fusion, then shape outliers, then once more without them.
+    // Steps 8 and 9: duration and amplitude outliers, alignment and fusion, shape outliers.
+    reject_outliers(&mut cycles, config);
     let kept_durations: Vec<f64> = cycles
         .iter()
         .filter(|c| c.kept)
@@ -1360,138 +1179,27 @@ pub fn build_viseme(
         .iter()
         .map(|p| resample_poses(p, length))
         .collect();
-    let band = ((config.dtw_band * length as f64).round() as usize).max(2);
-    let mut cost = Vec::new();
-    let mut fused = Vec::new();
-    let mut aligned: Vec<Option<Vec<Pose>>> = vec![None; cycles.len()];
-    for round in 0..2 {
-        let kept: Vec<usize> = (0..cycles.len())
-            .filter(|&k| cycles.get(k).is_some_and(|c| c.kept))
-            .collect();
-        if kept.len() < config.min_cycles {
-            break;
-        }
-        let members: Vec<&Vec<Pose>> = kept.iter().filter_map(|&k| normalised.get(k)).collect();
-        let plain = mean_of(&members, length);
-        // Start from the cycle nearest the plain mean.
-        let start = members
-            .iter()
-            .map(|c| {
-                c.iter()
-                    .zip(&plain)
-                    .map(|(p, q)| dist2(p, q, &active))
-                    .sum::<f64>()
-            })
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |b, (i, d)| if d < b.1 { (i, d) } else { b },
-            )
-            .0;
-        let mut reference = members.get(start).map(|c| (*c).clone()).unwrap_or(plain);
-        let mut warped: Vec<Vec<Pose>> = members.iter().map(|c| (*c).clone()).collect();
-        for _ in 0..config.dtw_iterations.max(1) {
-            warped = members
-                .iter()
-                .map(|c| dtw_align(c, &reference, &active, band, &mut cost))
-                .collect();
-            let refs: Vec<&Vec<Pose>> = warped.iter().collect();
-            reference = mean_of(&refs, length);
-        }
-        if config.dtw_iterations == 0 {
-            warped = members.iter().map(|c| (*c).clone()).collect();
-            let refs: Vec<&Vec<Pose>> = warped.iter().collect();
-            reference = mean_of(&refs, length);
-        }
-        for (&k, w) in kept.iter().zip(&warped) {
-            let sim = similarity(w, &reference, &active);
-            if let Some(c) = cycles.get_mut(k) {
-                c.similarity = sim;
-            }
-            if let Some(slot) = aligned.get_mut(k) {
-                *slot = Some(w.clone());
-            }
-        }
-        fused = reference;
-        if round == 0 {
-            let mut any = false;
-            for &k in &kept {
-                let sim = cycles.get(k).and_then(|c| c.similarity);
-                if sim.is_none_or(|s| s < config.min_similarity) {
-                    any = true;
-                    reject(
-                        &mut cycles,
-                        k,
-                        match sim {
-                            Some(s) => format!(
-                                "unlike the others: correlation {s:.2} with the mean after alignment, below {}",
-                                config.min_similarity
-                            ),
-                            None => "unlike the others: flat after alignment".to_string(),
-                        },
-                    );
-                }
-            }
-            if !any {
-                break;
-            }
-        }
-    }
-    let kept: Vec<usize> = (0..cycles.len())
-        .filter(|&k| cycles.get(k).is_some_and(|c| c.kept))
+    let Fusion { fused, aligned } = builder.align_and_fuse(&mut cycles, &normalised, length);
+    let kept_aligned: Vec<&Vec<Pose>> = cycles
+        .iter()
+        .zip(&aligned)
+        .filter(|(c, _)| c.kept)
+        .filter_map(|(_, a)| a.as_ref())
         .collect();
-    if kept.len() < config.min_cycles || fused.is_empty() {
-        let mut reasons: Vec<(String, usize)> = Vec::new();
-        for c in &cycles {
-            if let Some(r) = &c.rejected_because {
-                let key = r.split([':', ' ']).take(2).collect::<Vec<_>>().join(" ");
-                match reasons.iter_mut().find(|(k, _)| *k == key) {
-                    Some((_, n)) => *n += 1,
-                    None => reasons.push((key, 1)),
-                }
-            }
-        }
-        let reasons = if reasons.is_empty() {
-            "no rejections: too few cycles found; check the capture shows repeated pronunciations"
-                .to_string()
-        } else {
-            reasons
-                .iter()
-                .map(|(k, n)| format!("{n} {k}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
+    let kept = cycles.iter().filter(|c| c.kept).count();
+    if kept < config.min_cycles || fused.is_empty() {
         return Err(BuildError::TooFewCycles {
             viseme,
             found: cycles.len(),
-            kept: kept.len(),
+            kept,
             needed: config.min_cycles,
             takes: takes.len(),
-            reasons,
+            reasons: rejection_summary(&cycles),
         });
     }
-    // Spread around the mean.
-    let mut spread = [0.0; CHANNEL_COUNT];
-    let kept_aligned: Vec<&Vec<Pose>> = kept
-        .iter()
-        .filter_map(|&k| aligned.get(k).and_then(Option::as_ref))
-        .collect();
-    for w in &kept_aligned {
-        for (p, m) in w.iter().zip(&fused) {
-            for ((s, a), b) in spread.iter_mut().zip(p.0.iter()).zip(m.0.iter()) {
-                *s += (a - b) * (a - b);
-            }
-        }
-    }
-    let count = (kept_aligned.len() * length).max(1) as f64;
-    let spread: Vec<ChannelValue> = Channel::ALL
-        .into_iter()
-        .zip(spread)
-        .map(|(channel, s)| ChannelValue {
-            channel,
-            value: (s / count).sqrt(),
-        })
-        .collect();
+
+    // Step 10: the spread around the mean, duration normalisation.
+    let spread = spread(&kept_aligned, &fused, length);
     let mut frames = resample_poses(&fused, config.frames);
     if config.ends == Ends::Rest {
         pin_to_rest(&mut frames, &rest);
@@ -1505,15 +1213,389 @@ pub fn build_viseme(
         viseme,
         frames,
         aligned_cycles,
-        active_channels,
+        active_channels: builder.active,
         rest: rest_values,
         takes: take_reports,
         cycles,
-        kept: kept.len(),
+        kept,
         spread,
         no_motion: false,
         warnings,
     })
+}
+
+/// Step 3: the `count` channels with the largest robust range pooled over the takes (mean of
+/// each take's `ranges`), ties in channel order.
+fn active_channels(ranges: &[[f64; CHANNEL_COUNT]], count: usize) -> Vec<Channel> {
+    let mut pooled = [0.0; CHANNEL_COUNT];
+    for r in ranges {
+        for (p, v) in pooled.iter_mut().zip(r) {
+            *p += v / ranges.len() as f64;
+        }
+    }
+    let mut order = Channel::ALL;
+    order.sort_by(|a, b| {
+        pooled[b.index()]
+            .total_cmp(&pooled[a.index()])
+            .then(a.index().cmp(&b.index()))
+    });
+    order.into_iter().take(count).collect()
+}
+
+/// What every take of one viseme is read with.
+struct Builder<'a> {
+    viseme: VisemeId,
+    /// The active channels (step 3).
+    active: Vec<Channel>,
+    /// The rest pose of a neutral capture, if any.
+    neutral: Option<Pose>,
+    config: &'a BuildConfig,
+}
+
+/// One take cut into cycles.
+struct Cut {
+    report: TakeReport,
+    /// The take's rest pose.
+    rest: Pose,
+    /// The cycles found, each with its poses (frames `start..=end` of the take).
+    cycles: Vec<(CycleReport, Vec<Pose>)>,
+    /// Why the take was left out, if it was.
+    warning: Option<String>,
+}
+
+/// The fused cycle and, per cycle, its alignment to it (`None` for a cycle never aligned).
+struct Fusion {
+    fused: Vec<Pose>,
+    aligned: Vec<Option<Vec<Pose>>>,
+}
+
+impl Builder<'_> {
+    /// Steps 4 to 8 for take number `ti`, `s` its signal and `range` its robust ranges: the
+    /// rest, the cycles, and the cycles touching a held tracking gap rejected.
+    fn cut_take(
+        &self,
+        ti: usize,
+        take: &Take<'_>,
+        s: &Signal,
+        range: &[f64; CHANNEL_COUNT],
+    ) -> Cut {
+        let (config, active) = (self.config, &self.active[..]);
+        let rate = config.sample_rate_hz;
+        let take_range = range.iter().copied().fold(0.0, f64::max);
+        let still = take_range < config.min_motion || s.len() < 3;
+        let quiet = if self.neutral.is_none() && !still {
+            quiet_rest(s, active, config)
+        } else {
+            None
+        };
+        let (rest, rest_from) = match (self.neutral, quiet) {
+            (Some(neutral), _) => (neutral, "neutral capture"),
+            (None, Some(quiet)) => (quiet, "quiet stretches"),
+            (None, None) => {
+                let poses: Vec<Pose> = (0..s.len()).map(|i| s.pose(i)).collect();
+                (median_pose(&poses), "median of the take")
+            }
+        };
+        let mut report = TakeReport {
+            name: take.name.to_string(),
+            duration_s: s.len().saturating_sub(1) as f64 / rate,
+            period_s: None,
+            gap_s: s.mask.iter().filter(|m| **m).count() as f64 / rate,
+            rest_from: rest_from.to_string(),
+            noise_floor: 0.0,
+            cycles_found: 0,
+            still,
+        };
+        if still {
+            let warning = format!(
+                "{}: viseme {}: take {} has no motion (largest channel range {:.3}, below \
+                 min_motion {}); left out",
+                take.name, self.viseme, take.name, take_range, config.min_motion
+            );
+            return Cut {
+                report,
+                rest,
+                cycles: Vec::new(),
+                warning: Some(warning),
+            };
+        }
+        let rest = if quiet.is_some() {
+            refine_rest(s, active, rest, config)
+        } else {
+            rest
+        };
+        let a = activity(s, active, &rest);
+        let period = period_frames(&a, config);
+        report.period_s = period.map(|p| p as f64 / rate);
+        let noise = noise_floor(&a, config);
+        report.noise_floor = noise;
+        let (segs, _) = segments(&a, noise, period, config);
+        report.cycles_found = segs.len();
+        let cycles = segs
+            .into_iter()
+            .map(|seg| {
+                let seg = match config.ends {
+                    Ends::Articulation => trim_to_articulation(s, active, seg, &a, noise, config),
+                    Ends::Rest => seg,
+                };
+                let poses: Vec<Pose> = (seg.start..=seg.end).map(|i| s.pose(i)).collect();
+                let lost = s
+                    .mask
+                    .iter()
+                    .take(seg.end + 1)
+                    .skip(seg.start)
+                    .filter(|m| **m)
+                    .count();
+                let cycle = CycleReport {
+                    take: ti,
+                    start_s: s.offset_s + seg.start as f64 / rate,
+                    end_s: s.offset_s + seg.end as f64 / rate,
+                    peak_activity: seg.peak,
+                    similarity: None,
+                    kept: lost == 0,
+                    rejected_because: (lost > 0).then(|| {
+                        format!(
+                            "tracking lost for {:.2} s inside the cycle",
+                            lost as f64 / rate
+                        )
+                    }),
+                };
+                (cycle, poses)
+            })
+            .collect();
+        Cut {
+            report,
+            rest,
+            cycles,
+            warning: None,
+        }
+    }
+
+    /// Step 9 with the shape outliers of step 8: the kept cycles (`normalised` to `length`)
+    /// aligned and fused; those unlike the fused mean rejected, then once more without them.
+    fn align_and_fuse(
+        &self,
+        cycles: &mut [CycleReport],
+        normalised: &[Vec<Pose>],
+        length: usize,
+    ) -> Fusion {
+        let (config, active) = (self.config, &self.active[..]);
+        let band = ((config.dtw_band * length as f64).round() as usize).max(2);
+        let mut cost = Vec::new();
+        let mut fused = Vec::new();
+        let mut aligned: Vec<Option<Vec<Pose>>> = vec![None; cycles.len()];
+        for round in 0..2 {
+            let members: Vec<&Vec<Pose>> = cycles
+                .iter()
+                .zip(normalised)
+                .filter(|(c, _)| c.kept)
+                .map(|(_, p)| p)
+                .collect();
+            if members.len() < config.min_cycles {
+                break;
+            }
+            let (reference, warped) = self.dtw_mean(&members, band, length, &mut cost);
+            let kept = cycles
+                .iter_mut()
+                .zip(aligned.iter_mut())
+                .filter(|(c, _)| c.kept);
+            for ((c, slot), w) in kept.zip(warped) {
+                c.similarity = similarity(&w, &reference, active);
+                *slot = Some(w);
+            }
+            fused = reference;
+            if round == 0 && !reject_unlike(cycles, config) {
+                break;
+            }
+        }
+        Fusion { fused, aligned }
+    }
+
+    /// DTW barycentric averaging of `members` (step 9): the mean and every member aligned to
+    /// it.
+    fn dtw_mean(
+        &self,
+        members: &[&Vec<Pose>],
+        band: usize,
+        length: usize,
+        cost: &mut Vec<f64>,
+    ) -> (Vec<Pose>, Vec<Vec<Pose>>) {
+        let (config, active) = (self.config, &self.active[..]);
+        let plain = mean_of(members, length);
+        // Start from the cycle nearest the plain mean.
+        let start = members
+            .iter()
+            .map(|c| {
+                c.iter()
+                    .zip(&plain)
+                    .map(|(p, q)| dist2(p, q, active))
+                    .sum::<f64>()
+            })
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |b, (i, d)| if d < b.1 { (i, d) } else { b },
+            )
+            .0;
+        let mut reference = members.get(start).map(|c| (*c).clone()).unwrap_or(plain);
+        let mut warped: Vec<Vec<Pose>> = members.iter().map(|c| (*c).clone()).collect();
+        for _ in 0..config.dtw_iterations.max(1) {
+            warped = members
+                .iter()
+                .map(|c| dtw_align(c, &reference, active, band, cost))
+                .collect();
+            let refs: Vec<&Vec<Pose>> = warped.iter().collect();
+            reference = mean_of(&refs, length);
+        }
+        if config.dtw_iterations == 0 {
+            warped = members.iter().map(|c| (*c).clone()).collect();
+            let refs: Vec<&Vec<Pose>> = warped.iter().collect();
+            reference = mean_of(&refs, length);
+        }
+        (reference, warped)
+    }
+}
+
+/// Step 4, without a neutral capture: the rest refined from the quiet stretches' `rest` to
+/// the median of the frames between the cycles found with it (the least activated quiet pose
+/// can be a cycle's lead posture); `rest` itself when fewer than 10 frames lie between.
+fn refine_rest(s: &Signal, active: &[Channel], rest: Pose, config: &BuildConfig) -> Pose {
+    let a = activity(s, active, &rest);
+    let (segs, _) = segments(
+        &a,
+        noise_floor(&a, config),
+        period_frames(&a, config),
+        config,
+    );
+    let mut inside = vec![false; s.len()];
+    for seg in &segs {
+        for f in inside.iter_mut().take(seg.end + 1).skip(seg.start) {
+            *f = true;
+        }
+    }
+    let between: Vec<Pose> = inside
+        .iter()
+        .zip(&s.mask)
+        .enumerate()
+        .filter(|(_, (inside, lost))| !**inside && !**lost)
+        .map(|(i, _)| s.pose(i))
+        .collect();
+    if between.len() >= 10 {
+        median_pose(&between)
+    } else {
+        rest
+    }
+}
+
+/// Rejects `cycle` for `why`.
+fn reject(cycle: &mut CycleReport, why: String) {
+    cycle.kept = false;
+    cycle.rejected_because = Some(why);
+}
+
+/// Step 8: duration and amplitude outliers, against the medians of the cycles still in.
+fn reject_outliers(cycles: &mut [CycleReport], config: &BuildConfig) {
+    let rate = config.sample_rate_hz;
+    let in_play = || cycles.iter().filter(|c| c.kept);
+    let durations: Vec<f64> = in_play().map(CycleReport::duration_s).collect();
+    let peaks: Vec<f64> = in_play().map(|c| c.peak_activity).collect();
+    let (median_d, median_a) = (percentile(&durations, 0.5), percentile(&peaks, 0.5));
+    for c in cycles.iter_mut().filter(|c| c.kept) {
+        let (d, a) = (c.duration_s(), c.peak_activity);
+        let min_d = (config.min_duration_ratio * median_d).max(2.0 / rate);
+        if d < min_d {
+            reject(
+                c,
+                format!(
+                    "too short: {d:.2} s, below {min_d:.2} s ({} × the median {median_d:.2} s)",
+                    config.min_duration_ratio
+                ),
+            );
+        } else if d > config.max_duration_ratio * median_d {
+            reject(
+                c,
+                format!(
+                    "too long: {d:.2} s, above {} × the median {median_d:.2} s",
+                    config.max_duration_ratio
+                ),
+            );
+        } else if a < config.min_amplitude_ratio * median_a {
+            reject(
+                c,
+                format!(
+                    "too weak: peak activity {a:.3}, below {} × the median {median_a:.3}",
+                    config.min_amplitude_ratio
+                ),
+            );
+        }
+    }
+}
+
+/// Step 8 after alignment: rejects the kept cycles unlike the fused mean. Whether any was.
+fn reject_unlike(cycles: &mut [CycleReport], config: &BuildConfig) -> bool {
+    let mut any = false;
+    for c in cycles.iter_mut().filter(|c| c.kept) {
+        let sim = c.similarity;
+        if sim.is_none_or(|s| s < config.min_similarity) {
+            any = true;
+            reject(
+                c,
+                match sim {
+                    Some(s) => format!(
+                        "unlike the others: correlation {s:.2} with the mean after alignment, below {}",
+                        config.min_similarity
+                    ),
+                    None => "unlike the others: flat after alignment".to_string(),
+                },
+            );
+        }
+    }
+    any
+}
+
+/// Why too few cycles were kept: each kind of rejection with its count, in order of first
+/// appearance.
+fn rejection_summary(cycles: &[CycleReport]) -> String {
+    let mut reasons: Vec<(String, usize)> = Vec::new();
+    for r in cycles.iter().filter_map(|c| c.rejected_because.as_ref()) {
+        let key = r.split([':', ' ']).take(2).collect::<Vec<_>>().join(" ");
+        match reasons.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, n)) => *n += 1,
+            None => reasons.push((key, 1)),
+        }
+    }
+    if reasons.is_empty() {
+        "no rejections: too few cycles found; check the capture shows repeated pronunciations"
+            .to_string()
+    } else {
+        reasons
+            .iter()
+            .map(|(k, n)| format!("{n} {k}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// The RMS deviation of the `aligned` cycles (each `length` poses) from the `fused` mean,
+/// per channel.
+fn spread(aligned: &[&Vec<Pose>], fused: &[Pose], length: usize) -> Vec<ChannelValue> {
+    let mut spread = [0.0; CHANNEL_COUNT];
+    for w in aligned {
+        for (p, m) in w.iter().zip(fused) {
+            for ((s, a), b) in spread.iter_mut().zip(p.0.iter()).zip(m.0.iter()) {
+                *s += (a - b) * (a - b);
+            }
+        }
+    }
+    let count = (aligned.len() * length).max(1) as f64;
+    Channel::ALL
+        .into_iter()
+        .zip(spread)
+        .map(|(channel, s)| ChannelValue {
+            channel,
+            value: (s / count).sqrt(),
+        })
+        .collect()
 }
 
 /// Adds the linear ramp that puts the first and last frames on `rest`.
@@ -1528,13 +1610,11 @@ fn pin_to_rest(frames: &mut [Pose], rest: &Pose) {
         } else {
             0.0
         };
-        for c in 0..CHANNEL_COUNT {
-            let r = rest.0.get(c).copied().unwrap_or(0.0);
-            let d0 = r - first.0.get(c).copied().unwrap_or(0.0);
-            let d1 = r - last.0.get(c).copied().unwrap_or(0.0);
-            if let Some(v) = f.0.get_mut(c) {
-                *v += (1.0 - tau) * d0 + tau * d1;
-            }
+        for c in Channel::ALL {
+            let r = rest.get(c);
+            let d0 = r - first.get(c);
+            let d1 = r - last.get(c);
+            f.set(c, f.get(c) + (1.0 - tau) * d0 + tau * d1);
         }
     }
 }
@@ -1581,7 +1661,7 @@ mod tests {
         };
         let (a, b) = (mk(0.0), mk(0.08));
         let mut cost = Vec::new();
-        let active = [Channel::JawOpen.index()];
+        let active = [Channel::JawOpen];
         let warped = dtw_align(&b, &a, &active, 12, &mut cost);
         let before: f64 = a.iter().zip(&b).map(|(p, q)| dist2(p, q, &active)).sum();
         let after: f64 = a

@@ -681,35 +681,92 @@ const DEBTS: &[char] = &['钱', '债', '款', '贷', '账'];
 
 /// Applies the context rules (module documentation) to the single-character segments of a run.
 pub(crate) fn apply_context_rules(ctx: &Context<'_>, readings: &mut [Reading]) {
-    let text = ctx.text;
-    let at = |i: usize| text.get(ctx.run_start + i).copied();
-    let set = |readings: &mut [Reading], i: usize, spelling: &str, tone: Tone| {
-        if let (Some(r), Ok(syllable)) = (readings.get_mut(i), PlainSyllable::parse(spelling)) {
-            *r = Reading {
-                syllable,
-                tone: Some(tone),
-            };
-        }
-    };
     // For each character of the run: the index of its word in `ctx.words`.
     let mut word_of = Vec::with_capacity(readings.len());
     for (w, word) in ctx.words.iter().enumerate() {
         word_of.extend(std::iter::repeat_n(w, word.len));
     }
-    let word_chars = |w: usize| -> &[char] {
-        ctx.words
-            .get(w)
-            .and_then(|word| {
-                text.get(ctx.run_start + word.start..ctx.run_start + word.start + word.len)
-            })
-            .unwrap_or_default()
-    };
     for seg in ctx.segments {
         if seg.len != 1 {
             continue;
         }
         let i = seg.start;
-        let Some(c) = at(i) else { continue };
+        // A segment past the end of the text reads as it is.
+        let Some(n) = Neighbourhood::of(ctx, &word_of, readings, i) else {
+            continue;
+        };
+        if let Some((spelling, tone)) = n.rule()
+            && let (Some(r), Ok(syllable)) = (readings.get_mut(i), PlainSyllable::parse(spelling))
+        {
+            *r = Reading {
+                syllable,
+                tone: Some(tone),
+            };
+        }
+        repeat_reduplicated(ctx, readings, i, n.c);
+    }
+}
+
+/// X一X, X了X: the second X (character `i` of the run, `c`) reads like the first.
+fn repeat_reduplicated(ctx: &Context<'_>, readings: &mut [Reading], i: usize, c: char) {
+    let at = |i: usize| ctx.text.get(ctx.run_start + i).copied();
+    if i >= 2
+        && at(i - 2) == Some(c)
+        && at(i - 1).is_some_and(|m| ['一', '了'].contains(&m))
+        && let Some(&first) = readings.get(i - 2)
+        && let Some(r) = readings.get_mut(i)
+    {
+        *r = first;
+    }
+}
+
+/// What the context rules look at around one single-character segment.
+struct Neighbourhood<'a> {
+    /// The character.
+    c: char,
+    /// Its index in the run.
+    i: usize,
+    /// The previous character of the run.
+    prev: Option<char>,
+    /// The previous character of the whole text (across the run's start).
+    prev_in_text: Option<char>,
+    /// The next character of the run.
+    next: Option<char>,
+    /// A word of its own, not a character of a longer word split for its reading.
+    free: bool,
+    /// The word after the character's word.
+    next_word: &'a [char],
+    /// The character's word.
+    this_word: &'a [char],
+    /// The character begins its word.
+    starts_word: bool,
+    /// The character ends its word.
+    ends_word: bool,
+    /// After the complement particle 得 (de, as read already).
+    after_de: bool,
+    /// One of 睡 in the four characters before.
+    sleep_before: bool,
+}
+
+impl<'a> Neighbourhood<'a> {
+    /// The neighbourhood of character `i` of the run; `None` if the run has no character `i`.
+    fn of(
+        ctx: &Context<'a>,
+        word_of: &[usize],
+        readings: &[Reading],
+        i: usize,
+    ) -> Option<Neighbourhood<'a>> {
+        let text = ctx.text;
+        let at = |i: usize| text.get(ctx.run_start + i).copied();
+        let word_chars = |w: usize| -> &'a [char] {
+            ctx.words
+                .get(w)
+                .and_then(|word| {
+                    text.get(ctx.run_start + word.start..ctx.run_start + word.start + word.len)
+                })
+                .unwrap_or_default()
+        };
+        let c = at(i)?;
         let prev = i.checked_sub(1).and_then(at);
         let prev_in_text = (ctx.run_start + i)
             .checked_sub(1)
@@ -720,21 +777,46 @@ pub(crate) fn apply_context_rules(ctx: &Context<'_>, readings: &mut [Reading]) {
         } else {
             None
         };
-        // A word of its own, not a character of a longer word split for its reading.
         let word = word_of.get(i).copied();
-        let free = word.is_some_and(|w| word_chars(w).len() == 1);
-        let next_word = word.map_or(&[][..], |w| word_chars(w + 1));
         let this_word = word.map_or(&[][..], word_chars);
         // Where the character is in its word: first, last.
         let word_start = word.and_then(|w| ctx.words.get(w)).map(|w| w.start);
-        let starts_word = word_start == Some(i);
-        let ends_word = word_start.is_some_and(|s| s + this_word.len() == i + 1);
+        Some(Neighbourhood {
+            c,
+            i,
+            prev,
+            prev_in_text,
+            next,
+            free: word.is_some_and(|w| word_chars(w).len() == 1),
+            next_word: word.map_or(&[][..], |w| word_chars(w + 1)),
+            this_word,
+            starts_word: word_start == Some(i),
+            ends_word: word_start.is_some_and(|s| s + this_word.len() == i + 1),
+            after_de: prev == Some('得')
+                && i.checked_sub(1)
+                    .and_then(|j| readings.get(j))
+                    .is_some_and(|r| r.tone == Some(Tone::Neutral)),
+            sleep_before: (i.saturating_sub(4)..i).any(|j| at(j) == Some('睡')),
+        })
+    }
+
+    /// The reading the rules give the character, `None` to keep the one it has.
+    fn rule(&self) -> Option<(&'static str, Tone)> {
+        let Neighbourhood {
+            c,
+            i,
+            prev,
+            prev_in_text,
+            next,
+            free,
+            next_word,
+            this_word,
+            starts_word,
+            ends_word,
+            after_de,
+            sleep_before,
+        } = *self;
         let is = |set: &[char], c: Option<char>| c.is_some_and(|c| set.contains(&c));
-        // After the complement particle 得 (de, as read already).
-        let after_de = prev == Some('得')
-            && i.checked_sub(1)
-                .and_then(|j| readings.get(j))
-                .is_some_and(|r| r.tone == Some(Tone::Neutral));
         let after_complement_de = after_de && (next.is_none() || is(&['吗', '吧', '呢'], next));
         let classifier = is(NUMERALS, prev_in_text)
             || is(CLASSIFIER_PREV, prev)
@@ -743,8 +825,7 @@ pub(crate) fn apply_context_rules(ctx: &Context<'_>, readings: &mut [Reading]) {
             '一', '数', '不', '得', '着', '了', '过', '到', '清', '完', '出', '起',
         ];
         let returning = &['给', '回', '清', '钱', '书', '债', '款'];
-        let sleep_before = (i.saturating_sub(4)..i).any(|j| at(j) == Some('睡'));
-        let rule = match c {
+        match c {
             // The modal děi is a word of its own: 得 beginning a longer word is the verb dé
             // (得以, 得名), the default.
             '得' if !free && starts_word => None,
@@ -802,18 +883,6 @@ pub(crate) fn apply_context_rules(ctx: &Context<'_>, readings: &mut [Reading]) {
                 .find(|(verb, _, _)| *verb == c)
                 .map(|&(_, spelling, tone)| (spelling, tone)),
             _ => None,
-        };
-        if let Some((spelling, tone)) = rule {
-            set(readings, i, spelling, tone);
-        }
-        // X一X, X了X: the second X reads like the first.
-        if i >= 2
-            && at(i - 2) == Some(c)
-            && is(&['一', '了'], at(i - 1))
-            && let Some(&first) = readings.get(i - 2)
-            && let Some(r) = readings.get_mut(i)
-        {
-            *r = first;
         }
     }
 }
