@@ -1121,21 +1121,13 @@ pub fn build_viseme(
     };
 
     // Steps 4 to 8 take by take: rest, activity, period, cycles, tracking gaps.
-    let mut warnings = Vec::new();
-    let mut take_reports = Vec::new();
-    let mut cycles: Vec<CycleReport> = Vec::new();
-    let mut cycle_poses: Vec<Vec<Pose>> = Vec::new();
-    let mut rests = Vec::new();
-    for (ti, ((take, s), range)) in takes.iter().zip(&signals).zip(&ranges).enumerate() {
-        let cut = builder.cut_take(ti, take, s, range);
-        warnings.extend(cut.warning);
-        rests.push(cut.rest);
-        for (cycle, poses) in cut.cycles {
-            cycles.push(cycle);
-            cycle_poses.push(poses);
-        }
-        take_reports.push(cut.report);
-    }
+    let Takes {
+        reports: take_reports,
+        mut cycles,
+        cycle_poses,
+        rests,
+        mut warnings,
+    } = builder.cut_takes(takes, &signals, &ranges);
     let rest = median_pose(&rests);
     let rest_values: Vec<ChannelValue> = rest
         .iter()
@@ -1269,7 +1261,45 @@ struct Fusion {
     aligned: Vec<Option<Vec<Pose>>>,
 }
 
+/// Every take of a viseme cut into cycles, in take order.
+struct Takes {
+    reports: Vec<TakeReport>,
+    cycles: Vec<CycleReport>,
+    /// The poses of each of `cycles`.
+    cycle_poses: Vec<Vec<Pose>>,
+    /// Each take's rest pose.
+    rests: Vec<Pose>,
+    warnings: Vec<String>,
+}
+
 impl Builder<'_> {
+    /// [`Builder::cut_take`] for every take, gathered.
+    fn cut_takes(
+        &self,
+        takes: &[Take<'_>],
+        signals: &[Signal],
+        ranges: &[[f64; CHANNEL_COUNT]],
+    ) -> Takes {
+        let mut out = Takes {
+            reports: Vec::new(),
+            cycles: Vec::new(),
+            cycle_poses: Vec::new(),
+            rests: Vec::new(),
+            warnings: Vec::new(),
+        };
+        for (ti, ((take, s), range)) in takes.iter().zip(signals).zip(ranges).enumerate() {
+            let cut = self.cut_take(ti, take, s, range);
+            out.warnings.extend(cut.warning);
+            out.rests.push(cut.rest);
+            for (cycle, poses) in cut.cycles {
+                out.cycles.push(cycle);
+                out.cycle_poses.push(poses);
+            }
+            out.reports.push(cut.report);
+        }
+        out
+    }
+
     /// Steps 4 to 8 for take number `ti`, `s` its signal and `range` its robust ranges: the
     /// rest, the cycles, and the cycles touching a held tracking gap rejected.
     fn cut_take(
