@@ -363,6 +363,12 @@ impl<'a> SquareSums<'a> {
     fn up_to(&self, end: usize) -> f64 {
         let end = end.min(self.samples.len());
         let block = end / SQUARE_BLOCK;
+        // `blocks` holds one sum per whole block and the leading 0, so `block` is in it.
+        debug_assert!(
+            block < self.blocks.len(),
+            "block {block} of {}",
+            self.blocks.len()
+        );
         let whole = self.blocks.get(block).copied().unwrap_or(0.0);
         whole
             + sum_of_squares(

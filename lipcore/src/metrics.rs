@@ -173,6 +173,7 @@ impl Summary {
             .filter_map(|c| metrics.iter().find(|m| m.channel == *c))
             .collect();
         let pccs: Vec<f64> = picked.iter().filter_map(|m| m.pcc).collect();
+        // The mean over the picked channels; 0 over none (an empty summary).
         let avg = |f: fn(&ChannelMetrics) -> f64| {
             mean(&picked.iter().map(|m| f(m)).collect::<Vec<_>>()).unwrap_or(0.0)
         };
@@ -386,6 +387,9 @@ pub fn compare(
         .map(|c| {
             let x = column(&cand_channels, c, lo, hi);
             let y = column(&gridded.channels, c, rlo, rhi);
+            // The best lag's overlap has at least MIN_OVERLAP_FRAMES (4) frames on both sides,
+            // so RMSE and MAJ are defined.
+            debug_assert!(x.len() == y.len() && x.len() >= MIN_OVERLAP_FRAMES);
             ChannelMetrics {
                 channel: c,
                 pcc: pearson(&x, &y),

@@ -369,16 +369,19 @@ impl Retargeting {
                 samples: samples.len(),
             });
         };
+        // One column per actuator: its 27 weights, then its offset.
         let theta = cholesky.solve(&rhs);
+        debug_assert_eq!(theta.shape(), (CHANNEL_COUNT + 1, k));
         let mut w = Vec::with_capacity(k);
         let mut offset = Vec::with_capacity(k);
-        for col in 0..k {
+        for column in theta.column_iter() {
+            let mut values = column.iter().copied();
             let mut row = [0.0; CHANNEL_COUNT];
-            for (i, value) in row.iter_mut().enumerate() {
-                *value = theta.get((i, col)).copied().unwrap_or(0.0);
+            for (value, theta) in row.iter_mut().zip(values.by_ref()) {
+                *value = theta;
             }
             w.push(row);
-            offset.push(theta.get((CHANNEL_COUNT, col)).copied().unwrap_or(0.0));
+            offset.extend(values.next());
         }
         Retargeting::with_inverse_ridge(
             prior.actuator_names.clone(),
@@ -393,9 +396,7 @@ impl Retargeting {
 /// positive definite, so the Cholesky factorisation exists.
 fn ridge_inverse(w: &[[f64; CHANNEL_COUNT]], ridge: f64) -> Vec<f64> {
     let k = w.len();
-    let wm = DMatrix::<f64>::from_fn(k, CHANNEL_COUNT, |r, c| {
-        w.get(r).and_then(|row| row.get(c)).copied().unwrap_or(0.0)
-    });
+    let wm = DMatrix::<f64>::from_row_iterator(k, CHANNEL_COUNT, w.iter().flatten().copied());
     let mut gram = &wm * wm.transpose();
     for i in 0..k {
         if let Some(d) = gram.get_mut((i, i)) {
@@ -407,13 +408,8 @@ fn ridge_inverse(w: &[[f64; CHANNEL_COUNT]], ridge: f64) -> Vec<f64> {
         // Unreachable for finite W and λ > 0; a zero map is the honest fallback.
         None => DMatrix::zeros(CHANNEL_COUNT, k),
     };
-    let mut out = Vec::with_capacity(CHANNEL_COUNT * k);
-    for r in 0..CHANNEL_COUNT {
-        for c in 0..k {
-            out.push(inverse.get((r, c)).copied().unwrap_or(0.0));
-        }
-    }
-    out
+    // Row-major: the transpose's column-major storage.
+    inverse.transpose().iter().copied().collect()
 }
 
 #[cfg(test)]

@@ -29,7 +29,8 @@ pub fn percentile(values: &[f64], p: f64) -> Option<f64> {
 }
 
 /// The speech level: the configured percentile of the energy over the frames inside syllables
-/// (over all frames when no frame is inside one).
+/// (over all frames when no frame is inside one); 0 for an empty envelope (no frames: nothing
+/// is modulated).
 pub fn speech_level(energy: &[f64], in_speech: &[bool], config: &EnergyConfig) -> f64 {
     let speech: Vec<f64> = energy
         .iter()

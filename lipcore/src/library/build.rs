@@ -778,14 +778,12 @@ fn segments(
         chosen.sort_unstable();
         // Split where the activity between two chosen peaks dips deep enough.
         let mut cuts = Vec::new();
-        for w in chosen.windows(2) {
-            if let [p, q] = *w {
-                let (imin, vmin) = (p..=q)
-                    .map(|i| (i, at(i)))
-                    .fold((p, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
-                if vmin < config.split_dip * at(p).min(at(q)) {
-                    cuts.push(imin);
-                }
+        for (&p, &q) in chosen.iter().zip(chosen.iter().skip(1)) {
+            let (imin, vmin) = (p..=q)
+                .map(|i| (i, at(i)))
+                .fold((p, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+            if vmin < config.split_dip * at(p).min(at(q)) {
+                cuts.push(imin);
             }
         }
         let mut start = s;

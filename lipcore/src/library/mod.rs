@@ -46,7 +46,7 @@ use std::fmt;
 
 use serde::Serialize;
 
-use crate::blendshape::{CHANNEL_COUNT, Channel, Pose};
+use crate::blendshape::{Channel, Pose};
 use crate::livelink::{self, LiveLinkError, ParseOptions};
 use crate::viseme::{VISEME_COUNT, VisemeId};
 
@@ -301,14 +301,13 @@ impl VisemeLibrary {
         let mut warnings = Vec::new();
         for &(name, bytes) in files {
             let file_name = name.rsplit(['/', '\\']).next().unwrap_or(name);
-            let id = VisemeId::ALL
-                .into_iter()
-                .find(|v| v.file_name() == file_name);
-            match id {
-                Some(id) => {
-                    let Some(slot) = found.get_mut(id.index()) else {
-                        continue;
-                    };
+            let slot = VisemeId::ALL
+                .iter()
+                .zip(found.iter_mut())
+                .find(|(v, _)| v.file_name() == file_name)
+                .map(|(_, slot)| slot);
+            match slot {
+                Some(slot) => {
                     if slot.is_some() {
                         return Err(LibraryError::DuplicateFile {
                             library: library.to_string(),
@@ -331,10 +330,13 @@ impl VisemeLibrary {
                 None => {}
             }
         }
-        let missing: Vec<VisemeId> = VisemeId::ALL
-            .into_iter()
-            .filter(|v| found.get(v.index()).is_none_or(Option::is_none))
-            .collect();
+        let (mut present, mut missing) = (Vec::with_capacity(VISEME_COUNT), Vec::new());
+        for (id, entry) in VisemeId::ALL.into_iter().zip(found) {
+            match entry {
+                Some(entry) => present.push((id, entry)),
+                None => missing.push(id),
+            }
+        }
         if !missing.is_empty() {
             return Err(LibraryError::MissingVisemes {
                 library: library.to_string(),
@@ -342,10 +344,7 @@ impl VisemeLibrary {
             });
         }
         let mut named_frames = Vec::with_capacity(VISEME_COUNT);
-        for (id, entry) in VisemeId::ALL.into_iter().zip(found) {
-            let Some((name, bytes)) = entry else {
-                continue;
-            };
+        for (id, (name, bytes)) in present {
             let text = std::str::from_utf8(bytes).map_err(|e| LibraryError::NotUtf8 {
                 source_name: name.to_string(),
                 offset: e.valid_up_to(),
@@ -400,6 +399,8 @@ impl VisemeLibrary {
         let mut moving_firsts: Vec<Pose> = Vec::new();
         let mut all_firsts: Vec<Pose> = Vec::new();
         for (id, name, frames) in &named_frames {
+            // Both constructors refuse a viseme of fewer than 2 frames.
+            debug_assert!(frames.len() >= 2, "{name}: {} frame(s)", frames.len());
             let Some(first) = frames.first() else {
                 continue;
             };
@@ -571,9 +572,11 @@ fn median_pose(poses: &[Pose]) -> Pose {
 }
 
 fn deviation_sq(pose: &Pose, rest: &Pose) -> f64 {
-    (0..CHANNEL_COUNT)
-        .map(|i| {
-            let d = pose.0.get(i).copied().unwrap_or(0.0) - rest.0.get(i).copied().unwrap_or(0.0);
+    pose.0
+        .iter()
+        .zip(&rest.0)
+        .map(|(p, r)| {
+            let d = p - r;
             d * d
         })
         .sum()

@@ -313,6 +313,7 @@ fn dictionary() -> &'static Dictionary {
         let mut prev_start = 0usize;
         for line in DICTIONARY_TEXT.lines() {
             let bytes = line.as_bytes();
+            // An empty line holds no word.
             let Some((&p, rest)) = bytes.split_first() else {
                 continue;
             };

@@ -333,9 +333,14 @@ pub(crate) fn read_word(
         };
         let count = split.len();
         for (k, (syllable, a, b)) in split.into_iter().enumerate() {
-            let Some(span) = run.letters.get(a..b) else {
-                continue;
-            };
+            // `split` cuts `letters`, which are the run's letters: every span is in the run.
+            let span = run.letters.get(a..b);
+            debug_assert!(
+                span.is_some(),
+                "span {a}..{b} of {} letters",
+                run.letters.len()
+            );
+            let Some(span) = span else { continue };
             let spelled: String = span.iter().map(|l| l.letter).collect();
             let marks: Vec<Tone> = span.iter().filter_map(|l| l.mark).collect();
             let mark = match marks.as_slice() {

@@ -550,9 +550,10 @@ fn best_path(
     // the length of its first word.
     let mut best: Vec<(f64, usize)> = vec![(0.0, 0); n + 1];
     for k in (0..n).rev() {
-        let Some(rest) = word_at(text, byte_at, from + k, n - k) else {
-            continue;
-        };
+        // `byte_at` has an entry for every character boundary of the text, `to` included.
+        let rest = word_at(text, byte_at, from + k, n - k);
+        debug_assert!(rest.is_some(), "characters {}..{to} of the text", from + k);
+        let Some(rest) = rest else { continue };
         let after_one = best.get(k + 1).map_or(0.0, |&(score, _)| score);
         let mut choice = (dict.unlisted_log_p() + after_one, 1);
         dict.prefixes_of(rest, |len, entry| {

@@ -31,12 +31,12 @@ pub(crate) fn apply(chars: &[char], readings: &mut [Reading], enabled: bool) {
     // 不 first: 一不小心 depends on 不's tone.
     for target in ['不', '一'] {
         for i in 0..chars.len().min(readings.len()) {
-            if chars.get(i) != Some(&target) {
+            let (Some(&c), Some(&reading)) = (chars.get(i), readings.get(i)) else {
+                continue; // i is below both lengths
+            };
+            if c != target {
                 continue;
             }
-            let Some(reading) = readings.get(i).copied() else {
-                continue;
-            };
             let spelling = reading.syllable.spelling();
             if (target == '不' && spelling != "bu") || (target == '一' && spelling != "yi") {
                 continue;

@@ -587,10 +587,7 @@ fn pauses_between(
         return pauses;
     };
     push_pause(&mut pauses, 0.0, first_start);
-    for pair in spans.windows(2) {
-        let [(_, end), (start, _)] = pair else {
-            continue;
-        };
+    for ((_, end), (start, _)) in spans.iter().zip(spans.iter().skip(1)) {
         let gap = start - end;
         let marked = silences
             .iter()

@@ -368,7 +368,11 @@ fn assemble(
             slots: config.slot_rule.slots(&syllable.visemes, start_s, end_s),
             confidence: match confidence {
                 Confidence::All(c) => *c,
-                Confidence::Each(each) => each.get(i).copied().unwrap_or(0.0),
+                // One per syllable: segment::timeline gives as many as it is given syllables.
+                Confidence::Each(each) => {
+                    debug_assert_eq!(each.len(), syllables.len(), "one confidence a syllable");
+                    each.get(i).copied().unwrap_or(0.0)
+                }
             },
         })
         .collect();

@@ -181,10 +181,7 @@ pub(super) fn candidates(
             .filter(|&(k, is_peak)| is_peak && low.get(k).is_some_and(|&v| v >= nucleus_db))
             .map(|(k, _)| k)
             .collect();
-        for pair in peaks.windows(2) {
-            let [left, right] = *pair else {
-                continue;
-            };
+        for (&left, &right) in peaks.iter().zip(peaks.iter().skip(1)) {
             let Some(k) = lowest(low, left + 1..right) else {
                 continue;
             };
@@ -270,10 +267,7 @@ fn voicing_breaks(
             _ => {}
         }
     }
-    for pair in runs.windows(2) {
-        let [(_, offset), (onset, _)] = *pair else {
-            continue;
-        };
+    for (&(_, offset), &(onset, _)) in runs.iter().zip(runs.iter().skip(1)) {
         if onset - offset < min_break {
             continue;
         }

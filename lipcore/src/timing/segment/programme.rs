@@ -31,11 +31,12 @@ impl Swallowed {
     fn new(cands: &[Candidate]) -> Swallowed {
         let mut group = Vec::with_capacity(cands.len());
         let mut prefix = vec![0.0];
+        let mut acc = 0.0;
         let mut last_at = f64::NAN;
         for c in cands {
             if c.at_s != last_at {
-                let acc = prefix.last().copied().unwrap_or(0.0);
-                prefix.push(acc + c.swallow_penalty);
+                acc += c.swallow_penalty;
+                prefix.push(acc);
                 last_at = c.at_s;
             }
             group.push(prefix.len() - 2);
