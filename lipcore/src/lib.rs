@@ -18,6 +18,7 @@ pub mod livelink;
 pub mod metrics;
 pub mod phonology;
 pub mod retarget;
+pub mod speech;
 pub mod syllable;
 pub mod text;
 pub mod timing;

@@ -1,26 +1,27 @@
 //! Real speech through the whole chain, without the application: a clip of
 //! `scenarios/audio/` (text from `index.tsv`, the 16-bit WAV, its exact syllable timing JSON)
-//! → `lipcore::text::read` → `lipcore::timing::time` (timing file + audio) → the audio's RMS
-//! envelope → method D with the embedded viseme library → `sim::run::simulate` on a model → a
-//! one-line digest against the limits of a normal-speech check.
+//! → `lipcore::speech::speak` (text front end, timing from the file checked against the
+//! audio, the audio's RMS envelope, method D with the embedded viseme library) →
+//! `sim::run::simulate` on a model → a one-line digest against the limits of a normal-speech
+//! check.
 //!
-//! It calls lipcore's stages directly, with the default settings ([`generate_clip`] is the
-//! whole chain, eight calls), so a model can be checked on speech in seconds without the
-//! application: `sim` cannot depend on the root package (that is a dependency cycle, and it
-//! would pull the recording SDK into sim's tests). What the application adds around these
-//! calls — reading files, configuration, choosing the timing source and the method — is not
-//! repeated here. Shared by `examples/speech_check.rs` and `tests/speech.rs`.
+//! `lipcore::speech` is the chain the application's pipeline runs too (it chooses the timing
+//! source and the method); this file only reads the clip's files and uses the default
+//! settings. So a model can be checked on speech in seconds without the application: `sim`
+//! cannot depend on the root package (that is a dependency cycle, and it would pull the
+//! recording SDK into sim's tests). Shared by `examples/speech_check.rs` and `tests/speech.rs`.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 
 use lipcore::audio;
 use lipcore::blendshape::Channel;
-use lipcore::generate::{self, GenerationConfig};
+use lipcore::generate::GenerationConfig;
 use lipcore::library::VisemeLibrary;
 use lipcore::metrics::{self, CompareOptions};
-use lipcore::text::{self, TextConfig};
-use lipcore::timing::{self, SourceAudio, TimingConfig, TimingFile, TimingSource};
+use lipcore::speech::{self, SpeechConfig, SpeechInput};
+use lipcore::text::TextConfig;
+use lipcore::timing::{SourceAudio, TimingConfig, TimingFile};
 use lipcore::trajectory::Trajectory;
 use sim::config::SimConfig;
 use sim::model::HeadModel;
@@ -93,7 +94,8 @@ pub fn clip(dir: &Path, id: &str) -> Result<Clip, String> {
 }
 
 /// Method D's trajectory of `clip` with the default settings and the embedded library, timed
-/// by the clip's JSON with its WAV (as `lipbench generate --text T --wav W --timing J`).
+/// by the clip's JSON with its WAV (as `lipbench generate --text T --wav W --timing J`):
+/// the files read here, the chain is `lipcore::speech::speak`, the application's own.
 pub fn generate_clip(dir: &Path, clip: &Clip) -> Result<Trajectory, String> {
     let wav_path = dir.join(format!("{}.wav", clip.id));
     let json_path = dir.join(format!("{}.json", clip.id));
@@ -105,28 +107,26 @@ pub fn generate_clip(dir: &Path, clip: &Clip) -> Result<Trajectory, String> {
     let audio = audio::decode_wav(&wav_name, &read(&wav_path)?).map_err(|e| e.to_string())?;
     let file =
         TimingFile::parse(&json_name, &read(&json_path)?, None).map_err(|e| e.to_string())?;
-    let transcript = text::read(&clip.text, &TextConfig::default()).map_err(|e| e.to_string())?;
-    let source = TimingSource::File {
-        file: &file,
-        audio: Some(SourceAudio {
-            source_name: &wav_name,
-            audio: &audio,
-        }),
-    };
-    let utterance =
-        timing::time(&transcript, source, &TimingConfig::default()).map_err(|e| e.to_string())?;
-    let generation = GenerationConfig::default();
-    let n = generate::frame_count(utterance.duration_s, generation.frame_rate_hz);
-    let energy = audio::rms_envelope(
-        &audio,
-        generation.frame_rate_hz,
-        generation.energy.window_s,
-        n,
-    );
     let library = VisemeLibrary::embedded().map_err(|e| e.to_string())?;
-    let generated = generate::generate(&utterance, &library, Some(&energy), &generation)
-        .map_err(|e| e.to_string())?;
-    Ok(generated.trajectory)
+    let speech = speech::speak(
+        SpeechInput {
+            text: &clip.text,
+            audio: Some(SourceAudio {
+                source_name: &wav_name,
+                audio: &audio,
+            }),
+            timing_file: Some(&file),
+        },
+        &library,
+        None,
+        SpeechConfig {
+            text: &TextConfig::default(),
+            timing: &TimingConfig::default(),
+            generation: &GenerationConfig::default(),
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(speech.generated.trajectory)
 }
 
 /// The worst value of a quantity over actuators (or cables), with whose it is.
