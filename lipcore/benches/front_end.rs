@@ -33,8 +33,6 @@
 //! Run: `cargo bench -p lipcore --bench front_end` (`LIPBENCH_BENCH_DETAIL=1` also prints every
 //! syllable's onset error in set-up).
 
-#[path = "../tests/common/mod.rs"]
-mod common;
 mod support;
 
 use std::hint::black_box;
@@ -44,6 +42,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use lipcore::audio::{Audio, decode_wav};
 use lipcore::text::{TextConfig, read};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
+use lipcore_testkit::material;
 
 /// The sample rate of every clip used.
 const SAMPLE_RATE_HZ: u32 = 22_050;
@@ -78,10 +77,10 @@ struct Clip {
 }
 
 fn load_clips() -> Vec<Clip> {
-    let dirs: [PathBuf; 2] = [common::scenario_dir(), common::speech_dir()];
+    let dirs: [PathBuf; 2] = [material::scenario_dir(), material::speech_dir()];
     let mut clips = Vec::new();
     for dir in &dirs {
-        for clip in common::clips(dir) {
+        for clip in material::clips(dir) {
             if clip.sample_rate_hz != SAMPLE_RATE_HZ {
                 continue;
             }
@@ -89,7 +88,7 @@ fn load_clips() -> Vec<Clip> {
             let bytes = std::fs::read(dir.join(&name)).unwrap();
             let audio = decode_wav(&name, &bytes).unwrap();
             assert_eq!(audio.sample_rate_hz, SAMPLE_RATE_HZ, "{name}");
-            let onsets_s: Vec<f64> = common::truth(dir, &clip.id)
+            let onsets_s: Vec<f64> = material::truth(dir, &clip.id)
                 .iter()
                 .map(|t| t.start_s)
                 .collect();
@@ -172,7 +171,7 @@ fn bench(c: &mut Criterion) {
         .zip(&p.true_onsets_s)
         .map(|(s, t)| (s.start_s - t).abs())
         .collect();
-    let (median_s, p90_s) = common::median_p90(&errors_s);
+    let (median_s, p90_s) = material::median_p90(&errors_s);
     if std::env::var_os("LIPBENCH_BENCH_DETAIL").is_some() {
         for (k, (s, t)) in utterance.syllables.iter().zip(&p.true_onsets_s).enumerate() {
             println!(

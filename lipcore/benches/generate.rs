@@ -22,8 +22,6 @@
 //!
 //! Run: `cargo bench -p lipcore --bench generate`. × real time = 30 s / the reported time.
 
-#[path = "../tests/common/mod.rs"]
-mod common;
 mod support;
 
 use std::hint::black_box;
@@ -35,6 +33,7 @@ use lipcore::library::VisemeLibrary;
 use lipcore::syllable::Utterance;
 use lipcore::text::{TextConfig, read};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingFile, TimingSource, time};
+use lipcore_testkit::material;
 
 /// Length of the benchmark passage, seconds.
 const PASSAGE_S: f64 = 30.0;
@@ -43,8 +42,8 @@ const WAV_NAME: &str = "passage_30s.wav";
 
 /// The first 30 s of the scenario passage as WAV bytes, and its timed utterance.
 fn passage() -> (Vec<u8>, Utterance) {
-    let dir = common::scenario_dir();
-    let clip = common::clips(&dir)
+    let dir = material::scenario_dir();
+    let clip = material::clips(&dir)
         .into_iter()
         .find(|c| c.id == "passage")
         .expect("scenarios/audio/index.tsv lists `passage`");

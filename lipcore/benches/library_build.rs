@@ -2,7 +2,7 @@
 //! synthetic captures, against the target of ≤ 1 s on one core.
 //!
 //! **The material** (made in set-up, not measured): for each of our 14 visemes (`visemes/`,
-//! embedded) one 60 s capture made by `tests/support/synthetic_captures.rs` with fixed settings
+//! embedded) one 60 s capture made by `lipcore_testkit::synthetic` with fixed settings
 //! — 60 Hz (the worst case: twice the rows of a 30 Hz export), cycles of 0.7–1.4 s with
 //! amplitudes 0.8–1.2 and rest gaps of 0.3–1.0 s, tracking noise σ 0.008 and tremor 0.008,
 //! 3 lost-tracking bursts a minute — written as Live Link Face CSV text (61 columns).
@@ -15,9 +15,6 @@
 //!
 //! Run: `cargo bench -p lipcore --bench library_build`.
 
-#[path = "../tests/support/synthetic_captures.rs"]
-mod synthetic;
-
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -25,6 +22,7 @@ use lipcore::library::VisemeLibrary;
 use lipcore::library::build::{BuildConfig, Take, build_library};
 use lipcore::livelink::{self, Capture, ParseOptions};
 use lipcore::viseme::VisemeId;
+use lipcore_testkit::synthetic;
 use synthetic::{Rng, Settings};
 
 fn material() -> Vec<(VisemeId, String, String)> {

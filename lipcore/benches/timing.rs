@@ -8,24 +8,22 @@
 //! `cargo bench -p lipcore --bench timing` prints the time per iteration; × real time is the
 //! clip's duration divided by it (printed once at start-up).
 
-#[path = "../tests/common/mod.rs"]
-mod common;
-
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use lipcore::audio::decode_wav;
 use lipcore::timing::{SourceAudio, TimingConfig, TimingFile, TimingSource, time};
+use lipcore_testkit::material;
 
 fn bench(c: &mut Criterion) {
-    let dir = common::scenario_dir();
-    let clip = common::clips(&dir)
+    let dir = material::scenario_dir();
+    let clip = material::clips(&dir)
         .into_iter()
         .find(|c| c.id == "passage")
         .expect("scenarios/audio/index.tsv lists `passage`");
     let wav = std::fs::read(dir.join("passage.wav")).unwrap();
     let json = std::fs::read(dir.join("passage.json")).unwrap();
-    let transcript = common::transcript(&clip.hanzi, &clip.pinyin);
+    let transcript = material::transcript(&clip.hanzi, &clip.pinyin);
     let config = TimingConfig::default();
     let audio = decode_wav("passage.wav", &wav).unwrap();
     let file = TimingFile::parse("passage.json", &json, None).unwrap();

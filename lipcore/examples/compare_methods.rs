@@ -7,23 +7,21 @@
 //! ```
 //!
 //! With no directory it uses the built-in library. The sentences' timing and the energy
-//! envelope for D are synthetic (see `tests/common/mod.rs`): this shows how the methods
+//! envelope for D are synthetic (see `lipcore_testkit::material`): this shows how the methods
 //! differ from each other, not how close any is to a human.
-
-#[path = "../tests/common/mod.rs"]
-mod common;
 
 use lipcore::blendshape::Channel;
 use lipcore::generate::{Generated, GenerationConfig, Method, generate};
 use lipcore::library::{LibraryOptions, VisemeLibrary};
 use lipcore::metrics::{CompareOptions, compare, mean_abs_jerk};
+use lipcore_testkit::material;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let library = match std::env::args_os().nth(1) {
         None => VisemeLibrary::embedded()?,
         Some(dir) => {
             let dir = std::path::PathBuf::from(dir);
-            let files = common::read_dir(&dir);
+            let files = material::read_dir(&dir);
             let named: Vec<(&str, &[u8])> = files
                 .iter()
                 .filter(|(n, _)| n.ends_with(".csv"))
@@ -48,9 +46,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut maj_all, mut maj_jaw, mut step) = (vec![0.0; n], vec![0.0; n], vec![0.0f64; n]);
     let mut pcc = vec![vec![0.0; n]; n];
     let mut rmse = vec![vec![0.0; n]; n];
-    for (name, specs) in common::SENTENCES {
-        let u = common::sentence(specs);
-        let energy = common::envelope(&u, 60.0);
+    for (name, specs) in material::SENTENCES {
+        let u = material::sentence(specs);
+        let energy = material::envelope(&u, 60.0);
         let runs: Vec<Generated> = Method::ALL
             .iter()
             .map(|&method| {

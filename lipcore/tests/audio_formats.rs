@@ -2,11 +2,10 @@
 //! hound's own sample iterator gives (averaged over channels), rejected inputs are errors that
 //! name the file and the problem, and no byte string makes the decoder panic.
 
-mod common;
-
 use std::io::Cursor;
 
 use lipcore::audio::{AudioError, decode_wav};
+use lipcore_testkit::material;
 use proptest::prelude::*;
 
 /// A test signal: a 220 Hz sine at 0.6 with a little of a 1 kHz one, per channel shifted.
@@ -237,8 +236,8 @@ fn empty_truncated_and_foreign_files_are_errors() {
 
 #[test]
 fn committed_variants_decode() {
-    let dir = common::speech_dir();
-    for clip in common::clips(&dir) {
+    let dir = material::speech_dir();
+    for clip in material::clips(&dir) {
         let name = format!("{}.wav", clip.id);
         let audio = decode_wav(&name, &std::fs::read(dir.join(&name)).unwrap()).unwrap();
         assert_eq!(audio.sample_rate_hz, clip.sample_rate_hz, "{name}");
@@ -249,7 +248,7 @@ fn committed_variants_decode() {
         let peak = audio.samples.iter().fold(0.0f32, |m, s| m.max(s.abs()));
         assert!(peak > 0.01 && peak <= 1.0, "{name}: peak {peak}");
     }
-    let formats: std::collections::BTreeSet<(String, u16)> = common::clips(&dir)
+    let formats: std::collections::BTreeSet<(String, u16)> = material::clips(&dir)
         .into_iter()
         .map(|c| (c.format, c.channels))
         .collect();

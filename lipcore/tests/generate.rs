@@ -1,8 +1,6 @@
 //! Generation by methods A–D: the fusion math, the paper's four sentences, transitions to and
 //! from rest, method differences, energy modulation, errors and determinism.
 
-mod common;
-
 use lipcore::blendshape::{Channel, Pose};
 use lipcore::generate::fusion::{dual, fuse, triple, weight};
 use lipcore::generate::{GenerateError, Generated, GenerationConfig, Method, generate};
@@ -10,6 +8,7 @@ use lipcore::library::{LibraryOptions, Viseme, VisemeLibrary};
 use lipcore::metrics::mean_abs_jerk;
 use lipcore::syllable::{Pause, Utterance};
 use lipcore::viseme::VisemeId::{self, *};
+use lipcore_testkit::material;
 use proptest::prelude::*;
 
 fn ours() -> VisemeLibrary {
@@ -18,8 +17,8 @@ fn ours() -> VisemeLibrary {
 
 /// The published library, when `../shared` is there.
 fn hust(test: &str) -> Option<VisemeLibrary> {
-    let dir = common::shared_dir(test)?.join("reference/visemes-hust");
-    let files = common::read_dir(&dir);
+    let dir = material::shared_dir(test)?.join("reference/visemes-hust");
+    let files = material::read_dir(&dir);
     let named: Vec<(&str, &[u8])> = files
         .iter()
         .map(|(n, b)| (n.as_str(), b.as_slice()))
@@ -36,7 +35,7 @@ fn config(method: Method) -> GenerationConfig {
 
 /// Generates `utterance` by `method` (D gets the synthetic envelope).
 fn run(utterance: &Utterance, library: &VisemeLibrary, method: Method) -> Generated {
-    let energy = common::envelope(utterance, 60.0);
+    let energy = material::envelope(utterance, 60.0);
     generate(utterance, library, Some(&energy), &config(method)).unwrap()
 }
 
@@ -198,8 +197,8 @@ fn every_method_generates_the_four_sentences() {
         libraries.push(("hust", h));
     }
     for (lib_name, lib) in &libraries {
-        for (name, specs) in common::SENTENCES {
-            let u = common::sentence(specs);
+        for (name, specs) in material::SENTENCES {
+            let u = material::sentence(specs);
             for method in Method::ALL {
                 let g = run(&u, lib, method);
                 check_sentence(&format!("{lib_name} {name}"), &u, lib, &g);
@@ -216,8 +215,8 @@ fn the_jaw_opens_more_for_a_than_for_i() {
     }
     // S1 has da, gua (a) and yi, xi (i); S4 has zao, can (a) and zi, ji (i).
     for (lib_name, lib) in &libraries {
-        for specs in [common::S1, common::S4] {
-            let u = common::sentence(specs);
+        for specs in [material::S1, material::S4] {
+            let u = material::sentence(specs);
             for method in Method::ALL {
                 let g = run(&u, lib, method);
                 let a = mean_during(&g, &u, V8A, Channel::JawOpen);
@@ -235,7 +234,7 @@ fn the_jaw_opens_more_for_a_than_for_i() {
 fn the_final_of_a_three_viseme_syllable_opens_like_a_two_viseme_one() {
     // gua (V4 V12 V8) against da (V3 V8) in S1: the a of gua is not lost to the glide.
     let lib = ours();
-    let u = common::sentence(common::S1);
+    let u = material::sentence(material::S1);
     let g = run(&u, &lib, Method::C);
     let (da, gua) = (
         peak_of(&g, &u, 2, Channel::JawOpen),
@@ -255,8 +254,8 @@ fn methods_differ_as_the_paper_says_b_jumps_c_less_d_smoothest() {
         libraries.push(("hust", h));
     }
     for (lib_name, lib) in &libraries {
-        for (name, specs) in common::SENTENCES {
-            let u = common::sentence(specs);
+        for (name, specs) in material::SENTENCES {
+            let u = material::sentence(specs);
             let [_, b, c, d] = Method::ALL.map(|m| run(&u, lib, m));
             let (sb, sc, sd) = (
                 max_step(&b.trajectory.frames),
@@ -293,7 +292,7 @@ fn b_cuts_hard_at_phoneme_boundaries_c_does_not() {
         &LibraryOptions::default(),
     )
     .unwrap();
-    let u = common::timed(common::S3, &[0.25], 0.5, 0.5);
+    let u = material::timed(material::S3, &[0.25], 0.5, 0.5);
     let b = generate(&u, &lib, None, &config(Method::B)).unwrap();
     let c = generate(&u, &lib, None, &config(Method::C)).unwrap();
     let jaw_b = b.trajectory.channel(Channel::JawOpen);
@@ -314,8 +313,8 @@ fn a_one_viseme_syllable_in_c_plays_the_recorded_cycle_unchanged() {
         .flatten()
     {
         // `a` alone, lasting exactly the recorded 59 frame intervals, starting on a frame.
-        let specs: &[common::Spec] = &[("啊", "a1", &[V8A])];
-        let u = common::timed(specs, &[59.0 / 60.0], 1.0, 1.0);
+        let specs: &[material::Spec] = &[("啊", "a1", &[V8A])];
+        let u = material::timed(specs, &[59.0 / 60.0], 1.0, 1.0);
         let g = generate(&u, &lib, None, &config(Method::C)).unwrap();
         let recorded = lib.viseme(V8A).frames();
         let h_frames = 2; // boundary_blend_s = 0.03 s, under 2 frames
@@ -374,8 +373,8 @@ fn every_method_moves_smoothly_out_of_and_back_to_silence() {
     let lib = far_from_rest_library(0.6, 0.9);
     assert_eq!(lib.rest(), Pose::ZERO);
     // `a` then, after a 0.6 s pause, `a` again: each syllable starts at jaw 0.6 and ends at 0.9.
-    let specs: &[common::Spec] = &[("啊", "a1", &[V8A]), ("啊", "a1", &[V8A])];
-    let mut u = common::timed(specs, &[0.3], 0.5, 0.5);
+    let specs: &[material::Spec] = &[("啊", "a1", &[V8A]), ("啊", "a1", &[V8A])];
+    let mut u = material::timed(specs, &[0.3], 0.5, 0.5);
     let (first, second) = (u.syllables[0].clone(), u.syllables[1].clone());
     let shift = 0.6;
     u.syllables[1].start_s += shift;
@@ -422,8 +421,8 @@ fn every_method_moves_smoothly_out_of_and_back_to_silence() {
 #[test]
 fn a_short_gap_without_a_pause_is_bridged_not_a_return_to_rest() {
     let lib = far_from_rest_library(0.6, 0.9);
-    let specs: &[common::Spec] = &[("啊", "a1", &[V8A]), ("啊", "a1", &[V8A])];
-    let mut u = common::timed(specs, &[0.3], 0.5, 0.5);
+    let specs: &[material::Spec] = &[("啊", "a1", &[V8A]), ("啊", "a1", &[V8A])];
+    let mut u = material::timed(specs, &[0.3], 0.5, 0.5);
     let gap = 0.1;
     u.syllables[1].start_s += gap;
     u.syllables[1].end_s += gap;
@@ -461,8 +460,8 @@ fn d_is_smoother_than_c_on_every_sentence() {
     let mut libraries = vec![ours()];
     libraries.extend(hust("d_is_smoother_than_c_on_every_sentence"));
     for lib in &libraries {
-        for (name, specs) in common::SENTENCES {
-            let u = common::sentence(specs);
+        for (name, specs) in material::SENTENCES {
+            let u = material::sentence(specs);
             let (c, d) = (run(&u, lib, Method::C), run(&u, lib, Method::D));
             let (jc, jd) = (maj(&c), maj(&d));
             assert!(jd < 0.8 * jc, "{name}: MAJ C {jc} D {jd}");
@@ -484,8 +483,8 @@ fn d_is_smoother_than_c_on_every_sentence() {
 fn d_opens_the_mouth_with_the_energy() {
     let lib = ours();
     // Ten identical `ba` syllables, the first five loud, the last five 20 dB quieter.
-    let specs: Vec<common::Spec> = vec![("爸", "ba4", &[V1Bpm, V8A]); 10];
-    let u = common::timed(&specs, &[0.2], 0.3, 0.3);
+    let specs: Vec<material::Spec> = vec![("爸", "ba4", &[V1Bpm, V8A]); 10];
+    let u = material::timed(&specs, &[0.2], 0.3, 0.3);
     let n = (u.duration_s * 60.0 + 1e-9) as usize + 1;
     let energy: Vec<f64> = (0..n)
         .map(|i| {
@@ -544,7 +543,7 @@ fn peak_of(g: &Generated, u: &Utterance, k: usize, channel: Channel) -> f64 {
 #[test]
 fn silent_audio_leaves_the_motion_unscaled_with_a_note() {
     let lib = ours();
-    let u = common::sentence(common::S1);
+    let u = material::sentence(material::S1);
     let zeros = vec![0.0; 109];
     let g = generate(&u, &lib, Some(&zeros), &config(Method::D)).unwrap();
     assert_eq!(g.notes.len(), 1);
@@ -555,11 +554,11 @@ fn silent_audio_leaves_the_motion_unscaled_with_a_note() {
 #[test]
 fn outputs_are_clamped_even_with_a_large_gain() {
     let lib = ours();
-    let u = common::sentence(common::S1);
+    let u = material::sentence(material::S1);
     let mut cfg = config(Method::D);
     cfg.energy.gain_min = 3.0;
     cfg.energy.gain_max = 3.0;
-    let g = generate(&u, &lib, Some(&common::envelope(&u, 60.0)), &cfg).unwrap();
+    let g = generate(&u, &lib, Some(&material::envelope(&u, 60.0)), &cfg).unwrap();
     let jaw_max = g
         .trajectory
         .channel(Channel::JawOpen)
@@ -573,7 +572,7 @@ fn outputs_are_clamped_even_with_a_large_gain() {
 #[test]
 fn another_frame_rate_and_an_utterance_without_syllables() {
     let lib = ours();
-    let u = common::sentence(common::S2);
+    let u = material::sentence(material::S2);
     let mut cfg = config(Method::C);
     cfg.frame_rate_hz = 30.0;
     let g = generate(&u, &lib, None, &cfg).unwrap();
@@ -612,7 +611,7 @@ fn another_frame_rate_and_an_utterance_without_syllables() {
 #[test]
 fn generation_is_deterministic() {
     let lib = ours();
-    let u = common::sentence(common::S4);
+    let u = material::sentence(material::S4);
     for method in Method::ALL {
         let bits = |g: Generated| -> Vec<u64> {
             g.trajectory
@@ -640,7 +639,7 @@ fn check_error(u: &Utterance, energy: Option<&[f64]>, cfg: &GenerationConfig, ex
 
 #[test]
 fn bad_input_is_a_clear_error() {
-    let u = common::sentence(common::S1);
+    let u = material::sentence(material::S1);
     let d = config(Method::D);
     check_error(&u, None, &d, "method D needs the audio's energy envelope");
     assert_eq!(
@@ -653,7 +652,7 @@ fn bad_input_is_a_clear_error() {
         &d,
         "10 values; the output has 109 frames",
     );
-    let mut e = common::envelope(&u, 60.0);
+    let mut e = material::envelope(&u, 60.0);
     e[17] = f64::NAN;
     check_error(&u, Some(&e), &d, "frame 17: value NaN");
     e[17] = -1.0;
@@ -704,8 +703,8 @@ fn golden_outputs_of_every_method_on_the_four_sentences() {
     let mut text = String::from(
         "# sentence method frame: jawOpen mouthClose mouthPucker mouthStretchLeft mouthFunnel\n",
     );
-    for (name, specs) in common::SENTENCES {
-        let u = common::sentence(specs);
+    for (name, specs) in material::SENTENCES {
+        let u = material::sentence(specs);
         for method in Method::ALL {
             let g = run(&u, &lib, method);
             for (i, p) in g.trajectory.frames.iter().enumerate().step_by(6) {

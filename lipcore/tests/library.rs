@@ -2,16 +2,13 @@
 //! value, and our own library — its phonetic content and that it is exactly what its authoring
 //! source produces.
 
-mod common;
-
-#[path = "../examples/author_visemes/authoring.rs"]
-mod authoring;
-
 use std::path::{Path, PathBuf};
 
 use lipcore::blendshape::{Channel, Pose};
 use lipcore::library::{LibraryOptions, LibraryWarningKind, VisemeLibrary};
 use lipcore::viseme::VisemeId::{self, *};
+use lipcore_testkit::authoring;
+use lipcore_testkit::material;
 
 fn visemes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../visemes")
@@ -220,12 +217,12 @@ fn our_cycles_release_slower_than_they_open_and_lips_lead_the_jaw() {
 
 #[test]
 fn the_published_library_reads_back_value_for_value() {
-    let Some(shared) = common::shared_dir("the_published_library_reads_back_value_for_value")
+    let Some(shared) = material::shared_dir("the_published_library_reads_back_value_for_value")
     else {
         return;
     };
     let dir = shared.join("reference/visemes-hust");
-    let files = common::read_dir(&dir);
+    let files = material::read_dir(&dir);
     let named: Vec<(&str, &[u8])> = files
         .iter()
         .map(|(n, b)| (n.as_str(), b.as_slice()))

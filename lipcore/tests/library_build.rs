@@ -2,20 +2,18 @@
 //! cycles from synthetic captures made from the published library (when `../shared` is
 //! present) and from ours, with random settings; error and warning paths.
 
-mod common;
-#[path = "support/synthetic_captures.rs"]
-mod synthetic;
-
 use lipcore::blendshape::Channel;
 use lipcore::generate::{GenerationConfig, generate};
 use lipcore::library::build::{self, BuildConfig, BuildError, Take};
 use lipcore::library::{LibraryOptions, VisemeLibrary};
 use lipcore::livelink::{self, ParseOptions};
 use lipcore::viseme::VisemeId;
+use lipcore_testkit::material;
+use lipcore_testkit::synthetic;
 use synthetic::{Rng, Settings};
 
 fn published() -> Option<VisemeLibrary> {
-    let dir = common::shared_dir("the published library")?.join("reference/visemes-hust");
+    let dir = material::shared_dir("the published library")?.join("reference/visemes-hust");
     let mut files = Vec::new();
     for id in VisemeId::ALL {
         let path = dir.join(id.file_name());
@@ -249,9 +247,9 @@ fn build_all(library: &VisemeLibrary, seed: u64) -> VisemeLibrary {
 fn round_trip(source: &VisemeLibrary, label: &str) {
     let built = build_all(source, 11);
     let config = GenerationConfig::default();
-    for (name, specs) in common::SENTENCES {
-        let u = common::sentence(specs);
-        let energy = common::envelope(&u, 60.0);
+    for (name, specs) in material::SENTENCES {
+        let u = material::sentence(specs);
+        let energy = material::envelope(&u, 60.0);
         let a = generate(&u, source, Some(&energy), &config)
             .unwrap()
             .trajectory;

@@ -7,20 +7,19 @@
 //! `tools/espeak-timing/regenerate.sh MANIFEST DIR`, `LIPBENCH_SEG_DETAIL=1` to print every syllable's error, and `LIPBENCH_SEG_SET=dev` to
 //! run one set (or one clip) only (tuning looks at the development set alone).
 
-mod common;
-
 use lipcore::audio::decode_wav;
 use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
+use lipcore_testkit::material;
 
 #[test]
 fn onset_errors_meet_the_targets_on_dev_and_heldout() {
     // Any directory written by tools/espeak-timing/regenerate.sh can be measured instead.
-    let dir = std::env::var_os("LIPBENCH_SPEECH_DIR").map_or_else(common::speech_dir, Into::into);
+    let dir = std::env::var_os("LIPBENCH_SPEECH_DIR").map_or_else(material::speech_dir, Into::into);
     let detail = std::env::var_os("LIPBENCH_SEG_DETAIL").is_some();
     let config = TimingConfig::default();
     let mut by_set: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
     let only = std::env::var("LIPBENCH_SEG_SET").ok();
-    for clip in common::clips(&dir) {
+    for clip in material::clips(&dir) {
         if only
             .as_ref()
             .is_some_and(|only| *only != clip.set && *only != clip.id)
@@ -30,7 +29,7 @@ fn onset_errors_meet_the_targets_on_dev_and_heldout() {
         let name = format!("{}.wav", clip.id);
         let bytes = std::fs::read(dir.join(&name)).unwrap();
         let audio = decode_wav(&name, &bytes).unwrap();
-        let transcript = common::transcript(&clip.hanzi, &clip.pinyin);
+        let transcript = material::transcript(&clip.hanzi, &clip.pinyin);
         let utterance = time(
             &transcript,
             TimingSource::Audio(SourceAudio {
@@ -40,7 +39,7 @@ fn onset_errors_meet_the_targets_on_dev_and_heldout() {
             &config,
         )
         .unwrap();
-        let truth = common::truth(&dir, &clip.id);
+        let truth = material::truth(&dir, &clip.id);
         assert_eq!(utterance.syllables.len(), truth.len(), "{}", clip.id);
         let errors: Vec<f64> = utterance
             .syllables
@@ -63,7 +62,7 @@ fn onset_errors_meet_the_targets_on_dev_and_heldout() {
                 );
             }
         }
-        let (median, p90) = common::median_p90(&errors);
+        let (median, p90) = material::median_p90(&errors);
         let worst = errors.iter().copied().fold(0.0, f64::max);
         println!(
             "{:<8} {:<8} {:>5} Hz {:>2} syl  median {:5.1} ms  p90 {:5.1} ms  worst {:5.1} ms",
@@ -79,7 +78,7 @@ fn onset_errors_meet_the_targets_on_dev_and_heldout() {
     }
     let mut all = Vec::new();
     for (set, errors) in &by_set {
-        let (median, p90) = common::median_p90(errors);
+        let (median, p90) = material::median_p90(errors);
         let worst = errors.iter().copied().fold(0.0, f64::max);
         println!(
             "set {set:<8} {:>4} syllables  median {median:5.1} ms  p90 {p90:5.1} ms  worst {worst:5.1} ms",
@@ -87,13 +86,13 @@ fn onset_errors_meet_the_targets_on_dev_and_heldout() {
         );
         all.extend_from_slice(errors);
     }
-    let (median, p90) = common::median_p90(&all);
+    let (median, p90) = material::median_p90(&all);
     println!(
         "overall  {:>4} syllables  median {median:5.1} ms  p90 {p90:5.1} ms",
         all.len()
     );
     for (set, errors) in &by_set {
-        let (median, p90) = common::median_p90(errors);
+        let (median, p90) = material::median_p90(errors);
         assert!(
             median <= 30.0,
             "{set}: median onset error {median:.1} ms > 30 ms"
@@ -106,8 +105,8 @@ fn onset_errors_meet_the_targets_on_dev_and_heldout() {
 /// starts right at each onset after silence, and every syllable holds speech.
 #[test]
 fn boundary_files_agree_with_the_audio() {
-    for dir in [common::speech_dir(), common::scenario_dir()] {
-        for clip in common::clips(&dir) {
+    for dir in [material::speech_dir(), material::scenario_dir()] {
+        for clip in material::clips(&dir) {
             let name = format!("{}.wav", clip.id);
             let audio = decode_wav(&name, &std::fs::read(dir.join(&name)).unwrap()).unwrap();
             let frame_rate_hz = 200.0;
@@ -124,7 +123,7 @@ fn boundary_files_agree_with_the_audio() {
                     .fold(0.0, f64::max)
             };
             let bytes = std::fs::read(dir.join(format!("{}.json", clip.id))).unwrap();
-            let entries: Vec<common::Truth> = serde_json::from_slice(&bytes).unwrap();
+            let entries: Vec<material::Truth> = serde_json::from_slice(&bytes).unwrap();
             // The noise floor: the quietest 10 ms inside the leading silence.
             let lead = &entries[0];
             assert!(lead.text.is_empty(), "{name}: starts with silence");

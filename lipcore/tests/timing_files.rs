@@ -2,14 +2,13 @@
 //! names the file, the entry or line, and the problem. Every committed espeak-ng boundary file
 //! doubles as a timing-file input and must reproduce its own times exactly.
 
-mod common;
-
 use lipcore::audio::Audio;
 use lipcore::syllable::{Transcript, Utterance};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingFile, TimingSource, time};
+use lipcore_testkit::material;
 
 fn transcript() -> Transcript {
-    common::transcript("一个大西瓜", "yi2 ge4 da4 xi1 gua1")
+    material::transcript("一个大西瓜", "yi2 ge4 da4 xi1 gua1")
 }
 
 /// Times `transcript` from a timing file given as text; `Err` carries the message.
@@ -82,7 +81,7 @@ fn json_per_word_divides_the_span_in_proportion() {
         &[(0.2, 0.4), (0.4, 0.6), (0.6, 0.8), (0.8, 1.1), (1.1, 1.4)],
     );
     // A neutral tone takes 0.6 of a full tone: 师傅 over 0.8 s → 0.5 + 0.3.
-    let t = common::transcript("师傅", "shi1 fu5");
+    let t = material::transcript("师傅", "shi1 fu5");
     let u = run(
         "w.json",
         r#"[{"text": "师傅", "start_s": 0.0, "end_s": 0.8}]"#,
@@ -154,7 +153,7 @@ fn several_entries_may_make_one_syllable() {
 
 #[test]
 fn pauses_come_from_gaps_and_silence_entries() {
-    let t = common::transcript("你好，再见。", "ni3 hao3，zai4 jian4。");
+    let t = material::transcript("你好，再见。", "ni3 hao3，zai4 jian4。");
     let text = r#"[{"text": "你", "start_s": 0.3, "end_s": 0.5}, {"text": "好", "start_s": 0.5, "end_s": 0.7},
         {"text": "sil", "start_s": 0.7, "end_s": 0.76}, {"text": "再", "start_s": 0.76, "end_s": 1.0},
         {"text": "见", "start_s": 1.03, "end_s": 1.3}, {"text": "。", "start_s": 1.3, "end_s": 1.5}]"#;
@@ -364,7 +363,7 @@ fn textgrid_in_utf16_with_bom_and_tier_by_name() {
 fn textgrid_errors_name_the_line() {
     let good = long_textgrid(&WORDS);
     // Line of the interval `西瓜`'s xmin, as the mismatch error quotes it.
-    let t = common::transcript("一个大冬瓜", "yi2 ge4 da4 dong1 gua1");
+    let t = material::transcript("一个大冬瓜", "yi2 ge4 da4 dong1 gua1");
     let err = run("m.TextGrid", &good, &t, None).unwrap_err();
     let line = good.lines().position(|l| l.contains("xmin = 0.8")).unwrap() + 1;
     assert!(
@@ -426,11 +425,11 @@ fn textgrid_errors_name_the_line() {
 
 #[test]
 fn every_committed_boundary_file_reproduces_itself() {
-    for dir in [common::speech_dir(), common::scenario_dir()] {
-        for clip in common::clips(&dir) {
+    for dir in [material::speech_dir(), material::scenario_dir()] {
+        for clip in material::clips(&dir) {
             let name = format!("{}.json", clip.id);
             let bytes = std::fs::read(dir.join(&name)).unwrap();
-            let t = common::transcript(&clip.hanzi, &clip.pinyin);
+            let t = material::transcript(&clip.hanzi, &clip.pinyin);
             let wav = format!("{}.wav", clip.id);
             let audio =
                 lipcore::audio::decode_wav(&wav, &std::fs::read(dir.join(&wav)).unwrap()).unwrap();
@@ -443,7 +442,7 @@ fn every_committed_boundary_file_reproduces_itself() {
                 }),
             };
             let u = time(&t, source, &TimingConfig::default()).unwrap();
-            let truth = common::truth(&dir, &clip.id);
+            let truth = material::truth(&dir, &clip.id);
             assert_eq!(u.syllables.len(), truth.len(), "{name}");
             for (s, tr) in u.syllables.iter().zip(&truth) {
                 assert_eq!(
@@ -455,7 +454,7 @@ fn every_committed_boundary_file_reproduces_itself() {
             }
             assert_eq!(u.duration_s, audio.duration_s(), "{name}");
             // Pauses: exactly the file's silence entries (espeak's are all ≥ 0.1 s or marked).
-            let all: Vec<common::Truth> = serde_json::from_slice(&bytes).unwrap();
+            let all: Vec<material::Truth> = serde_json::from_slice(&bytes).unwrap();
             // The trailing silence runs to the end of the audio (the file's last time is rounded
             // at espeak-ng's rate).
             let mut silences: Vec<(f64, f64)> = all
@@ -513,7 +512,7 @@ mod properties {
         ) {
             let hanzi: String = picks.iter().map(|&k| CHARS[k].0).collect();
             let pinyin: Vec<&str> = picks.iter().map(|&k| CHARS[k].1).collect();
-            let t = common::transcript(&hanzi, &pinyin.join(" "));
+            let t = material::transcript(&hanzi, &pinyin.join(" "));
             let mut entries = Vec::new();
             let mut word: Vec<usize> = Vec::new();
             let mut time_s = 0.1;

@@ -14,11 +14,10 @@
 //!    syllable starts and the last ends inside the speech (printed, with the syllable
 //!    confidences and the run's diagnostics).
 
-mod common;
-
 use lipcore::audio::decode_wav;
 use lipcore::syllable::{PauseKind, Syllable, Transcript, TranscriptItem};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
+use lipcore_testkit::material;
 
 /// An interval of a TextGrid's first tier.
 #[derive(Debug, Clone)]
@@ -110,7 +109,7 @@ fn modern(label: &str) -> String {
 
 #[test]
 fn chao1922_onsets() {
-    let Some(shared) = common::shared_dir("chao1922_onsets") else {
+    let Some(shared) = material::shared_dir("chao1922_onsets") else {
         return;
     };
     let dir = shared.join("data/human-speech/chao1922");
@@ -183,7 +182,7 @@ fn chao1922_onsets() {
                 println!("  diagnostic: {}", d.message);
             }
         }
-        let (median, p90) = common::median_p90(&errors);
+        let (median, p90) = material::median_p90(&errors);
         println!(
             "{name:<40} {:>3} syl  median {median:6.1} ms  p90 {p90:6.1} ms  worst {:6.0} ms",
             errors.len(),
@@ -197,7 +196,7 @@ fn chao1922_onsets() {
         );
         all.extend(errors);
     }
-    let (median, p90) = common::median_p90(&all);
+    let (median, p90) = material::median_p90(&all);
     println!(
         "chao1922 overall {} syllables  median {median:.1} ms  p90 {p90:.1} ms",
         all.len()

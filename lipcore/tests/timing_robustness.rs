@@ -23,10 +23,9 @@
 //! accuracy note in `lipcore/src/timing/segment/mod.rs`): the 10 dB p90 ≤ 50 ms, babble and
 //! reverberation.
 
-mod common;
-
 use lipcore::audio::{Audio, decode_wav};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
+use lipcore_testkit::material;
 
 /// SplitMix64: a small, seedable, portable PRNG.
 struct Rng(u64);
@@ -63,15 +62,15 @@ struct Clip {
 }
 
 fn load() -> Vec<Clip> {
-    let dir = common::speech_dir();
-    common::clips(&dir)
+    let dir = material::speech_dir();
+    material::clips(&dir)
         .into_iter()
         .map(|c| {
             let name = format!("{}.wav", c.id);
             let audio = decode_wav(&name, &std::fs::read(dir.join(&name)).unwrap()).unwrap();
-            let truth = common::truth(&dir, &c.id);
+            let truth = material::truth(&dir, &c.id);
             Clip {
-                transcript: common::transcript(&c.hanzi, &c.pinyin),
+                transcript: material::transcript(&c.hanzi, &c.pinyin),
                 onsets_s: truth.iter().map(|t| t.start_s).collect(),
                 first_s: truth.first().unwrap().start_s,
                 last_end_s: truth.last().unwrap().end_s,
@@ -455,13 +454,13 @@ fn snr_sweep_and_degradations_table() {
             let d = degrade(clip, cond, &clips, 0x5EED ^ ((ci as u64) << 32) ^ k as u64);
             let (e, o) = measure(clip, &d, &config);
             if std::env::var_os("LIPBENCH_SEG_DETAIL").is_some() {
-                let (m, p) = common::median_p90(&e);
+                let (m, p) = material::median_p90(&e);
                 println!("    {} median {m:5.1} p90 {p:5.1} outside {o}", clip.id);
             }
             errors.extend(e);
             outside += o;
         }
-        let (median, p90) = common::median_p90(&errors);
+        let (median, p90) = material::median_p90(&errors);
         let worst = errors.iter().copied().fold(0.0, f64::max);
         println!(
             "{:<22} {:>5} {:>6.1} ms {:>6.1} ms {:>6.0} ms {:>8}",
@@ -532,7 +531,7 @@ fn bad_input_gets_a_diagnostic_not_a_panic() {
     click[100] = 0.9;
     assert!(run(&to_audio(rate, &click), &clip.transcript).is_err());
     // A 13-syllable clip timed against a 54-syllable text: far too little speech.
-    let long_text = common::transcript(
+    let long_text = material::transcript(
         &"我们今天去公园散步。".repeat(6),
         &"wo3 men5 jin1 tian1 qu4 gong1 yuan2 san4 bu4。".repeat(6),
     );
@@ -546,7 +545,7 @@ fn bad_input_gets_a_diagnostic_not_a_panic() {
         println!("short speech: {}", d.message);
     }
     // The same clip against a 2-syllable text: speech the text does not explain.
-    let short_text = common::transcript("一个", "yi2 ge4");
+    let short_text = material::transcript("一个", "yi2 ge4");
     let u = run(&clip.audio, &short_text).unwrap();
     assert!(
         u.diagnostics.iter().any(|d| d.message.contains(" s")),

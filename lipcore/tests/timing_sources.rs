@@ -1,12 +1,11 @@
 //! Text-only timing and audio segmentation on synthetic input: the rules as documented, the
 //! invariants of every utterance (property tests), and clear errors for audio without speech.
 
-mod common;
-
 use lipcore::audio::Audio;
 use lipcore::syllable::{Diagnostic, PauseKind, Syllable, Transcript, TranscriptItem, Utterance};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingError, TimingSource, time};
 use lipcore::viseme::VisemeId;
+use lipcore_testkit::material;
 use proptest::prelude::*;
 
 /// Invariants every utterance keeps: spans increasing and non-overlapping inside
@@ -66,7 +65,7 @@ fn close(a: f64, b: f64) -> bool {
 fn text_only_uses_the_default_rate_and_silences() {
     let config = TimingConfig::default();
     let u = text_only(
-        &common::transcript("一个大西瓜", "yi2 ge4 da4 xi1 gua1"),
+        &material::transcript("一个大西瓜", "yi2 ge4 da4 xi1 gua1"),
         &config,
     );
     let d = 1.0 / config.speaking_rate_syl_per_s;
@@ -84,7 +83,7 @@ fn text_only_uses_the_default_rate_and_silences() {
 fn text_only_punctuation_pauses_and_neutral_tones() {
     let config = TimingConfig::default();
     let u = text_only(
-        &common::transcript("师傅，你好。", "shi1 fu5，ni3 hao3。"),
+        &material::transcript("师傅，你好。", "shi1 fu5，ni3 hao3。"),
         &config,
     );
     let s = spans(&u);
@@ -103,19 +102,19 @@ fn text_only_punctuation_pauses_and_neutral_tones() {
 fn text_only_punctuation_runs_count_once_as_the_longest() {
     let config = TimingConfig::default();
     let u = text_only(
-        &common::transcript("你好，。！再见", "ni3 hao3，。！zai4 jian4"),
+        &material::transcript("你好，。！再见", "ni3 hao3，。！zai4 jian4"),
         &config,
     );
     let s = spans(&u);
     assert!(close(s[2].0 - s[1].1, 0.5));
-    let lead = common::transcript("，你好", "，ni3 hao3");
+    let lead = material::transcript("，你好", "，ni3 hao3");
     let u = text_only(&lead, &config);
     assert!(close(u.syllables[0].start_s, 0.25));
 }
 
 #[test]
 fn diagnostics_pass_through_and_empty_transcripts_are_errors() {
-    let mut t = common::transcript("你好", "ni3 hao3");
+    let mut t = material::transcript("你好", "ni3 hao3");
     t.diagnostics.push(Diagnostic {
         position: 2,
         message: "skipped `A`".to_string(),
@@ -331,14 +330,14 @@ fn audio_without_speech_is_an_error_naming_the_file() {
 
 #[test]
 fn segmentation_is_deterministic() {
-    let dir = common::speech_dir();
+    let dir = material::speech_dir();
     let bytes = std::fs::read(dir.join("dev05.wav")).unwrap();
     let audio = lipcore::audio::decode_wav("dev05.wav", &bytes).unwrap();
-    let clip = common::clips(&dir)
+    let clip = material::clips(&dir)
         .into_iter()
         .find(|c| c.id == "dev05")
         .unwrap();
-    let t = common::transcript(&clip.hanzi, &clip.pinyin);
+    let t = material::transcript(&clip.hanzi, &clip.pinyin);
     let bits = |u: &Utterance| -> Vec<u64> {
         u.syllables
             .iter()

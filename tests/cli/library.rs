@@ -121,8 +121,7 @@ fn compare_prints_a_table_or_json_and_finds_the_lag() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-#[path = "../../lipcore/tests/support/synthetic_captures.rs"]
-mod synthetic;
+use lipcore_testkit::synthetic;
 
 /// Writes one synthetic raw capture per viseme of our library into `dir` (fixed, moderate
 /// settings) and returns their paths.

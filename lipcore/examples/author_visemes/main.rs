@@ -9,8 +9,7 @@
 //! temporary sibling, then a rename). The library tests fail if the committed CSVs differ from
 //! this program's output, so rerun it after editing the authoring file and commit both.
 
-mod authoring;
-
+use lipcore_testkit::authoring;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

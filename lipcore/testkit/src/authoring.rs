@@ -1,4 +1,3 @@
-#![allow(dead_code)] // shared by the example and the tests, which use different parts
 //! The authoring model of lipbench's own viseme library (`visemes/authoring.toml` → 14 CSVs).
 //!
 //! Shared by the `author_visemes` example, which writes the files, and by the library tests,

@@ -1,10 +1,8 @@
 //! Synthetic raw captures of repeated pronunciations, made from a finished viseme library: each
 //! viseme's cycle repeated with random durations and amplitudes, rest gaps, transitions to
 //! and from rest, tracking noise and tremor, lost-tracking rows, at 30 or 60 Hz on a 60 FPS
-//! timecode, written as Live Link Face CSV text in the shapes real exports have. Shared by the
-//! tests and the benchmark (`#[path]`-included).
-
-#![allow(dead_code)]
+//! timecode, written as Live Link Face CSV text in the shapes real exports have. Used by the
+//! library build tests and benchmark, and by the application's `visemes build` test.
 
 use std::fmt::Write as _;
 
@@ -15,6 +13,7 @@ use lipcore::livelink::format_timecode;
 pub struct Rng(pub u64);
 
 impl Rng {
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
@@ -26,13 +25,16 @@ impl Rng {
     pub fn unit(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
+    /// Uniform in [lo, hi).
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.unit()
     }
+    /// Standard normal (Box–Muller).
     pub fn normal(&mut self) -> f64 {
         let (u, v) = (self.unit().max(1e-12), self.unit());
         (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
     }
+    /// True with probability `p`.
     pub fn chance(&mut self, p: f64) -> bool {
         self.unit() < p
     }
@@ -41,6 +43,7 @@ impl Rng {
 /// How one synthetic capture is made.
 #[derive(Debug, Clone)]
 pub struct Settings {
+    /// Length of the capture, s.
     pub seconds: f64,
     /// 30 or 60.
     pub rate_hz: u32,
@@ -54,11 +57,13 @@ pub struct Settings {
     pub transition: (f64, f64),
     /// Standard deviation of white tracking noise.
     pub noise: f64,
-    /// Tremor amplitude and frequency range, Hz.
+    /// Tremor amplitude.
     pub tremor: f64,
+    /// Tremor frequency range, Hz.
     pub tremor_hz: (f64, f64),
-    /// Lost-tracking bursts per minute and their length range in frames.
+    /// Lost-tracking bursts per minute.
     pub lost_per_min: f64,
+    /// Length range of a lost-tracking burst, frames.
     pub lost_frames: (usize, usize),
     /// Offset of the rest pose from the library's, per channel (uniform ±).
     pub rest_jitter: f64,

@@ -2,9 +2,7 @@
 //! test set and transcripts built from its manifest (so the timing tests pin the timing stage
 //! alone, without the text front end), and helpers.
 
-#![allow(dead_code)] // each test file uses a different part
-
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use lipcore::syllable::{
     Pause, PauseKind, SlotRule, Syllable, TimedSyllable, Transcript, TranscriptItem, Utterance,
@@ -134,12 +132,17 @@ pub fn envelope(utterance: &Utterance, fps: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The repository root (this crate is `lipcore/testkit/` in it).
+pub fn repository() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
 /// Locates `../shared` (the reference material beside the repository), honouring
 /// `LIPBENCH_SHARED`; `None` (with a printed reason) when it is absent.
 pub fn shared_dir(test: &str) -> Option<std::path::PathBuf> {
     let path = std::env::var_os("LIPBENCH_SHARED")
         .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
+        .unwrap_or_else(|| repository().join("../shared"));
     if path.is_dir() {
         Some(path)
     } else {
@@ -162,25 +165,34 @@ pub fn read_dir(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
 
 /// `tests/data/speech` at the repository root.
 pub fn speech_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/data/speech")
+    repository().join("tests/data/speech")
 }
 
 /// `scenarios/audio` at the repository root.
 pub fn scenario_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios/audio")
+    repository().join("scenarios/audio")
 }
 
 /// One row of an `index.tsv` written by `tools/espeak-timing/regenerate.sh`.
 #[derive(Debug, Clone)]
 pub struct Clip {
+    /// The clip's name: `ID.wav`, `ID.json`.
     pub id: String,
+    /// `dev`, `heldout`, `scenario`, ….
     pub set: String,
+    /// The text, punctuation included.
     pub hanzi: String,
+    /// Its pinyin with tone digits, as espeak-ng was given it (SSML included).
     pub pinyin: String,
+    /// The WAV's sample rate, Hz.
     pub sample_rate_hz: u32,
+    /// The WAV's sample format (`pcm16`, …).
     pub format: String,
+    /// The WAV's channel count.
     pub channels: u16,
+    /// Spoken syllables.
     pub syllables: usize,
+    /// Length of the WAV, s.
     pub duration_s: f64,
 }
 
@@ -321,8 +333,11 @@ pub fn transcript(hanzi: &str, pinyin: &str) -> Transcript {
 /// One entry of a boundary file.
 #[derive(Debug, Clone, serde::Deserialize)]
 pub struct Truth {
+    /// The syllable as written (empty for a silence entry).
     pub text: String,
+    /// Its start, s.
     pub start_s: f64,
+    /// Its end, s.
     pub end_s: f64,
 }
 
