@@ -129,64 +129,56 @@ fn sample(cycle: &[Pose], tau: f64) -> Pose {
     }
 }
 
-/// The clean signal at 1 kHz-like fine steps: built per output frame directly.
-pub fn make_capture(cycle: &[Pose], rest: &Pose, settings: &Settings, rng: &mut Rng) -> String {
-    let mut rest = *rest;
-    for v in rest.0.iter_mut() {
-        *v = (*v + rng.range(-settings.rest_jitter, settings.rest_jitter)).clamp(0.0, 1.0);
+/// One stretch of a synthetic capture's timeline.
+enum Piece {
+    Rest,
+    Into { to: Pose },
+    Cycle { amp: f64 },
+    Out { from: Pose },
+}
+
+/// `p` scaled by `amp` about `rest`, clamped to `[0, 1]`.
+fn scaled(p: &Pose, rest: &Pose, amp: f64) -> Pose {
+    let mut out = Pose::ZERO;
+    for c in 0..CHANNEL_COUNT {
+        out.0[c] = (rest.0[c] + amp * (p.0[c] - rest.0[c])).clamp(0.0, 1.0);
     }
-    // The timeline of events: (start, end, kind).
-    enum Piece {
-        Rest,
-        Into { to: Pose },
-        Cycle { amp: f64 },
-        Out { from: Pose },
-    }
+    out
+}
+
+/// The timeline of pieces `(start_s, end_s, piece)`: rest, then repetitions of the cycle with
+/// their transitions and rest gaps until `settings.seconds`.
+fn pieces(
+    cycle: &[Pose],
+    rest: &Pose,
+    settings: &Settings,
+    rng: &mut Rng,
+) -> Vec<(f64, f64, Piece)> {
     let mut pieces: Vec<(f64, f64, Piece)> = Vec::new();
     let mut t = rng.range(0.2, 1.0);
     pieces.push((0.0, t, Piece::Rest));
     while t < settings.seconds {
         let amp = rng.range(settings.amplitude.0, settings.amplitude.1);
-        let scaled = |p: &Pose| -> Pose {
-            let mut out = Pose::ZERO;
-            for c in 0..CHANNEL_COUNT {
-                out.0[c] = (rest.0[c] + amp * (p.0[c] - rest.0[c])).clamp(0.0, 1.0);
-            }
-            out
-        };
         let ti = rng.range(settings.transition.0, settings.transition.1);
-        pieces.push((
-            t,
-            t + ti,
-            Piece::Into {
-                to: scaled(&cycle[0]),
-            },
-        ));
+        let to = scaled(&cycle[0], rest, amp);
+        pieces.push((t, t + ti, Piece::Into { to }));
         t += ti;
         let d = rng.range(settings.duration.0, settings.duration.1);
         pieces.push((t, t + d, Piece::Cycle { amp }));
         t += d;
         let to = rng.range(settings.transition.0, settings.transition.1);
-        pieces.push((
-            t,
-            t + to,
-            Piece::Out {
-                from: scaled(&cycle[cycle.len() - 1]),
-            },
-        ));
+        let from = scaled(&cycle[cycle.len() - 1], rest, amp);
+        pieces.push((t, t + to, Piece::Out { from }));
         t += to;
         let g = rng.range(settings.gap.0, settings.gap.1);
         pieces.push((t, t + g, Piece::Rest));
         t += g;
     }
-    let rate = settings.rate_hz as f64;
-    let frames = (settings.seconds * rate) as usize;
-    // Tremor: one sinusoid per channel, random phase, one frequency.
-    let f_tremor = rng.range(settings.tremor_hz.0, settings.tremor_hz.1);
-    let phases: Vec<f64> = (0..CHANNEL_COUNT)
-        .map(|_| rng.range(0.0, std::f64::consts::TAU))
-        .collect();
-    // Lost rows.
+    pieces
+}
+
+/// Which of `frames` rows lost tracking: `settings.lost_per_min` bursts at random places.
+fn lost_rows(settings: &Settings, frames: usize, rng: &mut Rng) -> Vec<bool> {
     let mut lost = vec![false; frames];
     let bursts = (settings.lost_per_min * settings.seconds / 60.0).round() as usize;
     for _ in 0..bursts {
@@ -197,6 +189,25 @@ pub fn make_capture(cycle: &[Pose], rest: &Pose, settings: &Settings, rng: &mut 
             *l = true;
         }
     }
+    lost
+}
+
+/// A Live Link Face CSV of `cycle` repeated about `rest` as `settings` say, drawn from `rng`:
+/// the clean signal built per output frame directly, then noise and tremor.
+pub fn make_capture(cycle: &[Pose], rest: &Pose, settings: &Settings, rng: &mut Rng) -> String {
+    let mut rest = *rest;
+    for v in rest.0.iter_mut() {
+        *v = (*v + rng.range(-settings.rest_jitter, settings.rest_jitter)).clamp(0.0, 1.0);
+    }
+    let pieces = pieces(cycle, &rest, settings, rng);
+    let rate = settings.rate_hz as f64;
+    let frames = (settings.seconds * rate) as usize;
+    // Tremor: one sinusoid per channel, random phase, one frequency.
+    let f_tremor = rng.range(settings.tremor_hz.0, settings.tremor_hz.1);
+    let phases: Vec<f64> = (0..CHANNEL_COUNT)
+        .map(|_| rng.range(0.0, std::f64::consts::TAU))
+        .collect();
+    let lost = lost_rows(settings, frames, rng);
     let columns: Vec<&str> = if settings.arkit_52 {
         LIVE_LINK_COLUMNS[..52].to_vec()
     } else {
@@ -226,14 +237,7 @@ pub fn make_capture(cycle: &[Pose], rest: &Pose, settings: &Settings, rng: &mut 
             Piece::Rest => rest,
             Piece::Into { to } => rest.lerp(to, smoothstep(x)),
             Piece::Out { from } => from.lerp(&rest, smoothstep(x)),
-            Piece::Cycle { amp } => {
-                let p = sample(cycle, x);
-                let mut out = Pose::ZERO;
-                for c in 0..CHANNEL_COUNT {
-                    out.0[c] = (rest.0[c] + amp * (p.0[c] - rest.0[c])).clamp(0.0, 1.0);
-                }
-                out
-            }
+            Piece::Cycle { amp } => scaled(&sample(cycle, x), &rest, *amp),
         };
         let tc = format_timecode((settings.start_s + t).rem_euclid(86_400.0), 60.0);
         if is_lost {
