@@ -1642,7 +1642,8 @@ fn pin_to_rest(frames: &mut [Pose], rest: &Pose) {
             let r = rest.get(c);
             let d0 = r - first.get(c);
             let d1 = r - last.get(c);
-            f.set(c, f.get(c) + (1.0 - tau) * d0 + tau * d1);
+            // The ramp summed first, then added (as `+=` does): the same bits as before.
+            f.set(c, f.get(c) + ((1.0 - tau) * d0 + tau * d1));
         }
     }
 }
