@@ -6,11 +6,12 @@ use std::path::Path;
 
 use anyhow::Context as _;
 use lipcore::audio::{self, Audio};
-use lipcore::generate::{self, Generated, Method};
+use lipcore::generate::{Generated, Method};
 use lipcore::library::VisemeLibrary;
+use lipcore::speech;
 use lipcore::syllable::Utterance;
 use lipcore::text;
-use lipcore::timing::{self, SourceAudio, TimingFile, TimingSource};
+use lipcore::timing::{SourceAudio, TimingFile};
 
 use crate::config::PipelineConfig;
 
@@ -107,12 +108,13 @@ pub fn front_end(inputs: Inputs<'_>, config: &PipelineConfig) -> anyhow::Result<
         }
         None => None,
     };
-    let (source, timing_source) = match (&timing_file, source_audio) {
-        (Some(file), audio) => (TimingSource::File { file, audio }, "timing file"),
-        (None, Some(audio)) => (TimingSource::Audio(audio), "audio"),
-        (None, None) => (TimingSource::Text, "speaking rate"),
-    };
-    let utterance = timing::time(&transcript, source, &config.timing)?;
+    let timed = speech::time(
+        &transcript,
+        source_audio,
+        timing_file.as_ref(),
+        &config.timing,
+    )?;
+    let (utterance, timing_source) = (timed.utterance, timed.timing.name());
     let source_name = match (inputs.timing, inputs.wav) {
         (Some(path), _) | (None, Some(path)) => path.display().to_string(),
         (None, None) => "the text, timed from the speaking rate,".to_string(),
@@ -127,29 +129,12 @@ pub fn front_end(inputs: Inputs<'_>, config: &PipelineConfig) -> anyhow::Result<
 
 /// The audio's RMS envelope on the generation frame grid, as method D needs it.
 pub fn energy_envelope(audio: &Audio, utterance: &Utterance, config: &PipelineConfig) -> Vec<f64> {
-    let g = &config.generation;
-    let n = generate::frame_count(utterance.duration_s, g.frame_rate_hz);
-    audio::rms_envelope(audio, g.frame_rate_hz, g.energy.window_s, n)
+    speech::energy_envelope(audio, utterance, &config.generation)
 }
 
-/// The method a run uses: the one asked for, else the configured one — except that without
-/// audio the configured method D (which needs the audio's energy) falls back to C. The second
-/// value says when that happened. Asking for D explicitly without audio is left to fail in
-/// generation with a clear error.
-pub fn choose_method(
-    requested: Option<Method>,
-    configured: Method,
-    has_audio: bool,
-) -> (Method, Option<&'static str>) {
-    match requested {
-        Some(m) => (m, None),
-        None if configured == Method::D && !has_audio => (
-            Method::C,
-            Some("no audio, so method D (energy modulation) falls back to method C"),
-        ),
-        None => (configured, None),
-    }
-}
+/// The method a run uses ([`speech::choose_method`]): the one asked for, else the configured
+/// one, except that without audio a configured D falls back to C (the note says so).
+pub use lipcore::speech::choose_method;
 
 /// Timed syllables → a trajectory, with `method` (overriding the configuration's). `energy` is
 /// the audio's [`energy_envelope`]; method D needs it, and without it the error says so.
@@ -160,30 +145,12 @@ pub fn generate(
     energy: Option<&[f64]>,
     config: &PipelineConfig,
 ) -> anyhow::Result<Generated> {
-    let mut generation = config.generation.clone();
-    generation.method = method;
-    generate::generate(&front.utterance, library, energy, &generation)
-        .with_context(|| format!("method {method}: cannot generate the trajectory"))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn method_d_falls_back_to_c_only_when_not_asked_for() {
-        assert_eq!(choose_method(None, Method::D, true), (Method::D, None));
-        let (m, note) = choose_method(None, Method::D, false);
-        assert_eq!(m, Method::C);
-        assert!(note.is_some_and(|n| n.contains("falls back")));
-        assert_eq!(choose_method(None, Method::B, false), (Method::B, None));
-        assert_eq!(
-            choose_method(Some(Method::D), Method::C, false),
-            (Method::D, None)
-        );
-        assert_eq!(
-            choose_method(Some(Method::A), Method::D, true),
-            (Method::A, None)
-        );
-    }
+    speech::generate(
+        &front.utterance,
+        library,
+        method,
+        energy,
+        &config.generation,
+    )
+    .with_context(|| format!("method {method}: cannot generate the trajectory"))
 }
