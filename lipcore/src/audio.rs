@@ -87,6 +87,36 @@ pub enum AudioError {
 const SIXTY_FOUR_BIT_FLOAT: &str = "64-bit float samples (or float of another width than 32 \
      bits); expected integer PCM or 32-bit float (convert with `sox IN.wav -b 16 OUT.wav`)";
 
+/// How samples of `spec` in `container`-byte containers are read, or why they are not.
+fn encoding(
+    source_name: &str,
+    spec: hound::WavSpec,
+    container: usize,
+) -> Result<Encoding, AudioError> {
+    let unsupported = |what: String| AudioError::Unsupported {
+        source_name: source_name.to_string(),
+        what,
+    };
+    match (spec.sample_format, spec.bits_per_sample, container) {
+        // Integer samples narrower than their container (WAVE_FORMAT_EXTENSIBLE's valid bits)
+        // are left-justified: reading the whole container is exact.
+        (hound::SampleFormat::Int, 8, 1) => Ok(Encoding::U8),
+        (hound::SampleFormat::Int, 9..=16, 2) => Ok(Encoding::I16),
+        (hound::SampleFormat::Int, 17..=24, 3) => Ok(Encoding::I24),
+        (hound::SampleFormat::Int, 9..=32, 4) => Ok(Encoding::I32),
+        (hound::SampleFormat::Float, 32, 4) => Ok(Encoding::F32),
+        (hound::SampleFormat::Float, _, 8) => Err(unsupported(SIXTY_FOUR_BIT_FLOAT.to_string())),
+        (format, bits, container) => Err(unsupported(format!(
+            "{bits}-bit {} in {container}-byte containers; expected 8/16/24/32-bit integer PCM \
+             or 32-bit float",
+            match format {
+                hound::SampleFormat::Int => "integer PCM",
+                hound::SampleFormat::Float => "float",
+            }
+        ))),
+    }
+}
+
 /// Decodes the bytes of a WAV file into mono [`Audio`], averaging the channels.
 ///
 /// `source_name` names the file in errors. See the module documentation for what is accepted.
@@ -136,34 +166,7 @@ pub fn decode_wav(source_name: &str, bytes: &[u8]) -> Result<Audio, AudioError> 
             reason: "the fmt chunk's block alignment cannot be read".to_string(),
         });
     };
-    let kind = match (spec.sample_format, spec.bits_per_sample, container) {
-        // Integer samples narrower than their container (WAVE_FORMAT_EXTENSIBLE's valid bits)
-        // are left-justified: reading the whole container is exact.
-        (hound::SampleFormat::Int, 8, 1) => Encoding::U8,
-        (hound::SampleFormat::Int, 9..=16, 2) => Encoding::I16,
-        (hound::SampleFormat::Int, 17..=24, 3) => Encoding::I24,
-        (hound::SampleFormat::Int, 9..=32, 4) => Encoding::I32,
-        (hound::SampleFormat::Float, 32, 4) => Encoding::F32,
-        (hound::SampleFormat::Float, _, 8) => {
-            return Err(AudioError::Unsupported {
-                source_name: name(),
-                what: SIXTY_FOUR_BIT_FLOAT.to_string(),
-            });
-        }
-        (format, bits, container) => {
-            return Err(AudioError::Unsupported {
-                source_name: name(),
-                what: format!(
-                    "{bits}-bit {} in {container}-byte containers; expected 8/16/24/32-bit \
-                     integer PCM or 32-bit float",
-                    match format {
-                        hound::SampleFormat::Int => "integer PCM",
-                        hound::SampleFormat::Float => "float",
-                    }
-                ),
-            });
-        }
-    };
+    let kind = encoding(source_name, spec, container)?;
     let frame_bytes = container * usize::from(channels);
     let data = bytes.get(data_start..).unwrap_or_default();
     let available_frames = (data.len() / frame_bytes.max(1)) as u64;

@@ -20,8 +20,7 @@
 //! `TWIN_PGS_ITERATIONS`, `TWIN_SUBSTEPS` and `TWIN_STEP_HZ` (the exported model's timestep
 //! follows the step, so MuJoCo runs at the same step).
 
-#[path = "../tests/common/speech.rs"]
-mod speech;
+use sim_testkit::speech;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -12,8 +12,7 @@
 //! travel-limit hit, clamp ≤ 1 %, slack episodes ≤ 50 ms, lag ≤ 60 ms); `fast` is expected to
 //! break them at the jaw. `--verbose` adds every actuator and cable of each clip.
 
-#[path = "../tests/common/speech.rs"]
-mod speech;
+use sim_testkit::speech;
 
 use sim::model::HeadModel;
 use sim::report::{Limit, LimitMap};

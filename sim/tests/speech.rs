@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::speech;
+use sim_testkit::speech;
 
 fn digest(id: &str) -> Option<speech::Digest> {
     let Some(dir) = speech::audio_dir() else {

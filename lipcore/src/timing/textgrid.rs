@@ -58,27 +58,10 @@ fn tokenize(source_name: &str, text: &str) -> Result<Vec<Located>, TimingError> 
             }
             '"' => {
                 let start_line = line;
-                let mut s = String::new();
-                loop {
-                    match chars.next() {
-                        Some('"') if chars.peek() == Some(&'"') => {
-                            chars.next();
-                            s.push('"');
-                        }
-                        Some('"') => break,
-                        Some(c) => {
-                            if c == '\n' {
-                                line += 1;
-                            }
-                            s.push(c);
-                        }
-                        None => {
-                            return Err(error(start_line, "unterminated string".to_string()));
-                        }
-                    }
-                }
+                let text = quoted(&mut chars, &mut line)
+                    .ok_or_else(|| error(start_line, "unterminated string".to_string()))?;
                 tokens.push(Located {
-                    token: Token::Text(s),
+                    token: Token::Text(text),
                     line: start_line,
                 });
             }
@@ -116,29 +99,8 @@ fn tokenize(source_name: &str, text: &str) -> Result<Vec<Located>, TimingError> 
                 });
             }
             c if c.is_ascii_digit() || matches!(c, '-' | '+' | '.') => {
-                let mut number = String::from(c);
-                while let Some(&next) = chars.peek() {
-                    if next.is_ascii_digit() || matches!(next, '.' | 'e' | 'E' | '-' | '+') {
-                        number.push(next);
-                        chars.next();
-                    } else {
-                        break;
-                    }
-                }
-                // `0.69x8776`: letters glued to a number make it no number.
-                if chars
-                    .peek()
-                    .is_some_and(|n| n.is_alphanumeric() || *n == '_')
-                {
-                    while let Some(&next) = chars.peek().filter(|n| !n.is_whitespace()) {
-                        number.push(next);
-                        chars.next();
-                    }
-                    return Err(error(line, format!("`{number}` is not a number")));
-                }
-                let value: f64 = number
-                    .parse()
-                    .map_err(|_| error(line, format!("`{number}` is not a number")))?;
+                let value = number(c, &mut chars)
+                    .map_err(|word| error(line, format!("`{word}` is not a number")))?;
                 tokens.push(Located {
                     token: Token::Number(value),
                     line,
@@ -149,6 +111,58 @@ fn tokenize(source_name: &str, text: &str) -> Result<Vec<Located>, TimingError> 
         }
     }
     Ok(tokens)
+}
+
+/// The rest of a quoted string after its opening `"` (`""` is a quote), counting the lines it
+/// spans into `line`; `None` when it never ends.
+fn quoted(
+    chars: &mut std::iter::Peekable<std::str::Chars<'_>>,
+    line: &mut usize,
+) -> Option<String> {
+    let mut s = String::new();
+    loop {
+        match chars.next()? {
+            '"' if chars.peek() == Some(&'"') => {
+                chars.next();
+                s.push('"');
+            }
+            '"' => return Some(s),
+            c => {
+                if c == '\n' {
+                    *line += 1;
+                }
+                s.push(c);
+            }
+        }
+    }
+}
+
+/// The number that starts with `first`; `Err` with the word as written when it is none
+/// (`1.2.3`, or letters glued to it: `0.69x8776`).
+fn number(
+    first: char,
+    chars: &mut std::iter::Peekable<std::str::Chars<'_>>,
+) -> Result<f64, String> {
+    let mut number = String::from(first);
+    while let Some(&next) = chars.peek() {
+        if next.is_ascii_digit() || matches!(next, '.' | 'e' | 'E' | '-' | '+') {
+            number.push(next);
+            chars.next();
+        } else {
+            break;
+        }
+    }
+    if chars
+        .peek()
+        .is_some_and(|n| n.is_alphanumeric() || *n == '_')
+    {
+        while let Some(&next) = chars.peek().filter(|n| !n.is_whitespace()) {
+            number.push(next);
+            chars.next();
+        }
+        return Err(number);
+    }
+    number.parse().map_err(|_| number)
 }
 
 /// A cursor over the tokens, with errors that say what was expected.

@@ -64,5 +64,3 @@ pub fn no_gravity() -> SimConfig {
         ..SimConfig::default()
     }
 }
-
-pub mod speech;

@@ -9,8 +9,8 @@
 //! source and the method); this file only reads the clip's files and uses the default
 //! settings. So a model can be checked on speech in seconds without the application: `sim`
 //! cannot depend on the root package (that is a dependency cycle, and it would pull the
-//! recording SDK into sim's tests). Shared by `examples/speech_check.rs` and `tests/speech.rs`.
-#![allow(dead_code)]
+//! recording SDK into sim's tests). Used by `sim/tests/speech.rs` and the examples `speech_check`
+//! and `mujoco_twin`.
 
 use std::path::{Path, PathBuf};
 
@@ -28,10 +28,10 @@ use sim::model::HeadModel;
 use sim::report::Limit;
 use sim::run::SimRun;
 
-/// The scenario audio directory (`../scenarios/audio` from `sim/`), or `None` when the
+/// The scenario audio directory (`scenarios/audio` at the repository root), or `None` when the
 /// checkout has none.
 pub fn audio_dir() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/audio");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/audio");
     dir.join("index.tsv").is_file().then_some(dir)
 }
 
