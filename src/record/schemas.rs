@@ -195,7 +195,54 @@ pub(crate) fn foxglove_log() -> Value {
 }
 
 fn scene_entity() -> Value {
-    let arrow = object(
+    object(
+        "foxglove.SceneEntity",
+        "A visual element in a 3D scene; its primitives share one frame of reference",
+        vec![
+            ("timestamp", time("Timestamp of the entity")),
+            ("frame_id", typed("string", "Frame of reference")),
+            (
+                "id",
+                typed(
+                    "string",
+                    "Identifier; an entity replaces any prior entity on the topic with the same id",
+                ),
+            ),
+            (
+                "lifetime",
+                duration("Time after `timestamp` when the entity is removed; zero: until replaced"),
+            ),
+            (
+                "frame_locked",
+                typed(
+                    "boolean",
+                    "Whether the entity follows `frame_id` as it moves (true) or stays put (false)",
+                ),
+            ),
+            (
+                "metadata",
+                array(
+                    key_value_schema(),
+                    "Additional user-provided metadata; keys must be unique",
+                ),
+            ),
+            ("arrows", array(arrow_schema(), "Arrow primitives")),
+            ("cubes", array(cube_schema(), "Cube primitives")),
+            ("spheres", array(sphere_schema(), "Sphere primitives")),
+            ("cylinders", array(cylinder_schema(), "Cylinder primitives")),
+            ("lines", array(line_schema(), "Line primitives")),
+            (
+                "triangles",
+                array(triangles_schema(), "Triangle list primitives"),
+            ),
+            ("texts", array(text_schema(), "Text primitives")),
+            ("models", array(model_schema(), "Model primitives")),
+        ],
+    )
+}
+
+fn arrow_schema() -> Value {
+    object(
         "foxglove.ArrowPrimitive",
         "A primitive representing an arrow",
         vec![
@@ -209,8 +256,11 @@ fn scene_entity() -> Value {
             ("head_diameter", number("Diameter of the arrow head")),
             ("color", color("Color of the arrow")),
         ],
-    );
-    let cube = object(
+    )
+}
+
+fn cube_schema() -> Value {
+    object(
         "foxglove.CubePrimitive",
         "A primitive representing a cube or rectangular prism",
         vec![
@@ -221,8 +271,11 @@ fn scene_entity() -> Value {
             ("size", vector3("Size of the cube along each axis")),
             ("color", color("Color of the cube")),
         ],
-    );
-    let sphere = object(
+    )
+}
+
+fn sphere_schema() -> Value {
+    object(
         "foxglove.SpherePrimitive",
         "A primitive representing a sphere or ellipsoid",
         vec![
@@ -236,8 +289,11 @@ fn scene_entity() -> Value {
             ),
             ("color", color("Color of the sphere")),
         ],
-    );
-    let cylinder = object(
+    )
+}
+
+fn cylinder_schema() -> Value {
+    object(
         "foxglove.CylinderPrimitive",
         "A primitive representing a cylinder, elliptic cylinder, or truncated cone",
         vec![
@@ -258,8 +314,11 @@ fn scene_entity() -> Value {
             ),
             ("color", color("Color of the cylinder")),
         ],
-    );
-    let line = object(
+    )
+}
+
+fn line_schema() -> Value {
+    object(
         "foxglove.LinePrimitive",
         "A primitive representing a series of points connected by lines",
         vec![
@@ -316,8 +375,11 @@ fn scene_entity() -> Value {
             ),
             ("indices", indices()),
         ],
-    );
-    let triangles = object(
+    )
+}
+
+fn triangles_schema() -> Value {
+    object(
         "foxglove.TriangleListPrimitive",
         "A primitive representing a set of triangles or a surface tiled by triangles",
         vec![
@@ -345,8 +407,11 @@ fn scene_entity() -> Value {
             ),
             ("indices", indices()),
         ],
-    );
-    let text = object(
+    )
+}
+
+fn text_schema() -> Value {
+    object(
         "foxglove.TextPrimitive",
         "A primitive representing a text label",
         vec![
@@ -372,8 +437,11 @@ fn scene_entity() -> Value {
             ("color", color("Color of the text")),
             ("text", typed("string", "Text")),
         ],
-    );
-    let model = object(
+    )
+}
+
+fn model_schema() -> Value {
+    object(
         "foxglove.ModelPrimitive",
         "A primitive representing a 3D model file loaded from an external URL or embedded data",
         vec![
@@ -413,54 +481,16 @@ fn scene_entity() -> Value {
                 }),
             ),
         ],
-    );
-    let key_value = object(
+    )
+}
+
+fn key_value_schema() -> Value {
+    object(
         "foxglove.KeyValuePair",
         "A key with its associated value",
         vec![
             ("key", typed("string", "Key")),
             ("value", typed("string", "Value")),
-        ],
-    );
-    object(
-        "foxglove.SceneEntity",
-        "A visual element in a 3D scene; its primitives share one frame of reference",
-        vec![
-            ("timestamp", time("Timestamp of the entity")),
-            ("frame_id", typed("string", "Frame of reference")),
-            (
-                "id",
-                typed(
-                    "string",
-                    "Identifier; an entity replaces any prior entity on the topic with the same id",
-                ),
-            ),
-            (
-                "lifetime",
-                duration("Time after `timestamp` when the entity is removed; zero: until replaced"),
-            ),
-            (
-                "frame_locked",
-                typed(
-                    "boolean",
-                    "Whether the entity follows `frame_id` as it moves (true) or stays put (false)",
-                ),
-            ),
-            (
-                "metadata",
-                array(
-                    key_value,
-                    "Additional user-provided metadata; keys must be unique",
-                ),
-            ),
-            ("arrows", array(arrow, "Arrow primitives")),
-            ("cubes", array(cube, "Cube primitives")),
-            ("spheres", array(sphere, "Sphere primitives")),
-            ("cylinders", array(cylinder, "Cylinder primitives")),
-            ("lines", array(line, "Line primitives")),
-            ("triangles", array(triangles, "Triangle list primitives")),
-            ("texts", array(text, "Text primitives")),
-            ("models", array(model, "Model primitives")),
         ],
     )
 }

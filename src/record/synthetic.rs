@@ -114,8 +114,38 @@ impl Lcg {
 pub fn run(duration_s: f64) -> SyntheticRun {
     let frames = (duration_s * FPS).round() as usize + 1;
     let times: Vec<f64> = (0..frames).map(|i| i as f64 / FPS).collect();
+    let syllables = syllables(duration_s);
+    let generated = generated(&syllables, &times);
+    let achieved = achieved(&generated);
+    let capture = capture(&generated);
+    let energy_times_s: Vec<f64> = (0..(duration_s * 100.0) as usize)
+        .map(|i| i as f64 / 100.0)
+        .collect();
+    let energy: Vec<f64> = energy_times_s
+        .iter()
+        .map(|&t| 0.002 + 0.2 * opening(&syllables, t))
+        .collect();
+    let actuators = actuators(&generated, &times);
+    let mouth = mouth(&times, &actuators);
+    let metrics = metrics(&generated, &achieved, &capture);
+    SyntheticRun {
+        name: "synthetic".to_string(),
+        generated,
+        achieved,
+        capture,
+        syllables,
+        energy_times_s,
+        energy,
+        actuator_times_s: times,
+        actuators,
+        episodes: episodes(),
+        mouth,
+        metrics,
+    }
+}
 
-    // Syllables: 0.18 s each with a 0.5 s pause every 12, ~4.5 syllables/s overall.
+/// Syllables: 0.18 s each with a 0.5 s pause every 12, ~4.5 syllables/s overall.
+fn syllables(duration_s: f64) -> Vec<TimedSyllable> {
     let mut syllables = Vec::new();
     let mut t = 0.3;
     let rule = SlotRule::default();
@@ -146,21 +176,26 @@ pub fn run(duration_s: f64) -> SyntheticRun {
             t += 0.5;
         }
     }
+    syllables
+}
 
-    // Generated: a raised-cosine opening per syllable, other channels as shaped copies.
-    let opening = |t: f64| -> f64 {
-        syllables
-            .iter()
-            .filter(|s| t >= s.start_s && t < s.end_s)
-            .map(|s| {
-                let x = (t - s.start_s) / (s.end_s - s.start_s);
-                0.5 - 0.5 * (2.0 * std::f64::consts::PI * x).cos()
-            })
-            .sum::<f64>()
-    };
+/// The mouth's opening at `t`: a raised cosine over each syllable.
+fn opening(syllables: &[TimedSyllable], t: f64) -> f64 {
+    syllables
+        .iter()
+        .filter(|s| t >= s.start_s && t < s.end_s)
+        .map(|s| {
+            let x = (t - s.start_s) / (s.end_s - s.start_s);
+            0.5 - 0.5 * (2.0 * std::f64::consts::PI * x).cos()
+        })
+        .sum::<f64>()
+}
+
+/// Generated: the opening on jawOpen, other channels as shaped copies.
+fn generated(syllables: &[TimedSyllable], times: &[f64]) -> Trajectory {
     let mut generated = Trajectory::new(FPS);
-    for &t in &times {
-        let o = opening(t);
+    for &t in times {
+        let o = opening(syllables, t);
         let mut pose = Pose::ZERO;
         for (c, channel) in Channel::ALL.into_iter().enumerate() {
             let phase = c as f64 * 0.37;
@@ -173,7 +208,11 @@ pub fn run(duration_s: f64) -> SyntheticRun {
         }
         generated.frames.push(pose);
     }
-    // Achieved: a first-order lag of the generated (τ = 40 ms), slightly under-reaching.
+    generated
+}
+
+/// Achieved: a first-order lag of the generated (τ = 40 ms), slightly under-reaching.
+fn achieved(generated: &Trajectory) -> Trajectory {
     let mut achieved = Trajectory::new(FPS);
     let alpha = 1.0 - (-1.0 / (FPS * 0.04)).exp();
     let mut state = Pose::ZERO;
@@ -181,7 +220,11 @@ pub fn run(duration_s: f64) -> SyntheticRun {
         state = state.lerp(target, alpha * 0.95);
         achieved.frames.push(state);
     }
-    // Capture: the generated with noise and a different amplitude.
+    achieved
+}
+
+/// Capture: the generated with noise and a different amplitude.
+fn capture(generated: &Trajectory) -> Trajectory {
     let mut rng = Lcg(7);
     let mut capture = Trajectory::new(FPS);
     for pose in &generated.frames {
@@ -194,17 +237,11 @@ pub fn run(duration_s: f64) -> SyntheticRun {
         }
         capture.frames.push(p);
     }
+    capture
+}
 
-    // Audio RMS at 100 Hz.
-    let energy_times_s: Vec<f64> = (0..(duration_s * 100.0) as usize)
-        .map(|i| i as f64 / 100.0)
-        .collect();
-    let energy: Vec<f64> = energy_times_s
-        .iter()
-        .map(|&t| 0.002 + 0.2 * opening(t))
-        .collect();
-
-    // Actuators: command from the pose, a lagging position, torque and its limit.
+/// Actuators: command from the pose, a lagging position, torque and its limit.
+fn actuators(generated: &Trajectory, times: &[f64]) -> Vec<ActuatorSeries> {
     let mut actuators = Vec::new();
     for (k, name) in ACTUATORS.iter().enumerate() {
         let channel = Channel::ALL
@@ -217,13 +254,13 @@ pub fn run(duration_s: f64) -> SyntheticRun {
             .iter()
             .map(|p| gain * p.get(channel))
             .collect();
-        let mut position = Vec::with_capacity(frames);
+        let mut position = Vec::with_capacity(times.len());
         let mut q = 0.0;
         for &c in &command {
             q += (c - q) * 0.35;
             position.push(q);
         }
-        let velocity = crate::record::ros2::rate(&times, &position);
+        let velocity = crate::record::ros2::rate(times, &position);
         let torque: Vec<f64> = command
             .iter()
             .zip(&position)
@@ -248,7 +285,12 @@ pub fn run(duration_s: f64) -> SyntheticRun {
             utilisation,
         });
     }
-    let episodes = vec![
+    actuators
+}
+
+/// A few saturation episodes at fixed times.
+fn episodes() -> Vec<Episode> {
+    vec![
         Episode {
             start_s: 2.1,
             end_s: 2.25,
@@ -277,24 +319,7 @@ pub fn run(duration_s: f64) -> SyntheticRun {
             limit: Limit::CommandClamp,
             peak: 1.9,
         },
-    ];
-
-    let mouth = mouth(&times, &actuators);
-    let metrics = metrics(&generated, &achieved, &capture);
-    SyntheticRun {
-        name: "synthetic".to_string(),
-        generated,
-        achieved,
-        capture,
-        syllables,
-        energy_times_s,
-        energy,
-        actuator_times_s: times,
-        actuators,
-        episodes,
-        mouth,
-        metrics,
-    }
+    ]
 }
 
 /// Point `j` of the jaw's outline in the skull frame with the jaw closed.
