@@ -73,6 +73,11 @@ pub enum Ends {
 }
 
 /// Every parameter of a library build (the `[library]` configuration section).
+///
+/// Its 22 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
+/// key of `[library]` (`library.dtw_iterations` in `--set` and in errors), and a user tunes them
+/// one at a time; nesting them would lengthen every key without grouping anything a user
+/// changes together.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BuildConfig {

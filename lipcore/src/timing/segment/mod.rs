@@ -99,6 +99,11 @@ use crate::audio::Audio;
 use crate::syllable::{Diagnostic, PauseKind, Syllable, Transcript};
 
 /// Tunables of audio segmentation. Tuned on the development half of `tests/data/speech` only.
+///
+/// Its 36 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
+/// key of `[timing.segmentation]` (`--set timing.segmentation.KEY=…`), documented and tuned one
+/// by one, and the stages read them across groups (the noise floor with the voicing test, the
+/// candidates with the programme's costs); sub-structs would lengthen every key a user writes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SegmentationConfig {
