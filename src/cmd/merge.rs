@@ -67,5 +67,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         merged.suite.scenarios.len(),
         args.out.display()
     );
-    Ok(super::finish(&merged, Terminal::detect()))
+    // The shards' own runs printed the GitHub annotations; printing them again would show
+    // every failed check twice on the pull request.
+    let terminal = Terminal {
+        github: false,
+        ..Terminal::detect()
+    };
+    Ok(super::finish(&merged, terminal))
 }
