@@ -59,8 +59,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     for warning in &capture.warnings {
         eprintln!("warning: {warning}");
     }
+    // Checked on the capture's rows, before resampling allocates for its length.
+    let span_s = capture.times_s.last().copied().unwrap_or_default();
+    crate::pipeline::check_speech_length(&source, span_s)?;
     let trajectory = capture.resample(args.fps);
-    crate::pipeline::check_speech_length(&source, trajectory.duration_s())?;
     if trajectory.len() < MIN_FRAMES {
         anyhow::bail!(
             "{source}: at --fps {} the trajectory has {} frame(s) ({:.3} s); simulating and \

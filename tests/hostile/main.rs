@@ -279,6 +279,26 @@ fn inputs_are_bounded_by_kind_size_and_length() {
         &["ten_hours.wav", "10.00 h", "at most 2 h"],
         None,
     );
+    // A capture whose rows span three hours (a million-row CSV grew to 8.2 GB): refused on
+    // its rows, before resampling; a 2-row capture names the file.
+    let csv = std::fs::read_to_string(&g).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    let row = lines.next().unwrap();
+    let (_, rest) = row.split_once(',').unwrap();
+    let long = dir.join("three_hours.csv");
+    std::fs::write(
+        &long,
+        format!("{header}\n00:00:00:00,{rest}\n03:00:00:00,{rest}\n"),
+    )
+    .unwrap();
+    case(
+        &dir,
+        &["simulate", "--blendshapes", s(&long), "--out", "o"],
+        2,
+        &["three_hours.csv", "3.00 h", "at most 2 h"],
+        Some("o"),
+    );
     // A timing file ending at 1e308 s gave "0 frames" and exit 0.
     let timing = dir.join("far.json");
     std::fs::write(
