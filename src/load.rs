@@ -17,6 +17,7 @@ pub fn capture(path: &Path, frame_rate_hz: f64) -> anyhow::Result<CaptureTrack> 
     Ok(CaptureTrack {
         source: path.to_path_buf(),
         trajectory: capture.resample(frame_rate_hz),
+        skip: capture.gap_mask(frame_rate_hz),
         warnings: capture.warnings,
     })
 }

@@ -23,6 +23,9 @@ pub struct CaptureTrack {
     pub source: PathBuf,
     /// The capture at the generation frame rate, from 0 s.
     pub trajectory: Trajectory,
+    /// Per frame of `trajectory`: true where tracking was lost and the pose is held, not
+    /// measured; the comparisons leave those frames out.
+    pub skip: Vec<bool>,
     /// What reading it found (clamped values, repeated timecodes).
     pub warnings: Vec<String>,
 }
@@ -109,9 +112,9 @@ pub fn run_metrics(
     let against_capture = |candidate: &Trajectory| -> anyhow::Result<Option<Comparison>> {
         capture
             .map(|c| {
-                metrics::compare(candidate, &c.trajectory, &options).with_context(|| {
-                    format!("cannot compare with the capture {}", c.source.display())
-                })
+                metrics::compare_skipping(candidate, &c.trajectory, &c.skip, &options).with_context(
+                    || format!("cannot compare with the capture {}", c.source.display()),
+                )
             })
             .transpose()
     };

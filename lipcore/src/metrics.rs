@@ -217,8 +217,12 @@ pub struct Comparison {
     pub lag_frames: i64,
     /// The lag applied, milliseconds.
     pub lag_ms: f64,
-    /// Frames compared (the overlap after the lag).
+    /// Frames of the overlap after the lag.
     pub overlap_frames: usize,
+    /// Of which left out: the reference's frames in tracking gaps ([`compare_skipping`]);
+    /// absent from JSON when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub skipped_frames: usize,
     /// The compared overlap in candidate time: first and last frame, seconds.
     pub overlap_start_s: f64,
     /// Last compared frame, seconds (candidate time).
@@ -254,6 +258,101 @@ pub enum MetricsError {
         reference_frames: usize,
         reference_start_s: f64,
     },
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// Which frames of the gridded reference count, when a skip mask was given.
+struct Kept {
+    /// Per gridded reference frame: true when it counts.
+    keep: Vec<bool>,
+}
+
+impl Kept {
+    /// The gridded reference's kept frames; `None` when nothing is skipped. A gridded frame
+    /// is left out when either reference frame it is interpolated from is skipped.
+    fn new(
+        candidate: &Trajectory,
+        reference: &Trajectory,
+        gridded: &Gridded,
+        skip: &[bool],
+    ) -> Option<Kept> {
+        if !skip.iter().any(|&s| s) {
+            return None;
+        }
+        let fps = candidate.frame_rate_hz;
+        let n = gridded.channels.first().map_or(0, Vec::len);
+        let keep = (0..n)
+            .map(|j| {
+                let t = candidate.start_s + (gridded.offset + j as i64) as f64 / fps;
+                let r = (t - reference.start_s) * reference.frame_rate_hz;
+                // On a reference frame exactly, that frame; between two, both.
+                let (a, b) = if (r - r.round()).abs() < 1e-6 {
+                    let i = r.round().max(0.0) as usize;
+                    (i, i)
+                } else {
+                    (r.floor().max(0.0) as usize, r.ceil().max(0.0) as usize)
+                };
+                !(skip.get(a).copied().unwrap_or(false) || skip.get(b).copied().unwrap_or(false))
+            })
+            .collect();
+        Some(Kept { keep })
+    }
+
+    fn kept(&self, j: usize) -> bool {
+        self.keep.get(j).copied().unwrap_or(true)
+    }
+
+    /// Kept frames among gridded `[lo, hi)`.
+    fn count(&self, lo: usize, hi: usize) -> usize {
+        (lo..hi).filter(|&j| self.kept(j)).count()
+    }
+
+    /// The pairs of `x` and `y` (gridded frames from `rlo`) whose reference frame counts.
+    fn pairs(&self, x: &[f64], y: &[f64], rlo: usize) -> (Vec<f64>, Vec<f64>) {
+        x.iter()
+            .zip(y)
+            .enumerate()
+            .filter(|(k, _)| self.kept(rlo + k))
+            .map(|(_, (a, b))| (*a, *b))
+            .unzip()
+    }
+
+    /// Mean absolute jerk of `v` (gridded frames from `rlo`) over the windows of four
+    /// consecutive kept frames, 1/s³; `None` without one.
+    fn jerk(&self, v: &[f64], rlo: usize, fps: f64) -> Option<f64> {
+        let (mut total, mut windows) = (0.0, 0usize);
+        for (k, w) in v.windows(4).enumerate() {
+            if let [a, b, c, d] = w
+                && (0..4).all(|i| self.kept(rlo + k + i))
+            {
+                total += (d - 3.0 * c + 3.0 * b - a).abs();
+                windows += 1;
+            }
+        }
+        (windows > 0).then(|| total * fps * fps * fps / windows as f64)
+    }
+}
+
+/// The values of `v` whose frame is not marked in `skip`.
+fn kept_values(v: &[f64], skip: &[bool]) -> Vec<f64> {
+    v.iter()
+        .enumerate()
+        .filter(|(i, _)| !skip.get(*i).copied().unwrap_or(false))
+        .map(|(_, x)| *x)
+        .collect()
+}
+
+/// [`most_active_channels`] over the reference frames not marked in `skip`.
+fn most_active_kept(reference: &Trajectory, skip: &[bool], count: usize) -> Vec<Channel> {
+    let mut scored: Vec<(f64, Channel)> = Channel::ALL
+        .into_iter()
+        .map(|c| (variance(&kept_values(&reference.channel(c), skip)), c))
+        .collect();
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    scored.into_iter().take(count).map(|(_, c)| c).collect()
 }
 
 /// The reference on the candidate's grid: `frames[j]` is at candidate frame index `j + offset`.
@@ -310,6 +409,21 @@ pub fn compare(
     reference: &Trajectory,
     options: &CompareOptions,
 ) -> Result<Comparison, MetricsError> {
+    compare_skipping(candidate, reference, &[], options)
+}
+
+/// [`compare`], leaving out the reference frames marked in `skip` (indexed like
+/// `reference.frames`; a shorter mask leaves the rest in): the frames of a capture where
+/// tracking was lost and the value was held, not measured ([`Capture::gap_mask`]). They count
+/// in no correlation, RMSE or lag score, no jerk window that touches one, and not in the
+/// channels' activity; [`Comparison::skipped_frames`] says how many fell in the overlap. An
+/// empty mask gives exactly [`compare`].
+pub fn compare_skipping(
+    candidate: &Trajectory,
+    reference: &Trajectory,
+    skip: &[bool],
+    options: &CompareOptions,
+) -> Result<Comparison, MetricsError> {
     for (which, t) in [("candidate", candidate), ("reference", reference)] {
         if !(t.frame_rate_hz > 0.0 && t.frame_rate_hz.is_finite()) {
             return Err(MetricsError::BadFrameRate {
@@ -323,7 +437,11 @@ pub fn compare(
     let n_ref = gridded.channels.first().map_or(0, Vec::len);
     let n_cand = candidate.len();
     let cand_channels: Vec<Vec<f64>> = Channel::ALL.map(|c| candidate.channel(c)).to_vec();
-    let active = most_active_channels(reference, options.active_channels);
+    let kept = Kept::new(candidate, reference, &gridded, skip);
+    let active = match &kept {
+        None => most_active_channels(reference, options.active_channels),
+        Some(_) => most_active_kept(reference, skip, options.active_channels),
+    };
     let column = |channels: &[Vec<f64>], c: Channel, lo: usize, hi: usize| -> Vec<f64> {
         channels
             .get(c.index())
@@ -356,13 +474,24 @@ pub fn compare(
             continue;
         }
         let (rlo, rhi) = ref_range(lo, hi, lag);
+        if kept
+            .as_ref()
+            .is_some_and(|k| k.count(rlo, rhi) < MIN_OVERLAP_FRAMES)
+        {
+            continue;
+        }
         let pccs: Vec<f64> = active
             .iter()
             .filter_map(|&c| {
-                pearson(
-                    &column(&cand_channels, c, lo, hi),
-                    &column(&gridded.channels, c, rlo, rhi),
-                )
+                let x = column(&cand_channels, c, lo, hi);
+                let y = column(&gridded.channels, c, rlo, rhi);
+                match &kept {
+                    None => pearson(&x, &y),
+                    Some(k) => {
+                        let (x, y) = k.pairs(&x, &y, rlo);
+                        pearson(&x, &y)
+                    }
+                }
             })
             .collect();
         let score = mean(&pccs).unwrap_or(f64::NEG_INFINITY);
@@ -387,16 +516,29 @@ pub fn compare(
         .map(|c| {
             let x = column(&cand_channels, c, lo, hi);
             let y = column(&gridded.channels, c, rlo, rhi);
-            // The best lag's overlap has at least MIN_OVERLAP_FRAMES (4) frames on both sides,
-            // so RMSE and MAJ are defined.
+            // The best lag's overlap has at least MIN_OVERLAP_FRAMES (4) frames on both sides
+            // (kept frames, with a mask), so RMSE is defined; MAJ is 0 without a whole window.
             debug_assert!(x.len() == y.len() && x.len() >= MIN_OVERLAP_FRAMES);
-            ChannelMetrics {
-                channel: c,
-                pcc: pearson(&x, &y),
-                rmse: rmse(&x, &y).unwrap_or(0.0),
-                candidate_maj_per_s3: mean_abs_jerk(&x, fps).unwrap_or(0.0),
-                reference_maj_per_s3: mean_abs_jerk(&y, fps).unwrap_or(0.0),
-                reference_variance: variance(&reference.channel(c)),
+            match &kept {
+                None => ChannelMetrics {
+                    channel: c,
+                    pcc: pearson(&x, &y),
+                    rmse: rmse(&x, &y).unwrap_or(0.0),
+                    candidate_maj_per_s3: mean_abs_jerk(&x, fps).unwrap_or(0.0),
+                    reference_maj_per_s3: mean_abs_jerk(&y, fps).unwrap_or(0.0),
+                    reference_variance: variance(&reference.channel(c)),
+                },
+                Some(k) => {
+                    let (xk, yk) = k.pairs(&x, &y, rlo);
+                    ChannelMetrics {
+                        channel: c,
+                        pcc: pearson(&xk, &yk),
+                        rmse: rmse(&xk, &yk).unwrap_or(0.0),
+                        candidate_maj_per_s3: k.jerk(&x, rlo, fps).unwrap_or(0.0),
+                        reference_maj_per_s3: k.jerk(&y, rlo, fps).unwrap_or(0.0),
+                        reference_variance: variance(&kept_values(&reference.channel(c), skip)),
+                    }
+                }
             }
         })
         .collect();
@@ -417,6 +559,7 @@ pub fn compare(
         lag_frames: lag,
         lag_ms: lag as f64 * 1000.0 / fps,
         overlap_frames: hi - lo,
+        skipped_frames: kept.as_ref().map_or(0, |k| (hi - lo) - k.count(rlo, rhi)),
         overlap_start_s: candidate.time_s(lo),
         overlap_end_s: candidate.time_s(hi.saturating_sub(1)),
         jaw_open,
@@ -428,7 +571,8 @@ pub fn compare(
 
 /// Compares `candidate` with a Live Link Face capture: the capture's timecodes are taken
 /// relative to its first row (so it starts at 0 s, like a generated trajectory) and resampled
-/// at the candidate's frame rate, then [`compare`]d.
+/// at the candidate's frame rate, then compared leaving out the frames where tracking was lost
+/// and the pose was held ([`compare_skipping`] with [`Capture::gap_mask`]).
 pub fn compare_capture(
     candidate: &Trajectory,
     capture: &Capture,
@@ -440,9 +584,10 @@ pub fn compare_capture(
             frame_rate_hz: candidate.frame_rate_hz,
         });
     }
-    compare(
+    compare_skipping(
         candidate,
         &capture.resample(candidate.frame_rate_hz),
+        &capture.gap_mask(candidate.frame_rate_hz),
         options,
     )
 }

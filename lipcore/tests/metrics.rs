@@ -3,8 +3,8 @@
 use lipcore::blendshape::{Channel, LIVE_LINK_COLUMNS, Pose};
 use lipcore::livelink::{self, ParseOptions};
 use lipcore::metrics::{
-    CompareOptions, MetricsError, compare, compare_capture, mean_abs_jerk, most_active_channels,
-    pearson, per_s3_to_1e3, rmse,
+    CompareOptions, MetricsError, compare, compare_capture, compare_skipping, mean_abs_jerk,
+    most_active_channels, pearson, per_s3_to_1e3, rmse,
 };
 use lipcore::trajectory::Trajectory;
 use proptest::prelude::*;
@@ -302,4 +302,49 @@ fn a_capture_is_compared_from_its_first_timecode() {
     assert_eq!(c.lag_frames, 0);
     assert_eq!(c.overlap_frames, 180);
     assert!(c.all.mean_rmse < 1e-9);
+}
+
+/// Issue 12: frames where the phone lost the face (a held pose, not a measurement) are left
+/// out of the comparison, so a perfect generated trajectory scores as perfect on a capture with
+/// a long tracking gap; the same capture with the held frames counted scores worse.
+#[test]
+fn tracking_gaps_of_a_capture_are_left_out_of_the_metrics() {
+    let t = trajectory(300, 60.0, 0.0, 0.0, 0.7);
+    let mut text = String::from("Timecode,BlendshapeCount");
+    for c in LIVE_LINK_COLUMNS {
+        text.push(',');
+        text.push_str(c);
+    }
+    text.push('\n');
+    let gap = 100..160; // one second lost: longer than the 0.25 s bridged linearly
+    for (i, pose) in t.frames.iter().enumerate() {
+        text.push_str(&livelink::format_timecode(i as f64 / 60.0, 60.0));
+        if gap.contains(&i) {
+            text.push_str(",0\n");
+            continue;
+        }
+        text.push_str(",61");
+        for c in LIVE_LINK_COLUMNS {
+            let v = Channel::from_name(c).map_or(0.0, |ch| pose.get(ch));
+            text.push_str(&format!(",{v}"));
+        }
+        text.push('\n');
+    }
+    let capture = livelink::parse("gap.csv", &text, &ParseOptions::default()).unwrap();
+    let options = CompareOptions {
+        max_lag_s: 0.0,
+        ..CompareOptions::default()
+    };
+    let skipped = compare_capture(&t, &capture, &options).unwrap();
+    assert_eq!(skipped.overlap_frames, 300);
+    assert_eq!(skipped.skipped_frames, 60, "the 60 lost frames, held");
+    assert!(skipped.all.mean_rmse < 1e-9, "{}", skipped.all.mean_rmse);
+    assert!(skipped.active.mean_pcc.unwrap() > 0.999_999);
+    // Counting the held frames as measurements, as before, gets it wrong.
+    let counted = compare(&t, &capture.resample(60.0), &options).unwrap();
+    assert_eq!(counted.skipped_frames, 0);
+    assert!(counted.all.mean_rmse > 1e-3, "{}", counted.all.mean_rmse);
+    // Without a gap, skipping changes nothing, bit for bit.
+    let whole = compare_skipping(&t, &t, &[false; 300], &options).unwrap();
+    assert_eq!(whole, compare(&t, &t, &options).unwrap());
 }
