@@ -76,14 +76,16 @@ pub fn execute(job: &Job<'_>) -> anyhow::Result<JobResult> {
     let mut times = StageTimes::default();
 
     let t = Instant::now();
-    let front = pipeline::front_end(job.inputs, config)?;
+    let mut front = pipeline::front_end(job.inputs, config)?;
     times.front_end_s = seconds(t);
 
     let t = Instant::now();
+    // The samples are needed for the energy alone: dropped here, before the twin runs (an
+    // hour of 48 kHz audio is 0.7 GB).
     let energy = front
         .audio
-        .as_ref()
-        .map(|audio| pipeline::energy_envelope(audio, &front.utterance, config));
+        .take()
+        .map(|audio| pipeline::energy_envelope(&audio, &front.utterance, config));
     let generated = pipeline::generate(&front, job.library, job.method, energy.as_deref(), config)?;
     times.generate_s = seconds(t);
 

@@ -31,7 +31,8 @@ pub struct Inputs<'a> {
 pub struct FrontEnd {
     /// The syllables placed in time.
     pub utterance: Utterance,
-    /// The decoded audio, when a WAV was given.
+    /// The decoded audio, when a WAV was given (`job::execute` drops it once the energy
+    /// envelope is made).
     pub audio: Option<Audio>,
     /// Which timing source was used: `"timing file"`, `"audio"` or `"speaking rate"`.
     pub timing_source: &'static str,
