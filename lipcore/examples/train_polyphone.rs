@@ -8,9 +8,17 @@
 //!
 //! **Model**: an averaged perceptron (Collins 2002) over the features of `disambig.rs`, one
 //! decision per marked character among its candidates (the readings the training data gives
-//! the character, plus the system reading); `EPOCHS` passes in a fixed shuffled order. The
+//! the character, plus the system reading); `EPOCHS` passes in a fixed shuffled order, each
+//! example also updating while its best rival comes within `UPDATE_MARGIN` perceptron units of
+//! the gold reading (a margin perceptron: chosen by cross-validation, 96.19 → 96.37 %). The
 //! averaged weights are quantised to `i16` at `SCALE` steps per perceptron unit, and only the
 //! non-zero ones are written.
+//!
+//! **Cross-validation** (`CV=1`): four folds inside the training part (fold `f` tests the lines
+//! with `k % 5 == f` and trains on the other three), with the accuracy at each margin rule and
+//! the log-loss of the confidence at each softmax temperature; `MISSES=1` prints the folds'
+//! misses (`char gold model system line`). `EPOCHS`, `UM` (update margin) and `CM` (context
+//! margin) override the constants, for tuning on the folds — never on the held-out part.
 //!
 //! Run: `cargo run -p lipcore --release --example train_polyphone -- DEV.sent DEV.lb OUT.bin`
 
@@ -26,6 +34,8 @@ const SCALE: f64 = 32.0;
 struct Example {
     ex: TrainingExample,
     gold: String,
+    /// 0-based line number in the split.
+    k: usize,
 }
 
 fn candidates_of<'a>(cands: &'a BTreeMap<char, Vec<String>>, e: &'a Example) -> Vec<&'a str> {
@@ -73,13 +83,7 @@ fn predict_with<'a>(
         Some((b, s)) if b != ex.system_reading() => {
             match cands.iter().find(|&&c| c == ex.system_reading()) {
                 Some(&sys) if s - score(sys) < margin => sys,
-                Some(&sys)
-                    if mixed
-                        && context(b) - context(sys)
-                            <= lipcore::text::disambig::CONTEXT_MARGIN * SCALE =>
-                {
-                    sys
-                }
+                Some(&sys) if mixed && context(b) - context(sys) <= context_margin() * SCALE => sys,
                 _ => b,
             }
         }
@@ -110,126 +114,46 @@ fn main() -> ExitCode {
         if gold.starts_with('r') || text.chars().nth(target) == Some('儿') {
             continue;
         }
-        let Some(ex) = training_example_at(&text, target).filter(|e| e.decides() || k % 5 == 4)
-        else {
+        let Some(ex) = training_example_at(&text, target) else {
             continue;
         };
-        let e = Example { ex, gold };
+        let e = Example { ex, gold, k };
         if k % 5 == 4 {
             held.push(e)
         } else {
             train.push(e)
         }
     }
-    // Candidates: each character's training readings, most frequent first.
-    let mut counts: BTreeMap<char, BTreeMap<String, usize>> = BTreeMap::new();
-    for e in &train {
-        *counts
-            .entry(e.ex.ch)
-            .or_default()
-            .entry(e.gold.clone())
-            .or_default() += 1;
+    if std::env::var_os("CV").is_some() {
+        cross_validate(&train, epochs_setting());
     }
-    let cands: BTreeMap<char, Vec<String>> = counts
-        .iter()
-        .map(|(&c, m)| {
-            let mut v: Vec<(&String, &usize)> = m.iter().collect();
-            v.sort_by(|a, b| b.1.cmp(a.1).then_with(|| a.0.cmp(b.0)));
-            (c, v.into_iter().map(|(r, _)| r.clone()).collect())
-        })
-        .collect();
-    // Averaged perceptron with lazy averaging: w, and u = Σ t·Δw.
-    let mut w: HashMap<u32, (f64, f64)> = HashMap::new();
-    let mut t = 1.0f64;
-    let mut order: Vec<usize> = (0..train.len()).collect();
-    let mut rng = 0x2545_f491_4f6c_dd1du64;
-    let epochs = std::env::var("EPOCHS")
-        .ok()
-        .and_then(|e| e.parse().ok())
-        .unwrap_or(EPOCHS);
-    for epoch in 0..epochs {
-        // Fisher–Yates with a fixed xorshift generator.
-        for i in (1..order.len()).rev() {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            order.swap(i, (rng % (i as u64 + 1)) as usize);
-        }
-        let mut wrong = 0;
-        for &i in &order {
-            let e = &train[i];
-            let c = candidates_of(&cands, e);
-            let pred = predict(&c, &e.ex, |k| w.get(&k).map_or(0.0, |x| x.0));
-            if pred != e.gold {
-                wrong += 1;
-                for k in e.ex.keys(&e.gold) {
-                    let x = w.entry(k).or_default();
-                    x.0 += 1.0;
-                    x.1 += t;
-                }
-                for k in e.ex.keys(pred) {
-                    let x = w.entry(k).or_default();
-                    x.0 -= 1.0;
-                    x.1 -= t;
-                }
-            }
-            t += 1.0;
-        }
-        eprintln!(
-            "epoch {epoch}: {wrong} training mistakes of {}",
-            train.len()
-        );
-    }
-    let mut weights: Vec<(u32, i16)> = w
-        .iter()
-        .filter_map(|(&k, &(w, u))| {
-            let q = ((w - u / t) * SCALE).round().clamp(-32767.0, 32767.0) as i16;
-            (q != 0).then_some((k, q))
-        })
-        .collect();
-    weights.sort_unstable();
+    let train_refs: Vec<&Example> = train.iter().collect();
+    let (cands, weights) = fit(&train_refs, epochs_setting(), true);
     let quantised: HashMap<u32, f64> = weights.iter().map(|&(k, q)| (k, f64::from(q))).collect();
-    let score = |set: &[Example], margin: f64, mixed_rule: bool| {
-        let (mut sys, mut model) = (0, 0);
-        for e in set {
-            let c = candidates_of(&cands, e);
-            sys += usize::from(e.ex.system_reading() == e.gold);
-            let pred = if e.ex.decides() {
-                let mixed = mixed_rule && cands.get(&e.ex.ch).is_some_and(|v| v.len() > 1);
-                predict_with(
-                    &c,
-                    &e.ex,
-                    |k| quantised.get(&k).copied().unwrap_or(0.0),
-                    margin * SCALE,
-                    mixed,
-                )
-            } else {
-                e.ex.system_reading()
-            };
-            model += usize::from(pred == e.gold);
-            if pred != e.gold && std::env::var_os("MISSES").is_some() {
-                println!(
-                    "{}\t{}\t{}\t{}",
-                    e.ex.ch,
-                    e.gold,
-                    pred,
-                    e.ex.system_reading()
-                );
-            }
-        }
-        let pct = |x: usize| 100.0 * x as f64 / set.len().max(1) as f64;
-        (pct(sys), pct(model))
-    };
     for margin in [0.0, 1.0, 2.0] {
         for mixed in [false, true] {
-            let (hs, hm) = score(&held, margin, mixed);
+            let (hs, hm) = score(&held_refs(&held), &cands, &quantised, margin, mixed, false);
             eprintln!(
                 "margin {margin}, mixed rule {mixed}: held out: system {hs:.2} % → model {hm:.2} %"
             );
         }
     }
-    let (ts, tm) = score(&train, lipcore::text::disambig::MARGIN, true);
-    let (hs, hm) = score(&held, lipcore::text::disambig::MARGIN, true);
+    let (ts, tm) = score(
+        &train_refs,
+        &cands,
+        &quantised,
+        lipcore::text::disambig::MARGIN,
+        true,
+        false,
+    );
+    let (hs, hm) = score(
+        &held_refs(&held),
+        &cands,
+        &quantised,
+        lipcore::text::disambig::MARGIN,
+        true,
+        false,
+    );
     eprintln!(
         "train {}: system {ts:.2} % → model {tm:.2} %; held out {}: system {hs:.2} % → model {hm:.2} % (toneful, 儿 excluded)",
         train.len(),
@@ -266,4 +190,229 @@ fn main() -> ExitCode {
         bytes.len()
     );
     ExitCode::SUCCESS
+}
+
+/// The softmax temperatures whose log-loss cross-validation reports (`disambig`'s
+/// `TEMPERATURE` is the best of them).
+const TEMPERATURES: [f64; 8] = [2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 16.0, 24.0];
+
+/// Training also updates on a correct decision whose best rival scores within this many
+/// perceptron units of it (`UM` in the environment overrides, for cross-validation).
+const UPDATE_MARGIN: f64 = 4.0;
+
+fn update_margin() -> f64 {
+    std::env::var("UM")
+        .ok()
+        .and_then(|e| e.parse().ok())
+        .unwrap_or(UPDATE_MARGIN)
+}
+
+/// `disambig::CONTEXT_MARGIN`, or `CM` in the environment (for cross-validation).
+fn context_margin() -> f64 {
+    std::env::var("CM")
+        .ok()
+        .and_then(|e| e.parse().ok())
+        .unwrap_or(lipcore::text::disambig::CONTEXT_MARGIN)
+}
+
+fn epochs_setting() -> usize {
+    std::env::var("EPOCHS")
+        .ok()
+        .and_then(|e| e.parse().ok())
+        .unwrap_or(EPOCHS)
+}
+
+fn held_refs(held: &[Example]) -> Vec<&Example> {
+    held.iter().collect()
+}
+
+type Candidates = BTreeMap<char, Vec<String>>;
+
+/// Trains on the examples the model decides: the candidates (each character's training
+/// readings, most frequent first) and the averaged, quantised weights, sorted by key.
+fn fit(train: &[&Example], epochs: usize, verbose: bool) -> (Candidates, Vec<(u32, i16)>) {
+    let train: Vec<&Example> = train.iter().copied().filter(|e| e.ex.decides()).collect();
+    let mut counts: BTreeMap<char, BTreeMap<String, usize>> = BTreeMap::new();
+    for e in &train {
+        *counts
+            .entry(e.ex.ch)
+            .or_default()
+            .entry(e.gold.clone())
+            .or_default() += 1;
+    }
+    let cands: Candidates = counts
+        .iter()
+        .map(|(&c, m)| {
+            let mut v: Vec<(&String, &usize)> = m.iter().collect();
+            v.sort_by(|a, b| b.1.cmp(a.1).then_with(|| a.0.cmp(b.0)));
+            (c, v.into_iter().map(|(r, _)| r.clone()).collect())
+        })
+        .collect();
+    // Averaged perceptron with lazy averaging: w, and u = Σ t·Δw.
+    let mut w: HashMap<u32, (f64, f64)> = HashMap::new();
+    let mut t = 1.0f64;
+    let mut order: Vec<usize> = (0..train.len()).collect();
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    for epoch in 0..epochs {
+        // Fisher–Yates with a fixed xorshift generator.
+        for i in (1..order.len()).rev() {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            order.swap(i, (rng % (i as u64 + 1)) as usize);
+        }
+        let mut wrong = 0;
+        for &i in &order {
+            let Some(e) = train.get(i) else { continue };
+            let c = candidates_of(&cands, e);
+            let weight = |k: u32| w.get(&k).map_or(0.0, |x| x.0);
+            let score = |r: &str| -> f64 { e.ex.keys(r).iter().map(|&k| weight(k)).sum() };
+            let mut pred = predict(&c, &e.ex, weight);
+            if pred == e.gold && update_margin() > 0.0 {
+                // The best rival: updated against while it comes within the margin.
+                let gold = score(&e.gold);
+                if let Some(&rival) = c
+                    .iter()
+                    .filter(|&&r| r != e.gold)
+                    .max_by(|a, b| score(a).total_cmp(&score(b)))
+                    && gold - score(rival) < update_margin()
+                {
+                    pred = rival;
+                }
+            }
+            if pred != e.gold {
+                wrong += 1;
+                for k in e.ex.keys(&e.gold) {
+                    let x = w.entry(k).or_default();
+                    x.0 += 1.0;
+                    x.1 += t;
+                }
+                for k in e.ex.keys(pred) {
+                    let x = w.entry(k).or_default();
+                    x.0 -= 1.0;
+                    x.1 -= t;
+                }
+            }
+            t += 1.0;
+        }
+        if verbose {
+            eprintln!(
+                "epoch {epoch}: {wrong} training mistakes of {}",
+                train.len()
+            );
+        }
+    }
+    let mut weights: Vec<(u32, i16)> = w
+        .iter()
+        .filter_map(|(&k, &(w, u))| {
+            let q = ((w - u / t) * SCALE).round().clamp(-32767.0, 32767.0) as i16;
+            (q != 0).then_some((k, q))
+        })
+        .collect();
+    weights.sort_unstable();
+    (cands, weights)
+}
+
+/// Toneful accuracy (%) on `set` of the system reading and of the model (characters the model
+/// does not decide keep the system reading). With `MISSES` set, prints the model's misses.
+fn score(
+    set: &[&Example],
+    cands: &Candidates,
+    quantised: &HashMap<u32, f64>,
+    margin: f64,
+    mixed_rule: bool,
+    print: bool,
+) -> (f64, f64) {
+    let (mut sys, mut model) = (0, 0);
+    for e in set {
+        let c = candidates_of(cands, e);
+        sys += usize::from(e.ex.system_reading() == e.gold);
+        let pred = if e.ex.decides() {
+            let mixed = mixed_rule && cands.get(&e.ex.ch).is_some_and(|v| v.len() > 1);
+            predict_with(
+                &c,
+                &e.ex,
+                |k| quantised.get(&k).copied().unwrap_or(0.0),
+                margin * SCALE,
+                mixed,
+            )
+        } else {
+            e.ex.system_reading()
+        };
+        model += usize::from(pred == e.gold);
+        if pred != e.gold && print {
+            println!(
+                "{}\t{}\t{}\t{}\t{}",
+                e.ex.ch,
+                e.gold,
+                pred,
+                e.ex.system_reading(),
+                e.k
+            );
+        }
+    }
+    let pct = |x: usize| 100.0 * x as f64 / set.len().max(1) as f64;
+    (pct(sys), pct(model))
+}
+
+/// Four-fold cross-validation inside the training part: fold `f` holds the lines with
+/// `k % 5 == f` out and trains on the other three (never on the held-out `k % 5 == 4`).
+fn cross_validate(train: &[Example], epochs: usize) {
+    let margins = [0.0, 1.0];
+    let mut totals = vec![(0.0, 0.0); margins.len() * 2];
+    let mut nll = vec![0.0; TEMPERATURES.len()];
+    for fold in 0..4 {
+        let fit_set: Vec<&Example> = train.iter().filter(|e| e.k % 5 != fold).collect();
+        let test: Vec<&Example> = train.iter().filter(|e| e.k % 5 == fold).collect();
+        let (cands, weights) = fit(&fit_set, epochs, false);
+        let q: HashMap<u32, f64> = weights.iter().map(|&(k, w)| (k, f64::from(w))).collect();
+        // The confidence's softmax temperature: the log-loss of the gold reading among the
+        // candidates the model weighs, at each temperature.
+        for (t, sum) in TEMPERATURES.iter().zip(nll.iter_mut()) {
+            for e in test.iter().filter(|e| e.ex.decides()) {
+                let c = candidates_of(&cands, e);
+                if c.len() < 2 {
+                    continue;
+                }
+                let s: Vec<f64> = c
+                    .iter()
+                    .map(|r| {
+                        e.ex.keys(r)
+                            .iter()
+                            .map(|k| q.get(k).copied().unwrap_or(0.0))
+                            .sum::<f64>()
+                            / (SCALE * t)
+                    })
+                    .collect();
+                let top = s.iter().copied().fold(f64::MIN, f64::max);
+                let z: f64 = s.iter().map(|x| (x - top).exp()).sum();
+                let gold = c.iter().position(|&r| r == e.gold).and_then(|g| s.get(g));
+                // A gold reading that is no candidate costs as much as a probability of 1e-3.
+                *sum += gold.map_or(6.9, |g| -(g - top - z.ln()));
+            }
+        }
+        let mut line = format!("fold {fold} ({}):", test.len());
+        for (i, &margin) in margins.iter().enumerate() {
+            for (j, mixed) in [false, true].into_iter().enumerate() {
+                let print = margin == 0.0 && mixed && std::env::var_os("MISSES").is_some();
+                let (s, m) = score(&test, &cands, &q, margin, mixed, print);
+                if let Some(t) = totals.get_mut(2 * i + j) {
+                    t.0 += s / 4.0;
+                    t.1 += m / 4.0;
+                }
+                line.push_str(&format!(" m{margin}/{mixed} {m:.2}"));
+            }
+        }
+        eprintln!("{line}");
+    }
+    for (t, sum) in TEMPERATURES.iter().zip(&nll) {
+        eprintln!("CV temperature {t}: log-loss {:.1}", sum);
+    }
+    for (i, &margin) in margins.iter().enumerate() {
+        for (j, mixed) in [false, true].into_iter().enumerate() {
+            if let Some((s, m)) = totals.get(2 * i + j) {
+                eprintln!("CV margin {margin} mixed {mixed}: system {s:.2} % → model {m:.2} %");
+            }
+        }
+    }
 }

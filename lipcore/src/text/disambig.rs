@@ -40,7 +40,7 @@ use super::polyphone::{PhraseDictionary, Segment};
 const MODEL: &[u8] = include_bytes!("../../data/polyphone_model.bin");
 const MAGIC: &[u8; 4] = b"LPM1";
 
-/// The characters of the context rules (`polyphone`'s table), 为 and 传: their readings are
+/// The characters of the context rules (`polyphone`'s table, 为 among them) and 传: their readings are
 /// grammatical constructions (particles, verb or classifier, V不了; 为 wèi "for" or wéi "be, as")
 /// that twenty Wikipedia sentences a character cannot teach, and the rules and defaults read
 /// everyday text better than the model (为人民服务). 传 is the verb chuán in running text;
@@ -60,9 +60,8 @@ pub const MARGIN: f64 = 0.0;
 /// [`TextConfig::ambiguity_diagnostics`](super::TextConfig::ambiguity_diagnostics)).
 pub const AMBIGUOUS: f64 = 0.8;
 
-/// The softmax temperature of the confidence, in perceptron units (read from the environment
-/// variable at build time would break purity: a constant, chosen so that on the held-out CPP
-/// sentences the decisions under [`AMBIGUOUS`] hold a good share of the misreadings).
+/// The softmax temperature of the confidence, in perceptron units: the one of least log-loss
+/// of the gold reading in `train_polyphone`'s cross-validation (`CV=1`; 2–24 tried, 4 best).
 const TEMPERATURE: f64 = 4.0;
 
 impl Choice {
@@ -632,6 +631,10 @@ mod tests {
             "官至陕西太仆寺卿。",
             "完颜白撒自幼为奉御。",
             "漂满了珍珠似的白沫。",
+            "在今河北省廊坊市境。",
+            "宣华夫人挣脱了杨广的纠缠。",
+            "褪黑素是一种很强的抗氧化剂。",
+            "列兵或士官通常会把手杖夹在腋下。",
         ];
         let mut reported = 0;
         for text in texts {

@@ -61,6 +61,7 @@
 //! | 教 | jiāo ("teach") before a person (我 你 他 人 大家 孩子 小…) or 过 得 了 着; otherwise jiào |
 //! | 还 | huán ("give back") before 给 回 清 钱 书 债 款 or a pronoun; free, before the particle 了 (还了, the verb with its aspect) or a word for a debt, ending in 钱 债 款 贷 账 (还房贷, 还贷款); otherwise hái |
 //! | 背 | bēi ("carry") before 着 起 走 在; otherwise bèi |
+//! | 为 | wéi ("be, as, become") after the verbs and adverbs it completes (视为 贬为 选为 化为 召为; 最为 极为 均为 原为 即为), after a closing bracket at a run's start (X（学名）为…科的动物) and before a number (女性为63%); otherwise the default wèi ("for": 为人民服务) |
 //! | 行 | háng after a demonstrative, a numeral or 各 每 某 多 … (the classifier "row, line": 两行字, 第三行); otherwise the dictionary or the default xíng |
 //! | 种 | zhǒng after a demonstrative, a numeral (Han or digits) or 各 每 某 多 好 有 … (the classifier); otherwise zhòng ("plant") before another syllable; else zhǒng |
 //! | 觉 | jiào ("sleep") after 一 个 了, or with 睡 up to four characters before (睡一觉, 睡了一大觉: the separable verb 睡觉); otherwise jué |
@@ -679,6 +680,13 @@ const FREE_VERBS: &[(char, &str, Tone)] = &[
 ];
 /// A word ending in one of these is a debt: 还 before it is huán (还房贷, 还贷款, 还欠款).
 const DEBTS: &[char] = &['钱', '债', '款', '贷', '账'];
+/// Before 为, these make it wéi ("be, as, become"): the verbs it completes (视为, 贬为, 选为,
+/// 化为) and the adverbs of the copula (最为, 极为, 均为, 原为, 即为).
+const WEI2_PREV: &[char] = &[
+    '视', '贬', '改', '降', '称', '列', '译', '定', '选', '封', '立', '拜', '擢', '追', '尊', '奉',
+    '誉', '化', '变', '讹', '召', '命', '分', '名', '最', '更', '极', '较', '颇', '甚', '尤', '均',
+    '皆', '多', '原', '即', '乃', '亦', '实', '约', '仍', '则',
+];
 
 /// Applies the context rules (module documentation) to the single-character segments of a run.
 pub(crate) fn apply_context_rules(ctx: &Context<'_>, readings: &mut [Reading]) {
@@ -733,6 +741,8 @@ struct Neighbourhood<'a> {
     prev_in_text: Option<char>,
     /// The next character of the run.
     next: Option<char>,
+    /// The next character of the whole text (across the run's end).
+    next_in_text: Option<char>,
     /// A word of its own, not a character of a longer word split for its reading.
     free: bool,
     /// The word after the character's word.
@@ -778,6 +788,7 @@ impl<'a> Neighbourhood<'a> {
         } else {
             None
         };
+        let next_in_text = text.get(ctx.run_start + i + 1).copied();
         let word = word_of.get(i).copied();
         let this_word = word.map_or(&[][..], word_chars);
         // Where the character is in its word: first, last.
@@ -788,6 +799,7 @@ impl<'a> Neighbourhood<'a> {
             prev,
             prev_in_text,
             next,
+            next_in_text,
             free: word.is_some_and(|w| word_chars(w).len() == 1),
             next_word: word.map_or(&[][..], |w| word_chars(w + 1)),
             this_word,
@@ -809,6 +821,7 @@ impl<'a> Neighbourhood<'a> {
             prev,
             prev_in_text,
             next,
+            next_in_text,
             free,
             next_word,
             this_word,
@@ -872,6 +885,15 @@ impl<'a> Neighbourhood<'a> {
                 Some(("huan", Tone::Second))
             }
             '背' if is(&['着', '起', '走', '在'], next) => Some(("bei", Tone::First)),
+            // The copula wéi after the verbs and adverbs it completes, after a closing bracket
+            // (X（学名）为…科的动物) and before a number (女性为63%); otherwise the default wèi
+            // ("for": 为人民服务).
+            '为' if is(WEI2_PREV, prev)
+                || (i == 0 && is(&['）', ')', '》', '」', '』'], prev_in_text))
+                || next_in_text.is_some_and(|c| super::numerals::digit_value(c).is_some()) =>
+            {
+                Some(("wei", Tone::Second))
+            }
             '种' if !classifier && next.is_some() => Some(("zhong", Tone::Fourth)),
             // The classifier "row, line" (两行字, 第三行, 每行).
             '行' if classifier => Some(("hang", Tone::Second)),
