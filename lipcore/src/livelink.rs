@@ -34,6 +34,14 @@ use std::fmt::Write as _;
 use crate::blendshape::{CHANNEL_COUNT, Channel, LIVE_LINK_COLUMNS, Pose};
 use crate::trajectory::Trajectory;
 
+/// The longest capture [`parse`] accepts, in seconds from the first row's timecode to the last
+/// tracked row's: one hour. A take is minutes long; the bound stops a short file whose
+/// timecodes jump (hours apart, or past midnight again and again: each jump back of more than 12
+/// hours starts a new day) from making [`Capture::resample`] and [`Capture::gap_mask`] allocate
+/// gigabytes (found while writing the `livelink_csv` fuzz target, which confirmed it: 3.6 GB
+/// from an 81-row file). One hour at 60 Hz is 216,000 poses.
+pub const MAX_CAPTURE_S: f64 = 3600.0;
+
 /// How a Live Link Face CSV is read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParseOptions {
@@ -139,6 +147,17 @@ pub enum LiveLinkError {
         column: String,
         value: f64,
         tolerance: f64,
+    },
+    #[error(
+        "{source_name}: line {row}: timecode {text} is {seconds_from_start:.0} s after the first \
+         row's; a capture may span at most {max_s:.0} s"
+    )]
+    TooLong {
+        source_name: String,
+        row: usize,
+        text: String,
+        seconds_from_start: f64,
+        max_s: f64,
     },
     #[error("{source_name}: {found} data row(s); at least 2 are needed")]
     TooFewFrames { source_name: String, found: usize },
@@ -375,6 +394,15 @@ pub fn parse(
                 held: end_s - start_s > options.max_bridge_s,
             });
         }
+        if seconds - origin > MAX_CAPTURE_S {
+            return Err(LiveLinkError::TooLong {
+                source_name: name(),
+                row,
+                text: tc_text.to_string(),
+                seconds_from_start: seconds - origin,
+                max_s: MAX_CAPTURE_S,
+            });
+        }
         times_s.push(seconds - origin);
 
         let mut pose = Pose::ZERO;
@@ -535,7 +563,9 @@ pub fn parse_timecode(text: &str, fps: f64) -> Option<f64> {
     if m >= 60 || s >= 60 || frame_whole as f64 >= fps {
         return None;
     }
-    Some((h * 3600 + m * 60 + s) as f64 + (frame_whole as f64 + frame_frac) / fps)
+    // Checked: an hours field of 17 digits or more overflowed u64 (issue 16, fuzzing).
+    let whole_s = h.checked_mul(3600)?.checked_add(m * 60 + s)?;
+    Some(whole_s as f64 + (frame_whole as f64 + frame_frac) / fps)
 }
 
 /// Formats `seconds` (≥ 0) as a timecode `HH:MM:SS:FF` at a whole-number `fps`, or with a
