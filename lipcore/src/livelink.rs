@@ -34,6 +34,15 @@ use std::fmt::Write as _;
 use crate::blendshape::{CHANNEL_COUNT, Channel, LIVE_LINK_COLUMNS, Pose};
 use crate::trajectory::Trajectory;
 
+/// The longest capture [`parse`] accepts, in seconds from the first row's timecode to the last
+/// tracked row's: two hours, as much speech as the application takes at a time. A take is
+/// minutes long; the bound stops a short file whose
+/// timecodes jump (hours apart, or past midnight again and again: each jump back of more than 12
+/// hours starts a new day) from making [`Capture::resample`] and [`Capture::gap_mask`] allocate
+/// gigabytes (found while writing the `livelink_csv` fuzz target, which confirmed it: 3.6 GB
+/// from an 81-row file). Two hours at 60 Hz are 432,000 poses (93 MB).
+pub const MAX_CAPTURE_S: f64 = 7200.0;
+
 /// How a Live Link Face CSV is read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParseOptions {
@@ -139,6 +148,17 @@ pub enum LiveLinkError {
         column: String,
         value: f64,
         tolerance: f64,
+    },
+    #[error(
+        "{source_name}: line {row}: timecode {text} is {seconds_from_start:.0} s after the first \
+         row's; a capture may span at most {max_s:.0} s"
+    )]
+    TooLong {
+        source_name: String,
+        row: usize,
+        text: String,
+        seconds_from_start: f64,
+        max_s: f64,
     },
     #[error("{source_name}: {found} data row(s); at least 2 are needed")]
     TooFewFrames { source_name: String, found: usize },
@@ -489,6 +509,15 @@ impl<'h, 'a> Reader<'h, 'a> {
             lost,
             self.options.timecode_fps,
         )?;
+        if time_s > MAX_CAPTURE_S {
+            return Err(LiveLinkError::TooLong {
+                source_name: self.source_name.to_string(),
+                row,
+                text: tc_text.to_string(),
+                seconds_from_start: time_s,
+                max_s: MAX_CAPTURE_S,
+            });
+        }
         if lost {
             self.lost(row, tc_text);
             return Ok(());
@@ -699,7 +728,9 @@ pub fn parse_timecode(text: &str, fps: f64) -> Option<f64> {
     if m >= 60 || s >= 60 || frame_whole as f64 >= fps {
         return None;
     }
-    Some((h * 3600 + m * 60 + s) as f64 + (frame_whole as f64 + frame_frac) / fps)
+    // Checked: an hours field of 17 digits or more overflowed u64 (issue 16, fuzzing).
+    let whole_s = h.checked_mul(3600)?.checked_add(m * 60 + s)?;
+    Some(whole_s as f64 + (frame_whole as f64 + frame_frac) / fps)
 }
 
 /// Formats `seconds` (≥ 0) as a timecode `HH:MM:SS:FF` at a whole-number `fps`, or with a
