@@ -296,7 +296,12 @@ fn inputs_are_bounded_by_kind_size_and_length() {
         &dir,
         &["simulate", "--blendshapes", s(&long), "--out", "o"],
         2,
-        &["three_hours.csv", "line 3", "10800 s after", "at most 7200 s"],
+        &[
+            "three_hours.csv",
+            "line 3",
+            "10800 s after",
+            "at most 7200 s",
+        ],
         Some("o"),
     );
     // A timing file ending at 1e308 s gave "0 frames" and exit 0.
