@@ -185,6 +185,19 @@ pub fn sweep_stale_temporaries(dir: &Path) -> Vec<String> {
     removed
 }
 
+/// [`sweep_stale_temporaries`], saying on stderr what was removed.
+pub fn sweep_stale_temporaries_loudly(dir: &Path) {
+    let swept = sweep_stale_temporaries(dir);
+    if !swept.is_empty() {
+        eprintln!(
+            "warning: {}: removed {} temporary file(s) an interrupted run left: {}",
+            dir.display(),
+            swept.len(),
+            swept.join(", ")
+        );
+    }
+}
+
 /// The writer's pid of a temporary's name `.<name>.<pid>.<n>.tmp`.
 fn temporary_pid(name: &str) -> Option<u32> {
     let inner = name.strip_prefix('.')?.strip_suffix(".tmp")?;

@@ -38,11 +38,12 @@ pub struct FrontEnd {
     pub timing_source: &'static str,
 }
 
-/// The longest speech lipbench takes, s (2 hours). A run's memory grows with its length
-/// (about 0.4 GB per hour of speech with the twin, measured in the README); this bound is
-/// checked before the work that would allocate for it: on the WAV header, on the timed
-/// utterance and on a trajectory to simulate.
-pub const MAX_SPEECH_S: f64 = 2.0 * 3600.0;
+/// The longest speech lipbench takes, s (2 hours: the bound the Live Link Face parser puts on a
+/// capture, `lipcore::livelink::MAX_CAPTURE_S`, so a trajectory, a capture and speech share
+/// one limit). A run's memory grows with its length (about 2 GB per hour of speech with the
+/// twin, measured in the README); this bound is checked before the work that would allocate
+/// for it: on the WAV header and on the timed utterance.
+pub const MAX_SPEECH_S: f64 = lipcore::livelink::MAX_CAPTURE_S;
 
 /// The longest text lipbench reads, characters (two hours of speech at a brisk 6
 /// syllables per second is 43 200 syllables).

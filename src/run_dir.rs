@@ -222,15 +222,7 @@ impl RunDir {
                 return Err(crate::io::FsError::on(&lock_path, "lock")(e).into());
             }
         }
-        let swept = crate::io::sweep_stale_temporaries(dir);
-        if !swept.is_empty() {
-            eprintln!(
-                "warning: {}: removed {} temporary file(s) an interrupted run left: {}",
-                dir.display(),
-                swept.len(),
-                swept.join(", ")
-            );
-        }
+        crate::io::sweep_stale_temporaries_loudly(dir);
         let marker = dir.join(INCOMPLETE_MARKER);
         if marker.exists() {
             eprintln!(

@@ -124,12 +124,7 @@ pub fn mean_abs_jerk(x: &[f64], frame_rate_hz: f64) -> Option<f64> {
 /// The `count` channels of largest variance in `reference`, largest first, ties by
 /// [`Channel::ALL`] order.
 pub fn most_active_channels(reference: &Trajectory, count: usize) -> Vec<Channel> {
-    let mut scored: Vec<(f64, Channel)> = Channel::ALL
-        .into_iter()
-        .map(|c| (variance(&reference.channel(c)), c))
-        .collect();
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    scored.into_iter().take(count).map(|(_, c)| c).collect()
+    most_active_kept(reference, &[], count)
 }
 
 /// The metrics of one channel over the compared overlap.
@@ -345,7 +340,8 @@ fn kept_values(v: &[f64], skip: &[bool]) -> Vec<f64> {
         .collect()
 }
 
-/// [`most_active_channels`] over the reference frames not marked in `skip`.
+/// [`most_active_channels`] over the reference frames not marked in `skip` (all of them for an
+/// empty mask).
 fn most_active_kept(reference: &Trajectory, skip: &[bool], count: usize) -> Vec<Channel> {
     let mut scored: Vec<(f64, Channel)> = Channel::ALL
         .into_iter()
@@ -438,10 +434,7 @@ pub fn compare_skipping(
     let n_cand = candidate.len();
     let cand_channels: Vec<Vec<f64>> = Channel::ALL.map(|c| candidate.channel(c)).to_vec();
     let kept = Kept::new(candidate, reference, &gridded, skip);
-    let active = match &kept {
-        None => most_active_channels(reference, options.active_channels),
-        Some(_) => most_active_kept(reference, skip, options.active_channels),
-    };
+    let active = most_active_kept(reference, skip, options.active_channels);
     let column = |channels: &[Vec<f64>], c: Channel, lo: usize, hi: usize| -> Vec<f64> {
         channels
             .get(c.index())

@@ -189,15 +189,7 @@ pub fn prepare_suite_output(
             .unwrap_or_default();
         crate::io::refuse_to_overwrite(parent, &[&name], inputs)?;
     }
-    let swept = crate::io::sweep_stale_temporaries(dir);
-    if !swept.is_empty() {
-        eprintln!(
-            "warning: {}: removed {} temporary file(s) an interrupted run left: {}",
-            dir.display(),
-            swept.len(),
-            swept.join(", ")
-        );
-    }
+    crate::io::sweep_stale_temporaries_loudly(dir);
     Ok(())
 }
 

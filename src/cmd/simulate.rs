@@ -59,9 +59,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     for warning in &capture.warnings {
         eprintln!("warning: {warning}");
     }
-    // Checked on the capture's rows, before resampling allocates for its length.
-    let span_s = capture.times_s.last().copied().unwrap_or_default();
-    crate::pipeline::check_speech_length(&source, span_s)?;
+    // Its length is bounded by the parser (`livelink::MAX_CAPTURE_S`, the same 2 hours as
+    // `pipeline::MAX_SPEECH_S`), before resampling allocates for it.
     let trajectory = capture.resample(args.fps);
     if trajectory.len() < MIN_FRAMES {
         anyhow::bail!(
