@@ -14,6 +14,7 @@
 //! [`MAX_INPUT_BYTES`]; `/dev/zero`, a FIFO or a directory is refused by kind before reading.
 
 use std::fs;
+use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -139,6 +140,55 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
         fs::write(tmp, contents).map_err(FsError::on(tmp, "write"))?;
         Ok(())
     })
+}
+
+/// Writes `path` atomically (see [`replace`]) with what `fill` writes into a buffered writer
+/// over the temporary, so a large output (an hour's `actuators.csv` is over 600 MB) is never
+/// held whole in memory.
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut BufWriter<fs::File>) -> std::io::Result<()>,
+) -> anyhow::Result<()> {
+    replace(path, |tmp| -> Result<(), FsError> {
+        let file = fs::File::create(tmp).map_err(FsError::on(tmp, "create"))?;
+        let mut out = BufWriter::with_capacity(1 << 16, file);
+        fill(&mut out).map_err(FsError::on(tmp, "write"))?;
+        out.flush().map_err(FsError::on(tmp, "write"))
+    })?;
+    Ok(())
+}
+
+/// [`write_atomic_with`] for text rendered through [`std::fmt::Write`] (the CSV writers).
+pub fn write_text_atomic(
+    path: &Path,
+    fill: impl FnOnce(&mut TextSink<'_>) -> std::fmt::Result,
+) -> anyhow::Result<()> {
+    write_atomic_with(path, |out| {
+        let mut sink = TextSink { out, error: None };
+        match fill(&mut sink) {
+            Ok(()) => Ok(()),
+            // A formatting error without an I/O one is a renderer's bug, reported as such.
+            Err(std::fmt::Error) => Err(sink
+                .error
+                .unwrap_or_else(|| std::io::Error::other("the text could not be formatted"))),
+        }
+    })
+}
+
+/// A [`std::fmt::Write`] into a file being written, keeping the I/O error that stopped it.
+#[derive(Debug)]
+pub struct TextSink<'a> {
+    out: &'a mut BufWriter<fs::File>,
+    error: Option<std::io::Error>,
+}
+
+impl std::fmt::Write for TextSink<'_> {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        self.out.write_all(s.as_bytes()).map_err(|e| {
+            self.error = Some(e);
+            std::fmt::Error
+        })
+    }
 }
 
 /// Refuses to replace anything at `path` that is not a regular file.

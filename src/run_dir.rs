@@ -178,6 +178,19 @@ pub fn write(
     Ok(())
 }
 
+/// Writes `file` in `dir` atomically with the text `fill` renders into it, streamed, and
+/// records it in `manifest`.
+fn write_text(
+    dir: &Path,
+    file: OutputFile,
+    manifest: &mut Manifest,
+    fill: impl FnOnce(&mut crate::io::TextSink<'_>) -> std::fmt::Result,
+) -> anyhow::Result<()> {
+    crate::io::write_text_atomic(&dir.join(file.name()), fill)?;
+    manifest.0.push(file);
+    Ok(())
+}
+
 /// Refuses, before anything is written, when any file a run may write into `dir` would replace
 /// one of `inputs`.
 pub fn refuse_to_overwrite(dir: &Path, inputs: &[&Path]) -> anyhow::Result<()> {
@@ -299,8 +312,9 @@ pub fn write_blendshapes(
     utterance: &Utterance,
     manifest: &mut Manifest,
 ) -> anyhow::Result<()> {
-    let csv = livelink::write(&generated.trajectory);
-    write(dir, OutputFile::BlendshapesCsv, csv.as_bytes(), manifest)?;
+    write_text(dir, OutputFile::BlendshapesCsv, manifest, |out| {
+        livelink::write_to(&generated.trajectory, out)
+    })?;
     let json = BlendshapesJson {
         version: 1,
         method: generated.method.to_string(),
@@ -312,27 +326,39 @@ pub fn write_blendshapes(
         pauses: &utterance.pauses,
         duration_s: utterance.duration_s,
     };
-    let text = serde_json::to_string(&json)?;
-    write(dir, OutputFile::BlendshapesJson, text.as_bytes(), manifest)
+    crate::io::write_atomic_with(&dir.join(OutputFile::BlendshapesJson.name()), |out| {
+        serde_json::to_writer(out, &json).map_err(std::io::Error::from)
+    })?;
+    manifest.0.push(OutputFile::BlendshapesJson);
+    Ok(())
 }
 
 /// Writes the twin's files ([`OutputFile::SIM`]) into `dir`: `sim.json` (the report, see
 /// `sim/REPORT.md`), `commands.csv`, `actuators.csv`, `cables.csv` and `achieved.csv`.
 pub fn write_sim(dir: &Path, run: &SimRun, manifest: &mut Manifest) -> anyhow::Result<()> {
-    // One file at a time, each dropped once written: an hour's CSVs are hundreds of MB each.
+    // Streamed into each file row by row: an hour's CSVs are hundreds of MB each.
     for file in OutputFile::SIM {
-        let text = match file {
+        match file {
             OutputFile::SimJson => {
-                serde_json::to_string_pretty(&run.report).context("cannot encode the report")?
-                    + "\n"
+                let text = serde_json::to_string_pretty(&run.report)
+                    .context("cannot encode the report")?
+                    + "\n";
+                write(dir, file, text.as_bytes(), manifest)?;
             }
-            OutputFile::CommandsCsv => sim::csv::commands_csv(run),
-            OutputFile::ActuatorsCsv => sim::csv::actuators_csv(run),
-            OutputFile::CablesCsv => sim::csv::cables_csv(run),
-            OutputFile::AchievedCsv => livelink::write(&run.achieved),
+            OutputFile::CommandsCsv => write_text(dir, file, manifest, |out| {
+                sim::csv::write_commands_csv(run, out)
+            })?,
+            OutputFile::ActuatorsCsv => write_text(dir, file, manifest, |out| {
+                sim::csv::write_actuators_csv(run, out)
+            })?,
+            OutputFile::CablesCsv => write_text(dir, file, manifest, |out| {
+                sim::csv::write_cables_csv(run, out)
+            })?,
+            OutputFile::AchievedCsv => write_text(dir, file, manifest, |out| {
+                livelink::write_to(&run.achieved, out)
+            })?,
             other => bail!("{}: not one of the twin's files", other.name()),
-        };
-        write(dir, file, text.as_bytes(), manifest)?;
+        }
     }
     Ok(())
 }

@@ -762,31 +762,37 @@ pub fn format_timecode(seconds: f64, fps: f64) -> String {
 /// frames to fall on timecode frames).
 pub fn write(trajectory: &Trajectory) -> String {
     let mut out = String::with_capacity(64 + trajectory.len() * (LIVE_LINK_COLUMNS.len() * 4 + 16));
-    out.push_str("Timecode,BlendshapeCount");
+    // Writing into a `String` cannot fail.
+    let _ = write_to(trajectory, &mut out);
+    out
+}
+
+/// [`write`] into `out` row by row (an hour's CSV is over 100 MB: a caller writing a file
+/// passes a writer instead of holding the text). Fails only when `out` does.
+pub fn write_to(trajectory: &Trajectory, out: &mut impl std::fmt::Write) -> std::fmt::Result {
+    out.write_str("Timecode,BlendshapeCount")?;
     for column in LIVE_LINK_COLUMNS {
-        out.push(',');
-        out.push_str(column);
+        out.write_char(',')?;
+        out.write_str(column)?;
     }
-    out.push('\n');
+    out.write_char('\n')?;
     let lip_at: Vec<Option<Channel>> = LIVE_LINK_COLUMNS
         .iter()
         .map(|c| Channel::from_name(c))
         .collect();
     for (i, pose) in trajectory.frames.iter().enumerate() {
         let t = i as f64 / trajectory.frame_rate_hz;
-        out.push_str(&format_timecode(t, trajectory.frame_rate_hz));
-        let _ = write!(out, ",{}", LIVE_LINK_COLUMNS.len());
+        out.write_str(&format_timecode(t, trajectory.frame_rate_hz))?;
+        write!(out, ",{}", LIVE_LINK_COLUMNS.len())?;
         for channel in &lip_at {
             match channel {
-                Some(c) => {
-                    let _ = write!(out, ",{}", pose.get(*c));
-                }
-                None => out.push_str(",0"),
+                Some(c) => write!(out, ",{}", pose.get(*c))?,
+                None => out.write_str(",0")?,
             }
         }
-        out.push('\n');
+        out.write_char('\n')?;
     }
-    out
+    Ok(())
 }
 
 #[cfg(test)]

@@ -1,9 +1,10 @@
-//! CSV renderings of a run, as strings (the caller writes them): one row per frame
-//! (`commands.csv`), one row per actuator per frame (`actuators.csv`) and one row per cable per
-//! frame (`cables.csv`). Numbers use Rust's shortest round-trip formatting, so the files are
-//! deterministic and lossless; flags are `0`/`1`.
+//! CSV renderings of a run, into any [`std::fmt::Write`] row by row (`write_*`: the caller
+//! streams them into a file, an hour's `actuators.csv` being over 600 MB) or as strings: one
+//! row per frame (`commands.csv`), one row per actuator per frame (`actuators.csv`) and one
+//! row per cable per frame (`cables.csv`). Numbers use Rust's shortest round-trip formatting,
+//! so the files are deterministic and lossless; flags are `0`/`1`.
 
-use std::fmt::Write as _;
+use std::fmt::{self, Write};
 
 use crate::report::{Limit, LimitMap, Subject};
 use crate::run::SimRun;
@@ -12,26 +13,37 @@ use crate::run::SimRun;
 /// the clamp), `<name>_rad` (the commanded angle) and `<name>_clamped` (1 when the retargeting
 /// clamped it).
 pub fn commands_csv(run: &SimRun) -> String {
+    in_string(|out| write_commands_csv(run, out))
+}
+
+/// [`commands_csv`] into `out`; fails only when `out` does.
+pub fn write_commands_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
     let names = &run.static_geometry.actuator_names;
-    let mut out = String::with_capacity(64 + run.frames.len() * names.len() * 24);
-    out.push_str("time_s");
+    out.write_str("time_s")?;
     for n in names {
-        let _ = write!(out, ",{n},{n}_rad,{n}_clamped");
+        write!(out, ",{n},{n}_rad,{n}_clamped")?;
     }
-    out.push('\n');
+    out.write_char('\n')?;
     for frame in &run.frames {
-        let _ = write!(out, "{}", frame.time_s);
+        write!(out, "{}", frame.time_s)?;
         for a in &frame.actuators {
-            let _ = write!(
+            write!(
                 out,
                 ",{},{},{}",
                 a.command,
                 a.command_rad,
                 u8::from(a.flags[Limit::CommandClamp])
-            );
+            )?;
         }
-        out.push('\n');
+        out.write_char('\n')?;
     }
+    Ok(())
+}
+
+/// What `write` writes, as a string (writing into a `String` cannot fail).
+fn in_string(write: impl FnOnce(&mut String) -> fmt::Result) -> String {
+    let mut out = String::new();
+    let _ = write(&mut out);
     out
 }
 
@@ -53,10 +65,14 @@ pub fn actuators_header() -> String {
 /// the set flags' [`Limit::tag`]s separated by `|` (`torque|speed|travel|clamp`), empty when
 /// none.
 pub fn actuators_csv(run: &SimRun) -> String {
+    in_string(|out| write_actuators_csv(run, out))
+}
+
+/// [`actuators_csv`] into `out`; fails only when `out` does.
+pub fn write_actuators_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
     let names = &run.static_geometry.actuator_names;
-    let mut out = String::with_capacity(256 + run.frames.len() * names.len() * 160);
-    out.push_str(&actuators_header());
-    out.push('\n');
+    out.write_str(&actuators_header())?;
+    out.write_char('\n')?;
     for (i, frame) in run.frames.iter().enumerate() {
         for (a, name) in frame.actuators.iter().zip(names) {
             let set: Vec<&str> = a
@@ -65,7 +81,7 @@ pub fn actuators_csv(run: &SimRun) -> String {
                 .filter(|(_, set)| **set)
                 .map(|(l, _)| l.tag())
                 .collect();
-            let _ = write!(
+            write!(
                 out,
                 "{},{i},{name},{},{},{},{},{},{},{},{},{}",
                 frame.time_s,
@@ -78,19 +94,19 @@ pub fn actuators_csv(run: &SimRun) -> String {
                 a.torque_limit_nm,
                 a.utilisation,
                 set.join("|"),
-            );
-            push_flags(&mut out, &a.flags);
+            )?;
+            push_flags(out, &a.flags)?;
         }
     }
-    out
+    Ok(())
 }
 
 /// `,0`/`,1` per flag of `flags`, then the end of the line.
-fn push_flags(out: &mut String, flags: &LimitMap<bool>) {
+fn push_flags(out: &mut impl Write, flags: &LimitMap<bool>) -> fmt::Result {
     for (_, set) in flags.iter() {
-        out.push_str(if *set { ",1" } else { ",0" });
+        out.write_str(if *set { ",1" } else { ",0" })?;
     }
-    out.push('\n');
+    out.write_char('\n')
 }
 
 /// The header of [`cables_csv`]: the per-frame quantities, then one 0/1 column per cable flag
@@ -106,10 +122,14 @@ pub fn cables_header() -> String {
 
 /// `cables.csv`: one row per cable per frame (see [`cables_header`]).
 pub fn cables_csv(run: &SimRun) -> String {
+    in_string(|out| write_cables_csv(run, out))
+}
+
+/// [`cables_csv`] into `out`; fails only when `out` does.
+pub fn write_cables_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
     let g = &run.static_geometry;
-    let mut out = String::with_capacity(128 + run.frames.len() * g.cable_names.len() * 80);
-    out.push_str(&cables_header());
-    out.push('\n');
+    out.write_str(&cables_header())?;
+    out.write_char('\n')?;
     for (i, frame) in run.frames.iter().enumerate() {
         for ((c, name), actuator) in frame
             .cables
@@ -118,16 +138,16 @@ pub fn cables_csv(run: &SimRun) -> String {
             .zip(&g.cable_actuators)
         {
             let actuator = g.actuator_names.get(*actuator).map_or("", String::as_str);
-            let _ = write!(
+            write!(
                 out,
                 "{},{i},{name},{actuator},{},{},{}",
                 frame.time_s,
                 c.tension_n,
                 c.free_length_m,
                 u8::from(c.taut),
-            );
-            push_flags(&mut out, &c.flags);
+            )?;
+            push_flags(out, &c.flags)?;
         }
     }
-    out
+    Ok(())
 }

@@ -234,9 +234,9 @@ pub(crate) fn longest(episodes: &[Episode]) -> Option<Episode> {
 /// the overlapping parts (so a shorter overlap is not penalised), searched coarse-to-fine (every
 /// `stride`-th sample and lag, then every lag near the best) and refined by a parabola through
 /// the peak. Returns `(lag, correlation)`; `None` when either signal is constant.
-pub(crate) fn lag_samples(
-    x: &[f64],
-    y: &[f64],
+pub(crate) fn lag_samples<X: Copy + Into<f64>, Y: Copy + Into<f64>>(
+    x: &[X],
+    y: &[Y],
     max_lag: usize,
     stride: usize,
 ) -> Option<(f64, f64)> {
@@ -245,14 +245,15 @@ pub(crate) fn lag_samples(
         return None;
     }
     let (x, y) = (x.get(..len)?, y.get(..len)?);
-    let spread = |s: &[f64]| {
+    fn spread<T: Copy + Into<f64>>(s: &[T]) -> f64 {
         let (lo, hi) = s
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-                (l.min(*v), h.max(*v))
+            .map(|&v| v.into())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v: f64| {
+                (l.min(v), h.max(v))
             });
         hi - lo
-    };
+    }
     if spread(x) <= 1e-12 || spread(y) <= 1e-12 {
         return None;
     }
@@ -269,7 +270,8 @@ pub(crate) fn lag_samples(
         let (mut n, mut sx, mut sy, mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let mut i = 0;
         while i < count {
-            if let (Some(a), Some(b)) = (x.get(x0 + i), y.get(y0 + i)) {
+            if let (Some(&a), Some(&b)) = (x.get(x0 + i), y.get(y0 + i)) {
+                let (a, b): (f64, f64) = (a.into(), b.into());
                 n += 1.0;
                 sx += a;
                 sy += b;

@@ -121,7 +121,7 @@ pub fn simulate(
     // The settings' ranges before anything is allocated for the run.
     config.validate()?;
     let commands = model.retargeting().apply_trajectory(trajectory);
-    simulate_commands(model, &commands, config)
+    execute(model, commands, config)
 }
 
 /// Runs already retargeted commands (normalised, one set per frame) on `model`.
@@ -136,6 +136,20 @@ pub fn simulate_commands(
     config: &SimConfig,
 ) -> Result<SimRun, SimError> {
     config.validate()?;
+    check_commands(model, commands)?;
+    execute(model, commands.clone(), config)
+}
+
+/// [`simulate_commands`] on commands it owns (and keeps in the run), checked. Memory peaks
+/// at the end of a run, with every frame record held: the step traces are released (with the
+/// actuator reports) before the achieved blendshapes are built.
+fn execute(
+    model: &HeadModel,
+    owned_commands: CommandTrajectory,
+    config: &SimConfig,
+) -> Result<SimRun, SimError> {
+    config.validate()?;
+    let commands = &owned_commands;
     check_commands(model, commands)?;
     let mut twin = Twin::new(model, config)?;
     let signal = HostSignal::new(model, commands, config.interpolate_frames);
@@ -164,7 +178,7 @@ pub fn simulate_commands(
     let mut recorder = Recorder::new(model, config, &grid);
     let links: Vec<CommandLink> = model.actuators().iter().map(CommandLink::of).collect();
     for n in 0..grid.total_steps {
-        let t = grid.start_s + n as f64 / config.step_hz;
+        let t = grid.step_time_s(n);
         for ((d, link), track) in delivered.iter_mut().zip(&links).zip(&signal.tracks) {
             *d = track.at(link.sample_time_s(t, grid.start_s));
         }
@@ -187,6 +201,8 @@ pub fn simulate_commands(
         ..
     } = recorder;
     set_frame_flags(&mut frames, &mut act_stats, &cable_stats, commands);
+    let actuators = actuator_reports(model, config, &grid, &signal, act_stats);
+    let cables = cable_reports(model, &grid, cable_stats);
     let achieved = achieved_blendshapes(model, &frames, &grid)?;
     let report = SimReport {
         version: REPORT_VERSION,
@@ -199,13 +215,13 @@ pub fn simulate_commands(
         steps: grid.total_steps,
         config: config.clone(),
         jaw,
-        actuators: actuator_reports(model, config, &grid, act_stats),
-        cables: cable_reports(model, &grid, cable_stats),
+        actuators,
+        cables,
     };
     Ok(SimRun {
         report,
         frames,
-        commands: commands.clone(),
+        commands: owned_commands,
         achieved,
         static_geometry: StaticGeometry::of(model),
     })
@@ -263,6 +279,11 @@ impl StepGrid {
             merge_gap_steps: (config.episode_merge_gap_s * step_hz).round() as u64,
             merge_gap_frames: (config.episode_merge_gap_s * fps).round() as u64,
         }
+    }
+
+    /// The start of step `n` on the run's timeline, s.
+    fn step_time_s(&self, n: u64) -> f64 {
+        self.start_s + n as f64 / self.step_hz
     }
 
     /// True when frame `frame` (the next one not yet recorded) records the state at step `n`.
@@ -523,6 +544,7 @@ fn actuator_reports(
     model: &HeadModel,
     config: &SimConfig,
     grid: &StepGrid,
+    signal: &HostSignal,
     act_stats: Vec<ActuatorStats>,
 ) -> Vec<ActuatorReport> {
     let steps_f = grid.total_steps as f64;
@@ -533,13 +555,14 @@ fn actuator_reports(
     act_stats
         .into_iter()
         .zip(model.actuators())
-        .map(|(stats, a)| {
-            let lag = lag_samples(
-                &stats.command_trace,
-                &stats.position_trace,
-                max_lag,
-                lag_stride,
-            );
+        .zip(&signal.tracks)
+        .map(|((stats, a), track)| {
+            // The command at every step, rebuilt exactly as the run sampled it (one actuator at
+            // a time: keeping it from the run would double the traces' memory).
+            let command_trace: Vec<f64> = (0..grid.total_steps)
+                .map(|n| track.at(grid.step_time_s(n)))
+                .collect();
+            let lag = lag_samples(&command_trace, &stats.position_trace, max_lag, lag_stride);
             let range = a.command_max_rad - a.command_min_rad;
             let rms = (stats.sq_error / steps_f).sqrt();
             let (fractions, episodes, longest) = summarise(stats.flags, |limit| {
@@ -630,8 +653,10 @@ struct ActuatorStats {
     flags: LimitMap<EpisodeTracker>,
     peaks: ActuatorPeaks,
     sq_error: f64,
-    command_trace: Vec<f64>,
-    position_trace: Vec<f64>,
+    /// The output position at every step, for the lag, in single precision (an hour at 1 kHz
+    /// is 50 million samples; 6·10⁻⁸ rad of rounding moves a cross-correlation peak by nothing
+    /// the report shows). The command at every step is rebuilt from the host signal instead.
+    position_trace: Vec<f32>,
     /// Per frame: the step flags within its window.
     frame_flags: Vec<LimitMap<bool>>,
 }
@@ -648,7 +673,6 @@ impl ActuatorStats {
             }),
             peaks: ActuatorPeaks::default(),
             sq_error: 0.0,
-            command_trace: Vec::with_capacity(steps),
             position_trace: Vec::with_capacity(steps),
             frame_flags: Vec::new(),
         }
@@ -702,8 +726,7 @@ impl ActuatorStats {
         let error = command_rad - s.position_rad;
         bump(&mut self.peaks.tracking_error_rad, error.abs());
         self.sq_error += error * error;
-        self.command_trace.push(command_rad);
-        self.position_trace.push(s.position_rad);
+        self.position_trace.push(s.position_rad as f32);
     }
 
     fn window_flags(

@@ -26,9 +26,10 @@
 //! it. Foxglove's do not, so a NaN coordinate in the mouth makes that primitive fail to draw,
 //! which is the visible symptom one wants.
 
-use std::collections::BTreeMap;
-use std::fs;
-use std::io::Cursor;
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BinaryHeap};
+use std::fs::File;
+use std::io::{BufWriter, Read as _, Seek as _, SeekFrom, Write as _};
 use std::path::Path;
 
 use lipcore::blendshape::{Channel, Pose};
@@ -67,12 +68,14 @@ pub(crate) fn library() -> String {
     format!("lipbench {}", env!("CARGO_PKG_VERSION"))
 }
 
-/// The MCAP writer both files use: chunked, zstd-compressed, indexed, into memory (a run's
-/// MCAP is a few megabytes; the summary is fixed up before the file is written).
-pub(crate) type McapWriter = mcap::Writer<Cursor<Vec<u8>>>;
+/// The MCAP writer both files use: chunked, zstd-compressed, indexed, straight into the
+/// file's temporary (an hour's MCAP is hundreds of megabytes: it is never held in memory); the
+/// summary is fixed up in the file before it replaces the output.
+pub(crate) type McapWriter = mcap::Writer<BufWriter<File>>;
 
 /// Creates an MCAP file atomically at `path` with `profile`, lets `fill` write its records and
-/// finishes it (summary, footer), puts the summary in a canonical order and writes the file.
+/// finishes it (summary, footer), puts the summary in a canonical order and renames the file
+/// into place.
 pub(crate) fn write_mcap(
     path: &Path,
     profile: &str,
@@ -82,29 +85,74 @@ pub(crate) fn write_mcap(
         path: path.to_path_buf(),
         source,
     };
-    let mut writer = mcap::WriteOptions::new()
-        .profile(profile)
-        .library(library())
-        .compression(Some(mcap::Compression::Zstd))
-        // zstd level 1 (the library's default is 3): measured on a 30 s run, 30 % less time
-        // and a 7 % smaller file, JSON of this shape being mostly long repeated keys.
-        .compression_level(1)
-        // In-thread compression: no worker threads to start for a few megabytes, and output
-        // that does not depend on the machine's core count.
-        .compression_threads(0)
-        .create(Cursor::new(Vec::with_capacity(1 << 20)))
-        .map_err(mcap_error)?;
-    fill(&mut writer)?;
-    writer.finish().map_err(mcap_error)?;
-    let mut bytes = writer.into_inner().into_inner();
-    canonical_summary(&mut bytes).map_err(|problem| RecordError::Incomplete {
+    crate::io::replace(path, |tmp| {
+        // Read as well as written: the summary is read back and fixed up in place.
+        let file = File::options()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(tmp)
+            .map_err(FsError::on(tmp, "create"))?;
+        let mut writer = mcap::WriteOptions::new()
+            .profile(profile)
+            .library(library())
+            .compression(Some(mcap::Compression::Zstd))
+            // zstd level 1 (the library's default is 3): measured on a 30 s run, 30 % less time
+            // and a 7 % smaller file, JSON of this shape being mostly long repeated keys.
+            .compression_level(1)
+            // In-thread compression: no worker threads to start for a few megabytes, and output
+            // that does not depend on the machine's core count.
+            .compression_threads(0)
+            .create(BufWriter::with_capacity(1 << 20, file))
+            .map_err(mcap_error)?;
+        fill(&mut writer)?;
+        writer.finish().map_err(mcap_error)?;
+        let mut file = writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| FsError::on(tmp, "write")(e.into_error()))?;
+        canonical_summary_in_file(&mut file, tmp)
+    })
+}
+
+/// [`canonical_summary_at`] on the file being written: reads its summary section (from the
+/// footer's `summary_start` to the end, a few kilobytes), puts it in order and writes it back
+/// in place.
+fn canonical_summary_in_file(file: &mut File, path: &Path) -> Result<(), RecordError> {
+    let io = |action: &'static str| FsError::on(path, action);
+    let len = file.seek(SeekFrom::End(0)).map_err(io("seek"))?;
+    let tail_len = (FOOTER_LEN + MAGIC_LEN) as u64;
+    let footer_at = len
+        .checked_sub(tail_len)
+        .ok_or_else(|| RecordError::Incomplete {
+            path: path.to_path_buf(),
+            problem: "file shorter than a footer".to_string(),
+        })?;
+    let mut footer = [0u8; FOOTER_LEN + MAGIC_LEN];
+    file.seek(SeekFrom::Start(footer_at)).map_err(io("seek"))?;
+    file.read_exact(&mut footer).map_err(io("read back"))?;
+    let summary_start = footer
+        .get(9..17)
+        .and_then(|b| b.try_into().ok())
+        .map_or(0, u64::from_le_bytes);
+    // The section read: the summary through the end (everything before it is left alone).
+    let from = if summary_start == 0 || summary_start > footer_at {
+        footer_at
+    } else {
+        summary_start
+    };
+    let mut section = vec![0u8; usize::try_from(len - from).unwrap_or(0)];
+    file.seek(SeekFrom::Start(from)).map_err(io("seek"))?;
+    file.read_exact(&mut section).map_err(io("read back"))?;
+    canonical_summary_at(&mut section, from).map_err(|problem| RecordError::Incomplete {
         path: path.to_path_buf(),
         problem,
     })?;
-    crate::io::replace(path, |tmp| {
-        fs::write(tmp, &bytes).map_err(FsError::on(tmp, "write"))?;
-        Ok(())
-    })
+    file.seek(SeekFrom::Start(from)).map_err(io("seek"))?;
+    file.write_all(&section).map_err(io("write"))?;
+    file.flush().map_err(io("write"))?;
+    Ok(())
 }
 
 /// MCAP record opcodes used below.
@@ -120,7 +168,9 @@ const MAGIC_LEN: usize = 8;
 /// The `mcap` crate (0.25) collects them in a `HashMap` before writing, so their order, and the
 /// file's bytes, change from run to run. Each group is permuted within its own byte range, so
 /// every offset (summary offsets, footer) stays valid; only the CRC over the summary changes.
-pub(crate) fn canonical_summary(bytes: &mut [u8]) -> Result<(), String> {
+/// `bytes` is the end of the file, from offset `base` (at or before the summary section)
+/// through the closing magic.
+fn canonical_summary_at(bytes: &mut [u8], base: u64) -> Result<(), String> {
     let u64_at = |b: &[u8], at: usize| -> Option<u64> {
         Some(u64::from_le_bytes(b.get(at..at + 8)?.try_into().ok()?))
     };
@@ -132,11 +182,22 @@ pub(crate) fn canonical_summary(bytes: &mut [u8]) -> Result<(), String> {
         return Err("no footer record before the closing magic".to_string());
     }
     let field = |i: usize| u64_at(bytes, footer_at + 9 + 8 * i).ok_or("footer cut short");
-    let summary_start = usize::try_from(field(0)?).map_err(|e| e.to_string())?;
-    let summary_offset_start = usize::try_from(field(1)?).map_err(|e| e.to_string())?;
+    let relative = |offset: u64| -> Result<usize, String> {
+        let at = offset
+            .checked_sub(base)
+            .ok_or("summary section before the part read")?;
+        usize::try_from(at).map_err(|e| e.to_string())
+    };
+    let (summary_start, summary_offset_start) = (field(0)?, field(1)?);
     if summary_start == 0 {
         return Ok(()); // No summary section: nothing to order.
     }
+    let summary_start = relative(summary_start)?;
+    let summary_offset_start = if summary_offset_start == 0 {
+        0
+    } else {
+        relative(summary_offset_start)?
+    };
     let summary_end = if summary_offset_start == 0 {
         footer_at
     } else {
@@ -354,9 +415,9 @@ fn write_messages(w: &mut McapWriter, path: &Path, run: &RunRecord<'_>) -> Resul
         .map(|a| a.name.as_str())
         .collect();
     let mut buf = Vec::with_capacity(64 * 1024);
-    for message in &messages {
+    for message in messages {
         buf.clear();
-        encode_message(run, &names, message, &mut buf).map_err(|e| RecordError::Encode {
+        encode_message(run, &names, &message, &mut buf).map_err(|e| RecordError::Encode {
             path: path.to_path_buf(),
             topic: message.topic.name.to_string(),
             index: message.index,
@@ -474,74 +535,121 @@ impl Topics {
     }
 }
 
-/// Every message of the file with its topic and payload, in the file's order.
-fn schedule<'r, 't>(
+/// One source of messages (a topic's messages of one kind and source), in time order.
+type Stream<'r, 't> = Box<dyn Iterator<Item = Message<'r, 't>> + 'r>;
+
+/// Every message of the file with its topic and payload, in the file's order: the messages of
+/// each source, merged by [`Message::order`] as they are encoded (the order a sort of all of
+/// them would give, without holding them all: an hour's run has about 1.5 million).
+fn schedule<'r, 't: 'r>(
     run: &RunRecord<'r>,
     topics: &'t Topics,
     events: &'r [super::Event],
-) -> Vec<Message<'r, 't>> {
-    let mut out: Vec<Message<'r, 't>> = Vec::new();
-    let mut push =
-        |topic: &'t Topic, time_s: f64, kind: u8, source: usize, index: usize, payload| {
-            out.push(Message {
-                topic,
-                time_s,
-                order: (nanos(time_s), kind, source, index),
-                index,
-                payload,
-            });
+) -> Merge<'r, 't> {
+    let message =
+        |topic: &'t Topic, time_s: f64, kind: u8, source: usize, index: usize, payload| Message {
+            topic,
+            time_s,
+            order: (nanos(time_s), kind, source, index),
+            index,
+            payload,
         };
+    let mut streams: Vec<Stream<'r, 't>> = Vec::new();
     for (source, ((topic, _), (_, t))) in topics.lips.iter().zip(lip_sources(run)).enumerate() {
-        for (frame, pose) in t.frames.iter().enumerate() {
-            push(
-                topic,
-                t.time_s(frame),
-                0,
-                source,
-                frame,
-                Payload::Lip { frame, pose },
-            );
-        }
+        streams.push(Box::new(t.frames.iter().enumerate().map(
+            move |(frame, pose)| {
+                let payload = Payload::Lip { frame, pose };
+                message(topic, t.time_s(frame), 0, source, frame, payload)
+            },
+        )));
     }
     if let Some((command, state)) = &topics.actuators {
-        for (frame, &time_s) in run.actuators.times_s.iter().enumerate() {
-            push(command, time_s, 1, 0, frame, Payload::Command { frame });
-            push(state, time_s, 2, 0, frame, Payload::State { frame });
-        }
+        let times = run.actuators.times_s.iter().enumerate();
+        streams.push(Box::new(times.clone().map(move |(frame, &time_s)| {
+            message(command, time_s, 1, 0, frame, Payload::Command { frame })
+        })));
+        streams.push(Box::new(times.map(move |(frame, &time_s)| {
+            message(state, time_s, 2, 0, frame, Payload::State { frame })
+        })));
     }
     if let (Some(topic), Some(energy)) = (&topics.energy, run.energy) {
         let samples = energy.times_s.iter().zip(energy.values).enumerate();
-        for (i, (&time_s, &rms)) in samples {
-            push(topic, time_s, 3, 0, i, Payload::Energy { rms });
-        }
+        streams.push(Box::new(samples.map(move |(i, (&time_s, &rms))| {
+            message(topic, time_s, 3, 0, i, Payload::Energy { rms })
+        })));
     }
     if let Some(topic) = &topics.events {
-        for (i, event) in events.iter().enumerate() {
-            push(topic, event.time_s, 4, 0, i, Payload::Event(event));
-        }
+        // `super::events` sorts them by time.
+        streams.push(Box::new(events.iter().enumerate().map(
+            move |(i, event)| message(topic, event.time_s, 4, 0, i, Payload::Event(event)),
+        )));
     }
     if let Some(m) = run.mouth.filter(|m| !m.frames.is_empty()) {
         if let Some(topic) = &topics.mouth {
-            for (i, frame) in m.frames.iter().enumerate() {
-                push(topic, frame.time_s, 5, 0, i, Payload::Mouth(m, frame));
-            }
+            streams.push(Box::new(m.frames.iter().enumerate().map(
+                move |(i, frame)| message(topic, frame.time_s, 5, 0, i, Payload::Mouth(m, frame)),
+            )));
         }
         if let (Some(topic), Some(first)) = (&topics.skull, m.frames.first()) {
-            push(topic, first.time_s, 6, 0, 0, Payload::Skull(m));
+            let skull = message(topic, first.time_s, 6, 0, 0, Payload::Skull(m));
+            streams.push(Box::new(std::iter::once(skull)));
         }
     }
     if let (Some(topic), Some(metrics)) = (&topics.metrics, run.metrics) {
-        push(
-            topic,
-            run.generated.start_s,
-            7,
-            0,
-            0,
-            Payload::Metrics(metrics),
-        );
+        let start_s = run.generated.start_s;
+        let metrics = message(topic, start_s, 7, 0, 0, Payload::Metrics(metrics));
+        streams.push(Box::new(std::iter::once(metrics)));
     }
-    out.sort_unstable_by_key(|m| m.order);
-    out
+    Merge::new(streams)
+}
+
+/// The k-way merge of [`schedule`]'s streams by [`Message::order`]. Each stream's messages
+/// are in time order by construction (frame grids, events sorted by time); an out-of-order
+/// message would still be written, only out of place.
+struct Merge<'r, 't> {
+    streams: Vec<Stream<'r, 't>>,
+    /// The next message of each stream not yet taken, by stream.
+    heads: Vec<Option<Message<'r, 't>>>,
+    /// `(order, stream)` of every head, smallest first.
+    queue: BinaryHeap<Reverse<((u64, u8, usize, usize), usize)>>,
+}
+
+impl<'r, 't> Merge<'r, 't> {
+    fn new(mut streams: Vec<Stream<'r, 't>>) -> Self {
+        let heads: Vec<Option<Message<'r, 't>>> = streams.iter_mut().map(Iterator::next).collect();
+        let queue = heads
+            .iter()
+            .enumerate()
+            .filter_map(|(i, h)| h.as_ref().map(|m| Reverse((m.order, i))))
+            .collect();
+        Merge {
+            streams,
+            heads,
+            queue,
+        }
+    }
+}
+
+impl<'r, 't> Iterator for Merge<'r, 't> {
+    type Item = Message<'r, 't>;
+
+    fn next(&mut self) -> Option<Message<'r, 't>> {
+        let Reverse((_, i)) = self.queue.pop()?;
+        let next = self.streams.get_mut(i).and_then(Iterator::next);
+        if let Some(m) = &next {
+            self.queue.push(Reverse((m.order, i)));
+        }
+        let head = self.heads.get_mut(i)?;
+        let taken = std::mem::replace(head, next);
+        debug_assert!(
+            taken
+                .as_ref()
+                .zip(head.as_ref())
+                .is_none_or(|(a, b)| a.order < b.order),
+            "a stream out of time order"
+        );
+        taken
+    }
 }
 
 /// Encodes `message` as JSON into `buf`.

@@ -24,8 +24,9 @@
 //! labels that never change are static; the cables' colours change with their tension and are
 //! logged with their segments.
 //!
-//! Series go through `send_columns`: one Arrow chunk per entity for the whole run, which is both
-//! the fastest path through the SDK and the most compact file.
+//! Series go through `send_columns`: one Arrow chunk per entity and [`CHUNK_ROWS`] rows (about
+//! two minutes), the fastest path through the SDK and nearly the most compact file, with
+//! memory bounded on an hour-long run.
 //!
 //! # Rows: only those the viewer needs, exactly
 //! Nothing is decimated or rounded; rows that show nothing new are left out:
@@ -232,6 +233,12 @@ pub(crate) fn dbfs(rms: f64) -> f64 {
     20.0 * rms.max(1e-6).log10()
 }
 
+/// Rows of an entity per `send_columns` chunk: about two minutes at 60 FPS, a few hundred
+/// kilobytes for a scalar series and a few megabytes for the cables, so the SDK's encoding
+/// buffers stay bounded however long the run (one chunk for a whole hour held 125 MB of
+/// cable segments). The viewer loads and compacts chunks of this order best.
+const CHUNK_ROWS: usize = 8192;
+
 fn time_column(times_s: impl IntoIterator<Item = f64>) -> TimeColumn {
     TimeColumn::new_duration_secs(TIMELINE, times_s)
 }
@@ -283,14 +290,15 @@ fn point_bits<'a>(points: impl IntoIterator<Item = &'a Point3>) -> Vec<u32> {
 
 /// One scalar series, reduced to its [`kept_rows`].
 fn log_scalars(rec: &RecordingStream, path: &str, times_s: &[f64], values: &[f64]) -> SdkResult {
-    let kept = kept_rows(values);
-    let times = kept.iter().filter_map(|&i| times_s.get(i).copied());
-    let values = kept.iter().filter_map(|&i| values.get(i).copied());
-    rec.send_columns(
-        path,
-        [time_column(times)],
-        Scalars::new(values).columns_of_unit_batches()?,
-    )?;
+    for part in kept_rows(values).chunks(CHUNK_ROWS) {
+        let times = part.iter().filter_map(|&i| times_s.get(i).copied());
+        let values = part.iter().filter_map(|&i| values.get(i).copied());
+        rec.send_columns(
+            path,
+            [time_column(times)],
+            Scalars::new(values).columns_of_unit_batches()?,
+        )?;
+    }
     Ok(())
 }
 
@@ -439,19 +447,21 @@ impl MouthLog<'_> {
                 .chain(pose.rotation_xyzw.map(f32::to_bits))
                 .collect::<Vec<u32>>()
         });
-        let poses = self.kept(&kept);
-        self.rec.send_columns(
-            "/mouth/jaw",
-            [self.times(&kept)],
-            Transform3D::update_fields()
-                .with_many_translation(poses.iter().map(|f| f.world_from_jaw.translation_m))
-                .with_many_quaternion(
-                    poses
-                        .iter()
-                        .map(|f| Quaternion::from_xyzw(f.world_from_jaw.rotation_xyzw)),
-                )
-                .columns_of_unit_batches()?,
-        )?;
+        for part in kept.chunks(CHUNK_ROWS) {
+            let poses = self.kept(part);
+            self.rec.send_columns(
+                "/mouth/jaw",
+                [self.times(part)],
+                Transform3D::update_fields()
+                    .with_many_translation(poses.iter().map(|f| f.world_from_jaw.translation_m))
+                    .with_many_quaternion(
+                        poses
+                            .iter()
+                            .map(|f| Quaternion::from_xyzw(f.world_from_jaw.rotation_xyzw)),
+                    )
+                    .columns_of_unit_batches()?,
+            )?;
+        }
         Ok(())
     }
 
@@ -464,11 +474,14 @@ impl MouthLog<'_> {
         color: Rgba,
     ) -> SdkResult {
         let kept = changed_frames(self.frames, |f| point_bits(&strip(f)));
-        self.rec.send_columns(
-            path,
-            [self.times(&kept)],
-            LineStrips3D::new(self.kept(&kept).into_iter().map(strip)).columns_of_unit_batches()?,
-        )?;
+        for part in kept.chunks(CHUNK_ROWS) {
+            self.rec.send_columns(
+                path,
+                [self.times(part)],
+                LineStrips3D::new(self.kept(part).into_iter().map(strip))
+                    .columns_of_unit_batches()?,
+            )?;
+        }
         self.rec.log_static(
             path,
             &LineStrips3D::update_fields()
@@ -481,13 +494,15 @@ impl MouthLog<'_> {
     /// The lip anchors as labelled points.
     fn anchors(&self, names: &[String]) -> SdkResult {
         let kept = changed_frames(self.frames, |f| point_bits(&f.anchors_m));
-        let anchors = self.kept(&kept);
-        self.rec.send_columns(
-            "/mouth/anchors",
-            [self.times(&kept)],
-            Points3D::new(anchors.iter().flat_map(|f| f.anchors_m.iter().copied()))
-                .columns(std::iter::repeat_n(names.len(), anchors.len()))?,
-        )?;
+        for part in kept.chunks(CHUNK_ROWS) {
+            let anchors = self.kept(part);
+            self.rec.send_columns(
+                "/mouth/anchors",
+                [self.times(part)],
+                Points3D::new(anchors.iter().flat_map(|f| f.anchors_m.iter().copied()))
+                    .columns(std::iter::repeat_n(names.len(), anchors.len()))?,
+            )?;
+        }
         self.rec.log_static(
             "/mouth/anchors",
             &Points3D::update_fields()
@@ -517,14 +532,16 @@ impl MouthLog<'_> {
         let kept = changed_frames(self.frames, |f| {
             (point_bits(segments(f).iter().flatten()), cable_colors(f))
         });
-        let kept_frames = self.kept(&kept);
-        self.rec.send_columns(
-            "/mouth/cables",
-            [self.times(&kept)],
-            LineStrips3D::new(kept_frames.iter().flat_map(|f| segments(f)))
-                .with_colors(kept_frames.iter().flat_map(|f| cable_colors(f)))
-                .columns(std::iter::repeat_n(cables.len(), kept_frames.len()))?,
-        )?;
+        for part in kept.chunks(CHUNK_ROWS) {
+            let kept_frames = self.kept(part);
+            self.rec.send_columns(
+                "/mouth/cables",
+                [self.times(part)],
+                LineStrips3D::new(kept_frames.iter().flat_map(|f| segments(f)))
+                    .with_colors(kept_frames.iter().flat_map(|f| cable_colors(f)))
+                    .columns(std::iter::repeat_n(cables.len(), kept_frames.len()))?,
+            )?;
+        }
         self.rec.log_static(
             "/mouth/cables",
             &LineStrips3D::update_fields()
