@@ -40,6 +40,8 @@ fn main() -> ExitCode {
     // Targets reported ambiguous, and how many of those were misread.
     let (mut flagged, mut flagged_wrong, mut wrong) = (0usize, 0usize, 0usize);
     let (mut n, mut toneful, mut toneless) = (0usize, 0usize, 0usize);
+    // Time spent in `read`, and the characters it read.
+    let (mut read_s, mut read_chars) = (0.0f64, 0usize);
     for (k, (s, label)) in sents.lines().zip(labels.lines()).enumerate() {
         let held = k % 5 == 4;
         let take = match split {
@@ -56,7 +58,11 @@ fn main() -> ExitCode {
         let ch = text.chars().nth(target).unwrap_or(' ');
         let expected = label.trim().replace("u:", "v");
         let mut ambiguous = false;
-        let got = match read(&text, &config) {
+        let started = std::time::Instant::now();
+        let result = read(&text, &config);
+        read_s += started.elapsed().as_secs_f64();
+        read_chars += text.chars().count();
+        let got = match result {
             Ok(t) => {
                 ambiguous = t.diagnostics.iter().any(|d| d.position == target);
                 let mut got = String::from("?");
@@ -100,6 +106,11 @@ fn main() -> ExitCode {
          misread, of {wrong} misread in all",
         pct(toneful),
         pct(toneless)
+    );
+    eprintln!(
+        "read {read_chars} characters in {:.3} s: {:.0} characters/s (one core, diagnostics on)",
+        read_s,
+        read_chars as f64 / read_s.max(1e-9)
     );
     ExitCode::SUCCESS
 }
