@@ -1,10 +1,13 @@
 //! Trains the learned polyphone disambiguator (`lipcore/src/text/disambig.rs`) and writes
 //! `lipcore/data/polyphone_model.bin`.
 //!
-//! **Data**: the training part of the CPP development split (Apache-2.0; kakaobrain/g2pM,
-//! `data/dev.sent` + `dev.lb`): the sentences whose 0-based line number `k` has `k % 5 != 4`.
-//! The held-out part (`k % 5 == 4`) is scored at the end, never trained on; the CPP test split
-//! is not used. Deterministic: the same data gives the same bytes.
+//! **Data**: the CPP development split (Apache-2.0; kakaobrain/g2pM, `data/dev.sent` +
+//! `dev.lb`). The shipped model learns from **all** of it (the benchmark's reserved test split
+//! is what measures it, and is not used here). `TRAIN_ON=part` learns from the training part
+//! alone (0-based line number `k % 5 != 4`) and scores the held-out part (`k % 5 == 4`): the
+//! model that `cpp_eval held` reports on honestly (that is the model shipped until the
+//! design was fixed; with the all-dev model embedded, `cpp_eval held` scores training data).
+//! Deterministic: the same data gives the same bytes.
 //!
 //! **Model**: an averaged perceptron (Collins 2002) over the features of `disambig.rs`, one
 //! decision per marked character among its candidates (the readings the training data gives
@@ -14,11 +17,18 @@
 //! averaged weights are quantised to `i16` at `SCALE` steps per perceptron unit, and only the
 //! non-zero ones are written.
 //!
-//! **Cross-validation** (`CV=1`): four folds inside the training part (fold `f` tests the lines
-//! with `k % 5 == f` and trains on the other three), with the accuracy at each margin rule and
-//! the log-loss of the confidence at each softmax temperature; `MISSES=1` prints the folds'
-//! misses (`char gold model system line`). `EPOCHS`, `UM` (update margin) and `CM` (context
-//! margin) override the constants, for tuning on the folds — never on the held-out part.
+//! **Cross-validation**. `CV=1`: four folds inside the training part (fold `f` = 0…3 tests
+//! the lines with `k % 5 == f` and trains on the other three), with the accuracy at each
+//! margin rule and the log-loss of the confidence at each softmax temperature: the design
+//! (features, learner, constants) is chosen on these folds, never on the held-out part.
+//! `CV5=1`: five folds over all of dev (each trained on the other four; fold 4 is the held-out
+//! part), pooled: the honest estimate for the model trained on all of dev, reported, not tuned
+//! on. `MISSES=1` prints the folds' misses (`char gold model system line`). `EPOCHS`, `UM`
+//! (update margin) and `CM` (context margin) override the constants; `LEARNER=logistic` trains
+//! an L2-regularised multinomial logistic model on the same features instead (AdaGrad; `L2`,
+//! `ETA`, `LR_EPOCHS`, `LR_UNIT`), tried and not adopted: 96.38 % against the perceptron's
+//! 96.37 % on the four inner folds (96.46 % with the lexicon-word features that were tried
+//! too, within the folds' noise), at three times the size.
 //!
 //! Run: `cargo run -p lipcore --release --example train_polyphone -- DEV.sent DEV.lb OUT.bin`
 
@@ -103,8 +113,7 @@ fn main() -> ExitCode {
         eprintln!("error: cannot read {sent} or {lb}");
         return ExitCode::FAILURE;
     };
-    let mut train = Vec::new();
-    let mut held = Vec::new();
+    let mut all = Vec::new();
     for (k, (s, label)) in sents.lines().zip(labels.lines()).enumerate() {
         let Some(mark) = s.find('▁') else { continue };
         let target = s[..mark].chars().count();
@@ -117,48 +126,40 @@ fn main() -> ExitCode {
         let Some(ex) = training_example_at(&text, target) else {
             continue;
         };
-        let e = Example { ex, gold, k };
-        if k % 5 == 4 {
-            held.push(e)
-        } else {
-            train.push(e)
-        }
+        all.push(Example { ex, gold, k });
     }
+    let (train, held): (Vec<&Example>, Vec<&Example>) = all.iter().partition(|e| e.k % 5 != 4);
     if std::env::var_os("CV").is_some() {
-        cross_validate(&train, epochs_setting());
+        cross_validate(&train, 4, epochs_setting());
     }
-    let train_refs: Vec<&Example> = train.iter().collect();
-    let (cands, weights) = fit(&train_refs, epochs_setting(), true);
+    if std::env::var_os("CV5").is_some() {
+        cross_validate(&all.iter().collect::<Vec<_>>(), 5, epochs_setting());
+    }
+    // The shipped model learns from all of the development split; `TRAIN_ON=part` trains on
+    // the training part alone and scores the held-out part (the figure of `cpp_eval held`
+    // with that model embedded).
+    let part = std::env::var("TRAIN_ON").is_ok_and(|v| v == "part");
+    let fit_set: Vec<&Example> = if part {
+        train.clone()
+    } else {
+        all.iter().collect()
+    };
+    let (cands, weights) = fit(&fit_set, epochs_setting(), true);
     let quantised: HashMap<u32, f64> = weights.iter().map(|&(k, q)| (k, f64::from(q))).collect();
-    for margin in [0.0, 1.0, 2.0] {
-        for mixed in [false, true] {
-            let (hs, hm) = score(&held_refs(&held), &cands, &quantised, margin, mixed, false);
-            eprintln!(
-                "margin {margin}, mixed rule {mixed}: held out: system {hs:.2} % → model {hm:.2} %"
-            );
-        }
-    }
-    let (ts, tm) = score(
-        &train_refs,
-        &cands,
-        &quantised,
-        lipcore::text::disambig::MARGIN,
-        true,
-        false,
-    );
-    let (hs, hm) = score(
-        &held_refs(&held),
-        &cands,
-        &quantised,
-        lipcore::text::disambig::MARGIN,
-        true,
-        false,
-    );
+    let margin = lipcore::text::disambig::MARGIN;
+    let (ts, tm) = score(&fit_set, &cands, &quantised, margin, true, false);
     eprintln!(
-        "train {}: system {ts:.2} % → model {tm:.2} %; held out {}: system {hs:.2} % → model {hm:.2} % (toneful, 儿 excluded)",
-        train.len(),
-        held.len()
+        "trained on {} ({}): system {ts:.2} % → model {tm:.2} % on them (toneful, 儿 excluded)",
+        fit_set.len(),
+        if part { "k % 5 != 4" } else { "all of dev" }
     );
+    if part {
+        let (hs, hm) = score(&held, &cands, &quantised, margin, true, false);
+        eprintln!(
+            "held out {} (k % 5 == 4): system {hs:.2} % → model {hm:.2} % (toneful, 儿 excluded)",
+            held.len()
+        );
+    }
     let mut text = String::new();
     for (c, v) in &cands {
         text.push(*c);
@@ -222,15 +223,23 @@ fn epochs_setting() -> usize {
         .unwrap_or(EPOCHS)
 }
 
-fn held_refs(held: &[Example]) -> Vec<&Example> {
-    held.iter().collect()
-}
-
 type Candidates = BTreeMap<char, Vec<String>>;
 
 /// Trains on the examples the model decides: the candidates (each character's training
 /// readings, most frequent first) and the averaged, quantised weights, sorted by key.
 fn fit(train: &[&Example], epochs: usize, verbose: bool) -> (Candidates, Vec<(u32, i16)>) {
+    if std::env::var("LEARNER").is_ok_and(|v| v == "logistic") {
+        return fit_logistic(train);
+    }
+    fit_perceptron(train, epochs, verbose)
+}
+
+/// The averaged perceptron.
+fn fit_perceptron(
+    train: &[&Example],
+    epochs: usize,
+    verbose: bool,
+) -> (Candidates, Vec<(u32, i16)>) {
     let train: Vec<&Example> = train.iter().copied().filter(|e| e.ex.decides()).collect();
     let mut counts: BTreeMap<char, BTreeMap<String, usize>> = BTreeMap::new();
     for e in &train {
@@ -313,6 +322,96 @@ fn fit(train: &[&Example], epochs: usize, verbose: bool) -> (Candidates, Vec<(u3
     (cands, weights)
 }
 
+fn env_f(name: &str, default: f64) -> f64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|e| e.parse().ok())
+        .unwrap_or(default)
+}
+
+/// The candidates (as `fit`) and the weights of a multinomial logistic model over the same
+/// keys, L2-regularised, trained by AdaGrad.
+fn fit_logistic(train: &[&Example]) -> (Candidates, Vec<(u32, i16)>) {
+    let train: Vec<&Example> = train.iter().copied().filter(|e| e.ex.decides()).collect();
+    let mut counts: BTreeMap<char, BTreeMap<String, usize>> = BTreeMap::new();
+    for e in &train {
+        *counts
+            .entry(e.ex.ch)
+            .or_default()
+            .entry(e.gold.clone())
+            .or_default() += 1;
+    }
+    let cands: Candidates = counts
+        .iter()
+        .map(|(&c, m)| {
+            let mut v: Vec<(&String, &usize)> = m.iter().collect();
+            v.sort_by(|a, b| b.1.cmp(a.1).then_with(|| a.0.cmp(b.0)));
+            (c, v.into_iter().map(|(r, _)| r.clone()).collect())
+        })
+        .collect();
+    let epochs = env_f("LR_EPOCHS", 30.0) as usize;
+    let l2 = env_f("L2", 3e-3);
+    let eta = env_f("ETA", 0.05);
+    let unit = env_f("LR_UNIT", 4.0);
+    // Precomputed keys per example and candidate, the gold's index.
+    let data: Vec<(Vec<Vec<u32>>, usize)> = train
+        .iter()
+        .filter_map(|e| {
+            let c = candidates_of(&cands, e);
+            let g = c.iter().position(|&r| r == e.gold)?;
+            (c.len() > 1).then(|| (c.iter().map(|r| e.ex.keys(r)).collect(), g))
+        })
+        .collect();
+    // Weight, and the sum of its squared gradients (AdaGrad's step size).
+    let mut w: HashMap<u32, (f64, f64)> = HashMap::new();
+    let mut order: Vec<usize> = (0..data.len()).collect();
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    for _ in 0..epochs {
+        for i in (1..order.len()).rev() {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            order.swap(i, (rng % (i as u64 + 1)) as usize);
+        }
+        for &i in &order {
+            let Some((keys, g)) = data.get(i) else {
+                continue;
+            };
+            let s: Vec<f64> = keys
+                .iter()
+                .map(|ks| ks.iter().map(|k| w.get(k).map_or(0.0, |x| x.0)).sum())
+                .collect();
+            let top = s.iter().copied().fold(f64::MIN, f64::max);
+            let z: f64 = s.iter().map(|x| (x - top).exp()).sum();
+            let mut grads: HashMap<u32, f64> = HashMap::new();
+            for (j, ks) in keys.iter().enumerate() {
+                let p = (s[j] - top).exp() / z;
+                let d = p - if j == *g { 1.0 } else { 0.0 };
+                for &k in ks {
+                    *grads.entry(k).or_default() += d;
+                }
+            }
+            let mut sorted: Vec<(u32, f64)> = grads.into_iter().collect();
+            sorted.sort_unstable_by_key(|x| x.0);
+            for (k, d) in sorted {
+                let x = w.entry(k).or_default();
+                let grad = d + l2 * x.0;
+                x.1 += grad * grad;
+                x.0 -= eta * grad / (x.1.sqrt() + 1e-8);
+            }
+        }
+    }
+    let mut weights: Vec<(u32, i16)> = w
+        .iter()
+        .filter_map(|(&k, &(w, _))| {
+            let q = (w * unit * SCALE).round().clamp(-32767.0, 32767.0) as i16;
+            (q != 0).then_some((k, q))
+        })
+        .collect();
+    weights.sort_unstable();
+    (cands, weights)
+}
+
 /// Toneful accuracy (%) on `set` of the system reading and of the model (characters the model
 /// does not decide keep the system reading). With `MISSES` set, prints the model's misses.
 fn score(
@@ -355,15 +454,18 @@ fn score(
     (pct(sys), pct(model))
 }
 
-/// Four-fold cross-validation inside the training part: fold `f` holds the lines with
-/// `k % 5 == f` out and trains on the other three (never on the held-out `k % 5 == 4`).
-fn cross_validate(train: &[Example], epochs: usize) {
+/// `folds`-fold cross-validation of `set`: fold `f` tests the lines with `k % 5 == f` and
+/// trains on the others. With `folds = 4` and the training part (`k % 5 != 4`) for `set`, the
+/// design is chosen without the held-out part; with `folds = 5` and all of dev, it is the
+/// honest estimate of a model trained on all of dev (its fold 4 is the held-out figure).
+fn cross_validate(set: &[&Example], folds: usize, epochs: usize) {
     let margins = [0.0, 1.0];
     let mut totals = vec![(0.0, 0.0); margins.len() * 2];
     let mut nll = vec![0.0; TEMPERATURES.len()];
-    for fold in 0..4 {
-        let fit_set: Vec<&Example> = train.iter().filter(|e| e.k % 5 != fold).collect();
-        let test: Vec<&Example> = train.iter().filter(|e| e.k % 5 == fold).collect();
+    let (mut right, mut n) = (0.0, 0usize);
+    for fold in 0..folds {
+        let fit_set: Vec<&Example> = set.iter().copied().filter(|e| e.k % 5 != fold).collect();
+        let test: Vec<&Example> = set.iter().copied().filter(|e| e.k % 5 == fold).collect();
         let (cands, weights) = fit(&fit_set, epochs, false);
         let q: HashMap<u32, f64> = weights.iter().map(|&(k, w)| (k, f64::from(w))).collect();
         // The confidence's softmax temperature: the log-loss of the gold reading among the
@@ -397,8 +499,12 @@ fn cross_validate(train: &[Example], epochs: usize) {
                 let print = margin == 0.0 && mixed && std::env::var_os("MISSES").is_some();
                 let (s, m) = score(&test, &cands, &q, margin, mixed, print);
                 if let Some(t) = totals.get_mut(2 * i + j) {
-                    t.0 += s / 4.0;
-                    t.1 += m / 4.0;
+                    t.0 += s / folds as f64;
+                    t.1 += m / folds as f64;
+                }
+                if margin == lipcore::text::disambig::MARGIN && mixed {
+                    right += m * test.len() as f64 / 100.0;
+                    n += test.len();
                 }
                 line.push_str(&format!(" m{margin}/{mixed} {m:.2}"));
             }
@@ -411,8 +517,14 @@ fn cross_validate(train: &[Example], epochs: usize) {
     for (i, &margin) in margins.iter().enumerate() {
         for (j, mixed) in [false, true].into_iter().enumerate() {
             if let Some((s, m)) = totals.get(2 * i + j) {
-                eprintln!("CV margin {margin} mixed {mixed}: system {s:.2} % → model {m:.2} %");
+                eprintln!(
+                    "CV{folds} margin {margin} mixed {mixed}: system {s:.2} % → model {m:.2} %"
+                );
             }
         }
     }
+    eprintln!(
+        "CV{folds} (shipped rule), pooled over the {n} test sentences: model {:.2} %",
+        100.0 * right / n.max(1) as f64
+    );
 }
