@@ -626,15 +626,13 @@ mod tests {
         // Over a set of sentences with polyphones the model weighs, some decision is reported,
         // each message names its character, confidence and alternatives, and the default
         // configuration reports none.
+        // (Not sentences of the CPP dev split: the shipped model is trained on all of it.)
         let texts = [
-            "现已拓宽为交通干道。",
-            "官至陕西太仆寺卿。",
-            "完颜白撒自幼为奉御。",
-            "漂满了珍珠似的白沫。",
-            "在今河北省廊坊市境。",
-            "宣华夫人挣脱了杨广的纠缠。",
-            "褪黑素是一种很强的抗氧化剂。",
-            "列兵或士官通常会把手杖夹在腋下。",
+            "这种菌类的孢子很薄。",
+            "她在书吧里看了一下午书。",
+            "他的劲头很足。",
+            "仓库里的钉子生锈了。",
+            "铺子里卖的东西很杂。",
         ];
         let mut reported = 0;
         for text in texts {
