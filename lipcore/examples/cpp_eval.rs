@@ -3,8 +3,11 @@
 //! marked polyphone of each sentence.
 //!
 //! The split is fixed: sentence `k` (0-based line number) is **held out** when `k % 5 == 4`
-//! (1,978 of 9,893 sentences), and in the **training** part otherwise. `tools/polyphone/`
-//! trains on the training part only; the held-out part is for reporting.
+//! (1,978 of 9,893 sentences), and in the **training** part otherwise. The shipped model is
+//! trained on all of dev (`train_polyphone`), so `held` scores it on its own training data:
+//! the honest held-out figure is that of the model trained with `TRAIN_ON=part` (embed it,
+//! rebuild, run `held`; `tools/polyphone/README.md`), and the honest figure of the shipped
+//! model is `train_polyphone`'s 5-fold cross-validation (`CV5=1`).
 //!
 //! Run: `cargo run -p lipcore --release --example cpp_eval -- DEV.sent DEV.lb [held|train|all] [--misses]`
 //! Output: `split sentences toneful% toneless%`, and with `--misses` one line per miss:

@@ -147,16 +147,16 @@ fn main() -> ExitCode {
     let (cands, weights) = fit(&fit_set, epochs_setting(), true);
     let quantised: HashMap<u32, f64> = weights.iter().map(|&(k, q)| (k, f64::from(q))).collect();
     let margin = lipcore::text::disambig::MARGIN;
-    let (ts, tm) = score(&fit_set, &cands, &quantised, margin, true, false);
+    let (ts, tm, _) = score(&fit_set, &cands, &quantised, margin, true, false);
     eprintln!(
         "trained on {} ({}): system {ts:.2} % → model {tm:.2} % on them (toneful, 儿 excluded)",
         fit_set.len(),
         if part { "k % 5 != 4" } else { "all of dev" }
     );
     if part {
-        let (hs, hm) = score(&held, &cands, &quantised, margin, true, false);
+        let (hs, hm, hl) = score(&held, &cands, &quantised, margin, true, false);
         eprintln!(
-            "held out {} (k % 5 == 4): system {hs:.2} % → model {hm:.2} % (toneful, 儿 excluded)",
+            "held out {} (k % 5 == 4): system {hs:.2} % → model {hm:.2} % toneful, {hl:.2} % toneless (儿 excluded)",
             held.len()
         );
     }
@@ -421,8 +421,9 @@ fn score(
     margin: f64,
     mixed_rule: bool,
     print: bool,
-) -> (f64, f64) {
-    let (mut sys, mut model) = (0, 0);
+) -> (f64, f64, f64) {
+    let (mut sys, mut model, mut toneless) = (0, 0, 0);
+    let plain = |r: &str| r.trim_end_matches(|c: char| c.is_ascii_digit()).to_string();
     for e in set {
         let c = candidates_of(cands, e);
         sys += usize::from(e.ex.system_reading() == e.gold);
@@ -439,6 +440,7 @@ fn score(
             e.ex.system_reading()
         };
         model += usize::from(pred == e.gold);
+        toneless += usize::from(plain(pred) == plain(&e.gold));
         if pred != e.gold && print {
             println!(
                 "{}\t{}\t{}\t{}\t{}",
@@ -451,7 +453,7 @@ fn score(
         }
     }
     let pct = |x: usize| 100.0 * x as f64 / set.len().max(1) as f64;
-    (pct(sys), pct(model))
+    (pct(sys), pct(model), pct(toneless))
 }
 
 /// `folds`-fold cross-validation of `set`: fold `f` tests the lines with `k % 5 == f` and
@@ -462,7 +464,7 @@ fn cross_validate(set: &[&Example], folds: usize, epochs: usize) {
     let margins = [0.0, 1.0];
     let mut totals = vec![(0.0, 0.0); margins.len() * 2];
     let mut nll = vec![0.0; TEMPERATURES.len()];
-    let (mut right, mut n) = (0.0, 0usize);
+    let (mut right, mut right_toneless, mut n) = (0.0, 0.0, 0usize);
     for fold in 0..folds {
         let fit_set: Vec<&Example> = set.iter().copied().filter(|e| e.k % 5 != fold).collect();
         let test: Vec<&Example> = set.iter().copied().filter(|e| e.k % 5 == fold).collect();
@@ -497,13 +499,14 @@ fn cross_validate(set: &[&Example], folds: usize, epochs: usize) {
         for (i, &margin) in margins.iter().enumerate() {
             for (j, mixed) in [false, true].into_iter().enumerate() {
                 let print = margin == 0.0 && mixed && std::env::var_os("MISSES").is_some();
-                let (s, m) = score(&test, &cands, &q, margin, mixed, print);
+                let (s, m, l) = score(&test, &cands, &q, margin, mixed, print);
                 if let Some(t) = totals.get_mut(2 * i + j) {
                     t.0 += s / folds as f64;
                     t.1 += m / folds as f64;
                 }
                 if margin == lipcore::text::disambig::MARGIN && mixed {
                     right += m * test.len() as f64 / 100.0;
+                    right_toneless += l * test.len() as f64 / 100.0;
                     n += test.len();
                 }
                 line.push_str(&format!(" m{margin}/{mixed} {m:.2}"));
@@ -524,7 +527,9 @@ fn cross_validate(set: &[&Example], folds: usize, epochs: usize) {
         }
     }
     eprintln!(
-        "CV{folds} (shipped rule), pooled over the {n} test sentences: model {:.2} %",
-        100.0 * right / n.max(1) as f64
+        "CV{folds} (shipped rule), pooled over the {n} test sentences: model {:.2} % toneful, \
+         {:.2} % toneless",
+        100.0 * right / n.max(1) as f64,
+        100.0 * right_toneless / n.max(1) as f64
     );
 }

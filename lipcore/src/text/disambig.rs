@@ -20,6 +20,12 @@
 //! give), whether the candidate *is* the system reading, by where that came from, and whether it
 //! has the system reading's syllable.
 //!
+//! # Accuracy
+//! On the CPP benchmark's dev split (the marked polyphone of each sentence, toneful): 96.97 %
+//! (toneless 98.33 %) on the held-out fifth (`k % 5 == 4`) for this design trained on the other
+//! four fifths, and 96.76 % (toneless 98.45 %) in 5-fold cross-validation over all of dev. The
+//! shipped model is trained on all of dev (`tools/polyphone/README.md`).
+//!
 //! # The data
 //! `lipcore/data/polyphone_model.bin`, written by `lipcore/examples/train_polyphone.rs`
 //! (format there and in [`Model::parse`]), embedded with `include_bytes!` and read in place:
