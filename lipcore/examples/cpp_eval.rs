@@ -9,7 +9,7 @@
 //! rebuild, run `held`; `tools/polyphone/README.md`), and the honest figure of the shipped
 //! model is `train_polyphone`'s 5-fold cross-validation (`CV5=1`).
 //!
-//! Run: `cargo run -p lipcore --release --example cpp_eval -- DEV.sent DEV.lb [held|train|all] [--misses]`
+//! Run: `cargo run -p lipcore --release --example cpp_eval -- DEV.sent DEV.lb [held|train|all|fold0…fold4] [--misses]`
 //! Output: `split sentences toneful% toneless%`, and with `--misses` one line per miss:
 //! `char expected got sentence`.
 
@@ -20,7 +20,7 @@ use lipcore::text::{TextConfig, read};
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (Some(sent), Some(lb)) = (args.first(), args.get(1)) else {
-        eprintln!("usage: cpp_eval DEV.sent DEV.lb [held|train|all] [--misses]");
+        eprintln!("usage: cpp_eval DEV.sent DEV.lb [held|train|all|fold0…fold4] [--misses]");
         return ExitCode::from(2);
     };
     let split = args.get(2).map_or("held", String::as_str);
@@ -50,7 +50,11 @@ fn main() -> ExitCode {
         let take = match split {
             "held" => held,
             "train" => !held,
-            _ => true,
+            // `foldF`: the sentences with k % 5 == F (`train_polyphone`'s `TRAIN_ON=foldF`).
+            s => s
+                .strip_prefix("fold")
+                .and_then(|f| f.parse::<usize>().ok())
+                .is_none_or(|f| k % 5 == f),
         };
         if !take {
             continue;

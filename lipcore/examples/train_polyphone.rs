@@ -7,6 +7,7 @@
 //! alone (0-based line number `k % 5 != 4`) and scores the held-out part (`k % 5 == 4`): the
 //! model that `cpp_eval held` reports on honestly (that is the model shipped until the
 //! design was fixed; with the all-dev model embedded, `cpp_eval held` scores training data).
+//! `TRAIN_ON=foldF` holds fold `k % 5 == F` out instead, for `cpp_eval foldF`.
 //! Deterministic: the same data gives the same bytes.
 //!
 //! **Model**: an averaged perceptron (Collins 2002) over the features of `disambig.rs`, one
@@ -128,7 +129,7 @@ fn main() -> ExitCode {
         };
         all.push(Example { ex, gold, k });
     }
-    let (train, held): (Vec<&Example>, Vec<&Example>) = all.iter().partition(|e| e.k % 5 != 4);
+    let train: Vec<&Example> = all.iter().filter(|e| e.k % 5 != 4).collect();
     if std::env::var_os("CV").is_some() {
         cross_validate(&train, 4, epochs_setting());
     }
@@ -137,26 +138,35 @@ fn main() -> ExitCode {
     }
     // The shipped model learns from all of the development split; `TRAIN_ON=part` trains on
     // the training part alone and scores the held-out part (the figure of `cpp_eval held`
-    // with that model embedded).
-    let part = std::env::var("TRAIN_ON").is_ok_and(|v| v == "part");
-    let fit_set: Vec<&Example> = if part {
-        train.clone()
-    } else {
-        all.iter().collect()
+    // with that model embedded); `TRAIN_ON=foldF` (F = 0…4) does the same with fold F held out
+    // (`cpp_eval foldF`: the 5-fold figure of the whole front end).
+    let held_fold = match std::env::var("TRAIN_ON").as_deref() {
+        Ok("part") => Some(4),
+        Ok(v) => v.strip_prefix("fold").and_then(|f| f.parse::<usize>().ok()),
+        Err(_) => None,
     };
+    let fit_set: Vec<&Example> = all
+        .iter()
+        .filter(|e| held_fold.is_none_or(|f| e.k % 5 != f))
+        .collect();
     let (cands, weights) = fit(&fit_set, epochs_setting(), true);
     let quantised: HashMap<u32, f64> = weights.iter().map(|&(k, q)| (k, f64::from(q))).collect();
     let margin = lipcore::text::disambig::MARGIN;
     let (ts, tm, _) = score(&fit_set, &cands, &quantised, margin, true, false);
+    let what = match held_fold {
+        Some(f) => format!("k % 5 != {f}"),
+        None => "all of dev".to_string(),
+    };
     eprintln!(
-        "trained on {} ({}): system {ts:.2} % → model {tm:.2} % on them (toneful, 儿 excluded)",
-        fit_set.len(),
-        if part { "k % 5 != 4" } else { "all of dev" }
+        "trained on {} ({what}): system {ts:.2} % → model {tm:.2} % on them (toneful, 儿 excluded)",
+        fit_set.len()
     );
-    if part {
+    if let Some(f) = held_fold {
+        let held: Vec<&Example> = all.iter().filter(|e| e.k % 5 == f).collect();
         let (hs, hm, hl) = score(&held, &cands, &quantised, margin, true, false);
         eprintln!(
-            "held out {} (k % 5 == 4): system {hs:.2} % → model {hm:.2} % toneful, {hl:.2} % toneless (儿 excluded)",
+            "held out {} (k % 5 == {f}): system {hs:.2} % → model {hm:.2} % toneful, {hl:.2} % \
+             toneless (儿 excluded)",
             held.len()
         );
     }

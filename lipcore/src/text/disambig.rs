@@ -23,7 +23,7 @@
 //! # Accuracy
 //! On the CPP benchmark's dev split (the marked polyphone of each sentence, toneful): 96.97 %
 //! (toneless 98.33 %) on the held-out fifth (`k % 5 == 4`) for this design trained on the other
-//! four fifths, and 96.76 % (toneless 98.45 %) in 5-fold cross-validation over all of dev. The
+//! four fifths, and 96.74 % (toneless 98.42 %) in 5-fold cross-validation over all of dev. The
 //! shipped model is trained on all of dev (`tools/polyphone/README.md`).
 //!
 //! # The data
