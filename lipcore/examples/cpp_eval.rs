@@ -3,10 +3,13 @@
 //! marked polyphone of each sentence.
 //!
 //! The split is fixed: sentence `k` (0-based line number) is **held out** when `k % 5 == 4`
-//! (1,978 of 9,893 sentences), and in the **training** part otherwise. `tools/polyphone/`
-//! trains on the training part only; the held-out part is for reporting.
+//! (1,978 of 9,893 sentences), and in the **training** part otherwise. The shipped model is
+//! trained on all of dev (`train_polyphone`), so `held` scores it on its own training data:
+//! the honest held-out figure is that of the model trained with `TRAIN_ON=part` (embed it,
+//! rebuild, run `held`; `tools/polyphone/README.md`), and the honest figure of the shipped
+//! model is `train_polyphone`'s 5-fold cross-validation (`CV5=1`).
 //!
-//! Run: `cargo run -p lipcore --release --example cpp_eval -- DEV.sent DEV.lb [held|train|all] [--misses]`
+//! Run: `cargo run -p lipcore --release --example cpp_eval -- DEV.sent DEV.lb [held|train|all|fold0…fold4] [--misses]`
 //! Output: `split sentences toneful% toneless%`, and with `--misses` one line per miss:
 //! `char expected got sentence`.
 
@@ -17,7 +20,7 @@ use lipcore::text::{TextConfig, read};
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (Some(sent), Some(lb)) = (args.first(), args.get(1)) else {
-        eprintln!("usage: cpp_eval DEV.sent DEV.lb [held|train|all] [--misses]");
+        eprintln!("usage: cpp_eval DEV.sent DEV.lb [held|train|all|fold0…fold4] [--misses]");
         return ExitCode::from(2);
     };
     let split = args.get(2).map_or("held", String::as_str);
@@ -40,12 +43,18 @@ fn main() -> ExitCode {
     // Targets reported ambiguous, and how many of those were misread.
     let (mut flagged, mut flagged_wrong, mut wrong) = (0usize, 0usize, 0usize);
     let (mut n, mut toneful, mut toneless) = (0usize, 0usize, 0usize);
+    // Time spent in `read`, and the characters it read.
+    let (mut read_s, mut read_chars) = (0.0f64, 0usize);
     for (k, (s, label)) in sents.lines().zip(labels.lines()).enumerate() {
         let held = k % 5 == 4;
         let take = match split {
             "held" => held,
             "train" => !held,
-            _ => true,
+            // `foldF`: the sentences with k % 5 == F (`train_polyphone`'s `TRAIN_ON=foldF`).
+            s => s
+                .strip_prefix("fold")
+                .and_then(|f| f.parse::<usize>().ok())
+                .is_none_or(|f| k % 5 == f),
         };
         if !take {
             continue;
@@ -56,7 +65,11 @@ fn main() -> ExitCode {
         let ch = text.chars().nth(target).unwrap_or(' ');
         let expected = label.trim().replace("u:", "v");
         let mut ambiguous = false;
-        let got = match read(&text, &config) {
+        let started = std::time::Instant::now();
+        let result = read(&text, &config);
+        read_s += started.elapsed().as_secs_f64();
+        read_chars += text.chars().count();
+        let got = match result {
             Ok(t) => {
                 ambiguous = t.diagnostics.iter().any(|d| d.position == target);
                 let mut got = String::from("?");
@@ -100,6 +113,11 @@ fn main() -> ExitCode {
          misread, of {wrong} misread in all",
         pct(toneful),
         pct(toneless)
+    );
+    eprintln!(
+        "read {read_chars} characters in {:.3} s: {:.0} characters/s (one core, diagnostics on)",
+        read_s,
+        read_chars as f64 / read_s.max(1e-9)
     );
     ExitCode::SUCCESS
 }
