@@ -167,10 +167,13 @@ fn actuator_series(run: &SimRun) -> Vec<ActuatorSeries> {
             utilisation: Vec::with_capacity(n),
         })
         .collect();
-    for frame in &run.frames {
+    for (i, frame) in run.frames.iter().enumerate() {
         debug_assert_eq!(frame.actuators.len(), out.len(), "actuators in a frame");
-        for (series, a) in out.iter_mut().zip(&frame.actuators) {
-            series.command_rad.push(a.command_rad);
+        for (k, (series, a)) in out.iter_mut().zip(&frame.actuators).enumerate() {
+            let command = run.frame_command(i, k);
+            series
+                .command_rad
+                .push(command.map_or(f64::NAN, |c| c.command_rad));
             series.position_rad.push(a.position_rad);
             series.velocity_rad_s.push(a.velocity_rad_s);
             series.torque_nm.push(a.torque_nm);
@@ -218,18 +221,9 @@ fn mouth(run: &SimRun) -> MouthAnimation {
         .iter()
         .map(|frame| {
             let m = &frame.geometry;
-            // Contours index the anchors (validated with the model); a bad index would be a
-            // simulator bug, drawn as a NaN point rather than hidden at the origin.
-            let anchor = |i: &usize| {
-                let point = m.anchors_m.get(*i);
-                debug_assert!(point.is_some(), "contour index {i} past the anchors");
-                point.map_or([f32::NAN; 3], |p| to_recording_frame(*p))
-            };
             MouthFrame {
                 time_s: frame.time_s,
                 world_from_jaw: to_recording_transform(&m.world_from_jaw),
-                upper_lip_m: g.upper_contour.iter().map(anchor).collect(),
-                lower_lip_m: g.lower_contour.iter().map(anchor).collect(),
                 anchors_m: m.anchors_m.iter().map(|p| to_recording_frame(*p)).collect(),
                 cables: m
                     .cables
@@ -237,8 +231,7 @@ fn mouth(run: &SimRun) -> MouthAnimation {
                     .zip(&frame.cables)
                     .map(|(geometry, state)| CableState {
                         routing_m: to_recording_frame(geometry.routing_point_m),
-                        anchor_m: to_recording_frame(geometry.anchor_m),
-                        tension_n: geometry.tension_n as f32,
+                        tension_n: state.tension_n as f32,
                         slack: state.flags[Limit::CableSlack],
                     })
                     .collect(),
@@ -263,13 +256,19 @@ fn mouth(run: &SimRun) -> MouthAnimation {
             .map(|p| to_recording_frame(*p))
             .collect(),
         anchor_names: g.anchor_names.clone(),
+        // Contours and cables index the anchors (validated with the model, and again by the
+        // recorders).
+        upper_contour: g.upper_contour.clone(),
+        lower_contour: g.lower_contour.clone(),
         cables: g
             .cable_names
             .iter()
             .zip(&g.cable_max_tension_n)
-            .map(|(name, max)| CableInfo {
+            .zip(&g.cable_anchors)
+            .map(|((name, max), &anchor)| CableInfo {
                 name: name.clone(),
                 max_tension_n: *max as f32,
+                anchor,
             })
             .collect(),
         frames,

@@ -183,8 +183,21 @@ fn write_run(dir: &Path, model: &HeadModel, run: &SimRun) -> Result<()> {
         .collect();
     for f in &run.frames {
         let _ = write!(slack, "{}", f.time_s);
-        for ((c, g), r) in f.cables.iter().zip(&f.geometry.cables).zip(&rest) {
-            let d = Vec3::from(g.anchor_m) - Vec3::from(g.routing_point_m);
+        let anchors = &run.static_geometry.cable_anchors;
+        for (((c, g), r), a) in f
+            .cables
+            .iter()
+            .zip(&f.geometry.cables)
+            .zip(&rest)
+            .zip(anchors)
+        {
+            let anchor = f
+                .geometry
+                .anchors_m
+                .get(*a)
+                .copied()
+                .unwrap_or([f64::NAN; 3]);
+            let d = Vec3::from(anchor) - Vec3::from(g.routing_point_m);
             let _ = write!(slack, ",{}", c.free_length_m - d.norm() - r);
         }
         slack.push('\n');

@@ -7,7 +7,7 @@
 use std::fmt::{self, Write};
 
 use crate::report::{Limit, LimitMap, Subject};
-use crate::run::SimRun;
+use crate::run::{FrameCommand, SimRun};
 
 /// `commands.csv`: `time_s` then, per actuator, `<name>` (normalised command in [0, 1], after
 /// the clamp), `<name>_rad` (the commanded angle) and `<name>_clamped` (1 when the retargeting
@@ -24,20 +24,31 @@ pub fn write_commands_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
         write!(out, ",{n},{n}_rad,{n}_clamped")?;
     }
     out.write_char('\n')?;
-    for frame in &run.frames {
+    for (i, frame) in run.frames.iter().enumerate() {
         write!(out, "{}", frame.time_s)?;
-        for a in &frame.actuators {
+        for (k, a) in frame.actuators.iter().enumerate() {
+            let c = command(run, i, k);
             write!(
                 out,
                 ",{},{},{}",
-                a.command,
-                a.command_rad,
+                c.command,
+                c.command_rad,
                 u8::from(a.flags[Limit::CommandClamp])
             )?;
         }
         out.write_char('\n')?;
     }
     Ok(())
+}
+
+/// Actuator `k`'s command at frame `i` (a run has one per frame and actuator; NaN, drawn as
+/// such, would be a simulator bug rather than a plausible 0).
+fn command(run: &SimRun, i: usize, k: usize) -> FrameCommand {
+    run.frame_command(i, k).unwrap_or(FrameCommand {
+        command: f64::NAN,
+        command_unclamped: f64::NAN,
+        command_rad: f64::NAN,
+    })
 }
 
 /// What `write` writes, as a string (writing into a `String` cannot fail).
@@ -74,7 +85,8 @@ pub fn write_actuators_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
     out.write_str(&actuators_header())?;
     out.write_char('\n')?;
     for (i, frame) in run.frames.iter().enumerate() {
-        for (a, name) in frame.actuators.iter().zip(names) {
+        for (k, (a, name)) in frame.actuators.iter().zip(names).enumerate() {
+            let c = command(run, i, k);
             let set: Vec<&str> = a
                 .flags
                 .iter()
@@ -85,8 +97,8 @@ pub fn write_actuators_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
                 out,
                 "{},{i},{name},{},{},{},{},{},{},{},{},{}",
                 frame.time_s,
-                a.command,
-                a.command_rad,
+                c.command,
+                c.command_rad,
                 a.delivered_command_rad,
                 a.position_rad,
                 a.velocity_rad_s,
@@ -144,7 +156,7 @@ pub fn write_cables_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
                 frame.time_s,
                 c.tension_n,
                 c.free_length_m,
-                u8::from(c.taut),
+                u8::from(c.taut(run.report.config.slack_tension_n)),
             )?;
             push_flags(out, &c.flags)?;
         }

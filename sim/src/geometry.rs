@@ -25,15 +25,15 @@ impl Isometry {
     };
 }
 
-/// A cable's free segment at one instant.
+/// Where a cable leaves its sheath at one instant (a cable routed on the jaw moves with it).
+/// The free segment runs from here to its anchor, `anchors_m[cable_anchors[j]]` of the same
+/// [`MouthGeometry`] (see [`StaticGeometry::cable_anchors`]); its tension is the cable's state
+/// at the same instant. Neither is repeated here: a run keeps one geometry per frame, and an
+/// hour holds 216,000 of them.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CableGeometry {
     /// Sheath exit, world.
     pub routing_point_m: [f64; 3],
-    /// Anchor, world.
-    pub anchor_m: [f64; 3],
-    /// Tension, N.
-    pub tension_n: f64,
 }
 
 /// The moving geometry at one instant.

@@ -32,16 +32,10 @@ use crate::report::{
 };
 use crate::twin::{SimError, Twin};
 
-/// One actuator at one output frame.
+/// One actuator at one output frame: what the twin did. What it was asked is the run's
+/// ([`SimRun::frame_command`]: kept once, in the commands, not in every frame).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ActuatorFrame {
-    /// Retargeted command of this frame, normalised and clamped to [0, 1].
-    pub command: f64,
-    /// The same before the clamp.
-    pub command_unclamped: f64,
-    /// The trajectory's command of this frame in radians (the host sends it
-    /// `command_lead_s` before the frame's time).
-    pub command_rad: f64,
     /// The command in effect at the servo at this instant (after rate and latency), rad.
     pub delivered_command_rad: f64,
     /// Output position, rad.
@@ -67,12 +61,19 @@ pub struct CableFrame {
     pub tension_n: f64,
     /// Free length set by the pulley, m.
     pub free_length_m: f64,
-    /// Carries at least `config.slack_tension_n`.
-    pub taut: bool,
     /// The cable flags (slack beyond its design slack, see `SimConfig::slack_margin_m`; above
     /// its maximum tension), each set when it was set at any step of the frame's window.
     #[serde(flatten)]
     pub flags: LimitMap<bool>,
+}
+
+impl CableFrame {
+    /// Whether the cable carries at least `slack_tension_n` (the run's
+    /// `config.slack_tension_n`): a bool per cable and frame is not worth its padding in a
+    /// run's frames.
+    pub fn taut(&self, slack_tension_n: f64) -> bool {
+        self.tension_n >= slack_tension_n
+    }
 }
 
 /// Everything at one output frame.
@@ -104,6 +105,34 @@ pub struct SimRun {
     pub achieved: Trajectory,
     /// Names, topology and fixed geometry the frames refer to.
     pub static_geometry: StaticGeometry,
+    /// Each actuator's command range `[min, max]`, rad, model order: normalised command 0 and 1
+    /// (see [`crate::model::Actuator::command_to_rad`]).
+    pub command_ranges_rad: Vec<[f64; 2]>,
+}
+
+/// What the trajectory asked of one actuator at one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameCommand {
+    /// Retargeted command of this frame, normalised and clamped to [0, 1].
+    pub command: f64,
+    /// The same before the clamp.
+    pub command_unclamped: f64,
+    /// The command in radians (the host sends it `command_lead_s` before the frame's time).
+    pub command_rad: f64,
+}
+
+impl SimRun {
+    /// Actuator `k`'s command at frame `i`; `None` past the frames or the actuators.
+    pub fn frame_command(&self, i: usize, k: usize) -> Option<FrameCommand> {
+        let frame = self.commands.frames.get(i)?;
+        let &command = frame.values.get(k)?;
+        let &range = self.command_ranges_rad.get(k)?;
+        Some(FrameCommand {
+            command,
+            command_unclamped: frame.unclamped.get(k).copied()?,
+            command_rad: crate::model::command_to_rad(range, command),
+        })
+    }
 }
 
 /// Runs `trajectory` on `model`.
@@ -190,7 +219,7 @@ fn execute(
         twin.step(&delivered).map_err(on_timeline)?;
         recorder.step(n, t, &grid, &twin, &signal);
         if let Some((geometry, cables_now)) = pending {
-            recorder.frame(&grid, &twin, &signal, commands, geometry, &cables_now);
+            recorder.frame(&grid, &twin, commands, geometry, &cables_now);
         }
     }
     let Recorder {
@@ -224,6 +253,11 @@ fn execute(
         commands: owned_commands,
         achieved,
         static_geometry: StaticGeometry::of(model),
+        command_ranges_rad: model
+            .actuators()
+            .iter()
+            .map(|a| [a.command_min_rad, a.command_max_rad])
+            .collect(),
     })
 }
 
@@ -365,7 +399,6 @@ struct Recorder {
     frames: Vec<FrameRecord>,
     jaw: JawReport,
     slack_margin_m: f64,
-    slack_tension_n: f64,
 }
 
 impl Recorder {
@@ -393,7 +426,6 @@ impl Recorder {
                 max_angle_rad: f64::NEG_INFINITY,
             },
             slack_margin_m: config.slack_margin_m,
-            slack_tension_n: config.slack_tension_n,
         }
     }
 
@@ -437,44 +469,33 @@ impl Recorder {
         &mut self,
         grid: &StepGrid,
         twin: &Twin,
-        signal: &HostSignal,
         commands: &CommandTrajectory,
         geometry: MouthGeometry,
         cables_now: &[crate::twin::CableState],
     ) {
         let i = self.frames.len();
-        let Some(frame_commands) = commands.frames.get(i) else {
+        if i >= commands.frames.len() {
             debug_assert!(false, "frame {i} is due but there is no such frame");
             return;
-        };
+        }
         let actuators = twin
             .actuator_samples()
             .iter()
-            .zip(&frame_commands.values)
-            .zip(&frame_commands.unclamped)
-            .zip(&signal.tracks)
-            .map(
-                |(((s, &command), &command_unclamped), track)| ActuatorFrame {
-                    command,
-                    command_unclamped,
-                    // Frame i exists, so every track has it (NaN would show, never a plausible 0).
-                    command_rad: track.rad.get(i).copied().unwrap_or(f64::NAN),
-                    delivered_command_rad: s.command_rad,
-                    position_rad: s.position_rad,
-                    velocity_rad_s: s.velocity_rad_s,
-                    torque_nm: s.torque_nm,
-                    torque_limit_nm: s.torque_limit_nm,
-                    utilisation: s.utilisation,
-                    flags: LimitMap::from_fn(Subject::Actuator, |_| false),
-                },
-            )
+            .map(|s| ActuatorFrame {
+                delivered_command_rad: s.command_rad,
+                position_rad: s.position_rad,
+                velocity_rad_s: s.velocity_rad_s,
+                torque_nm: s.torque_nm,
+                torque_limit_nm: s.torque_limit_nm,
+                utilisation: s.utilisation,
+                flags: LimitMap::from_fn(Subject::Actuator, |_| false),
+            })
             .collect();
         let cables = cables_now
             .iter()
             .map(|c| CableFrame {
                 tension_n: c.tension_n,
                 free_length_m: c.free_length_m,
-                taut: c.tension_n >= self.slack_tension_n,
                 flags: LimitMap::from_fn(Subject::Cable, |_| false),
             })
             .collect();
@@ -526,6 +547,7 @@ fn achieved_blendshapes(
 ) -> Result<Trajectory, SimError> {
     let mut achieved = Trajectory::new(grid.fps);
     achieved.start_s = grid.start_s;
+    achieved.frames.reserve_exact(frames.len());
     let retargeting = model.retargeting();
     let mut m = vec![0.0; model.actuators().len()];
     for frame in frames {

@@ -1007,11 +1007,8 @@ impl Twin {
             .model
             .cables()
             .iter()
-            .zip(&self.cables)
-            .map(|(c, s)| CableGeometry {
+            .map(|c| CableGeometry {
                 routing_point_m: arr(&self.routing_point_world(c.routing_body, &c.routing_point_m)),
-                anchor_m: anchors_m.get(c.anchor).copied().unwrap_or([0.0; 3]),
-                tension_n: s.tension_n,
             })
             .collect();
         MouthGeometry {

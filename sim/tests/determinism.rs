@@ -11,13 +11,14 @@ use sim::run::{SimRun, simulate};
 fn fingerprint(run: &SimRun) -> u64 {
     let mut h = DefaultHasher::new();
     let mut put = |v: f64| v.to_bits().hash(&mut h);
-    for f in &run.frames {
+    for (i, f) in run.frames.iter().enumerate() {
         put(f.time_s);
         put(f.jaw_angle_rad);
-        for a in &f.actuators {
+        for (k, a) in f.actuators.iter().enumerate() {
+            let c = run.frame_command(i, k).unwrap();
             for v in [
-                a.command,
-                a.command_rad,
+                c.command,
+                c.command_rad,
                 a.delivered_command_rad,
                 a.position_rad,
                 a.velocity_rad_s,

@@ -1060,12 +1060,12 @@ fn scene_update<'a>(mouth: &'a MouthAnimation, frame: &'a MouthFrame) -> SceneUp
         ..Line::strip(&mouth.jaw_outline_m, JAW_THICKNESS_M, colors::JAW)
     });
     entity.lines.push(Line::strip(
-        &frame.upper_lip_m,
+        &mouth.upper_lip(frame),
         LIP_THICKNESS_M,
         colors::LIPS,
     ));
     entity.lines.push(Line::strip(
-        &frame.lower_lip_m,
+        &mouth.lower_lip(frame),
         LIP_THICKNESS_M,
         colors::LIPS,
     ));
@@ -1075,7 +1075,7 @@ fn scene_update<'a>(mouth: &'a MouthAnimation, frame: &'a MouthFrame) -> SceneUp
     for (c, info) in frame.cables.iter().zip(&mouth.cables) {
         let color: Color = colors::cable(c.tension_n, info.max_tension_n, c.slack).into();
         points.push(c.routing_m.into());
-        points.push(c.anchor_m.into());
+        points.push(mouth.cable_anchor(frame, info).into());
         cable_colors.push(color);
         cable_colors.push(color);
     }

@@ -226,10 +226,43 @@ pub struct MouthAnimation {
     pub jaw_outline_m: Vec<Point3>,
     /// Anchor names in the order of [`MouthFrame::anchors_m`].
     pub anchor_names: Vec<String>,
+    /// The upper lip contour, corner to corner through the upper anchors: indices into each
+    /// frame's [`MouthFrame::anchors_m`] (the lips are drawn through the anchors, so a frame
+    /// does not repeat their points; see [`MouthAnimation::upper_lip`]).
+    pub upper_contour: Vec<usize>,
+    /// The lower lip contour, likewise.
+    pub lower_contour: Vec<usize>,
     /// Cables in the order of [`MouthFrame::cables`].
     pub cables: Vec<CableInfo>,
     /// One frame per simulator output frame, in time order.
     pub frames: Vec<MouthFrame>,
+}
+
+impl MouthAnimation {
+    /// The upper lip of `frame`, corner to corner.
+    pub fn upper_lip(&self, frame: &MouthFrame) -> Vec<Point3> {
+        contour(frame, &self.upper_contour)
+    }
+
+    /// The lower lip of `frame`, corner to corner.
+    pub fn lower_lip(&self, frame: &MouthFrame) -> Vec<Point3> {
+        contour(frame, &self.lower_contour)
+    }
+
+    /// Cable `cable`'s anchor end in `frame`: its anchor's position.
+    pub fn cable_anchor(&self, frame: &MouthFrame, cable: &CableInfo) -> Point3 {
+        anchor_of(frame, cable.anchor)
+    }
+}
+
+/// Anchor `i` of `frame` (validation checked every index; NaN, drawn as a gap, otherwise).
+fn anchor_of(frame: &MouthFrame, i: usize) -> Point3 {
+    frame.anchors_m.get(i).copied().unwrap_or([f32::NAN; 3])
+}
+
+/// The points of `frame`'s anchors at `indices`.
+fn contour(frame: &MouthFrame, indices: &[usize]) -> Vec<Point3> {
+    indices.iter().map(|&i| anchor_of(frame, i)).collect()
 }
 
 /// The static description of a cable.
@@ -239,6 +272,8 @@ pub struct CableInfo {
     pub name: String,
     /// Maximum allowed tension, N (the colour scale's top; above it the cable is drawn red).
     pub max_tension_n: f32,
+    /// The anchor it pulls: an index into each frame's [`MouthFrame::anchors_m`].
+    pub anchor: usize,
 }
 
 /// The mouth at one instant.
@@ -248,10 +283,6 @@ pub struct MouthFrame {
     pub time_s: f64,
     /// The jaw's pose: jaw frame → skull frame, for [`MouthAnimation::jaw_outline_m`].
     pub world_from_jaw: RigidTransform,
-    /// The upper lip contour, corner to corner through the upper anchors.
-    pub upper_lip_m: Vec<Point3>,
-    /// The lower lip contour, corner to corner through the lower anchors.
-    pub lower_lip_m: Vec<Point3>,
     /// Lip anchor positions, in the order of [`MouthAnimation::anchor_names`].
     pub anchors_m: Vec<Point3>,
     /// Cable states, in the order of [`MouthAnimation::cables`].
@@ -260,13 +291,12 @@ pub struct MouthFrame {
     pub four_bar: Option<FourBar>,
 }
 
-/// A cable at one instant: a straight segment from its routing point to its anchor.
+/// A cable at one instant: a straight segment from its routing point to its anchor
+/// ([`MouthAnimation::cable_anchor`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CableState {
     /// Where the cable leaves its routing point (pulley or guide) toward the anchor.
     pub routing_m: Point3,
-    /// The anchor end.
-    pub anchor_m: Point3,
     /// Tension, N (0 when slack).
     pub tension_n: f32,
     /// True when the cable is slack.
@@ -466,6 +496,22 @@ pub fn validate(run: &RunRecord<'_>) -> Result<(), RecordError> {
         check_name(&format!("actuator {:?}", a.name), &a.name)?;
     }
     if let Some(mouth) = run.mouth {
+        let anchors = mouth.anchor_names.len();
+        let indices = [
+            ("upper lip contour", &mouth.upper_contour),
+            ("lower lip contour", &mouth.lower_contour),
+        ];
+        for (name, contour) in indices {
+            if let Some(&i) = contour.iter().find(|&&i| i >= anchors) {
+                return Err(input(name, format!("anchor {i} of {anchors}")));
+            }
+        }
+        if let Some(c) = mouth.cables.iter().find(|c| c.anchor >= anchors) {
+            return Err(input(
+                &format!("cable {:?}", c.name),
+                format!("anchor {} of {anchors}", c.anchor),
+            ));
+        }
         let mut previous = f64::NEG_INFINITY;
         for (i, frame) in mouth.frames.iter().enumerate() {
             let name = format!("mouth frame {i}");

@@ -379,13 +379,13 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
     }
     log.strips(
         "/mouth/lips/upper",
-        &|f| f.upper_lip_m.clone(),
+        &|f| mouth.upper_lip(f),
         LIP_RADIUS_M,
         colors::LIPS,
     )?;
     log.strips(
         "/mouth/lips/lower",
-        &|f| f.lower_lip_m.clone(),
+        &|f| mouth.lower_lip(f),
         LIP_RADIUS_M,
         colors::LIPS,
     )?;
@@ -520,7 +520,11 @@ impl MouthLog<'_> {
     /// they save.
     fn cables(&self, cables: &[CableInfo]) -> SdkResult {
         let segments = |f: &MouthFrame| -> Vec<[Point3; 2]> {
-            f.cables.iter().map(|c| [c.routing_m, c.anchor_m]).collect()
+            f.cables
+                .iter()
+                .zip(cables)
+                .map(|(c, info)| [c.routing_m, super::anchor_of(f, info.anchor)])
+                .collect()
         };
         let cable_colors = |f: &MouthFrame| -> Vec<Rgba> {
             f.cables

@@ -376,13 +376,19 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
     let mut anchor_names = vec!["corner_left".to_string(), "corner_right".to_string()];
     anchor_names.extend((0..6).map(|i| format!("upper_{i}")));
     anchor_names.extend((0..5).map(|i| format!("lower_{i}")));
+    // One cable per anchor; the lips run corner to corner through the upper (2…7) and the
+    // lower (8…12) anchors.
     let cables: Vec<CableInfo> = anchor_names
         .iter()
-        .map(|n| CableInfo {
+        .enumerate()
+        .map(|(anchor, n)| CableInfo {
             name: format!("cable_{n}"),
             max_tension_n: 20.0,
+            anchor,
         })
         .collect();
+    let upper_contour: Vec<usize> = [0].into_iter().chain(2..8).chain([1]).collect();
+    let lower_contour: Vec<usize> = [0].into_iter().chain(8..13).chain([1]).collect();
     let jaw = actuators
         .first()
         .map(|a| a.position_rad.as_slice())
@@ -406,12 +412,6 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
             let mut anchors_m = vec![corner_l, corner_r];
             anchors_m.extend(&upper);
             anchors_m.extend(&lower);
-            let mut upper_lip_m = vec![corner_l];
-            upper_lip_m.extend(&upper);
-            upper_lip_m.push(corner_r);
-            let mut lower_lip_m = vec![corner_l];
-            lower_lip_m.extend(&lower);
-            lower_lip_m.push(corner_r);
             let cables = anchors_m
                 .iter()
                 .enumerate()
@@ -419,7 +419,6 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
                     let tension = (8.0 + 14.0 * ((t as f32) * 1.7 + c as f32).sin()).max(0.0);
                     CableState {
                         routing_m: [0.03, a[1] * 1.5, a[2] + 0.01],
-                        anchor_m: a,
                         tension_n: tension,
                         slack: tension < 0.05,
                     }
@@ -436,8 +435,6 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
             MouthFrame {
                 time_s: t,
                 world_from_jaw,
-                upper_lip_m,
-                lower_lip_m,
                 anchors_m,
                 cables,
                 four_bar: Some(FourBar {
@@ -453,6 +450,8 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
         skull_outline_m,
         jaw_outline_m,
         anchor_names,
+        upper_contour,
+        lower_contour,
         cables,
         frames,
     }

@@ -521,12 +521,12 @@ fn rrd_mouth_shows_every_frame_exactly() {
     check_latest_at(
         "/mouth/lips/upper",
         &strips("/mouth/lips/upper"),
-        &expected(&|f| points(&f.upper_lip_m)),
+        &expected(&|f| points(&run.mouth.upper_lip(f))),
     );
     check_latest_at(
         "/mouth/lips/lower",
         &strips("/mouth/lips/lower"),
-        &expected(&|f| points(&f.lower_lip_m)),
+        &expected(&|f| points(&run.mouth.lower_lip(f))),
     );
     let four_bar = |f: &MouthFrame| {
         let l = f.four_bar.unwrap();
@@ -575,7 +575,8 @@ fn rrd_mouth_shows_every_frame_exactly() {
             let mut bits = points(
                 &f.cables
                     .iter()
-                    .flat_map(|c| [c.routing_m, c.anchor_m])
+                    .zip(&run.mouth.cables)
+                    .flat_map(|(c, info)| [c.routing_m, run.mouth.cable_anchor(f, info)])
                     .collect::<Vec<_>>(),
             );
             bits.extend(f.cables.iter().zip(&run.mouth.cables).map(|(c, info)| {
@@ -944,7 +945,7 @@ fn mcap_has_every_topic_with_schemas_and_one_message_per_frame() {
         .iter()
         .map(|p| ["x", "y", "z"].map(|k| p[k].as_f64().unwrap()))
         .collect();
-    let expected_upper = &run.mouth.frames[frame].upper_lip_m;
+    let expected_upper = &run.mouth.upper_lip(&run.mouth.frames[frame]);
     assert_eq!(upper.len(), expected_upper.len());
     for (got, want) in upper.iter().zip(expected_upper) {
         for (g, w) in got.iter().zip(want) {

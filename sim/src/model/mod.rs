@@ -280,13 +280,20 @@ impl Actuator {
 
     /// Output angle for a normalised command.
     pub fn command_to_rad(&self, normalised: f64) -> f64 {
-        self.command_min_rad + normalised * (self.command_max_rad - self.command_min_rad)
+        command_to_rad([self.command_min_rad, self.command_max_rad], normalised)
     }
 
     /// Normalised command for an output angle (not clamped).
     pub fn rad_to_command(&self, angle_rad: f64) -> f64 {
         (angle_rad - self.command_min_rad) / (self.command_max_rad - self.command_min_rad)
     }
+}
+
+/// The angle, rad, of a normalised command on an actuator whose commands 0 and 1 are
+/// `range_rad` (what [`Actuator::command_to_rad`] computes, for a caller holding only the range).
+pub fn command_to_rad(range_rad: [f64; 2], normalised: f64) -> f64 {
+    let [min, max] = range_rad;
+    min + normalised * (max - min)
 }
 
 /// A validated robot head model.
