@@ -17,11 +17,11 @@
 //! The test prints one row per condition (median and 90th percentile of the absolute onset
 //! error, worst error, and how many syllables start in the leading or end in the trailing
 //! non-speech) and asserts: issue 10's clean bar (median ≤ 6 ms, p90 ≤ 12 ms), also with a
-//! breath or clicks before the speech (and no syllable placed in them); its 10 dB SNR median
-//! bar (≤ 20 ms) for white and pink noise; median ≤ 8 ms and p90 ≤ 30 ms for the telephone
-//! band, the level ramp, −40 dBFS and clipping. Not asserted, because not met yet (see the
-//! accuracy note in `lipcore/src/timing/segment/mod.rs`): the 10 dB p90 ≤ 50 ms, babble and
-//! reverberation.
+//! breath or clicks before the speech (and no syllable placed in them); its 10 dB SNR
+//! bar (median ≤ 20 ms, p90 ≤ 50 ms) for white and pink noise at 20 and 10 dB; median ≤ 8 ms
+//! and p90 ≤ 30 ms for the telephone band, the level ramp, −40 dBFS and clipping. Not
+//! asserted, because not met yet (see the accuracy note in
+//! `lipcore/src/timing/segment/mod.rs`): 5 dB SNR, babble and reverberation.
 
 use lipcore::audio::{Audio, decode_wav};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
@@ -471,14 +471,12 @@ fn snr_sweep_and_degradations_table() {
             worst,
             outside
         );
-        // Asserted: issue 10's clean bar, and the medians at 10 dB SNR of white and pink
-        // noise. Not asserted (printed, and reported as open): the 10 dB p90 ≤ 50 ms and the
-        // babble medians, which the segmenter does not meet yet.
+        // Asserted: issue 10's clean bar, and its 10 dB SNR bar (median ≤ 20 ms, p90 ≤ 50 ms)
+        // for white and pink noise at 20 and 10 dB. Not asserted (printed, and reported as
+        // open): 5 dB, babble and reverberation, which the segmenter does not meet yet.
         let bar = match cond {
             Condition::Clean => Some((6.0, 12.0)),
-            Condition::Noise(Noise::White | Noise::Pink, snr) if snr >= 10.0 => {
-                Some((20.0, f64::INFINITY))
-            }
+            Condition::Noise(Noise::White | Noise::Pink, snr) if snr >= 10.0 => Some((20.0, 50.0)),
             Condition::Telephone | Condition::Quiet | Condition::Clipped | Condition::Ramp => {
                 Some((8.0, 30.0))
             }

@@ -8,7 +8,8 @@ use super::speech::SpeechMap;
 pub(super) enum Evidence {
     /// A silent gap, taken as a pause (the next syllable starts at its end) or, when
     /// `as_pause` is false, as a stop closure inside speech (the next syllable starts at its
-    /// start). A gap shorter than [`SegmentationConfig::pause_min_s`] is offered both ways.
+    /// start). A gap shorter than [`SegmentationConfig::closure_max_s`] is offered both ways
+    /// (a pause-length one read as a closure only before an obstruent, see `placement`).
     Gap {
         /// Whether this reading of the gap is a pause.
         as_pause: bool,
@@ -131,11 +132,16 @@ pub(super) fn candidates(
         } else {
             config.gap_penalty
         };
-        let readings: &[bool] = if length_s >= config.pause_min_s {
-            &[true]
-        } else {
-            &[false, true]
+        // A pause-length gap may be a closure and a consonant the noise hides only where the
+        // noise floor is within `masking_range_db` of the speech around it.
+        let mid = (gs + ge) / 2;
+        let range_db = match (features.peak_db.get(mid), features.floor_db.get(mid)) {
+            (Some(p), Some(f)) => p - f,
+            _ => f64::INFINITY,
         };
+        let closure = length_s < config.pause_min_s
+            || (length_s < config.closure_max_s && range_db < config.masking_range_db);
+        let readings: &[bool] = if closure { &[false, true] } else { &[true] };
         for &as_pause in readings {
             out.push(Candidate {
                 at_s: 0.5 * (time(gs) + time(ge)),

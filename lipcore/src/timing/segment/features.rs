@@ -19,6 +19,11 @@ pub struct Features {
     pub voicing: Vec<f64>,
     /// The local noise floor of `total_db`, dBFS.
     pub floor_db: Vec<f64>,
+    /// The high band's energy over 15 ms against its own noise floor (its mean over the
+    /// frames at the floor of the whole signal, see `band_noise`), dB: frication shows there
+    /// where the whole signal's energy does not rise above its floor (noise under 2.5 kHz, a
+    /// weak fricative).
+    pub high_snr_db: Vec<f64>,
     /// The local speech level: the loudest 20 ms within
     /// [`SegmentationConfig::level_window_s`], dBFS.
     pub peak_db: Vec<f64>,
@@ -190,11 +195,13 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
     let width = ((config.valley_window_s / hop_s).round() as usize).max(1) | 1;
     let total_db: Vec<f64> = total_ms.iter().map(|&v| to_db(v)).collect();
     let (floor_db, peak_db) = adaptive_levels(&total_ms, hop_s, config);
-    // Voicing only matters where there is sound above the floor.
-    let audible: Vec<bool> = total_db
-        .iter()
+    // Voicing only matters where there is sound above the floor, judged over the F0 track's
+    // window: in a low voice the frames between two glottal pulses are quiet.
+    let pitch_width = ((VOICING_WINDOW_S / hop_s).round() as usize).max(1) | 1;
+    let audible: Vec<bool> = smooth(&total_ms, pitch_width)
+        .into_iter()
         .zip(&floor_db)
-        .map(|(e, f)| *e > f + config.edge_margin_db)
+        .map(|(e, f)| to_db(e) > f + config.edge_margin_db)
         .collect();
     // The F0 track's input: the decimated low band under 600 Hz (F0 and its first harmonics;
     // the first formant above would pull the correlation at the pitch period down), filtered
@@ -204,12 +211,27 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
         *v = pitch_band.step(*v);
         pitch_band.flush();
     }
+    let quiet = noise_frames(&total_ms, &floor_db, hop_s);
+    let pitch_ms = frame_energies(&decimated, hop as f64 / factor as f64, n_frames);
     let track = Decimated {
+        noise: band_noise(&pitch_ms, &quiet, hop_s, config),
         samples: &decimated,
         rate_hz: rate / factor as f64,
         hop: hop as f64 / factor as f64,
     };
     let voicing = voicing(&track, &audible);
+    let high_short = smooth(&high_ms, 3);
+    let high_snr_db = band_noise(&high_short, &quiet, hop_s, config)
+        .into_iter()
+        .zip(&high_short)
+        .map(|(noise, e)| {
+            if noise > 0.0 {
+                to_db(*e) - to_db(noise)
+            } else {
+                0.0
+            }
+        })
+        .collect();
     Features {
         hop_s,
         total_db,
@@ -217,6 +239,7 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
         high_db: smooth(&high_ms, width).into_iter().map(to_db).collect(),
         voicing,
         floor_db,
+        high_snr_db,
         peak_db,
     }
 }
@@ -227,14 +250,16 @@ const DIGITAL_SILENCE_DB: f64 = -110.0;
 /// The rate the F0 track works at, Hz (F0 up to 420 Hz, the first formant's low part).
 const VOICING_RATE_HZ: f64 = 2000.0;
 /// F0 search range, Hz: a low male voice to a child's.
-const F0_MIN_HZ: f64 = 65.0;
+const F0_MIN_HZ: f64 = 50.0;
 const F0_MAX_HZ: f64 = 420.0;
 /// Analysis window of the F0 track, seconds (1.6 periods of the lowest F0).
-const VOICING_WINDOW_S: f64 = 0.025;
+const VOICING_WINDOW_S: f64 = 0.03;
 
 /// The pitch band, decimated.
 struct Decimated<'a> {
     samples: &'a [f64],
+    /// The pitch band's noise floor at each feature frame (mean square per sample).
+    noise: Vec<f64>,
     rate_hz: f64,
     /// The feature hop, in decimated samples.
     hop: f64,
@@ -261,9 +286,16 @@ fn voicing(track: &Decimated<'_>, audible: &[bool]) -> Vec<f64> {
         }
         let centre = ((k as f64 + 1.0) * hop) as usize;
         let from = centre.saturating_sub(window / 2);
+        let noise = track.noise.get(k).copied().unwrap_or(0.0) * window as f64;
+        let lags = Lags {
+            window,
+            min_lag,
+            max_lag,
+            noise,
+        };
         let value = x
             .get(from..from + window + max_lag)
-            .map_or(0.0, |seg| periodicity(seg, window, min_lag, max_lag));
+            .map_or(0.0, |seg| periodicity(seg, &lags));
         for v in out.iter_mut().skip(k).take(2) {
             *v = value;
         }
@@ -272,8 +304,32 @@ fn voicing(track: &Decimated<'_>, audible: &[bool]) -> Vec<f64> {
     out
 }
 
-/// The normalised autocorrelation peak of `seg[..window]` against `seg[lag..lag + window]`.
-fn periodicity(seg: &[f64], window: usize, min_lag: usize, max_lag: usize) -> f64 {
+/// The autocorrelation search of one frame.
+struct Lags {
+    window: usize,
+    min_lag: usize,
+    max_lag: usize,
+    /// The noise floor's energy over one window.
+    noise: f64,
+}
+
+/// The normalised autocorrelation peak of `seg[..window]` against `seg[lag..lag + window]`,
+/// with the noise floor's energy taken out of both windows' energies.
+///
+/// Additive noise uncorrelated with the voice (and with itself past the first zero crossing)
+/// leaves the cross product alone but adds its energy to both norms, pulling the correlation
+/// of a vowel at `s` dB local SNR down by `s / (1 + s)`: a clean vowel's 0.95 reads 0.5 at
+/// 0 dB. Subtracting the floor (as spectral subtraction does) restores it. Where a window is
+/// not at least twice the floor (under 0 dB local SNR) nothing is subtracted: the floor is
+/// the minimum of the noise, an under-estimate, so the correction never more than doubles a
+/// noise-only frame's chance correlation, and noise stays unvoiced.
+fn periodicity(seg: &[f64], lags: &Lags) -> f64 {
+    let &Lags {
+        window,
+        min_lag,
+        max_lag,
+        noise,
+    } = lags;
     let mean = seg.iter().sum::<f64>() / seg.len().max(1) as f64;
     let centred: Vec<f64> = seg.iter().map(|v| v - mean).collect();
     // Energies of every window position from prefix sums of squares.
@@ -295,13 +351,15 @@ fn periodicity(seg: &[f64], window: usize, min_lag: usize, max_lag: usize) -> f6
     if e0 <= 1e-20 {
         return 0.0;
     }
+    let denoised = |e: f64| if e >= 2.0 * noise { e - noise } else { e };
+    let e0 = denoised(e0);
     let mut best = 0.0f64;
     let mut past_zero = false;
     for lag in 1..=max_lag {
         let Some(tail) = centred.get(lag..lag + window) else {
             break;
         };
-        let r = dot(head, tail) / (e0 * energy(lag)).sqrt().max(1e-30);
+        let r = dot(head, tail) / (e0 * denoised(energy(lag))).sqrt().max(1e-30);
         if r < 0.0 {
             past_zero = true;
         }
@@ -309,7 +367,65 @@ fn periodicity(seg: &[f64], window: usize, min_lag: usize, max_lag: usize) -> f6
             best = best.max(r);
         }
     }
-    best
+    best.min(1.0)
+}
+
+/// A frame is noise when its 20 ms energy is within this of the adaptive floor, dB.
+const NOISE_GATE_DB: f64 = 3.0;
+
+/// The frames that hold only the noise floor: those whose 20 ms energy is within
+/// [`NOISE_GATE_DB`] of the adaptive floor (its minimum statistics).
+fn noise_frames(total_ms: &[f64], floor_db: &[f64], hop_s: f64) -> Vec<bool> {
+    let width = ((0.02 / hop_s).round() as usize).max(1) | 1;
+    smooth(total_ms, width)
+        .into_iter()
+        .zip(floor_db)
+        .map(|(e, f)| to_db(e) <= f + NOISE_GATE_DB)
+        .collect()
+}
+
+/// The mean square per sample of `x` over each feature frame (`hop` samples of `x` each).
+fn frame_energies(x: &[f64], hop: f64, n_frames: usize) -> Vec<f64> {
+    (0..n_frames)
+        .map(|k| {
+            let from = (k as f64 * hop) as usize;
+            let to = (((k + 1) as f64 * hop) as usize).max(from + 1);
+            let seg = x.get(from..to.min(x.len())).unwrap_or_default();
+            seg.iter().map(|v| v * v).sum::<f64>() / seg.len().max(1) as f64
+        })
+        .collect()
+}
+
+/// The noise floor of one band at each frame (mean square): its mean over the noise frames
+/// (`quiet`) within [`SegmentationConfig::floor_window_s`]. A band's own minimum would read
+/// several dB under its typical level (the fewer the degrees of freedom, the deeper a
+/// minimum falls); gating on the whole signal's floor does not, and it follows the floor as
+/// it drifts. Where the window holds no noise frame, 0.
+fn band_noise(ms: &[f64], quiet: &[bool], hop_s: f64, config: &SegmentationConfig) -> Vec<f64> {
+    let half = ((config.floor_window_s / 2.0 / hop_s).round() as usize).max(1);
+    let mut sum = Vec::with_capacity(ms.len() + 1);
+    let mut count = Vec::with_capacity(ms.len() + 1);
+    let (mut s, mut c) = (0.0f64, 0usize);
+    sum.push(s);
+    count.push(c);
+    for (v, &q) in ms.iter().zip(quiet) {
+        if q {
+            s += v;
+            c += 1;
+        }
+        sum.push(s);
+        count.push(c);
+    }
+    (0..ms.len())
+        .map(|k| {
+            let lo = k.saturating_sub(half);
+            let hi = (k + half + 1).min(ms.len());
+            match (sum.get(lo), sum.get(hi), count.get(lo), count.get(hi)) {
+                (Some(a), Some(b), Some(m), Some(n)) if n > m => (b - a) / (n - m) as f64,
+                _ => 0.0,
+            }
+        })
+        .collect()
 }
 
 /// A dot product in four independent lanes (so the compiler can vectorise it).

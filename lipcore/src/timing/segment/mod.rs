@@ -100,7 +100,7 @@ use crate::syllable::{Diagnostic, PauseKind, Syllable, Transcript};
 
 /// Tunables of audio segmentation. Tuned on the development half of `tests/data/speech` only.
 ///
-/// Its 36 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
+/// Its 38 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
 /// key of `[timing.segmentation]` (`--set timing.segmentation.KEY=…`), documented and tuned one
 /// by one, and the stages read them across groups (the noise floor with the voicing test, the
 /// candidates with the programme's costs); sub-structs would lengthen every key a user writes.
@@ -155,6 +155,14 @@ pub struct SegmentationConfig {
     pub min_gap_s: f64,
     /// A gap at least this long is a pause that no syllable may contain, seconds.
     pub pause_min_s: f64,
+    /// Longest gap that may still be read as the closure of the next syllable's initial
+    /// (where the text has no pause and that initial is an obstruent), seconds: a closure and
+    /// the frication or aspiration after it, hidden under noise.
+    pub closure_max_s: f64,
+    /// … and only where the speech's local level is less than this above the noise floor, dB
+    /// (the weakest initials, h f and the aspiration of p t k, lie 20–30 dB under the vowels:
+    /// with more range than this they show above the floor).
+    pub masking_range_db: f64,
     /// Shallowest low-band valley (and smallest swing between peaks and valleys) taken as a
     /// boundary candidate, dB.
     pub valley_min_db: f64,
@@ -204,7 +212,9 @@ impl Default for SegmentationConfig {
     ///   the 95th is the vowels. An edge 4 dB over the floor keeps weak onsets (h, f, s) down to
     ///   a −40 dBFS noise floor; a core 8 dB over it (or 15 % of the range) rejects noise.
     /// - 25 ms bursts are clicks and 10 ms gaps flicker, both shorter than any syllable or
-    ///   closure; 150 ms of silence is a pause (closures are 30–100 ms).
+    ///   closure; 150 ms of silence is a pause (closures are 30–100 ms), unless an
+    ///   obstruent follows where the text has no pause: up to 300 ms may be its closure and
+    ///   the frication or aspiration that noise hides (together up to about 250 ms).
     /// - Valleys of 2 dB between peaks within 20 dB of the median level catch sonorant onsets
     ///   (m, l, w) but not the aspiration after a closure.
     /// - The weights: a gap inside a syllable (6) costs about as much as a syllable twice its
@@ -237,6 +247,8 @@ impl Default for SegmentationConfig {
             min_speech_s: 0.025,
             min_gap_s: 0.01,
             pause_min_s: 0.15,
+            closure_max_s: 0.3,
+            masking_range_db: 25.0,
             valley_min_db: 2.0,
             rise_fraction: 0.5,
             nucleus_margin_db: 20.0,
@@ -298,6 +310,8 @@ impl SegmentationConfig {
             ("min_speech_s", self.min_speech_s),
             ("min_gap_s", self.min_gap_s),
             ("pause_min_s", self.pause_min_s),
+            ("closure_max_s", self.closure_max_s),
+            ("masking_range_db", self.masking_range_db),
             ("valley_min_db", self.valley_min_db),
             ("nucleus_margin_db", self.nucleus_margin_db),
             ("gap_penalty", self.gap_penalty),
@@ -363,8 +377,21 @@ pub struct SyllablePlan {
     /// The syllable starts with a sonorant, a glide or its vowel (m n l r, y w, zero initial):
     /// after a nasal coda there is no fall in energy where it begins.
     pub sonorant_onset: bool,
+    /// The syllable starts with an obstruent (a stop, affricate or fricative: b p d t g k z c
+    /// s zh ch sh j q x f h): a silent stretch before it may be its closure, or its frication
+    /// hidden under noise.
+    pub obstruent_onset: bool,
     /// The text has punctuation after this syllable.
     pub pause_after: bool,
+}
+
+/// What a boundary's placement needs to know of the syllable after it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct NextOnset {
+    /// It starts with a sonorant, a glide or its vowel ([`SyllablePlan::sonorant_onset`]).
+    sonorant: bool,
+    /// It starts with an obstruent ([`SyllablePlan::obstruent_onset`]).
+    obstruent: bool,
 }
 
 /// How boundary `j` (after syllable `j`) uses candidate `c`.
@@ -380,20 +407,29 @@ struct Placement {
     cost: f64,
 }
 
+/// A gap read as a closure (the next syllable starts where it starts) is a pause-length one:
+/// only an obstruent's closure, or its frication hidden under noise, explains it, and only
+/// where the text has no pause.
 fn placement(
     c: &Candidate,
     p: &SyllablePlan,
-    next_sonorant: bool,
+    next: NextOnset,
     config: &SegmentationConfig,
 ) -> Placement {
-    let end_s = if p.nasal_coda && next_sonorant {
+    let end_s = if p.nasal_coda && next.sonorant {
         c.coda_end_s
     } else {
         c.end_s
     };
+    let long_gap = c.gap_end_s - c.end_s >= config.pause_min_s;
     let (pause, cost) = match (c.evidence, p.pause_after) {
         (Evidence::Gap { as_pause: true }, true) => (true, 0.0),
         (Evidence::Gap { as_pause: true }, false) => (true, config.unexpected_pause_cost),
+        (Evidence::Gap { as_pause: false }, pause_after)
+            if long_gap && (pause_after || !next.obstruent) =>
+        {
+            (false, f64::INFINITY)
+        }
         (_, true) => (false, config.missing_pause_cost),
         (_, false) => (false, 0.0),
     };
@@ -457,8 +493,11 @@ pub fn segment(
             .enumerate()
             .map(|(j, (c, p))| {
                 let c = cands.get((*c)?)?;
-                let next_sonorant = plan.get(j + 1).is_some_and(|q| q.sonorant_onset);
-                Some((placement(c, p, next_sonorant, config), c.strength))
+                let next = plan.get(j + 1).map_or(NextOnset::default(), |q| NextOnset {
+                    sonorant: q.sonorant_onset,
+                    obstruent: q.obstruent_onset,
+                });
+                Some((placement(c, p, next, config), c.strength))
             })
             .collect::<Option<Vec<(Placement, f64)>>>()
     });
@@ -594,6 +633,8 @@ pub(crate) fn timeline(
             },
             sonorant_onset: matches!(s.initial.as_str(), "" | "m" | "n" | "l" | "r")
                 || s.pinyin.starts_with(['y', 'w']),
+            obstruent_onset: !matches!(s.initial.as_str(), "" | "m" | "n" | "l" | "r")
+                && !s.pinyin.starts_with(['y', 'w']),
             pause_after: i < last && after.get(i).is_some_and(Option::is_some),
         })
         .collect();

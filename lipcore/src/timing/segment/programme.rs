@@ -1,7 +1,7 @@
 //! The dynamic programme that chooses the boundaries among the candidates.
 
 use super::candidates::{Candidate, Evidence};
-use super::{Placement, SegmentationConfig, SyllablePlan, placement};
+use super::{NextOnset, Placement, SegmentationConfig, SyllablePlan, placement};
 
 /// The boundary after each syllable: `Some(candidate index)` for all but the last, `None` for
 /// the last (it ends with the speech).
@@ -82,7 +82,8 @@ impl States {
             let hi = (expected + band + 1).min(nb);
             bands.push((lo, hi.max(lo)));
             let gap = c.gap_end_s - c.end_s;
-            if matches!(c.evidence, Evidence::Gap { .. }) && gap >= config.pause_min_s {
+            // (once per gap: its pause reading)
+            if c.evidence == (Evidence::Gap { as_pause: true }) && gap >= config.pause_min_s {
                 silence_before += gap;
             }
         }
@@ -160,24 +161,33 @@ impl Problem<'_> {
         (0..nb)
             .map(|j| {
                 let p = self.plan.get(j);
-                let coda = p.is_some_and(|p| p.nasal_coda)
-                    && self.plan.get(j + 1).is_some_and(|q| q.sonorant_onset);
-                usize::from(coda) | (usize::from(p.is_some_and(|p| p.pause_after)) << 1)
+                let next = self.plan.get(j + 1);
+                let coda =
+                    p.is_some_and(|p| p.nasal_coda) && next.is_some_and(|q| q.sonorant_onset);
+                let obstruent = next.is_some_and(|q| q.obstruent_onset);
+                usize::from(coda)
+                    | (usize::from(p.is_some_and(|p| p.pause_after)) << 1)
+                    | (usize::from(obstruent) << 2)
             })
             .collect()
     }
 
-    /// Each candidate's placement for each of the four kinds.
-    fn places(&self) -> Vec<[Placement; 4]> {
+    /// Each candidate's placement for each of the [`KINDS`] kinds.
+    fn places(&self) -> Vec<[Placement; KINDS]> {
         let kind_plan = |k: usize| SyllablePlan {
             weight: 1.0,
             nasal_coda: k & 1 != 0,
             sonorant_onset: false,
+            obstruent_onset: false,
             pause_after: k & 2 != 0,
+        };
+        let next = |k: usize| NextOnset {
+            sonorant: k & 1 != 0,
+            obstruent: k & 4 != 0,
         };
         self.cands
             .iter()
-            .map(|c| [0, 1, 2, 3].map(|k| placement(c, &kind_plan(k), k & 1 != 0, self.config)))
+            .map(|c| std::array::from_fn(|k| placement(c, &kind_plan(k), next(k), self.config)))
             .collect()
     }
 
@@ -219,7 +229,7 @@ impl Problem<'_> {
         &self,
         ci: usize,
         kinds: &[usize],
-        places: &[[Placement; 4]],
+        places: &[[Placement; KINDS]],
         swallowed: &Swallowed,
         states: &States,
         tables: &mut Tables,
@@ -245,7 +255,7 @@ impl Problem<'_> {
         &self,
         step: Step,
         kinds: &[usize],
-        places: &[[Placement; 4]],
+        places: &[[Placement; KINDS]],
         swallowed: &Swallowed,
         states: &States,
         tables: &mut Tables,
@@ -263,13 +273,8 @@ impl Problem<'_> {
             return;
         }
         let sw = swallowed.between(Some(qi), Some(ci));
-        // ln of the duration for the 4 × 4 kind pairs, computed once per pair.
-        let mut ln_table = [[f64::NAN; 4]; 4];
-        for (row, q) in ln_table.iter_mut().zip(pq) {
-            for (cell, c) in row.iter_mut().zip(pc) {
-                *cell = self.ln_duration(c.end_s - q.next_start_s);
-            }
-        }
+        // ln of the duration for each pair of kinds, computed when first needed.
+        let mut ln_table = [[None::<f64>; KINDS]; KINDS];
         // States (j − 1, q) and (j, c) for j in j_from..j_to are contiguous runs of the flat
         // arrays, q's before c's (q < c).
         let (Some(q_first), Some(c_first)) = (states.slot(qi, j_from - 1), states.slot(ci, j_from))
@@ -297,7 +302,15 @@ impl Problem<'_> {
             .zip(kc_run)
             .zip(e_run);
         for (((((&prev, entry), bp), &kq), &kc), &e) in runs {
-            let ln_d = pick(&pick(&ln_table, kq), kc);
+            let ln_d = match ln_table.get_mut(kq).and_then(|row| row.get_mut(kc)) {
+                Some(Some(v)) => *v,
+                Some(cell) => {
+                    let v = self.ln_duration(pick(pc, kc).end_s - pick(pq, kq).next_start_s);
+                    *cell = Some(v);
+                    v
+                }
+                None => f64::NAN,
+            };
             // NaN (duration out of range) and infinite predecessors fail the test.
             let r = ln_d - e;
             let candidate = prev + weight * r * r + sw + pick(pc, kc).cost;
@@ -313,7 +326,7 @@ impl Problem<'_> {
         &self,
         n: usize,
         kinds: &[usize],
-        places: &[[Placement; 4]],
+        places: &[[Placement; KINDS]],
         swallowed: &Swallowed,
         states: &States,
         tables: &Tables,
@@ -362,13 +375,12 @@ struct Step {
     ci: usize,
 }
 
-/// Element `k` (taken modulo 4) of a placement-kind table.
-fn pick<T: Copy>(table: &[T; 4], k: usize) -> T {
-    let [a, b, c, d] = *table;
-    match k & 3 {
-        0 => a,
-        1 => b,
-        2 => c,
-        _ => d,
-    }
+/// The placement kinds of a boundary: bit 0, a nasal coda before a sonorant onset; bit 1,
+/// punctuation after the syllable; bit 2, the next syllable starts with an obstruent.
+const KINDS: usize = 8;
+
+/// Element `k` (taken modulo [`KINDS`]) of a placement-kind table.
+fn pick<T: Copy>(table: &[T; KINDS], k: usize) -> T {
+    let [first, ..] = *table;
+    table.get(k % KINDS).copied().unwrap_or(first)
 }

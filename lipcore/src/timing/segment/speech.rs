@@ -32,10 +32,11 @@ fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize,
     };
     let mean_square: Vec<f64> = energy.iter().map(|&db| 10f64.powf(db / 10.0)).collect();
     let smoothed: Vec<f64> = smooth(&mean_square, 3).into_iter().map(to_db).collect();
+    let fricative = sustained_frication(features, config);
     let mut regions: Vec<(usize, usize)> = Vec::new();
     let mut open: Option<usize> = None;
     for (k, &e) in smoothed.iter().enumerate() {
-        match (e > edge(k), open) {
+        match (e > edge(k) || fricative.get(k) == Some(&true), open) {
             (true, None) => open = Some(k),
             (false, Some(s)) => {
                 regions.push((s, k));
@@ -47,8 +48,18 @@ fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize,
     if let Some(s) = open {
         regions.push((s, smoothed.len()));
     }
+    // A flicker under the edge shorter than `min_gap` does not cut a stretch: a weak
+    // fricative under noise hangs on to the vowel after it before the core test.
+    let min_gap = ((config.min_gap_s / features.hop_s).round() as usize).max(1);
+    let mut joined: Vec<(usize, usize)> = Vec::with_capacity(regions.len());
+    for r in regions {
+        match joined.last_mut() {
+            Some(last) if r.0.saturating_sub(last.1) < min_gap => last.1 = r.1,
+            _ => joined.push(r),
+        }
+    }
     let above = |k: usize, level: f64| energy.get(k).is_some_and(|&v| v > level);
-    regions
+    let tight = joined
         .into_iter()
         .filter(|&(s, e)| (s..e).any(|k| above(k, core(k))))
         .filter_map(|(s, e)| {
@@ -56,8 +67,60 @@ fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize,
             let last = (s..e).rev().find(|&k| above(k, edge(k)))?;
             Some((first, last + 1))
         })
-        .collect()
+        .collect::<Vec<_>>();
+    with_frication(tight, features, config)
 }
+
+/// Extends each stretch, before and after, over the frames where the high band stands above
+/// its own floor by the edge margin (frication: a fricative or an aspirated release that
+/// noise under 2.5 kHz hides from the whole signal's energy), up to its neighbours. Frication
+/// extends speech but never starts it: a click or crackle is high-band sound too.
+fn with_frication(
+    regions: Vec<(usize, usize)>,
+    features: &Features,
+    config: &SegmentationConfig,
+) -> Vec<(usize, usize)> {
+    let sustained = sustained_frication(features, config);
+    let frication = |k: usize| sustained.get(k) == Some(&true);
+    let mut out: Vec<(usize, usize)> = Vec::with_capacity(regions.len());
+    for &(mut s, e) in &regions {
+        let floor = out.last().map_or(0, |p| p.1);
+        while s > floor && frication(s - 1) {
+            s -= 1;
+        }
+        out.push((s, e));
+    }
+    out
+}
+
+/// The frames of sustained frication: the high band at least the edge margin above its own
+/// floor for [`SegmentationConfig::min_speech_s`] or longer (a fricative lasts 50–150 ms; a
+/// click or a crackle of an old record is shorter).
+fn sustained_frication(features: &Features, config: &SegmentationConfig) -> Vec<bool> {
+    let min_run = ((config.min_speech_s / features.hop_s).round() as usize).max(1);
+    let mut sustained = vec![false; features.high_snr_db.len()];
+    let mut run_start = 0;
+    for (k, &snr) in features
+        .high_snr_db
+        .iter()
+        .chain([&f64::NEG_INFINITY])
+        .enumerate()
+    {
+        if snr > FRICATION_MARGIN_DB {
+            continue;
+        }
+        if k - run_start >= min_run
+            && let Some(run) = sustained.get_mut(run_start..k)
+        {
+            run.fill(true);
+        }
+        run_start = k + 1;
+    }
+    sustained
+}
+
+/// A voiced run holds above this fraction of [`SegmentationConfig::voicing_threshold`].
+const HOLD: f64 = 0.75;
 
 pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Option<SpeechMap> {
     let frames = |s: f64| ((s / features.hop_s).round() as usize).max(1);
@@ -86,20 +149,38 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
     // Speech holds voicing: a Mandarin syllable's nucleus is voiced. A stretch without is
     // speech only next to one with (a voiceless initial cut off by a closure, a devoiced
     // syllable); otherwise it is a breath, a click or noise.
-    let voiced = |&(s, e): &(usize, usize)| {
-        let mut run = 0;
+    // A voiced run: `min_voiced` frames at the voicing threshold or, with `hold` under 1,
+    // reaching the threshold and holding above `hold` of it (hysteresis: a rough or creaky
+    // vowel, or a vowel under noise, flickers around the threshold).
+    let voiced = |&(s, e): &(usize, usize), hold: f64| {
+        let (mut run, mut reached) = (0, false);
         features.voicing.get(s..e).is_some_and(|v| {
             v.iter().any(|&x| {
-                run = if x >= config.voicing_threshold {
-                    run + 1
+                if x >= hold * config.voicing_threshold {
+                    run += 1;
+                    reached |= x >= config.voicing_threshold;
                 } else {
-                    0
-                };
-                run >= min_voiced
+                    (run, reached) = (0, false);
+                }
+                reached && run >= min_voiced
             })
         })
     };
-    let is_voiced: Vec<bool> = merged.iter().map(voiced).collect();
+    // Outside the voiced speech (before the first voiced stretch, after the last) sound must
+    // be clearly voiced to be speech: that is where breaths and clicks are. Between two
+    // voiced stretches a loud stretch that is voiced with hysteresis is speech too: there,
+    // rejecting a vowel would make a pause of it and shift every boundary around it.
+    let strict: Vec<bool> = merged.iter().map(|r| voiced(r, 1.0)).collect();
+    let first = strict.iter().position(|&v| v);
+    let last = strict.iter().rposition(|&v| v);
+    let is_voiced: Vec<bool> = merged
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            strict.get(i) == Some(&true)
+                || (first.is_some_and(|f| f < i) && last.is_some_and(|l| i < l) && voiced(r, HOLD))
+        })
+        .collect();
     let near_voiced = |i: usize| {
         let Some(&(s, e)) = merged.get(i) else {
             return false;
@@ -132,3 +213,6 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
         rejected,
     })
 }
+
+/// The high band is frication when this far above its own floor, dB.
+const FRICATION_MARGIN_DB: f64 = 3.0;
