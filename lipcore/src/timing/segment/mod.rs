@@ -10,26 +10,45 @@
 //!    [`SegmentationConfig::high_band_hz`]: frication, and the upper formants that glides and
 //!    vowels have and nasal murmurs lack), the two bands smoothed over 25 ms; all in dB. A
 //!    **voicing** track: the peak of the normalised autocorrelation of the band under 600 Hz,
-//!    decimated to 2 kHz, over F0 periods of 65–420 Hz past the first zero crossing, every
-//!    10 ms (a cheap YIN-like F0 detector). An **adaptive noise floor**: the quietest 20 ms
-//!    within [`SegmentationConfig::floor_window_s`] (minimum statistics, so it follows hum,
-//!    hiss, room tone and level drift; digital silence left out), and the local speech level
-//!    (the loudest 20 ms within [`SegmentationConfig::level_window_s`]).
+//!    decimated to 2 kHz, over F0 periods of 50–420 Hz (a low or creaky voice to a child's)
+//!    past the first zero crossing, over 30 ms every 10 ms (a cheap YIN-like F0 detector),
+//!    with the pitch band's noise floor taken out of the two windows' energies (as spectral
+//!    subtraction does: additive noise pulls a vowel's correlation down by `s / (1 + s)` at
+//!    local SNR `s`; a window under twice the floor is left alone, so noise stays unvoiced).
+//!    An **adaptive noise floor**: the quietest 20 ms within
+//!    [`SegmentationConfig::floor_window_s`] (minimum statistics, so it follows hum, hiss,
+//!    room tone and level drift; digital silence left out), and the local speech level (the
+//!    loudest 20 ms within [`SegmentationConfig::level_window_s`]). A band's own floor (the
+//!    pitch band's, the high band's) is its mean over the frames within 3 dB of that floor:
+//!    a band's own minimum would read several dB under its typical level. The **high band's
+//!    SNR** over 15 ms against its floor shows frication that noise under 2.5 kHz hides from
+//!    the whole signal's energy.
 //! 2. **Speech and non-speech** (`speech.rs`): speech is a stretch above the *edge* threshold
 //!    (4 dB over the local floor) that somewhere exceeds the *core* one (8 dB, or 15 % of the
 //!    floor-to-peak range, and no less than [`SegmentationConfig::background_db`] under the
 //!    local speech level: quieter voiced sound is other talkers) and that holds at least
 //!    [`SegmentationConfig::min_voiced_s`] of continuous voicing — every Mandarin syllable has
 //!    a voiced nucleus; breaths, clicks, lip smacks, keyboard and mouse noise do not — or lies
-//!    within [`SegmentationConfig::attach_s`] of such a stretch (a voiceless initial). A dip
-//!    under the edge that stays voiced is weak speech, not a gap. The first and last speech
-//!    frames bound the utterance (before and after is leading and trailing non-speech);
-//!    silent stretches inside it are *gaps*.
+//!    within [`SegmentationConfig::attach_s`] of such a stretch (a voiceless initial). Between
+//!    two such stretches a loud stretch voiced with hysteresis (reaching the voicing
+//!    threshold and holding above 0.75 of it: a rough vowel, a vowel under noise) is speech
+//!    too; before the first and after the last, where breaths and clicks are, voicing must be
+//!    clear. A dip under the edge that stays voiced is weak speech, not a gap, and a flicker
+//!    under it shorter than [`SegmentationConfig::min_gap_s`] does not cut a weak fricative
+//!    from its vowel. Where the floor is within [`SegmentationConfig::masking_range_db`] of
+//!    the speech, sustained frication (the high band 3 dB over its floor for 25 ms or more;
+//!    a click is shorter) is speech as well. The first and last speech frames bound the
+//!    utterance (before and after is leading and trailing non-speech); silent stretches
+//!    inside it are *gaps*.
 //! 3. **Boundary candidates** (`candidates.rs`):
 //!    - every gap, read as a pause (the syllable before ends at its start, the next starts at
 //!      its end) and, when shorter than [`SegmentationConfig::pause_min_s`], also as a stop
 //!      closure inside speech (the next syllable starts at its start: the closure belongs to
-//!      the stop that follows, as in forced alignment);
+//!      the stop that follows, as in forced alignment); a pause-length gap up to
+//!      [`SegmentationConfig::closure_max_s`] where the floor is within
+//!      [`SegmentationConfig::masking_range_db`] of the speech is read as a closure too, but
+//!      only before an obstruent initial where the text has no pause (a closure and the
+//!      frication or aspiration the noise hides: forced aligners give both to the syllable);
 //!    - every valley of the low band between two vowel-like peaks (a consonant between two
 //!      nuclei), placed where the energy falls fastest into it — where the consonant begins;
 //!      after a nasal coda followed by a sonorant, glide or vowel, where the high band first
@@ -62,20 +81,21 @@
 //!
 //! **Accuracy** (absolute syllable-onset error, median / p90):
 //! - espeak-ng Mandarin (`tests/data/speech`, exact boundaries from the synthesizer; see its
-//!   README; `tests/segmentation.rs`): 4.2 / 12.4 ms on the development set, 3.9 / 9.1 ms on
-//!   the held-out set (4.2 / 10.6 ms together).
+//!   README; `tests/segmentation.rs`): 4.6 / 9.5 ms on the development set, 4.6 / 9.6 ms on
+//!   the held-out set (4.6 / 9.6 ms together).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.3 / 37, 4.7 / 120, 66 / 187 ms; pink 2.4 / 29,
-//!   3.3 / 91, 24 / 245 ms; babble 7.1 / 215, 215 / 397, 170 / 397 ms; a room of RT60 0.3 s
-//!   30 / 226 ms, 0.8 s 67 / 275 ms; telephone band at 8 kHz 4.2 / 16 ms; a breath or clicks
-//!   before the first syllable 4.1 / 10.6 ms (no syllable placed in them); a −18 → 0 dB level
-//!   ramp 4.3 / 11 ms; 50 Hz hum with a DC offset 3.8 / 21 ms; −40 dBFS peak 3.8 / 14 ms; +12 dB
-//!   clipping 4.3 / 11 ms. So: clean, level, format and lead-in degradations are within
-//!   issue 10's bars; at 10 dB SNR the medians are, the p90s (50 ms) are not — about one
-//!   syllable in eight is shifted by a whole syllable when noise fills the closures and hides
-//!   weak consonants — and babble and reverberation are not handled.
+//!   white noise at 20 / 10 / 5 dB SNR 2.6 / 22, 4.0 / 43, 37 / 177 ms; pink 2.7 / 22,
+//!   3.1 / 38, 5.0 / 60 ms; babble 8.5 / 274, 214 / 392, 196 / 408 ms; a room of RT60 0.3 s
+//!   26 / 218 ms, 0.8 s 65 / 288 ms; telephone band at 8 kHz 4.9 / 16 ms; a breath or clicks
+//!   before the first syllable 4.4 / 9.6 ms (no syllable placed in them); a −18 → 0 dB level
+//!   ramp 4.9 / 12 ms; 50 Hz hum with a DC offset 4.9 / 21 ms; −40 dBFS peak 4.2 / 11 ms;
+//!   +12 dB clipping 4.9 / 9.9 ms. So: clean, level, format and lead-in degradations, and
+//!   white and pink noise down to 10 dB SNR, are within issue 10's bars (10 dB: median
+//!   ≤ 20 ms, p90 ≤ 50 ms); at 5 dB of white noise the weaker initials vanish under the floor
+//!   and more than one syllable in ten starts 150 ms or more off; babble (other voices in the lead-in and the
+//!   closures, taken as speech) and reverberation are not handled.
 //! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
-//!   closures counted with their syllable; `tests/timing_human.rs`): 37.9 / 101 ms on 171
+//!   closures counted with their syllable; `tests/timing_human.rs`): 38.6 / 102 ms on 171
 //!   syllables, every syllable inside the speech.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
@@ -214,7 +234,12 @@ impl Default for SegmentationConfig {
     /// - 25 ms bursts are clicks and 10 ms gaps flicker, both shorter than any syllable or
     ///   closure; 150 ms of silence is a pause (closures are 30–100 ms), unless an
     ///   obstruent follows where the text has no pause: up to 300 ms may be its closure and
-    ///   the frication or aspiration that noise hides (together up to about 250 ms).
+    ///   the frication or aspiration that noise hides (together up to about 250 ms), where
+    ///   the floor is within 25 dB of the speech (the weakest initials, h f and aspiration,
+    ///   lie 20–30 dB under the vowels; a clean recording or a 1922 phonograph record, with
+    ///   30 dB and more, shows them). These two were set from phonetic durations and
+    ///   levels, then checked on the degraded clips of `tests/timing_robustness.rs`
+    ///   (development and held-out together) and on `chao1922`.
     /// - Valleys of 2 dB between peaks within 20 dB of the median level catch sonorant onsets
     ///   (m, l, w) but not the aspiration after a closure.
     /// - The weights: a gap inside a syllable (6) costs about as much as a syllable twice its

@@ -106,7 +106,13 @@ fn sustained_frication(features: &Features, config: &SegmentationConfig) -> Vec<
         .chain([&f64::NEG_INFINITY])
         .enumerate()
     {
-        if snr > FRICATION_MARGIN_DB {
+        // Only where the floor can hide a consonant from the whole signal's energy: with
+        // more range than `masking_range_db` that energy shows it already.
+        let masked = match (features.peak_db.get(k), features.floor_db.get(k)) {
+            (Some(p), Some(f)) => p - f < config.masking_range_db,
+            _ => false,
+        };
+        if snr > FRICATION_MARGIN_DB && masked {
             continue;
         }
         if k - run_start >= min_run
