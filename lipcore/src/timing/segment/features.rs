@@ -536,3 +536,55 @@ pub(super) fn percentile(values: &[f64], q: f64) -> f64 {
     let (_, value, _) = scratch.select_nth_unstable_by(rank, f64::total_cmp);
     *value
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 2 kHz pitch-band signal: a 125 Hz voice (three harmonics) plus seeded white noise of
+    /// `noise_rms` (a small LCG, so the test is deterministic).
+    fn voice_in_noise(n: usize, voice: f64, noise_rms: f64) -> Vec<f64> {
+        let mut state: u64 = 0x2545_F491_4F6C_DD1D;
+        (0..n)
+            .map(|k| {
+                let t = k as f64 / 2000.0;
+                let w = 2.0 * std::f64::consts::PI * 125.0 * t;
+                // Sum of 12 uniforms − 6: close enough to a unit normal for a test.
+                let mut g = -6.0;
+                for _ in 0..12 {
+                    state = state
+                        .wrapping_mul(6_364_136_223_846_793_005)
+                        .wrapping_add(1_442_695_040_888_963_407);
+                    g += (state >> 11) as f64 / (1u64 << 53) as f64;
+                }
+                voice * (w.sin() + 0.5 * (2.0 * w).sin() + 0.3 * (3.0 * w).sin()) + noise_rms * g
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_noise_floor_is_taken_out_of_the_periodicity_and_noise_stays_unvoiced() {
+        let window = (VOICING_WINDOW_S * 2000.0) as usize;
+        let lags = |noise: f64| Lags {
+            window,
+            min_lag: (2000.0 / F0_MAX_HZ) as usize,
+            max_lag: (2000.0 / F0_MIN_HZ).ceil() as usize,
+            noise,
+        };
+        let len = window + lags(0.0).max_lag;
+        // The voice's power is 0.67; noise of half that power: 3 dB local SNR.
+        let noisy = voice_in_noise(len, 1.0, 0.335f64.sqrt());
+        let floor = 0.335 * window as f64;
+        let raw = periodicity(&noisy, &lags(0.0));
+        let denoised = periodicity(&noisy, &lags(floor));
+        assert!(raw < 0.8, "noise pulls the correlation down: {raw}");
+        assert!(
+            denoised > 0.85,
+            "and the floor's energy gives it back: {denoised}"
+        );
+        // Noise alone, at its own floor: nothing is subtracted, it stays unvoiced.
+        let noise = voice_in_noise(len, 0.0, 1.0);
+        let alone = periodicity(&noise, &lags(window as f64));
+        assert!(alone < 0.6, "noise alone reads unvoiced: {alone}");
+    }
+}

@@ -714,3 +714,64 @@ pub(crate) fn timeline(
         seg.confidence,
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(pause_after: bool) -> SyllablePlan {
+        SyllablePlan {
+            weight: 1.0,
+            nasal_coda: false,
+            sonorant_onset: false,
+            obstruent_onset: false,
+            pause_after,
+        }
+    }
+
+    #[test]
+    fn a_pause_length_gap_is_a_closure_only_before_an_obstruent_where_the_text_has_no_pause() {
+        let config = SegmentationConfig::default();
+        // A 200 ms gap, read as a closure: the next syllable starts where it starts.
+        let gap = Candidate {
+            at_s: 1.1,
+            end_s: 1.0,
+            coda_end_s: 1.0,
+            gap_end_s: 1.2,
+            swallow_penalty: config.pause_penalty,
+            strength: 1.0,
+            evidence: Evidence::Gap { as_pause: false },
+        };
+        let obstruent = NextOnset {
+            sonorant: false,
+            obstruent: true,
+        };
+        let sonorant = NextOnset {
+            sonorant: true,
+            obstruent: false,
+        };
+        let closure = placement(&gap, &plan(false), obstruent, &config);
+        assert_eq!((closure.next_start_s, closure.pause), (1.0, false));
+        assert_eq!(closure.cost, 0.0);
+        assert!(
+            placement(&gap, &plan(false), sonorant, &config)
+                .cost
+                .is_infinite()
+        );
+        assert!(
+            placement(&gap, &plan(true), obstruent, &config)
+                .cost
+                .is_infinite()
+        );
+        // A short gap (a stop closure) may be read so before anything.
+        let short = Candidate {
+            gap_end_s: 1.05,
+            ..gap
+        };
+        assert!(
+            placement(&short, &plan(false), sonorant, &config)
+                .cost
+                .is_finite()
+        );
+    }
+}
