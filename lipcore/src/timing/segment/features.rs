@@ -252,8 +252,9 @@ const VOICING_RATE_HZ: f64 = 2000.0;
 /// F0 search range, Hz: a low male voice to a child's.
 const F0_MIN_HZ: f64 = 50.0;
 const F0_MAX_HZ: f64 = 420.0;
-/// Analysis window of the F0 track, seconds (1.6 periods of the lowest F0).
-const VOICING_WINDOW_S: f64 = 0.03;
+/// Analysis window of the F0 track, seconds (1.25 periods of the lowest F0: a longer one
+/// blurs where voicing stops, which places the boundary before a voiceless initial).
+const VOICING_WINDOW_S: f64 = 0.025;
 
 /// The pitch band, decimated.
 struct Decimated<'a> {

@@ -11,7 +11,7 @@
 //!    vowels have and nasal murmurs lack), the two bands smoothed over 25 ms; all in dB. A
 //!    **voicing** track: the peak of the normalised autocorrelation of the band under 600 Hz,
 //!    decimated to 2 kHz, over F0 periods of 50–420 Hz (a low or creaky voice to a child's)
-//!    past the first zero crossing, over 30 ms every 10 ms (a cheap YIN-like F0 detector),
+//!    past the first zero crossing, over 25 ms every 10 ms (a cheap YIN-like F0 detector),
 //!    with the pitch band's noise floor taken out of the two windows' energies (as spectral
 //!    subtraction does: additive noise pulls a vowel's correlation down by `s / (1 + s)` at
 //!    local SNR `s`; a window under twice the floor is left alone, so noise stays unvoiced).
@@ -81,21 +81,22 @@
 //!
 //! **Accuracy** (absolute syllable-onset error, median / p90):
 //! - espeak-ng Mandarin (`tests/data/speech`, exact boundaries from the synthesizer; see its
-//!   README; `tests/segmentation.rs`): 4.6 / 9.5 ms on the development set, 4.6 / 9.6 ms on
-//!   the held-out set (4.6 / 9.6 ms together).
+//!   README; `tests/segmentation.rs`): 4.6 / 10.0 ms on the development set, 4.5 / 9.4 ms on
+//!   the held-out set (4.5 / 9.6 ms together).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.6 / 22, 4.0 / 43, 37 / 177 ms; pink 2.7 / 22,
-//!   3.1 / 38, 5.0 / 60 ms; babble 8.5 / 274, 214 / 392, 196 / 408 ms; a room of RT60 0.3 s
-//!   26 / 218 ms, 0.8 s 65 / 288 ms; telephone band at 8 kHz 4.9 / 16 ms; a breath or clicks
-//!   before the first syllable 4.4 / 9.6 ms (no syllable placed in them); a −18 → 0 dB level
-//!   ramp 4.9 / 12 ms; 50 Hz hum with a DC offset 4.9 / 21 ms; −40 dBFS peak 4.2 / 11 ms;
-//!   +12 dB clipping 4.9 / 9.9 ms. So: clean, level, format and lead-in degradations, and
+//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 22, 4.0 / 43, 34 / 153 ms; pink 2.7 / 22,
+//!   3.2 / 42, 5.0 / 60 ms; babble 7.8 / 264, 221 / 395, 193 / 395 ms; a room of RT60 0.3 s
+//!   29 / 229 ms, 0.8 s 64 / 271 ms; telephone band at 8 kHz 4.9 / 16 ms; a breath or clicks
+//!   before the first syllable 4.4 / 9.4 ms (no syllable placed in them); a −18 → 0 dB level
+//!   ramp 4.7 / 13 ms; 50 Hz hum with a DC offset 4.7 / 15 ms; −40 dBFS peak 4.2 / 11 ms;
+//!   +12 dB clipping 4.8 / 9.8 ms. So: clean, level, format and lead-in degradations, and
 //!   white and pink noise down to 10 dB SNR, are within issue 10's bars (10 dB: median
-//!   ≤ 20 ms, p90 ≤ 50 ms); at 5 dB of white noise the weaker initials vanish under the floor
-//!   and more than one syllable in ten starts 150 ms or more off; babble (other voices in the lead-in and the
-//!   closures, taken as speech) and reverberation are not handled.
+//!   ≤ 20 ms, p90 ≤ 50 ms); at 5 dB of white noise the weaker initials and the utterance's
+//!   edges vanish under the floor and more than one syllable in ten starts 150 ms or more
+//!   off; babble (other voices in the lead-in and the closures, voiced and as loud as a weak
+//!   syllable, taken as speech) and reverberation are not handled.
 //! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
-//!   closures counted with their syllable; `tests/timing_human.rs`): 38.6 / 102 ms on 171
+//!   closures counted with their syllable; `tests/timing_human.rs`): 38.7 / 101 ms on 171
 //!   syllables, every syllable inside the speech.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
