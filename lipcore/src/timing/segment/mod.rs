@@ -10,26 +10,45 @@
 //!    [`SegmentationConfig::high_band_hz`]: frication, and the upper formants that glides and
 //!    vowels have and nasal murmurs lack), the two bands smoothed over 25 ms; all in dB. A
 //!    **voicing** track: the peak of the normalised autocorrelation of the band under 600 Hz,
-//!    decimated to 2 kHz, over F0 periods of 65–420 Hz past the first zero crossing, every
-//!    10 ms (a cheap YIN-like F0 detector). An **adaptive noise floor**: the quietest 20 ms
-//!    within [`SegmentationConfig::floor_window_s`] (minimum statistics, so it follows hum,
-//!    hiss, room tone and level drift; digital silence left out), and the local speech level
-//!    (the loudest 20 ms within [`SegmentationConfig::level_window_s`]).
+//!    decimated to 2 kHz, over F0 periods of 50–420 Hz (a low or creaky voice to a child's)
+//!    past the first zero crossing, over 25 ms every 10 ms (a cheap YIN-like F0 detector),
+//!    with the pitch band's noise floor taken out of the two windows' energies (as spectral
+//!    subtraction does: additive noise pulls a vowel's correlation down by `s / (1 + s)` at
+//!    local SNR `s`; a window under twice the floor is left alone, so noise stays unvoiced).
+//!    An **adaptive noise floor**: the quietest 20 ms within
+//!    [`SegmentationConfig::floor_window_s`] (minimum statistics, so it follows hum, hiss,
+//!    room tone and level drift; digital silence left out), and the local speech level (the
+//!    loudest 20 ms within [`SegmentationConfig::level_window_s`]). A band's own floor (the
+//!    pitch band's, the high band's) is its mean over the frames within 3 dB of that floor:
+//!    a band's own minimum would read several dB under its typical level. The **high band's
+//!    SNR** over 15 ms against its floor shows frication that noise under 2.5 kHz hides from
+//!    the whole signal's energy.
 //! 2. **Speech and non-speech** (`speech.rs`): speech is a stretch above the *edge* threshold
 //!    (4 dB over the local floor) that somewhere exceeds the *core* one (8 dB, or 15 % of the
 //!    floor-to-peak range, and no less than [`SegmentationConfig::background_db`] under the
 //!    local speech level: quieter voiced sound is other talkers) and that holds at least
 //!    [`SegmentationConfig::min_voiced_s`] of continuous voicing — every Mandarin syllable has
 //!    a voiced nucleus; breaths, clicks, lip smacks, keyboard and mouse noise do not — or lies
-//!    within [`SegmentationConfig::attach_s`] of such a stretch (a voiceless initial). A dip
-//!    under the edge that stays voiced is weak speech, not a gap. The first and last speech
-//!    frames bound the utterance (before and after is leading and trailing non-speech);
-//!    silent stretches inside it are *gaps*.
+//!    within [`SegmentationConfig::attach_s`] of such a stretch (a voiceless initial). Between
+//!    two such stretches a loud stretch voiced with hysteresis (reaching the voicing
+//!    threshold and holding above 0.75 of it: a rough vowel, a vowel under noise) is speech
+//!    too; before the first and after the last, where breaths and clicks are, voicing must be
+//!    clear. A dip under the edge that stays voiced is weak speech, not a gap, and a flicker
+//!    under it shorter than [`SegmentationConfig::min_gap_s`] does not cut a weak fricative
+//!    from its vowel. Where the floor is within [`SegmentationConfig::masking_range_db`] of
+//!    the speech, sustained frication (the high band 3 dB over its floor for 25 ms or more;
+//!    a click is shorter) is speech as well. The first and last speech frames bound the
+//!    utterance (before and after is leading and trailing non-speech); silent stretches
+//!    inside it are *gaps*.
 //! 3. **Boundary candidates** (`candidates.rs`):
 //!    - every gap, read as a pause (the syllable before ends at its start, the next starts at
 //!      its end) and, when shorter than [`SegmentationConfig::pause_min_s`], also as a stop
 //!      closure inside speech (the next syllable starts at its start: the closure belongs to
-//!      the stop that follows, as in forced alignment);
+//!      the stop that follows, as in forced alignment); a pause-length gap up to
+//!      [`SegmentationConfig::closure_max_s`] where the floor is within
+//!      [`SegmentationConfig::masking_range_db`] of the speech is read as a closure too, but
+//!      only before an obstruent initial where the text has no pause (a closure and the
+//!      frication or aspiration the noise hides: forced aligners give both to the syllable);
 //!    - every valley of the low band between two vowel-like peaks (a consonant between two
 //!      nuclei), placed where the energy falls fastest into it — where the consonant begins;
 //!      after a nasal coda followed by a sonorant, glide or vowel, where the high band first
@@ -62,20 +81,22 @@
 //!
 //! **Accuracy** (absolute syllable-onset error, median / p90):
 //! - espeak-ng Mandarin (`tests/data/speech`, exact boundaries from the synthesizer; see its
-//!   README; `tests/segmentation.rs`): 4.2 / 12.4 ms on the development set, 3.9 / 9.1 ms on
-//!   the held-out set (4.2 / 10.6 ms together).
+//!   README; `tests/segmentation.rs`): 4.6 / 10.0 ms on the development set, 4.5 / 9.4 ms on
+//!   the held-out set (4.5 / 9.6 ms together).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.3 / 37, 4.7 / 120, 66 / 187 ms; pink 2.4 / 29,
-//!   3.3 / 91, 24 / 245 ms; babble 7.1 / 215, 215 / 397, 170 / 397 ms; a room of RT60 0.3 s
-//!   30 / 226 ms, 0.8 s 67 / 275 ms; telephone band at 8 kHz 4.2 / 16 ms; a breath or clicks
-//!   before the first syllable 4.1 / 10.6 ms (no syllable placed in them); a −18 → 0 dB level
-//!   ramp 4.3 / 11 ms; 50 Hz hum with a DC offset 3.8 / 21 ms; −40 dBFS peak 3.8 / 14 ms; +12 dB
-//!   clipping 4.3 / 11 ms. So: clean, level, format and lead-in degradations are within
-//!   issue 10's bars; at 10 dB SNR the medians are, the p90s (50 ms) are not — about one
-//!   syllable in eight is shifted by a whole syllable when noise fills the closures and hides
-//!   weak consonants — and babble and reverberation are not handled.
+//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 22, 4.0 / 43, 34 / 153 ms; pink 2.7 / 22,
+//!   3.2 / 42, 5.0 / 60 ms; babble 7.8 / 264, 221 / 395, 193 / 395 ms; a room of RT60 0.3 s
+//!   29 / 229 ms, 0.8 s 64 / 271 ms; telephone band at 8 kHz 4.9 / 16 ms; a breath or clicks
+//!   before the first syllable 4.4 / 9.4 ms (no syllable placed in them); a −18 → 0 dB level
+//!   ramp 4.7 / 13 ms; 50 Hz hum with a DC offset 4.7 / 15 ms; −40 dBFS peak 4.2 / 11 ms;
+//!   +12 dB clipping 4.8 / 9.8 ms. So: clean, level, format and lead-in degradations, and
+//!   white and pink noise down to 10 dB SNR, are within issue 10's bars (10 dB: median
+//!   ≤ 20 ms, p90 ≤ 50 ms); at 5 dB of white noise the weaker initials and the utterance's
+//!   edges vanish under the floor and more than one syllable in ten starts 150 ms or more
+//!   off; babble (other voices in the lead-in and the closures, voiced and as loud as a weak
+//!   syllable, taken as speech) and reverberation are not handled.
 //! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
-//!   closures counted with their syllable; `tests/timing_human.rs`): 37.9 / 101 ms on 171
+//!   closures counted with their syllable; `tests/timing_human.rs`): 38.7 / 101 ms on 171
 //!   syllables, every syllable inside the speech.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
@@ -100,7 +121,7 @@ use crate::syllable::{Diagnostic, PauseKind, Syllable, Transcript};
 
 /// Tunables of audio segmentation. Tuned on the development half of `tests/data/speech` only.
 ///
-/// Its 36 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
+/// Its 38 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
 /// key of `[timing.segmentation]` (`--set timing.segmentation.KEY=…`), documented and tuned one
 /// by one, and the stages read them across groups (the noise floor with the voicing test, the
 /// candidates with the programme's costs); sub-structs would lengthen every key a user writes.
@@ -155,6 +176,14 @@ pub struct SegmentationConfig {
     pub min_gap_s: f64,
     /// A gap at least this long is a pause that no syllable may contain, seconds.
     pub pause_min_s: f64,
+    /// Longest gap that may still be read as the closure of the next syllable's initial
+    /// (where the text has no pause and that initial is an obstruent), seconds: a closure and
+    /// the frication or aspiration after it, hidden under noise.
+    pub closure_max_s: f64,
+    /// … and only where the speech's local level is less than this above the noise floor, dB
+    /// (the weakest initials, h f and the aspiration of p t k, lie 20–30 dB under the vowels:
+    /// with more range than this they show above the floor).
+    pub masking_range_db: f64,
     /// Shallowest low-band valley (and smallest swing between peaks and valleys) taken as a
     /// boundary candidate, dB.
     pub valley_min_db: f64,
@@ -204,7 +233,14 @@ impl Default for SegmentationConfig {
     ///   the 95th is the vowels. An edge 4 dB over the floor keeps weak onsets (h, f, s) down to
     ///   a −40 dBFS noise floor; a core 8 dB over it (or 15 % of the range) rejects noise.
     /// - 25 ms bursts are clicks and 10 ms gaps flicker, both shorter than any syllable or
-    ///   closure; 150 ms of silence is a pause (closures are 30–100 ms).
+    ///   closure; 150 ms of silence is a pause (closures are 30–100 ms), unless an
+    ///   obstruent follows where the text has no pause: up to 300 ms may be its closure and
+    ///   the frication or aspiration that noise hides (together up to about 250 ms), where
+    ///   the floor is within 25 dB of the speech (the weakest initials, h f and aspiration,
+    ///   lie 20–30 dB under the vowels; a clean recording or a 1922 phonograph record, with
+    ///   30 dB and more, shows them). These two were set from phonetic durations and
+    ///   levels, then checked on the degraded clips of `tests/timing_robustness.rs`
+    ///   (development and held-out together) and on `chao1922`.
     /// - Valleys of 2 dB between peaks within 20 dB of the median level catch sonorant onsets
     ///   (m, l, w) but not the aspiration after a closure.
     /// - The weights: a gap inside a syllable (6) costs about as much as a syllable twice its
@@ -237,6 +273,8 @@ impl Default for SegmentationConfig {
             min_speech_s: 0.025,
             min_gap_s: 0.01,
             pause_min_s: 0.15,
+            closure_max_s: 0.3,
+            masking_range_db: 25.0,
             valley_min_db: 2.0,
             rise_fraction: 0.5,
             nucleus_margin_db: 20.0,
@@ -298,6 +336,8 @@ impl SegmentationConfig {
             ("min_speech_s", self.min_speech_s),
             ("min_gap_s", self.min_gap_s),
             ("pause_min_s", self.pause_min_s),
+            ("closure_max_s", self.closure_max_s),
+            ("masking_range_db", self.masking_range_db),
             ("valley_min_db", self.valley_min_db),
             ("nucleus_margin_db", self.nucleus_margin_db),
             ("gap_penalty", self.gap_penalty),
@@ -363,8 +403,21 @@ pub struct SyllablePlan {
     /// The syllable starts with a sonorant, a glide or its vowel (m n l r, y w, zero initial):
     /// after a nasal coda there is no fall in energy where it begins.
     pub sonorant_onset: bool,
+    /// The syllable starts with an obstruent (a stop, affricate or fricative: b p d t g k z c
+    /// s zh ch sh j q x f h): a silent stretch before it may be its closure, or its frication
+    /// hidden under noise.
+    pub obstruent_onset: bool,
     /// The text has punctuation after this syllable.
     pub pause_after: bool,
+}
+
+/// What a boundary's placement needs to know of the syllable after it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct NextOnset {
+    /// It starts with a sonorant, a glide or its vowel ([`SyllablePlan::sonorant_onset`]).
+    sonorant: bool,
+    /// It starts with an obstruent ([`SyllablePlan::obstruent_onset`]).
+    obstruent: bool,
 }
 
 /// How boundary `j` (after syllable `j`) uses candidate `c`.
@@ -380,20 +433,29 @@ struct Placement {
     cost: f64,
 }
 
+/// A gap read as a closure (the next syllable starts where it starts) is a pause-length one:
+/// only an obstruent's closure, or its frication hidden under noise, explains it, and only
+/// where the text has no pause.
 fn placement(
     c: &Candidate,
     p: &SyllablePlan,
-    next_sonorant: bool,
+    next: NextOnset,
     config: &SegmentationConfig,
 ) -> Placement {
-    let end_s = if p.nasal_coda && next_sonorant {
+    let end_s = if p.nasal_coda && next.sonorant {
         c.coda_end_s
     } else {
         c.end_s
     };
+    let long_gap = c.gap_end_s - c.end_s >= config.pause_min_s;
     let (pause, cost) = match (c.evidence, p.pause_after) {
         (Evidence::Gap { as_pause: true }, true) => (true, 0.0),
         (Evidence::Gap { as_pause: true }, false) => (true, config.unexpected_pause_cost),
+        (Evidence::Gap { as_pause: false }, pause_after)
+            if long_gap && (pause_after || !next.obstruent) =>
+        {
+            (false, f64::INFINITY)
+        }
         (_, true) => (false, config.missing_pause_cost),
         (_, false) => (false, 0.0),
     };
@@ -457,8 +519,11 @@ pub fn segment(
             .enumerate()
             .map(|(j, (c, p))| {
                 let c = cands.get((*c)?)?;
-                let next_sonorant = plan.get(j + 1).is_some_and(|q| q.sonorant_onset);
-                Some((placement(c, p, next_sonorant, config), c.strength))
+                let next = plan.get(j + 1).map_or(NextOnset::default(), |q| NextOnset {
+                    sonorant: q.sonorant_onset,
+                    obstruent: q.obstruent_onset,
+                });
+                Some((placement(c, p, next, config), c.strength))
             })
             .collect::<Option<Vec<(Placement, f64)>>>()
     });
@@ -594,6 +659,8 @@ pub(crate) fn timeline(
             },
             sonorant_onset: matches!(s.initial.as_str(), "" | "m" | "n" | "l" | "r")
                 || s.pinyin.starts_with(['y', 'w']),
+            obstruent_onset: !matches!(s.initial.as_str(), "" | "m" | "n" | "l" | "r")
+                && !s.pinyin.starts_with(['y', 'w']),
             pause_after: i < last && after.get(i).is_some_and(Option::is_some),
         })
         .collect();
@@ -647,4 +714,65 @@ pub(crate) fn timeline(
         },
         seg.confidence,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(pause_after: bool) -> SyllablePlan {
+        SyllablePlan {
+            weight: 1.0,
+            nasal_coda: false,
+            sonorant_onset: false,
+            obstruent_onset: false,
+            pause_after,
+        }
+    }
+
+    #[test]
+    fn a_pause_length_gap_is_a_closure_only_before_an_obstruent_where_the_text_has_no_pause() {
+        let config = SegmentationConfig::default();
+        // A 200 ms gap, read as a closure: the next syllable starts where it starts.
+        let gap = Candidate {
+            at_s: 1.1,
+            end_s: 1.0,
+            coda_end_s: 1.0,
+            gap_end_s: 1.2,
+            swallow_penalty: config.pause_penalty,
+            strength: 1.0,
+            evidence: Evidence::Gap { as_pause: false },
+        };
+        let obstruent = NextOnset {
+            sonorant: false,
+            obstruent: true,
+        };
+        let sonorant = NextOnset {
+            sonorant: true,
+            obstruent: false,
+        };
+        let closure = placement(&gap, &plan(false), obstruent, &config);
+        assert_eq!((closure.next_start_s, closure.pause), (1.0, false));
+        assert_eq!(closure.cost, 0.0);
+        assert!(
+            placement(&gap, &plan(false), sonorant, &config)
+                .cost
+                .is_infinite()
+        );
+        assert!(
+            placement(&gap, &plan(true), obstruent, &config)
+                .cost
+                .is_infinite()
+        );
+        // A short gap (a stop closure) may be read so before anything.
+        let short = Candidate {
+            gap_end_s: 1.05,
+            ..gap
+        };
+        assert!(
+            placement(&short, &plan(false), sonorant, &config)
+                .cost
+                .is_finite()
+        );
+    }
 }
