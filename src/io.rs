@@ -142,6 +142,26 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
     })
 }
 
+/// Exit code of bad input (a file, option or setting the user gave).
+pub const EXIT_INPUT: u8 = 2;
+/// Exit code of an I/O failure writing outputs (disk full, permission, a special file where an
+/// output goes).
+pub const EXIT_IO: u8 = 3;
+/// Exit code of an internal error (a panic).
+pub const EXIT_INTERNAL: u8 = 4;
+
+/// The exit code of `error`: [`EXIT_IO`] when writing an output failed, else [`EXIT_INPUT`].
+pub fn exit_code_of(error: &anyhow::Error) -> u8 {
+    let writing = error.chain().any(|cause| {
+        cause.downcast_ref::<FsError>().is_some()
+            || matches!(
+                cause.downcast_ref::<crate::record::RecordError>(),
+                Some(crate::record::RecordError::Io(_) | crate::record::RecordError::Rerun { .. })
+            )
+    });
+    if writing { EXIT_IO } else { EXIT_INPUT }
+}
+
 /// Writes `path` atomically (see [`replace`]) with what `fill` writes into a buffered writer
 /// over the temporary, so a large output (an hour's `actuators.csv` is over 600 MB) is never
 /// held whole in memory.

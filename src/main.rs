@@ -15,7 +15,6 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use lipbench::cmd;
-use lipbench::record::RecordError;
 
 /// Speech-driven lip motion for robot heads: generate, simulate, record, check.
 #[derive(Debug, Parser)]
@@ -47,10 +46,6 @@ enum Command {
     Model(cmd::model::Command),
 }
 
-/// Exit code for an I/O failure writing outputs.
-const EXIT_IO: u8 = 3;
-/// Exit code for an internal error (a panic).
-const EXIT_INTERNAL: u8 = 4;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -77,7 +72,7 @@ fn main() -> ExitCode {
     }));
     match std::panic::catch_unwind(|| run(cli)) {
         Ok(code) => code,
-        Err(_) => ExitCode::from(EXIT_INTERNAL),
+        Err(_) => ExitCode::from(lipbench::io::EXIT_INTERNAL),
     }
 }
 
@@ -96,14 +91,7 @@ fn run(cli: Cli) -> ExitCode {
         Ok(code) => code,
         Err(error) => {
             eprintln!("error: {error:#}");
-            let writing = error.chain().any(|cause| {
-                cause.downcast_ref::<lipbench::io::FsError>().is_some()
-                    || matches!(
-                        cause.downcast_ref::<lipbench::record::RecordError>(),
-                        Some(RecordError::Io(_) | RecordError::Rerun { .. })
-                    )
-            });
-            ExitCode::from(if writing { EXIT_IO } else { 2 })
+            ExitCode::from(lipbench::io::exit_code_of(&error))
         }
     }
 }

@@ -296,7 +296,10 @@ fn run_task(task: &Task<'_>, resources: &Resources, record: bool) -> RunSummary 
     summary.report = task.dir.join("report.md").display().to_string();
     match execute_task(task, resources, record) {
         Ok(run) => fill(&mut summary, s, &run),
-        Err(e) => summary.problems = vec![format!("{e:#}")],
+        Err(e) => {
+            summary.io_failure = crate::io::exit_code_of(&e) == crate::io::EXIT_IO;
+            summary.problems = vec![format!("{e:#}")];
+        }
     }
     summary.wall_s = started.elapsed().as_secs_f64();
     summary

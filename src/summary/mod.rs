@@ -152,6 +152,9 @@ pub struct RunSummary {
     pub status: Status,
     /// Why it did not meet its expectation, or why it could not run.
     pub problems: Vec<String>,
+    /// It could not run because writing its outputs failed (not because of its input).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub io_failure: bool,
     /// Every check (evaluated and skipped), in evaluation order.
     pub checks: Vec<CheckRecord>,
     /// The scenario's expected failures.
@@ -192,6 +195,7 @@ impl RunSummary {
             judged: true,
             status: Status::Error,
             problems: Vec::new(),
+            io_failure: false,
             checks: Vec::new(),
             expectations: Vec::new(),
             syllables: 0,
@@ -275,18 +279,34 @@ pub fn check_records(
     (checks, expectations)
 }
 
-/// The exit status of a suite: 2 when a run could not be carried out, 1 when a judged run
-/// missed its expectation, else 0; with the message to print for 1 and 2.
+/// The exit status of a suite: 3 when a run could not write its outputs, 2 when a run could
+/// not be carried out for its input, 1 when a judged run missed its expectation, else 0; with
+/// the message to print.
 pub fn exit_status(runs: &[RunSummary]) -> (u8, Option<String>) {
-    let errors = runs.iter().filter(|s| s.status == Status::Error).count();
+    let errors: Vec<&RunSummary> = runs.iter().filter(|s| s.status == Status::Error).collect();
+    let io_failures = errors.iter().filter(|s| s.io_failure).count();
     let unexpected = (runs.iter())
         .filter(|s| s.judged && s.status == Status::Unexpected)
         .count();
-    if errors > 0 {
+    if io_failures > 0 {
+        let input = errors.len() - io_failures;
+        let also = if input > 0 {
+            format!(", {input} more for bad input")
+        } else {
+            String::new()
+        };
         (
-            2,
+            crate::io::EXIT_IO,
             Some(format!(
-                "error: {errors} run(s) could not be carried out (bad input; see above)"
+                "error: {io_failures} run(s) could not write their outputs{also} (see above)"
+            )),
+        )
+    } else if !errors.is_empty() {
+        (
+            crate::io::EXIT_INPUT,
+            Some(format!(
+                "error: {} run(s) could not be carried out (bad input; see above)",
+                errors.len()
             )),
         )
     } else if unexpected > 0 {

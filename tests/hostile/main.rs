@@ -413,6 +413,19 @@ fn special_files_as_outputs_are_refused_not_replaced() {
         &["file/sub", "cannot create directory"],
         None,
     );
+    // In a suite, a run whose directory cannot be made (a file has its name) is an I/O
+    // failure of that run, 3, not bad input; the file stays.
+    let blocked = scenario(&dir, "blocked", "");
+    std::fs::create_dir(dir.join("suite")).unwrap();
+    std::fs::write(dir.join("suite/blocked"), b"x").unwrap();
+    case(
+        &dir,
+        &["run", s(&blocked), "--out", "suite"],
+        3,
+        &["suite/blocked", "could not write their outputs"],
+        Some("suite"),
+    );
+    assert_eq!(std::fs::read(dir.join("suite/blocked")).unwrap(), b"x");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
