@@ -150,18 +150,6 @@ pub const EXIT_IO: u8 = 3;
 /// Exit code of an internal error (a panic).
 pub const EXIT_INTERNAL: u8 = 4;
 
-/// The exit code of `error`: [`EXIT_IO`] when writing an output failed, else [`EXIT_INPUT`].
-pub fn exit_code_of(error: &anyhow::Error) -> u8 {
-    let writing = error.chain().any(|cause| {
-        cause.downcast_ref::<FsError>().is_some()
-            || matches!(
-                cause.downcast_ref::<crate::record::RecordError>(),
-                Some(crate::record::RecordError::Io(_) | crate::record::RecordError::Rerun { .. })
-            )
-    });
-    if writing { EXIT_IO } else { EXIT_INPUT }
-}
-
 /// Writes `path` atomically (see [`replace`]) with what `fill` writes into a buffered writer
 /// over the temporary, so a large output (an hour's `actuators.csv` is over 600 MB) is never
 /// held whole in memory.

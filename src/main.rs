@@ -46,7 +46,6 @@ enum Command {
     Model(cmd::model::Command),
 }
 
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     std::panic::set_hook(Box::new(|info| {
@@ -91,7 +90,7 @@ fn run(cli: Cli) -> ExitCode {
         Ok(code) => code,
         Err(error) => {
             eprintln!("error: {error:#}");
-            ExitCode::from(lipbench::io::exit_code_of(&error))
+            ExitCode::from(cmd::exit_code_of(&error))
         }
     }
 }

@@ -20,7 +20,8 @@ use lipcore::trajectory::Trajectory;
 
 use crate::record::{
     ActuatorSeries, ActuatorTrack, CableInfo, CableState, CaptureMetrics, Episode, FourBar, Limit,
-    MetricSet, MouthAnimation, MouthFrame, Point3, RigidTransform, RunRecord, Scores, Series,
+    MakeFrame, MetricSet, MouthAnimation, MouthFrame, Point3, RigidTransform, RunRecord, Scores,
+    Series,
 };
 use crate::results::{CaptureTrack, JobResult, RunMetrics};
 
@@ -67,7 +68,7 @@ pub struct RecordData<'a> {
     actuator_times_s: Vec<f64>,
     actuators: Vec<ActuatorSeries>,
     episodes: Vec<Episode>,
-    mouth: Option<MouthAnimation>,
+    mouth: Option<MouthAnimation<'a>>,
     metrics: Option<CaptureMetrics>,
 }
 
@@ -214,36 +215,42 @@ pub fn episodes(run: &SimRun) -> Vec<Episode> {
     out
 }
 
-fn mouth(run: &SimRun) -> MouthAnimation {
+/// Frame `frame` of `run` as the recordings draw it (see the module documentation).
+fn mouth_frame(run: &SimRun, frame: &sim::run::FrameRecord) -> MouthFrame {
     let g: &StaticGeometry = &run.static_geometry;
-    let frames = run
-        .frames
-        .iter()
-        .map(|frame| {
-            let m = &frame.geometry;
-            MouthFrame {
-                time_s: frame.time_s,
-                world_from_jaw: to_recording_transform(&m.world_from_jaw),
-                anchors_m: m.anchors_m.iter().map(|p| to_recording_frame(*p)).collect(),
-                cables: m
-                    .cables
-                    .iter()
-                    .zip(&frame.cables)
-                    .map(|(geometry, state)| CableState {
-                        routing_m: to_recording_frame(geometry.routing_point_m),
-                        tension_n: state.tension_n as f32,
-                        slack: state.flags[Limit::CableSlack],
-                    })
-                    .collect(),
-                four_bar: Some(FourBar {
-                    horn_pivot_m: to_recording_frame(m.servo_position_m),
-                    horn_tip_m: to_recording_frame(m.horn_tip_m),
-                    rod_jaw_end_m: to_recording_frame(m.rod_jaw_end_m),
-                    jaw_hinge_m: to_recording_frame(g.hinge_position_m),
-                }),
-            }
-        })
-        .collect();
+    let m = &frame.geometry;
+    MouthFrame {
+        time_s: frame.time_s,
+        world_from_jaw: to_recording_transform(&m.world_from_jaw),
+        anchors_m: m.anchors_m.iter().map(|p| to_recording_frame(*p)).collect(),
+        cables: m
+            .cables
+            .iter()
+            .zip(&frame.cables)
+            .map(|(geometry, state)| CableState {
+                routing_m: to_recording_frame(geometry.routing_point_m),
+                tension_n: state.tension_n as f32,
+                slack: state.flags[Limit::CableSlack],
+            })
+            .collect(),
+        four_bar: Some(FourBar {
+            horn_pivot_m: to_recording_frame(m.servo_position_m),
+            horn_tip_m: to_recording_frame(m.horn_tip_m),
+            rod_jaw_end_m: to_recording_frame(m.rod_jaw_end_m),
+            jaw_hinge_m: to_recording_frame(g.hinge_position_m),
+        }),
+    }
+}
+
+/// The mouth of `run`, its frames made from the run's as the recorders read them (not copied).
+fn mouth(run: &SimRun) -> MouthAnimation<'_> {
+    let g: &StaticGeometry = &run.static_geometry;
+    let make: MakeFrame<'_> = std::sync::Arc::new(move |i| {
+        // `i` is below the count given with this maker; an empty frame otherwise.
+        run.frames
+            .get(i)
+            .map_or_else(MouthFrame::default, |frame| mouth_frame(run, frame))
+    });
     MouthAnimation {
         skull_outline_m: g
             .skull_outline_m
@@ -271,7 +278,8 @@ fn mouth(run: &SimRun) -> MouthAnimation {
                 anchor,
             })
             .collect(),
-        frames,
+        frames: Vec::new(),
+        made: Some((run.frames.len(), make)),
     }
 }
 

@@ -220,6 +220,23 @@ pub fn write_summary_files(
     Ok(())
 }
 
+/// The exit code of `error`: [`crate::io::EXIT_IO`] when writing an output failed, else
+/// [`crate::io::EXIT_INPUT`].
+pub fn exit_code_of(error: &anyhow::Error) -> u8 {
+    let writing = error.chain().any(|cause| {
+        cause.downcast_ref::<crate::io::FsError>().is_some()
+            || matches!(
+                cause.downcast_ref::<crate::record::RecordError>(),
+                Some(crate::record::RecordError::Io(_) | crate::record::RecordError::Rerun { .. })
+            )
+    });
+    if writing {
+        crate::io::EXIT_IO
+    } else {
+        crate::io::EXIT_INPUT
+    }
+}
+
 /// Prints the annotations (GitHub Actions) and the closing message of a suite, and returns its
 /// exit code: 2 when a run could not be carried out, 1 when a judged run missed its
 /// expectation, else 0.

@@ -297,7 +297,7 @@ fn run_task(task: &Task<'_>, resources: &Resources, record: bool) -> RunSummary 
     match execute_task(task, resources, record) {
         Ok(run) => fill(&mut summary, s, &run),
         Err(e) => {
-            summary.io_failure = crate::io::exit_code_of(&e) == crate::io::EXIT_IO;
+            summary.io_failure = super::exit_code_of(&e) == crate::io::EXIT_IO;
             summary.problems = vec![format!("{e:#}")];
         }
     }

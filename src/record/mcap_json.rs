@@ -26,6 +26,7 @@
 //! it. Foxglove's do not, so a NaN coordinate in the mouth makes that primitive fail to draw,
 //! which is the visible symptom one wants.
 
+use std::borrow::Cow;
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap};
 use std::fs::File;
@@ -341,7 +342,7 @@ impl Topic {
 }
 
 /// What one message of `run.mcap` carries, borrowed from the record.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 enum Payload<'r> {
     /// One frame of a lip trajectory.
     Lip { frame: usize, pose: &'r Pose },
@@ -354,9 +355,9 @@ enum Payload<'r> {
     /// A syllable or a saturation episode.
     Event(&'r super::Event),
     /// The mouth at one instant.
-    Mouth(&'r MouthAnimation, &'r MouthFrame),
+    Mouth(&'r MouthAnimation<'r>, Cow<'r, MouthFrame>),
     /// The skull, once.
-    Skull(&'r MouthAnimation),
+    Skull(&'r MouthAnimation<'r>),
     /// The capture metrics, once.
     Metrics(&'r CaptureMetrics),
 }
@@ -500,7 +501,7 @@ impl Topics {
                 Topic::json(w, path, "/events", ("foxglove.Log", &schema))
             })
             .transpose()?;
-        let mouth = run.mouth.filter(|m| !m.frames.is_empty());
+        let mouth = run.mouth.filter(|m| m.frame_count() > 0);
         let scene_schema = mouth.map(|_| json_schema(&schemas::foxglove_scene_update()));
         let scene = scene_schema.as_deref().map(|s| ("foxglove.SceneUpdate", s));
         let mouth_topic = scene
@@ -584,13 +585,14 @@ fn schedule<'r, 't: 'r>(
             move |(i, event)| message(topic, event.time_s, 4, 0, i, Payload::Event(event)),
         )));
     }
-    if let Some(m) = run.mouth.filter(|m| !m.frames.is_empty()) {
+    if let Some(m) = run.mouth.filter(|m| m.frame_count() > 0) {
         if let Some(topic) = &topics.mouth {
-            streams.push(Box::new(m.frames.iter().enumerate().map(
+            // Made (or borrowed) one at a time, as the merge reaches them.
+            streams.push(Box::new(m.each_frame().enumerate().map(
                 move |(i, frame)| message(topic, frame.time_s, 5, 0, i, Payload::Mouth(m, frame)),
             )));
         }
-        if let (Some(topic), Some(first)) = (&topics.skull, m.frames.first()) {
+        if let (Some(topic), Some(first)) = (&topics.skull, m.frame(0)) {
             let skull = message(topic, first.time_s, 6, 0, 0, Payload::Skull(m));
             streams.push(Box::new(std::iter::once(skull)));
         }
@@ -674,8 +676,8 @@ fn encode_message(
             })
             .collect()
     };
-    match message.payload {
-        Payload::Lip { frame, pose } => serde_json::to_writer(
+    match &message.payload {
+        &Payload::Lip { frame, pose } => serde_json::to_writer(
             buf,
             &BlendshapeMsg {
                 timestamp,
@@ -683,7 +685,7 @@ fn encode_message(
                 pose,
             },
         ),
-        Payload::Command { frame } => serde_json::to_writer(
+        &Payload::Command { frame } => serde_json::to_writer(
             buf,
             &CommandMsg {
                 timestamp,
@@ -691,7 +693,7 @@ fn encode_message(
                 command_rad: at(frame, |a| &a.command_rad),
             },
         ),
-        Payload::State { frame } => serde_json::to_writer(
+        &Payload::State { frame } => serde_json::to_writer(
             buf,
             &StateMsg {
                 timestamp,
@@ -703,7 +705,7 @@ fn encode_message(
                 utilisation: at(frame, |a| &a.utilisation),
             },
         ),
-        Payload::Energy { rms } => serde_json::to_writer(
+        &Payload::Energy { rms } => serde_json::to_writer(
             buf,
             &EnergyMsg {
                 timestamp,
@@ -711,7 +713,7 @@ fn encode_message(
                 rms_dbfs: super::rrd::dbfs(rms),
             },
         ),
-        Payload::Event(event) => serde_json::to_writer(
+        &Payload::Event(event) => serde_json::to_writer(
             buf,
             &LogMsg {
                 timestamp,
@@ -723,7 +725,7 @@ fn encode_message(
             },
         ),
         Payload::Mouth(m, frame) => serde_json::to_writer(buf, &scene_update(m, frame)),
-        Payload::Skull(m) => {
+        &Payload::Skull(m) => {
             let mut skull = Entity::new(timestamp, "skull");
             skull.lines.push(Line::strip(
                 &m.skull_outline_m,
@@ -736,7 +738,7 @@ fn encode_message(
             };
             serde_json::to_writer(buf, &msg)
         }
-        Payload::Metrics(m) => serde_json::to_writer(
+        &Payload::Metrics(m) => serde_json::to_writer(
             buf,
             &MetricsMsg {
                 timestamp,
@@ -1049,7 +1051,7 @@ struct SceneUpdate<'a> {
 /// cables (a LINE_LIST coloured per cable by tension) and the four-bar linkage (when the frame
 /// has one), and a sphere per anchor. The static skull is on its own topic, once: after a seek
 /// Foxglove replays the latest message of every topic, so it stays visible.
-fn scene_update<'a>(mouth: &'a MouthAnimation, frame: &'a MouthFrame) -> SceneUpdate<'a> {
+fn scene_update<'a>(mouth: &'a MouthAnimation<'_>, frame: &'a MouthFrame) -> SceneUpdate<'a> {
     // One entity for the whole moving mouth: the primitives share frame and time, and each
     // entity costs ~300 bytes of fixed fields per frame.
     let mut entity = Entity::new(Stamp::at(frame.time_s), "mouth");

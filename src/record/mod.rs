@@ -41,7 +41,9 @@
 //! would be. In a real run (`lipbench run scenarios/passage.toml`, 47 s of speech, release)
 //! the recordings take 19–22 % of the run's wall time.
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use lipcore::syllable::TimedSyllable;
 use lipcore::trajectory::Trajectory;
@@ -88,7 +90,7 @@ pub struct RunRecord<'a> {
     /// Saturation episodes found by the simulator (each becomes an event at its start).
     pub episodes: &'a [Episode],
     /// The simulated mouth's geometry over time, for the 3D views.
-    pub mouth: Option<&'a MouthAnimation>,
+    pub mouth: Option<&'a MouthAnimation<'a>>,
     /// Metrics of generated and achieved motion against the capture.
     pub metrics: Option<&'a CaptureMetrics>,
 }
@@ -212,14 +214,22 @@ impl RigidTransform {
     }
 }
 
+/// Makes mouth frame `i` on demand (see [`MouthAnimation::made`]).
+pub type MakeFrame<'a> = Arc<dyn Fn(usize) -> MouthFrame + Send + Sync + 'a>;
+
 /// The simulated mouth's geometry: what does not move (the skull, the jaw's shape, names) and
 /// one [`MouthFrame`] per simulator frame.
 ///
 /// The jaw is rigid, so it is its outline in its own frame, once, and a pose per frame
 /// ([`MouthFrame::world_from_jaw`]): both viewers place the outline with the pose, which costs a
 /// quarter of the bytes of the outline's points in every frame.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct MouthAnimation {
+///
+/// The frames are either held ([`MouthAnimation::frames`]) or made when a recorder reads them
+/// ([`MouthAnimation::made`]: a run's frames are converted from the simulator's as they are
+/// written, not copied: an hour's would be 130 MB); the recorders read them through
+/// [`MouthAnimation::frame`] and [`MouthAnimation::each_frame`] only.
+#[derive(Clone, Default)]
+pub struct MouthAnimation<'a> {
     /// The skull's outline (a polyline through the skull's profile, or several joined), static.
     pub skull_outline_m: Vec<Point3>,
     /// The jaw's outline (a polyline) in the jaw frame; [`MouthFrame::world_from_jaw`] places it.
@@ -234,11 +244,45 @@ pub struct MouthAnimation {
     pub lower_contour: Vec<usize>,
     /// Cables in the order of [`MouthFrame::cables`].
     pub cables: Vec<CableInfo>,
-    /// One frame per simulator output frame, in time order.
+    /// One frame per simulator output frame, in time order (when [`MouthAnimation::made`] is
+    /// `None`).
     pub frames: Vec<MouthFrame>,
+    /// Instead of `frames`: how many there are, and how to make each.
+    pub made: Option<(usize, MakeFrame<'a>)>,
 }
 
-impl MouthAnimation {
+impl std::fmt::Debug for MouthAnimation<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MouthAnimation")
+            .field("anchor_names", &self.anchor_names)
+            .field("cables", &self.cables)
+            .field("frames", &self.frame_count())
+            .finish_non_exhaustive()
+    }
+}
+
+impl MouthAnimation<'_> {
+    /// The number of frames.
+    pub fn frame_count(&self) -> usize {
+        match &self.made {
+            Some((count, _)) => *count,
+            None => self.frames.len(),
+        }
+    }
+
+    /// Frame `i`, held or made.
+    pub fn frame(&self, i: usize) -> Option<Cow<'_, MouthFrame>> {
+        match &self.made {
+            Some((count, make)) => (i < *count).then(|| Cow::Owned(make(i))),
+            None => self.frames.get(i).map(Cow::Borrowed),
+        }
+    }
+
+    /// Every frame in order, held or made one at a time.
+    pub fn each_frame(&self) -> impl Iterator<Item = Cow<'_, MouthFrame>> + '_ {
+        (0..self.frame_count()).filter_map(|i| self.frame(i))
+    }
+
     /// The upper lip of `frame`, corner to corner.
     pub fn upper_lip(&self, frame: &MouthFrame) -> Vec<Point3> {
         contour(frame, &self.upper_contour)
@@ -513,7 +557,7 @@ pub fn validate(run: &RunRecord<'_>) -> Result<(), RecordError> {
             ));
         }
         let mut previous = f64::NEG_INFINITY;
-        for (i, frame) in mouth.frames.iter().enumerate() {
+        for (i, frame) in mouth.each_frame().enumerate() {
             let name = format!("mouth frame {i}");
             check_time(&name, i, frame.time_s)?;
             if frame.time_s < previous {

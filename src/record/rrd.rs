@@ -73,6 +73,7 @@
 //! and a tab group of the events log and (with a capture) the metrics document. Views for parts
 //! a run lacks (no mouth, no actuators, no capture) are left out.
 
+use std::borrow::Cow;
 use std::fs;
 use std::io::{Read as _, Seek as _, SeekFrom};
 use std::path::Path;
@@ -265,13 +266,13 @@ pub(crate) fn kept_rows(values: &[f64]) -> Vec<usize> {
 /// The first frame and every frame whose `key` differs from the one before: all a latest-at
 /// view (the 3D view) needs, since a dropped frame would show what the frame before it shows.
 fn changed_frames<K: PartialEq>(
-    frames: &[MouthFrame],
+    mouth: &MouthAnimation<'_>,
     key: impl Fn(&MouthFrame) -> K,
 ) -> Vec<usize> {
     let mut previous: Option<K> = None;
     let mut kept = Vec::new();
-    for (i, frame) in frames.iter().enumerate() {
-        let k = key(frame);
+    for (i, frame) in mouth.each_frame().enumerate() {
+        let k = key(&frame);
         if previous.as_ref() != Some(&k) {
             kept.push(i);
             previous = Some(k);
@@ -367,13 +368,10 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
                 .with_colors([colors::SKULL]),
         )?;
     }
-    if mouth.frames.is_empty() {
+    if mouth.frame_count() == 0 {
         return Ok(());
     }
-    let log = MouthLog {
-        rec,
-        frames: &mouth.frames,
-    };
+    let log = MouthLog { rec, mouth };
     if !mouth.jaw_outline_m.is_empty() {
         log.jaw(&mouth.jaw_outline_m)?;
     }
@@ -389,7 +387,7 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
         LIP_RADIUS_M,
         colors::LIPS,
     )?;
-    if mouth.frames.iter().any(|f| f.four_bar.is_some()) {
+    if mouth.each_frame().any(|f| f.four_bar.is_some()) {
         log.strips(
             "/mouth/four_bar",
             &|f| {
@@ -414,22 +412,20 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
 /// cables) keeps only the frames where it changes.
 struct MouthLog<'a> {
     rec: &'a RecordingStream,
-    frames: &'a [MouthFrame],
+    mouth: &'a MouthAnimation<'a>,
 }
 
 impl MouthLog<'_> {
     /// The times of the `kept` frames.
-    fn times(&self, kept: &[usize]) -> TimeColumn {
-        time_column(
-            kept.iter()
-                .filter_map(|&i| self.frames.get(i).map(|f| f.time_s))
-                .collect::<Vec<f64>>(),
-        )
+    fn times(&self, kept: &[MouthFrame]) -> TimeColumn {
+        time_column(kept.iter().map(|f| f.time_s).collect::<Vec<f64>>())
     }
 
-    /// The `kept` frames.
-    fn kept(&self, kept: &[usize]) -> Vec<&MouthFrame> {
-        kept.iter().filter_map(|&i| self.frames.get(i)).collect()
+    /// The `kept` frames (made one chunk at a time when the frames are made on demand).
+    fn kept(&self, kept: &[usize]) -> Vec<MouthFrame> {
+        kept.iter()
+            .filter_map(|&i| self.mouth.frame(i).map(Cow::into_owned))
+            .collect()
     }
 
     /// The jaw: its outline once, in the jaw frame, and its pose in time.
@@ -440,7 +436,7 @@ impl MouthLog<'_> {
                 .with_radii([JAW_RADIUS_M])
                 .with_colors([colors::JAW]),
         )?;
-        let kept = changed_frames(self.frames, |f| {
+        let kept = changed_frames(self.mouth, |f| {
             let pose = f.world_from_jaw;
             point_bits([&pose.translation_m])
                 .into_iter()
@@ -451,7 +447,7 @@ impl MouthLog<'_> {
             let poses = self.kept(part);
             self.rec.send_columns(
                 "/mouth/jaw",
-                [self.times(part)],
+                [self.times(&poses)],
                 Transform3D::update_fields()
                     .with_many_translation(poses.iter().map(|f| f.world_from_jaw.translation_m))
                     .with_many_quaternion(
@@ -473,13 +469,13 @@ impl MouthLog<'_> {
         radius: f32,
         color: Rgba,
     ) -> SdkResult {
-        let kept = changed_frames(self.frames, |f| point_bits(&strip(f)));
+        let kept = changed_frames(self.mouth, |f| point_bits(&strip(f)));
         for part in kept.chunks(CHUNK_ROWS) {
+            let frames = self.kept(part);
             self.rec.send_columns(
                 path,
-                [self.times(part)],
-                LineStrips3D::new(self.kept(part).into_iter().map(strip))
-                    .columns_of_unit_batches()?,
+                [self.times(&frames)],
+                LineStrips3D::new(frames.iter().map(strip)).columns_of_unit_batches()?,
             )?;
         }
         self.rec.log_static(
@@ -493,12 +489,12 @@ impl MouthLog<'_> {
 
     /// The lip anchors as labelled points.
     fn anchors(&self, names: &[String]) -> SdkResult {
-        let kept = changed_frames(self.frames, |f| point_bits(&f.anchors_m));
+        let kept = changed_frames(self.mouth, |f| point_bits(&f.anchors_m));
         for part in kept.chunks(CHUNK_ROWS) {
             let anchors = self.kept(part);
             self.rec.send_columns(
                 "/mouth/anchors",
-                [self.times(part)],
+                [self.times(&anchors)],
                 Points3D::new(anchors.iter().flat_map(|f| f.anchors_m.iter().copied()))
                     .columns(std::iter::repeat_n(names.len(), anchors.len()))?,
             )?;
@@ -533,14 +529,14 @@ impl MouthLog<'_> {
                 .map(|(c, info)| colors::cable(c.tension_n, info.max_tension_n, c.slack))
                 .collect()
         };
-        let kept = changed_frames(self.frames, |f| {
+        let kept = changed_frames(self.mouth, |f| {
             (point_bits(segments(f).iter().flatten()), cable_colors(f))
         });
         for part in kept.chunks(CHUNK_ROWS) {
             let kept_frames = self.kept(part);
             self.rec.send_columns(
                 "/mouth/cables",
-                [self.times(part)],
+                [self.times(&kept_frames)],
                 LineStrips3D::new(kept_frames.iter().flat_map(|f| segments(f)))
                     .with_colors(kept_frames.iter().flat_map(|f| cable_colors(f)))
                     .columns(std::iter::repeat_n(cables.len(), kept_frames.len()))?,

@@ -25,7 +25,7 @@ pub struct SyntheticRun {
     pub actuator_times_s: Vec<f64>,
     pub actuators: Vec<ActuatorSeries>,
     pub episodes: Vec<Episode>,
-    pub mouth: MouthAnimation,
+    pub mouth: MouthAnimation<'static>,
     pub metrics: CaptureMetrics,
 }
 
@@ -359,7 +359,7 @@ fn rotate_about_y(p: Point3, pivot: Point3, angle_rad: f32) -> Point3 {
     [pivot[0] + c * dx + s * dz, p[1], pivot[2] - s * dx + c * dz]
 }
 
-fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
+fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation<'static> {
     // Skull profile: an ellipse in the sagittal (x–z) plane, 40 points, closed.
     let skull_outline_m: Vec<Point3> = (0..=40)
         .map(|i| {
@@ -454,6 +454,7 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation {
         lower_contour,
         cables,
         frames,
+        made: None,
     }
 }
 
