@@ -367,10 +367,8 @@ enum Payload<'r> {
 struct Message<'r, 't> {
     topic: &'t Topic,
     time_s: f64,
-    /// `(time in ns, kind, source, index)`: the file's order. At equal times kinds follow the
-    /// module's table (lips by source, commands, states, energy, events, mouth, skull,
-    /// metrics), then sources (the lip trajectories), then indices.
-    order: (u64, u8, usize, usize),
+    /// The file's order.
+    order: Order,
     /// The message's index on its topic (for errors).
     index: usize,
     payload: Payload<'r>,
@@ -536,6 +534,11 @@ impl Topics {
     }
 }
 
+/// `(time in ns, kind, source, index)`: the file's order. At equal times kinds follow the
+/// module's table (lips by source, commands, states, energy, events, mouth, skull, metrics),
+/// then sources (the lip trajectories), then indices.
+type Order = (u64, u8, usize, usize);
+
 /// One source of messages (a topic's messages of one kind and source), in time order.
 type Stream<'r, 't> = Box<dyn Iterator<Item = Message<'r, 't>> + 'r>;
 
@@ -613,7 +616,7 @@ struct Merge<'r, 't> {
     /// The next message of each stream not yet taken, by stream.
     heads: Vec<Option<Message<'r, 't>>>,
     /// `(order, stream)` of every head, smallest first.
-    queue: BinaryHeap<Reverse<((u64, u8, usize, usize), usize)>>,
+    queue: BinaryHeap<Reverse<(Order, usize)>>,
 }
 
 impl<'r, 't> Merge<'r, 't> {

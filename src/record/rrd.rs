@@ -537,8 +537,8 @@ impl MouthLog<'_> {
             self.rec.send_columns(
                 "/mouth/cables",
                 [self.times(&kept_frames)],
-                LineStrips3D::new(kept_frames.iter().flat_map(|f| segments(f)))
-                    .with_colors(kept_frames.iter().flat_map(|f| cable_colors(f)))
+                LineStrips3D::new(kept_frames.iter().flat_map(&segments))
+                    .with_colors(kept_frames.iter().flat_map(&cable_colors))
                     .columns(std::iter::repeat_n(cables.len(), kept_frames.len()))?,
             )?;
         }
