@@ -78,3 +78,41 @@ fn sixty_seconds_of_random_commands_stay_finite_and_bounded() {
             .all(|p| p.0.iter().all(|v| v.is_finite()))
     );
 }
+
+/// What each frame asked of each actuator comes from the run's commands, in radians exactly as
+/// the actuator converts it (the frames no longer repeat it), and nothing past the ends.
+#[test]
+fn frame_commands_are_the_commands_in_radians() {
+    let model = common::head14();
+    let k = model.actuators().len();
+    let frames: Vec<Commands> = (0..30)
+        .map(|i| {
+            let values: Vec<f64> = (0..k).map(|a| ((i + a) % 7) as f64 / 7.0).collect();
+            let unclamped = values.iter().map(|v| v * 1.5 - 0.2).collect();
+            Commands {
+                values,
+                unclamped,
+                clamped: vec![false; k],
+            }
+        })
+        .collect();
+    let commands = CommandTrajectory {
+        frame_rate_hz: 60.0,
+        start_s: 0.0,
+        frames,
+    };
+    let run = simulate_commands(&model, &commands, &SimConfig::default()).unwrap();
+    for (i, frame) in commands.frames.iter().enumerate() {
+        for (a, actuator) in model.actuators().iter().enumerate() {
+            let c = run.frame_command(i, a).unwrap();
+            assert_eq!(c.command.to_bits(), frame.values[a].to_bits());
+            assert_eq!(c.command_unclamped.to_bits(), frame.unclamped[a].to_bits());
+            assert_eq!(
+                c.command_rad.to_bits(),
+                actuator.command_to_rad(frame.values[a]).to_bits()
+            );
+        }
+    }
+    assert_eq!(run.frame_command(commands.frames.len(), 0), None);
+    assert_eq!(run.frame_command(0, k), None);
+}

@@ -1280,6 +1280,26 @@ fn bad_input_is_rejected_before_anything_is_written() {
         assert_eq!(fs::read_dir(&*dir).unwrap().count(), 0);
     };
 
+    // A lip contour or a cable naming an anchor the mouth does not have.
+    let mut contour = run.mouth.clone();
+    contour.upper_contour.push(99);
+    check(
+        RunRecord {
+            mouth: Some(&contour),
+            ..run.record()
+        },
+        "upper lip contour: anchor 99 of 13",
+    );
+    let mut cable = run.mouth.clone();
+    cable.cables[0].anchor = 13;
+    check(
+        RunRecord {
+            mouth: Some(&cable),
+            ..run.record()
+        },
+        "anchor 13 of 13",
+    );
+
     let mut short = run.actuators.clone();
     short[2].torque_nm.pop();
     check(
@@ -1454,4 +1474,38 @@ fn concurrent_writers_of_one_file_use_separate_temporaries() {
         "one writer's complete file"
     );
     assert!(temporaries(&dir).is_empty());
+}
+
+/// Mouth frames made on demand (as a real run's are, from the twin's) record exactly what the
+/// same frames held do: the MCAP files are byte-identical and the Rerun file has the same mouth.
+#[test]
+fn made_mouth_frames_record_as_held_ones_do() {
+    let run = synthetic::run(3.0);
+    let held = run.mouth.clone();
+    let frames = held.frames.clone();
+    let made = MouthAnimation {
+        frames: Vec::new(),
+        made: Some((
+            frames.len(),
+            std::sync::Arc::new(move |i| frames[i].clone()),
+        )),
+        ..held.clone()
+    };
+    let dir = scratch("made-mouth");
+    let write = |name: &str, mouth: &MouthAnimation<'_>| {
+        let path = dir.join(name);
+        mcap_json::write_unchecked(
+            &path,
+            &RunRecord {
+                mouth: Some(mouth),
+                ..run.record()
+            },
+        )
+        .unwrap();
+        fs::read(path).unwrap()
+    };
+    assert_eq!(write("held.mcap", &held), write("made.mcap", &made));
+    assert_eq!(made.frame_count(), held.frames.len());
+    assert!(made.frame(held.frames.len()).is_none());
+    assert!(made.each_frame().zip(&held.frames).all(|(a, b)| *a == *b));
 }
