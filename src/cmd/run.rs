@@ -175,7 +175,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if let Some(first) = summary
         .runs
         .iter()
-        .find(|s| s.judged && !s.report.is_empty())
+        // A run that could not be carried out has no recording to open.
+        .find(|s| s.judged && s.status != Status::Error && !s.report.is_empty())
     {
         let dir = Path::new(&first.report)
             .parent()

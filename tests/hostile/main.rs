@@ -418,7 +418,7 @@ fn special_files_as_outputs_are_refused_not_replaced() {
     let blocked = scenario(&dir, "blocked", "");
     std::fs::create_dir(dir.join("suite")).unwrap();
     std::fs::write(dir.join("suite/blocked"), b"x").unwrap();
-    case(
+    let blocked_run = case(
         &dir,
         &["run", s(&blocked), "--out", "suite"],
         3,
@@ -426,6 +426,12 @@ fn special_files_as_outputs_are_refused_not_replaced() {
         Some("suite"),
     );
     assert_eq!(std::fs::read(dir.join("suite/blocked")).unwrap(), b"x");
+    // Nor does it point at a recording it never wrote.
+    assert!(
+        !blocked_run.stdout.contains("open a recording"),
+        "{}",
+        blocked_run.stdout
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
