@@ -173,9 +173,9 @@ pub fn write(
     bytes: &[u8],
     manifest: &mut Manifest,
 ) -> anyhow::Result<()> {
-    crate::io::write_atomic(&dir.join(file.name()), bytes)?;
-    manifest.0.push(file);
-    Ok(())
+    write_as(dir, file, manifest, |path| {
+        crate::io::write_atomic(path, bytes)
+    })
 }
 
 /// Writes `file` in `dir` atomically with the text `fill` renders into it, streamed, and
@@ -186,7 +186,20 @@ fn write_text(
     manifest: &mut Manifest,
     fill: impl FnOnce(&mut crate::io::TextSink<'_>) -> std::fmt::Result,
 ) -> anyhow::Result<()> {
-    crate::io::write_text_atomic(&dir.join(file.name()), fill)?;
+    write_as(dir, file, manifest, |path| {
+        crate::io::write_text_atomic(path, fill)
+    })
+}
+
+/// Writes `file` in `dir` with `write` (given its path) and, once written, records it in
+/// `manifest`: the one place the writers above name a file and list it.
+fn write_as(
+    dir: &Path,
+    file: OutputFile,
+    manifest: &mut Manifest,
+    write: impl FnOnce(&Path) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    write(&dir.join(file.name()))?;
     manifest.0.push(file);
     Ok(())
 }
@@ -326,11 +339,11 @@ pub fn write_blendshapes(
         pauses: &utterance.pauses,
         duration_s: utterance.duration_s,
     };
-    crate::io::write_atomic_with(&dir.join(OutputFile::BlendshapesJson.name()), |out| {
-        serde_json::to_writer(out, &json).map_err(std::io::Error::from)
-    })?;
-    manifest.0.push(OutputFile::BlendshapesJson);
-    Ok(())
+    write_as(dir, OutputFile::BlendshapesJson, manifest, |path| {
+        crate::io::write_atomic_with(path, |out| {
+            serde_json::to_writer(out, &json).map_err(std::io::Error::from)
+        })
+    })
 }
 
 /// Writes the twin's files ([`OutputFile::SIM`]) into `dir`: `sim.json` (the report, see

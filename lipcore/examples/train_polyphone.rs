@@ -244,12 +244,10 @@ fn fit(train: &[&Example], epochs: usize, verbose: bool) -> (Candidates, Vec<(u3
     fit_perceptron(train, epochs, verbose)
 }
 
-/// The averaged perceptron.
-fn fit_perceptron(
-    train: &[&Example],
-    epochs: usize,
-    verbose: bool,
-) -> (Candidates, Vec<(u32, i16)>) {
+/// The examples a model learns from (those whose character has a decision to make) and the
+/// candidate readings of each character, most frequent first (ties by reading): what both
+/// learners start from.
+fn deciding_examples<'a>(train: &[&'a Example]) -> (Vec<&'a Example>, Candidates) {
     let train: Vec<&Example> = train.iter().copied().filter(|e| e.ex.decides()).collect();
     let mut counts: BTreeMap<char, BTreeMap<String, usize>> = BTreeMap::new();
     for e in &train {
@@ -267,6 +265,16 @@ fn fit_perceptron(
             (c, v.into_iter().map(|(r, _)| r.clone()).collect())
         })
         .collect();
+    (train, cands)
+}
+
+/// The averaged perceptron.
+fn fit_perceptron(
+    train: &[&Example],
+    epochs: usize,
+    verbose: bool,
+) -> (Candidates, Vec<(u32, i16)>) {
+    let (train, cands) = deciding_examples(train);
     // Averaged perceptron with lazy averaging: w, and u = Σ t·Δw.
     let mut w: HashMap<u32, (f64, f64)> = HashMap::new();
     let mut t = 1.0f64;
@@ -342,23 +350,7 @@ fn env_f(name: &str, default: f64) -> f64 {
 /// The candidates (as `fit`) and the weights of a multinomial logistic model over the same
 /// keys, L2-regularised, trained by AdaGrad.
 fn fit_logistic(train: &[&Example]) -> (Candidates, Vec<(u32, i16)>) {
-    let train: Vec<&Example> = train.iter().copied().filter(|e| e.ex.decides()).collect();
-    let mut counts: BTreeMap<char, BTreeMap<String, usize>> = BTreeMap::new();
-    for e in &train {
-        *counts
-            .entry(e.ex.ch)
-            .or_default()
-            .entry(e.gold.clone())
-            .or_default() += 1;
-    }
-    let cands: Candidates = counts
-        .iter()
-        .map(|(&c, m)| {
-            let mut v: Vec<(&String, &usize)> = m.iter().collect();
-            v.sort_by(|a, b| b.1.cmp(a.1).then_with(|| a.0.cmp(b.0)));
-            (c, v.into_iter().map(|(r, _)| r.clone()).collect())
-        })
-        .collect();
+    let (train, cands) = deciding_examples(train);
     let epochs = env_f("LR_EPOCHS", 30.0) as usize;
     let l2 = env_f("L2", 3e-3);
     let eta = env_f("ETA", 0.05);

@@ -181,9 +181,9 @@ fn write_run(dir: &Path, model: &HeadModel, run: &SimRun) -> Result<()> {
         .iter()
         .map(|c| c.rest_slack_m.max(0.0))
         .collect();
+    let anchors = &run.static_geometry.cable_anchors;
     for f in &run.frames {
         let _ = write!(slack, "{}", f.time_s);
-        let anchors = &run.static_geometry.cable_anchors;
         for (((c, g), r), a) in f
             .cables
             .iter()

@@ -165,19 +165,18 @@ pub fn simulate_commands(
     config: &SimConfig,
 ) -> Result<SimRun, SimError> {
     config.validate()?;
-    check_commands(model, commands)?;
     execute(model, commands.clone(), config)
 }
 
-/// [`simulate_commands`] on commands it owns (and keeps in the run), checked. Memory peaks
-/// at the end of a run, with every frame record held: the step traces are released (with the
-/// actuator reports) before the achieved blendshapes are built.
+/// [`simulate_commands`] on commands it owns (and keeps in the run), with `config` validated
+/// by the caller; the commands are checked here. Memory peaks at the end of a run, with every
+/// frame record held: the step traces are released (with the actuator reports) before the
+/// achieved blendshapes are built.
 fn execute(
     model: &HeadModel,
     owned_commands: CommandTrajectory,
     config: &SimConfig,
 ) -> Result<SimRun, SimError> {
-    config.validate()?;
     let commands = &owned_commands;
     check_commands(model, commands)?;
     let mut twin = Twin::new(model, config)?;

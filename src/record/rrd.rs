@@ -519,7 +519,7 @@ impl MouthLog<'_> {
             f.cables
                 .iter()
                 .zip(cables)
-                .map(|(c, info)| [c.routing_m, super::anchor_of(f, info.anchor)])
+                .map(|(c, info)| [c.routing_m, self.mouth.cable_anchor(f, info)])
                 .collect()
         };
         let cable_colors = |f: &MouthFrame| -> Vec<Rgba> {
