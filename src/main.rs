@@ -41,7 +41,7 @@ enum Command {
     Run(cmd::run::Args),
     /// Merges the summaries of a suite's shards into one (summary, JUnit, ablation table).
     Merge(cmd::merge::Args),
-    /// Robot head model tools (export to MuJoCo's MJCF).
+    /// Robot head model tools (design the retargeting map; export to MuJoCo's MJCF).
     #[command(subcommand)]
     Model(cmd::model::Command),
 }

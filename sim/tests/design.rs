@@ -11,8 +11,8 @@ use sim::model::{EMBEDDED_DEFAULT_TOML, HeadModel};
 
 const DESIGN_NAME: &str = "models/head14.design.toml";
 const DESIGN_TOML: &str = include_str!("../../models/head14.design.toml");
-const REDERIVE: &str = "rerun `cargo run -p sim --release --example design_retargeting -- --write` \
-                        and commit models/head14.toml";
+const REDERIVE: &str = "rerun `lipbench model design models/head14.design.toml --out \
+                        models/head14.toml` and commit models/head14.toml";
 
 fn gain_max() -> f64 {
     GenerationConfig::default().energy.gain_max

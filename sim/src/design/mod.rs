@@ -34,9 +34,12 @@
 //!    delay of its link and position loop.
 //!
 //! [`check_pose`] verifies a design: a pose held statically, every cable's tension and slack.
-//! `cargo run -p sim --release --example design_retargeting` runs the procedure on
-//! `models/head14.toml` with `models/head14.design.toml` and rewrites the model's derived
-//! numbers ([`Design::apply_to_toml`]); `tests/design.rs` fails when they have drifted.
+//! [`design_model`] runs the whole procedure on a model file's text and returns the model with
+//! the derived numbers written in ([`Design::apply_to_toml`]: comments and every other line
+//! kept) and the [`DesignReport`] (sizing per servo, the rows, clamped library frames, each
+//! viseme's peak held). `lipbench model design models/head14.design.toml --out
+//! models/head14.toml` re-derives the committed model; `tests/design.rs` fails when it has
+//! drifted.
 
 use std::collections::BTreeMap;
 
@@ -45,8 +48,13 @@ use lipcore::library::VisemeLibrary;
 use serde::Deserialize;
 
 use crate::config::SimConfig;
+use crate::model::ModelError;
 use crate::model::{Actuator, HeadModel};
 use crate::twin::{SimError, Twin};
+
+mod report;
+
+pub use report::{DesignReport, SIZING_WINDOW_S, SizingRow, VisemeHold, gained, peaks, report};
 
 /// The design-file format version this crate reads.
 pub const DESIGN_FORMAT_VERSION: u32 = 1;
@@ -75,6 +83,9 @@ pub enum DesignError {
     /// The twin could not run a measurement.
     #[error("measuring the followers: {0}")]
     Sim(#[from] SimError),
+    /// The model with the design written in is not a valid model (or the input model is not).
+    #[error(transparent)]
+    Model(#[from] ModelError),
     /// The model file to rewrite lacks a line the design writes.
     #[error("{source_name}: cannot apply the design: {message}")]
     Apply {
@@ -723,6 +734,42 @@ fn actuator_design(
         }
     };
     Ok(design)
+}
+
+/// A model designed by [`design_model`].
+#[derive(Debug, Clone)]
+pub struct Designed {
+    /// The model file's text with the derived numbers written in.
+    pub toml: String,
+    /// That text, parsed and validated.
+    pub model: HeadModel,
+    /// What the design asks of each servo and how the derived model holds the library.
+    pub report: DesignReport,
+}
+
+/// Designs the model in `model_text` (named `model_name` in errors) from `spec` (named
+/// `spec_name`) for `library` at method D's largest energy gain `gain_max`: derives the map
+/// ([`derive`]), writes it into the text ([`Design::apply_to_toml`]), validates the result as a
+/// model and reports on it ([`report`]).
+pub fn design_model(
+    model_name: &str,
+    model_text: &str,
+    spec_name: &str,
+    spec: &DesignSpec,
+    library: &VisemeLibrary,
+    gain_max: f64,
+) -> Result<Designed, DesignError> {
+    let model = HeadModel::from_toml_str(model_name, model_text)?;
+    let envelope = Envelope::of_library(library, gain_max);
+    let design = derive(&model, spec, &envelope, spec_name)?;
+    let toml = design.apply_to_toml(model_name, model_text)?;
+    let derived = HeadModel::from_toml_str(model_name, &toml)?;
+    let report = report(&model, &design, &derived, library, gain_max)?;
+    Ok(Designed {
+        toml,
+        model: derived,
+        report,
+    })
 }
 
 /// A pose held statically on a model: the worst cable.
