@@ -40,8 +40,11 @@ pub enum OutputFile {
     ActuatorsCsv,
     /// The cables' simulated state.
     CablesCsv,
-    /// The achieved-blendshape estimate, Live Link Face CSV layout.
+    /// The achieved blendshapes (the virtual face capture of the twin), Live Link Face CSV
+    /// layout.
     AchievedCsv,
+    /// How well the servos tracked: W⁺ of their positions, Live Link Face CSV layout.
+    TrackedCsv,
     /// The Rerun recording.
     Recording,
     /// The Foxglove MCAP.
@@ -62,7 +65,7 @@ pub enum OutputFile {
 
 impl OutputFile {
     /// Every file a run may write.
-    pub const ALL: [OutputFile; 15] = [
+    pub const ALL: [OutputFile; 16] = [
         OutputFile::BlendshapesCsv,
         OutputFile::BlendshapesJson,
         OutputFile::SimJson,
@@ -70,6 +73,7 @@ impl OutputFile {
         OutputFile::ActuatorsCsv,
         OutputFile::CablesCsv,
         OutputFile::AchievedCsv,
+        OutputFile::TrackedCsv,
         OutputFile::Recording,
         OutputFile::Mcap,
         OutputFile::Ros2Mcap,
@@ -81,12 +85,13 @@ impl OutputFile {
     ];
 
     /// The twin's files ([`write_sim`]).
-    pub const SIM: [OutputFile; 5] = [
+    pub const SIM: [OutputFile; 6] = [
         OutputFile::SimJson,
         OutputFile::CommandsCsv,
         OutputFile::ActuatorsCsv,
         OutputFile::CablesCsv,
         OutputFile::AchievedCsv,
+        OutputFile::TrackedCsv,
     ];
 
     /// A scenario report's plots, in the order the report lists them.
@@ -106,6 +111,7 @@ impl OutputFile {
             OutputFile::ActuatorsCsv => "actuators.csv",
             OutputFile::CablesCsv => "cables.csv",
             OutputFile::AchievedCsv => "achieved.csv",
+            OutputFile::TrackedCsv => "tracked.csv",
             OutputFile::Recording => record::RRD_FILE,
             OutputFile::Mcap => record::MCAP_FILE,
             OutputFile::Ros2Mcap => record::ROS2_MCAP_FILE,
@@ -125,6 +131,8 @@ impl OutputFile {
             OutputFile::Mcap => "open in Foxglove",
             OutputFile::Ros2Mcap => "`ros2 bag play run.ros2.mcap`",
             OutputFile::JawOpenSvg => "jawOpen generated vs achieved vs capture",
+            OutputFile::AchievedCsv => "the twin's face as a camera sees it (virtual capture)",
+            OutputFile::TrackedCsv => "W⁺ of the servo positions: how well the servos tracked",
             OutputFile::UtilisationSvg => "actuator utilisation against the torque limit",
             OutputFile::SaturationSvg => "when each actuator and cable was at a limit",
             _ => "",
@@ -347,7 +355,8 @@ pub fn write_blendshapes(
 }
 
 /// Writes the twin's files ([`OutputFile::SIM`]) into `dir`: `sim.json` (the report, see
-/// `sim/REPORT.md`), `commands.csv`, `actuators.csv`, `cables.csv` and `achieved.csv`.
+/// `sim/REPORT.md`), `commands.csv`, `actuators.csv`, `cables.csv`, `achieved.csv` (the virtual
+/// face capture) and `tracked.csv` (W⁺ of the servo positions).
 pub fn write_sim(dir: &Path, run: &SimRun, manifest: &mut Manifest) -> anyhow::Result<()> {
     // Streamed into each file row by row: an hour's CSVs are hundreds of MB each.
     for file in OutputFile::SIM {
@@ -370,6 +379,12 @@ pub fn write_sim(dir: &Path, run: &SimRun, manifest: &mut Manifest) -> anyhow::R
             OutputFile::AchievedCsv => write_text(dir, file, manifest, |out| {
                 livelink::write_to(&run.achieved, out)
             })?,
+            OutputFile::TrackedCsv => {
+                let tracked = run
+                    .tracked()
+                    .context("cannot estimate the tracked blendshapes")?;
+                write_text(dir, file, manifest, |out| livelink::write_to(&tracked, out))?;
+            }
             other => bail!("{}: not one of the twin's files", other.name()),
         }
     }

@@ -18,6 +18,8 @@
 //!   limit flags ([`report::Limit`], defined once in `limit.rs`) and the per-flag map
 //!   ([`report::LimitMap`]) every summary of them iterates over.
 //! - [`geometry`]: the mouth's geometry per frame for drawing.
+//! - [`capture`]: the virtual face capture — the simulated mouth measured from its geometry as
+//!   ARKit lip channels ([`capture::VirtualCapture`]), the run's achieved blendshapes.
 //! - [`csv`]: CSV renderings of a run.
 //! - [`config`]: every tunable of a run ([`config::SimConfig`]).
 //! - [`design`]: derives a model's retargeting map (followers, command scaling, command lead)
@@ -32,6 +34,7 @@
 #![deny(missing_docs)]
 
 pub mod actuator;
+pub mod capture;
 pub mod config;
 pub mod csv;
 pub mod design;

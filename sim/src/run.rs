@@ -1,5 +1,6 @@
 //! Execution: a 60 FPS blendshape trajectory → retargeted commands → the twin at the physics
-//! rate → per-frame records, the report and the achieved-blendshape estimate.
+//! rate → per-frame records, the report and the achieved blendshapes (the virtual face
+//! capture of every frame, [`crate::capture`]).
 //!
 //! # Timeline
 //! Frame `i` is at `t_i = start_s + i / frame_rate`. Before `start_s` the twin settles for
@@ -19,10 +20,11 @@
 //! link's rate and latency as well as the servo's dynamics, and not the lead; the achieved
 //! blendshapes, on the trajectory's own timeline, show the mouth with the lead.
 
-use lipcore::retarget::CommandTrajectory;
+use lipcore::retarget::{CommandTrajectory, Retargeting};
 use lipcore::trajectory::Trajectory;
 
 use crate::actuator::CommandLink;
+use crate::capture::VirtualCapture;
 use crate::config::SimConfig;
 use crate::geometry::{MouthGeometry, StaticGeometry};
 use crate::model::HeadModel;
@@ -100,14 +102,17 @@ pub struct SimRun {
     pub frames: Vec<FrameRecord>,
     /// The retargeted commands of the input trajectory.
     pub commands: CommandTrajectory,
-    /// The achieved-blendshape estimate: the least-squares inverse of W from the achieved
-    /// actuator positions, at the input's frame rate and start.
+    /// The achieved blendshapes: what the virtual face capture ([`crate::capture`]) reads
+    /// from the mouth's geometry at every frame, at the input's frame rate and start. (How well
+    /// the servos tracked, W⁺ of their positions, is [`SimRun::tracked`].)
     pub achieved: Trajectory,
     /// Names, topology and fixed geometry the frames refer to.
     pub static_geometry: StaticGeometry,
     /// Each actuator's command range `[min, max]`, rad, model order: normalised command 0 and 1
     /// (see [`crate::model::Actuator::command_to_rad`]).
     pub command_ranges_rad: Vec<[f64; 2]>,
+    /// The model's retargeting map, for [`SimRun::tracked`].
+    pub retargeting: Retargeting,
 }
 
 /// What the trajectory asked of one actuator at one frame.
@@ -122,6 +127,31 @@ pub struct FrameCommand {
 }
 
 impl SimRun {
+    /// How well the servos tracked, in blendshapes: the least-squares inverse of W (the
+    /// model's `inverse_ridge`) applied to every frame's achieved servo positions, at the run's
+    /// frame rate and start (`tracked.csv`). It sees the servos only — a slack cable or an
+    /// anchor dragged by its neighbours does not reach it; [`SimRun::achieved`], the virtual
+    /// capture, is what the face did. Computed on demand, so a run does not hold it.
+    pub fn tracked(&self) -> Result<Trajectory, SimError> {
+        let mut tracked = Trajectory::new(self.achieved.frame_rate_hz);
+        tracked.start_s = self.achieved.start_s;
+        tracked.frames.reserve_exact(self.frames.len());
+        let mut m = vec![0.0; self.command_ranges_rad.len()];
+        for frame in &self.frames {
+            for ((slot, af), [min, max]) in m
+                .iter_mut()
+                .zip(&frame.actuators)
+                .zip(&self.command_ranges_rad)
+            {
+                *slot = (af.position_rad - min) / (max - min);
+            }
+            tracked
+                .frames
+                .push(self.retargeting.achieved_from_commands(&m)?);
+        }
+        Ok(tracked)
+    }
+
     /// Actuator `k`'s command at frame `i`; `None` past the frames or the actuators.
     pub fn frame_command(&self, i: usize, k: usize) -> Option<FrameCommand> {
         let frame = self.commands.frames.get(i)?;
@@ -171,7 +201,7 @@ pub fn simulate_commands(
 /// [`simulate_commands`] on commands it owns (and keeps in the run), with `config` validated
 /// by the caller; the commands are checked here. Memory peaks at the end of a run, with every
 /// frame record held: the step traces are released (with the actuator reports) before the
-/// achieved blendshapes are built.
+/// achieved blendshapes are captured.
 fn execute(
     model: &HeadModel,
     owned_commands: CommandTrajectory,
@@ -179,6 +209,7 @@ fn execute(
 ) -> Result<SimRun, SimError> {
     let commands = &owned_commands;
     check_commands(model, commands)?;
+    let camera = VirtualCapture::of(model)?;
     let mut twin = Twin::new(model, config)?;
     let signal = HostSignal::new(model, commands, config.interpolate_frames);
     let grid = StepGrid::new(commands, config);
@@ -231,7 +262,7 @@ fn execute(
     set_frame_flags(&mut frames, &mut act_stats, &cable_stats, commands);
     let actuators = actuator_reports(model, config, &grid, &signal, act_stats);
     let cables = cable_reports(model, &grid, cable_stats);
-    let achieved = achieved_blendshapes(model, &frames, &grid)?;
+    let achieved = captured_blendshapes(&camera, &frames, &grid);
     let report = SimReport {
         version: REPORT_VERSION,
         model: model.name().to_string(),
@@ -257,6 +288,7 @@ fn execute(
             .iter()
             .map(|a| [a.command_min_rad, a.command_max_rad])
             .collect(),
+        retargeting: model.retargeting().clone(),
     })
 }
 
@@ -538,26 +570,19 @@ fn set_frame_flags(
     }
 }
 
-/// The achieved-blendshape estimate from the frames' achieved positions.
-fn achieved_blendshapes(
-    model: &HeadModel,
+/// The achieved blendshapes: the virtual face capture of every frame's geometry.
+fn captured_blendshapes(
+    camera: &VirtualCapture,
     frames: &[FrameRecord],
     grid: &StepGrid,
-) -> Result<Trajectory, SimError> {
+) -> Trajectory {
     let mut achieved = Trajectory::new(grid.fps);
     achieved.start_s = grid.start_s;
     achieved.frames.reserve_exact(frames.len());
-    let retargeting = model.retargeting();
-    let mut m = vec![0.0; model.actuators().len()];
-    for frame in frames {
-        for ((slot, af), a) in m.iter_mut().zip(&frame.actuators).zip(model.actuators()) {
-            *slot = a.rad_to_command(af.position_rad);
-        }
-        achieved
-            .frames
-            .push(retargeting.achieved_from_commands(&m)?);
-    }
-    Ok(achieved)
+    achieved
+        .frames
+        .extend(frames.iter().map(|f| camera.capture(&f.geometry)));
+    achieved
 }
 
 /// One report per actuator, model order.

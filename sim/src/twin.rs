@@ -145,6 +145,9 @@ pub enum SimError {
     /// The achieved-blendshape estimate could not be made.
     #[error("achieved blendshapes: {0}")]
     Retarget(#[from] lipcore::retarget::RetargetError),
+    /// The virtual face capture cannot measure the model's mouth.
+    #[error("the virtual face capture cannot measure the model: {0}")]
+    Capture(String),
 }
 
 /// A cable's state after a step.

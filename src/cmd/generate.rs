@@ -3,7 +3,7 @@
 //! written as `DIR/blendshapes.csv` (Live Link Face layout) and `DIR/blendshapes.json`, with the
 //! recordings (`recording.rrd`, `run.mcap`, and with `--simulate` `run.ros2.mcap`) and, with
 //! `--simulate`, the digital twin's outputs (`sim.json`, `commands.csv`, `actuators.csv`,
-//! `cables.csv`, `achieved.csv`).
+//! `cables.csv`, `achieved.csv`, `tracked.csv`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;

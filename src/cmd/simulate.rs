@@ -2,8 +2,9 @@
 //!
 //! Reads a Live Link Face CSV, retargets it to actuator commands with the model's W, runs the
 //! twin and writes `sim.json` (the report, see `sim/REPORT.md`), `commands.csv`,
-//! `actuators.csv`, `cables.csv` and `achieved.csv` (the achieved-blendshape estimate in Live
-//! Link Face layout) into the output directory, atomically. Never overwrites an input.
+//! `actuators.csv`, `cables.csv`, `achieved.csv` (the virtual face capture of the twin, Live
+//! Link Face layout) and `tracked.csv` (W⁺ of the servo positions) into the output directory,
+//! atomically. Never overwrites an input.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -174,7 +174,8 @@ pub struct RunSummary {
     pub generated_maj_1e3: Option<f64>,
     /// Mean absolute jerk of the achieved motion, 10³/s³.
     pub achieved_maj_1e3: Option<f64>,
-    /// Mean PCC of achieved against generated motion.
+    /// Mean PCC of achieved motion (the virtual face capture of the twin) against generated
+    /// motion.
     pub tracking_pcc: Option<f64>,
     /// The run's `report.md`.
     pub report: String,
