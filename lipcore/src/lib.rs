@@ -12,6 +12,7 @@
 
 pub mod audio;
 pub mod blendshape;
+pub mod calibration;
 pub mod generate;
 pub mod library;
 pub mod livelink;

@@ -782,7 +782,9 @@ pub fn write_to(trajectory: &Trajectory, out: &mut impl std::fmt::Write) -> std:
         .collect();
     for (i, pose) in trajectory.frames.iter().enumerate() {
         let t = i as f64 / trajectory.frame_rate_hz;
-        out.write_str(&format_timecode(t, trajectory.frame_rate_hz))?;
+        // Always a 60 FPS timecode, as Live Link Face writes and [`parse`] reads by default: a
+        // 30 Hz trajectory once wrote `FF` at 30 FPS and read back at half its duration.
+        out.write_str(&format_timecode(t, ParseOptions::default().timecode_fps))?;
         write!(out, ",{}", LIVE_LINK_COLUMNS.len())?;
         for channel in &lip_at {
             match channel {
@@ -959,6 +961,26 @@ mod tests {
         for (a, b) in back.frames.iter().zip(&t.frames) {
             for (x, y) in a.0.iter().zip(b.0.iter()) {
                 assert!((x - y).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn trajectories_at_any_rate_read_back_at_their_times() {
+        // Regression: the writer wrote `FF` at the trajectory's own rate (0..29 at 30 Hz) and
+        // the reader took it at 60 FPS, so 30 Hz files read back at half their length.
+        for fps in [24.0, 25.0, 30.0, 50.0, 60.0, 120.0] {
+            let mut t = Trajectory::new(fps);
+            t.frames = (0..(3.0 * fps) as usize)
+                .map(|i| {
+                    let mut p = Pose::default();
+                    p.set(Channel::JawOpen, (i as f64 / 200.0).min(1.0));
+                    p
+                })
+                .collect();
+            let back = parse("t.csv", &write(&t), &ParseOptions::default()).unwrap();
+            for (i, s) in back.times_s.iter().enumerate() {
+                assert!((s - i as f64 / fps).abs() < 1e-9, "{fps} Hz row {i}: {s}");
             }
         }
     }
