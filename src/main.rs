@@ -44,6 +44,9 @@ enum Command {
     /// Robot head model tools (design the retargeting map; export to MuJoCo's MJCF).
     #[command(subcommand)]
     Model(cmd::model::Command),
+    /// Calibration of a head's map from a capture of its face (plan → play → capture → fit).
+    #[command(subcommand)]
+    Calibrate(cmd::calibrate::Command),
 }
 
 fn main() -> ExitCode {
@@ -85,6 +88,7 @@ fn run(cli: Cli) -> ExitCode {
         Command::Run(args) => cmd::run::run(args),
         Command::Merge(args) => cmd::merge::run(args),
         Command::Model(command) => cmd::model::run(command),
+        Command::Calibrate(command) => cmd::calibrate::run(command),
     };
     match result {
         Ok(code) => code,

@@ -59,13 +59,17 @@ pub enum OutputFile {
     JawOpenSvg,
     /// Actuator utilisation against the torque limit.
     UtilisationSvg,
+    /// A calibration plan's holds and commands, for `lipbench calibrate fit`.
+    PlanJson,
+    /// A calibration plan's timing sheet.
+    PlanMd,
     /// When each actuator and cable was at a limit.
     SaturationSvg,
 }
 
 impl OutputFile {
     /// Every file a run may write.
-    pub const ALL: [OutputFile; 16] = [
+    pub const ALL: [OutputFile; 18] = [
         OutputFile::BlendshapesCsv,
         OutputFile::BlendshapesJson,
         OutputFile::SimJson,
@@ -82,6 +86,8 @@ impl OutputFile {
         OutputFile::JawOpenSvg,
         OutputFile::UtilisationSvg,
         OutputFile::SaturationSvg,
+        OutputFile::PlanJson,
+        OutputFile::PlanMd,
     ];
 
     /// The twin's files ([`write_sim`]).
@@ -120,6 +126,8 @@ impl OutputFile {
             OutputFile::JawOpenSvg => "jaw_open.svg",
             OutputFile::UtilisationSvg => "utilisation.svg",
             OutputFile::SaturationSvg => "saturation.svg",
+            OutputFile::PlanJson => "plan.json",
+            OutputFile::PlanMd => "plan.md",
         }
     }
 
@@ -188,7 +196,7 @@ pub fn write(
 
 /// Writes `file` in `dir` atomically with the text `fill` renders into it, streamed, and
 /// records it in `manifest`.
-fn write_text(
+pub fn write_text(
     dir: &Path,
     file: OutputFile,
     manifest: &mut Manifest,

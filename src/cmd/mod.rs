@@ -13,6 +13,7 @@ use sim::run::SimRun;
 use crate::config::PipelineConfig;
 use crate::summary::{self, CheckOutcome, Status, Summary, one_line};
 
+pub mod calibrate;
 pub mod compare;
 pub mod generate;
 pub mod merge;

@@ -332,26 +332,17 @@ impl Design {
     /// The `[[retargeting.rows]]` tables of the design (4 decimals; weights below 5e-4 left
     /// out).
     pub fn rows_toml(&self) -> String {
-        let mut out = String::new();
-        for a in &self.actuators {
-            out.push_str("[[retargeting.rows]]\n");
-            out.push_str(&format!("actuator = \"{}\"\n", a.name));
-            let offset = a.offset();
-            if offset.abs() >= 5e-5 {
-                out.push_str(&format!("offset = {offset:.4}\n"));
-            }
-            if !a.note.is_empty() {
-                out.push_str(&format!("note = {}\n", toml_string(&a.note)));
-            }
-            let weights: Vec<String> = Channel::ALL
-                .iter()
-                .zip(a.weights())
-                .filter(|(_, w)| w.abs() >= WRITTEN_WEIGHT_FLOOR)
-                .map(|(c, w)| format!("{} = {w:.4}", c.arkit_name()))
-                .collect();
-            out.push_str(&format!("weights = {{ {} }}\n\n", weights.join(", ")));
-        }
-        out
+        let rows: Vec<Row<'_>> = self
+            .actuators
+            .iter()
+            .map(|a| Row {
+                actuator: &a.name,
+                offset: a.offset(),
+                note: &a.note,
+                weights: a.weights(),
+            })
+            .collect();
+        rows_toml(&rows)
     }
 
     /// `text` (a model file) with the design's numbers written in: in every `[[actuators]]`
@@ -435,6 +426,72 @@ impl Design {
         out.push_str(&self.rows_toml());
         Ok(out.trim_end().to_string() + "\n")
     }
+}
+
+/// One `[[retargeting.rows]]` table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row<'a> {
+    /// The actuator.
+    pub actuator: &'a str,
+    /// Its offset b.
+    pub offset: f64,
+    /// Its note (empty: none written).
+    pub note: &'a str,
+    /// Its weights by [`Channel::index`].
+    pub weights: [f64; CHANNEL_COUNT],
+}
+
+/// `[[retargeting.rows]]` tables (4 decimals; offsets below 5e-5 and weights below 5e-4 left
+/// out).
+pub fn rows_toml(rows: &[Row<'_>]) -> String {
+    let mut out = String::new();
+    for a in rows {
+        out.push_str("[[retargeting.rows]]\n");
+        out.push_str(&format!("actuator = \"{}\"\n", a.actuator));
+        if a.offset.abs() >= 5e-5 {
+            out.push_str(&format!("offset = {:.4}\n", a.offset));
+        }
+        if !a.note.is_empty() {
+            out.push_str(&format!("note = {}\n", toml_string(a.note)));
+        }
+        let weights: Vec<String> = Channel::ALL
+            .iter()
+            .zip(a.weights)
+            .filter(|(_, w)| w.abs() >= WRITTEN_WEIGHT_FLOOR)
+            .map(|(c, w)| format!("{} = {w:.4}", c.arkit_name()))
+            .collect();
+        out.push_str(&format!("weights = {{ {} }}\n\n", weights.join(", ")));
+    }
+    out
+}
+
+/// `text` (a model file) with everything from its first `[[retargeting.rows]]` to the end
+/// replaced by `rows` (a model's rows are its last tables); other lines are kept.
+pub fn replace_rows(source_name: &str, text: &str, rows: &str) -> Result<String, DesignError> {
+    let Some(at) = text.find("[[retargeting.rows]]") else {
+        return Err(DesignError::Apply {
+            source_name: source_name.to_string(),
+            message: "no `[[retargeting.rows]]` table to replace".into(),
+        });
+    };
+    let head = text.get(..at).unwrap_or(text);
+    Ok((head.to_string() + rows).trim_end().to_string() + "\n")
+}
+
+/// The rows of `map`, with `notes` (one per row; missing ones empty).
+pub fn rows_of(map: &lipcore::retarget::Retargeting, notes: &[String]) -> String {
+    let rows: Vec<Row<'_>> = map
+        .actuator_names()
+        .iter()
+        .enumerate()
+        .map(|(k, name)| Row {
+            actuator: name,
+            offset: map.offset().get(k).copied().unwrap_or(0.0),
+            note: notes.get(k).map_or("", String::as_str),
+            weights: map.w().get(k).copied().unwrap_or([0.0; CHANNEL_COUNT]),
+        })
+        .collect();
+    rows_toml(&rows)
 }
 
 /// Whether the `[[actuators]]` table of `name` in `head` already has a `command_lead_s` line.
