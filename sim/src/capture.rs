@@ -28,9 +28,9 @@
 //!   landmark moves at 1.0 on a human face with a 50 mm mouth (a full smile takes the corner
 //!   10 mm up, out and back; a full pucker draws each corner 7 mm in and pushes the lips 5 mm
 //!   forward; the upper lip rises 8 mm for mouthUpperUp), scaled to the model's mouth width.
-//!   The fit is solved by projected gradient with Nesterov momentum, a fixed number of
-//!   iterations from zero: deterministic, and exactly mirror-symmetric (left and right channels
-//!   enter it the same way).
+//!   The fit is solved exactly by an active-set method (bounded-variable least squares): the
+//!   unique optimum, deterministic, and mirror-symmetric (left and right channels enter it the
+//!   same way).
 
 use lipcore::blendshape::{CHANNEL_COUNT, Channel, Pose};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -51,9 +51,6 @@ pub const REFERENCE_MOUTH_WIDTH_M: f64 = 0.05;
 
 /// The mouth channels the fit solves for (every lip channel but the four jaw ones).
 const MOUTH: usize = CHANNEL_COUNT - 4;
-
-/// Iterations of the fit (enough for the known-answer poses to within 1e-3).
-const ITERATIONS: usize = 200;
 
 /// Ridge toward 0 of the fit, in squared feature units: (0.8 mm on a 50 mm mouth)².
 const RIDGE: f64 = 2.5e-4;
@@ -296,9 +293,8 @@ pub struct VirtualCapture {
     jaw_lips: [f64; FEATURES],
     /// The basis in feature units, by mouth-channel slot.
     basis: [[f64; FEATURES]; MOUTH],
-    /// `BᵀB + ridge·I` and its step size `1 / L`.
+    /// `BᵀB + ridge·I`.
     gram: [[f64; MOUTH]; MOUTH],
-    step: f64,
 }
 
 /// Settles `model` for `settle_s` with every servo at `commands` (ramped in over 0.3 s).
@@ -350,7 +346,6 @@ impl VirtualCapture {
             jaw_lips: [0.0; FEATURES],
             basis: [[0.0; FEATURES]; MOUTH],
             gram: [[0.0; MOUTH]; MOUTH],
-            step: 0.0,
         };
         let Some(landmarks) = camera.landmarks.clone() else {
             return Ok(camera);
@@ -411,13 +406,6 @@ impl VirtualCapture {
                 *g = dot + if a == b { RIDGE } else { 0.0 };
             }
         }
-        // L ≤ the largest row sum of |G| (Gershgorin).
-        let lipschitz = self
-            .gram
-            .iter()
-            .map(|row| row.iter().map(|g| g.abs()).sum::<f64>())
-            .fold(0.0, f64::max);
-        self.step = 1.0 / lipschitz.max(RIDGE);
     }
 
     /// The jaw's designed full opening (jawOpen 1), rad.
@@ -466,23 +454,156 @@ impl VirtualCapture {
         for (r, column) in rhs.iter_mut().zip(&self.basis) {
             *r = column.iter().zip(feature).map(|(b, f)| b * f).sum();
         }
-        let mut x = [0.0; MOUTH];
-        let mut y = x;
-        let mut t = 1.0f64;
-        for _ in 0..ITERATIONS {
-            let mut next = [0.0; MOUTH];
-            for ((n, row), (yi, r)) in next.iter_mut().zip(&self.gram).zip(y.iter().zip(&rhs)) {
-                let g: f64 = row.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>() - r;
-                *n = (yi - self.step * g).clamp(0.0, 1.0);
-            }
-            let t_next = (1.0 + (1.0 + 4.0 * t * t).sqrt()) / 2.0;
-            let momentum = (t - 1.0) / t_next;
-            for ((yi, n), xi) in y.iter_mut().zip(&next).zip(&x) {
-                *yi = n + momentum * (n - xi);
-            }
-            x = next;
-            t = t_next;
-        }
-        x
+        bounded_least_squares(&self.gram, &rhs)
     }
+}
+
+/// `argmin ½ xᵀ G x − rᵀ x` over `x ∈ [0, 1]ⁿ` for a positive definite `G`: an active-set
+/// method (Lawson–Hanson's, with the upper bound as a second active set). Every value starts at
+/// 0; the free value whose gradient most wants to grow is freed, the free set is solved exactly
+/// (Cholesky), a step that would cross a bound stops at it and fixes the value there; it ends
+/// when no fixed value wants to move — the unique optimum of a strictly convex problem, whatever
+/// the order of the steps, so a mirrored pose reads exactly mirrored channels.
+fn bounded_least_squares(g: &[[f64; MOUTH]; MOUTH], r: &[f64; MOUTH]) -> [f64; MOUTH] {
+    #[derive(Clone, Copy, PartialEq)]
+    enum State {
+        Lower,
+        Free,
+        Upper,
+    }
+    const TOL: f64 = 1e-12;
+    let mut x = [0.0f64; MOUTH];
+    let mut state = [State::Lower; MOUTH];
+    // Each outer step frees one value; each inner step fixes at least one: bounded in all.
+    for _ in 0..4 * MOUTH {
+        // The gradient of the objective's negative: r − G x.
+        let mut w = [0.0; MOUTH];
+        for ((wi, row), ri) in w.iter_mut().zip(g).zip(r) {
+            *wi = ri - row.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>();
+        }
+        let wants = |i: usize| match state[i] {
+            State::Lower => w[i],
+            State::Upper => -w[i],
+            State::Free => f64::NEG_INFINITY,
+        };
+        let Some(j) = (0..MOUTH)
+            .filter(|&i| wants(i) > TOL)
+            .max_by(|&a, &b| wants(a).total_cmp(&wants(b)))
+        else {
+            break;
+        };
+        state[j] = State::Free;
+        for _ in 0..=MOUTH {
+            let Some(s) = solve_free(
+                g,
+                r,
+                &state.map(|s| s == State::Free),
+                &state.map(|s| s == State::Upper),
+            ) else {
+                return x;
+            };
+            // The longest step from x toward s that keeps every free value in [0, 1].
+            let mut alpha = 1.0f64;
+            let mut hit = None;
+            for i in (0..MOUTH).filter(|&i| state[i] == State::Free) {
+                let (xi, si) = (x[i], s[i]);
+                let a = if si < 0.0 {
+                    xi / (xi - si)
+                } else if si > 1.0 {
+                    (1.0 - xi) / (si - xi)
+                } else {
+                    continue;
+                };
+                if a < alpha {
+                    alpha = a;
+                    hit = Some(i);
+                }
+            }
+            for i in (0..MOUTH).filter(|&i| state[i] == State::Free) {
+                x[i] += alpha * (s[i] - x[i]);
+            }
+            let Some(_) = hit else {
+                break;
+            };
+            for i in 0..MOUTH {
+                if state[i] == State::Free {
+                    if x[i] <= TOL {
+                        x[i] = 0.0;
+                        state[i] = State::Lower;
+                    } else if x[i] >= 1.0 - TOL {
+                        x[i] = 1.0;
+                        state[i] = State::Upper;
+                    }
+                }
+            }
+        }
+    }
+    x
+}
+
+/// The free values' exact solution with the others at their bounds: `G_ff s_f = r_f − G_fu·1`
+/// (Cholesky); `None` when `G_ff` is not positive definite.
+fn solve_free(
+    g: &[[f64; MOUTH]; MOUTH],
+    r: &[f64; MOUTH],
+    free: &[bool; MOUTH],
+    upper: &[bool; MOUTH],
+) -> Option<[f64; MOUTH]> {
+    let idx: Vec<usize> = (0..MOUTH).filter(|&i| free[i]).collect();
+    let n = idx.len();
+    let mut l = vec![0.0f64; n * n];
+    let mut b = vec![0.0f64; n];
+    for (a, &i) in idx.iter().enumerate() {
+        b[a] = r[i]
+            - (0..MOUTH)
+                .filter(|&k| upper[k])
+                .map(|k| g[i][k])
+                .sum::<f64>();
+        for (c, &k) in idx.iter().enumerate().take(a + 1) {
+            l[a * n + c] = g[i][k];
+        }
+    }
+    // In-place Cholesky, lower triangle.
+    for a in 0..n {
+        for c in 0..=a {
+            let mut sum = l[a * n + c];
+            for m in 0..c {
+                sum -= l[a * n + m] * l[c * n + m];
+            }
+            if a == c {
+                if sum <= 0.0 {
+                    return None;
+                }
+                l[a * n + a] = sum.sqrt();
+            } else {
+                l[a * n + c] = sum / l[c * n + c];
+            }
+        }
+    }
+    // Forward and back substitution.
+    let mut y = b;
+    for a in 0..n {
+        let mut sum = y[a];
+        for m in 0..a {
+            sum -= l[a * n + m] * y[m];
+        }
+        y[a] = sum / l[a * n + a];
+    }
+    for a in (0..n).rev() {
+        let mut sum = y[a];
+        for m in a + 1..n {
+            sum -= l[m * n + a] * y[m];
+        }
+        y[a] = sum / l[a * n + a];
+    }
+    let mut s = [0.0; MOUTH];
+    for (a, &i) in idx.iter().enumerate() {
+        s[i] = y[a];
+    }
+    for i in 0..MOUTH {
+        if upper[i] {
+            s[i] = 1.0;
+        }
+    }
+    Some(s)
 }
