@@ -96,21 +96,31 @@ fn moving(library: &VisemeLibrary) -> Vec<VisemeId> {
         .collect()
 }
 
+/// What a capture set must reach: the visemes that meet the bar (PCC ≥ 0.95, RMSE ≤
+/// 0.03) in every set, how many meet it per set at least, and the mean PCC over visemes.
+struct Bars<'a> {
+    at_bar: &'a [VisemeId],
+    min_at_bar: usize,
+    min_mean_pcc: f64,
+}
+
 /// Recovers every moving viseme of `library` from captures with random settings (one per
 /// seed). Prints, per viseme, mean PCC and RMSE over the source's nine most active channels
 /// against the identifiable part of the source cycle and against the whole cycle (they differ
 /// only where the cycle opens or closes with a stretch at the rest pose, which no capture with
-/// rest gaps can delimit), and whether the bar (PCC ≥ 0.95, RMSE ≤ 0.03) is met.
+/// rest gaps can delimit: our own library, never the published one), and whether the issue's
+/// bar (PCC ≥ 0.95, RMSE ≤ 0.03) is met.
 ///
-/// **The bar is not met for every viseme yet** (see the printed table): this test guards what
-/// is reached — every moving viseme builds, the mean PCC over visemes stays ≥ 0.8, and at
-/// least `min_at_bar` visemes per capture set meet the bar — so that a regression fails.
+/// **The bar is not met for every viseme yet** (see the printed table): the visemes in
+/// `bars.at_bar` must meet it in every set; for the others the test guards what is reached
+/// (every moving viseme builds, the count at the bar and the mean PCC per set), so that a
+/// regression fails.
 fn check_recovery(
     library: &VisemeLibrary,
     label: &str,
     seeds: std::ops::Range<u64>,
     seconds: f64,
-    min_at_bar: usize,
+    bars: &Bars<'_>,
 ) {
     let mut failures = Vec::new();
     for seed in seeds {
@@ -136,15 +146,21 @@ fn check_recovery(
                             ""
                         }
                     );
+                    if !ok && bars.at_bar.contains(&id) {
+                        failures.push(format!(
+                            "seed {seed} {id}: PCC {pcc:.3} RMSE {rmse:.4}, the bar is PCC ≥ 0.95 and RMSE ≤ 0.03 ({settings:?})"
+                        ));
+                    }
                 }
                 Err(e) => failures.push(format!("seed {seed} {id}: {e} ({settings:?})")),
             }
         }
         let mean = pcc_sum / count.max(1) as f64;
         println!("{label} seed {seed}: {at_bar} of {count} at the bar, mean PCC {mean:.3}");
-        if at_bar < min_at_bar || mean < 0.8 {
+        if at_bar < bars.min_at_bar || mean < bars.min_mean_pcc {
             failures.push(format!(
-                "seed {seed}: {at_bar} of {count} at the bar (guard {min_at_bar}), mean PCC {mean:.3} ({settings:?})"
+                "seed {seed}: {at_bar} of {count} at the bar (guard {}), mean PCC {mean:.3} (guard {}) ({settings:?})",
+                bars.min_at_bar, bars.min_mean_pcc
             ));
         }
     }
@@ -154,13 +170,24 @@ fn check_recovery(
 #[test]
 fn recovers_the_published_visemes_from_synthetic_captures() {
     let Some(library) = published() else { return };
-    check_recovery(&library, "published", 1..4, 40.0, 4);
+    use VisemeId::*;
+    let bars = Bars {
+        at_bar: &[V1Bpm, V3D, V6Zcs, V7Zh, V8A, V9O, V11I],
+        min_at_bar: 8,
+        min_mean_pcc: 0.92,
+    };
+    check_recovery(&library, "published", 1..4, 40.0, &bars);
 }
 
 #[test]
 fn recovers_our_visemes_from_synthetic_captures() {
     let library = VisemeLibrary::embedded().unwrap();
-    check_recovery(&library, "ours", 1..4, 40.0, 4);
+    let bars = Bars {
+        at_bar: &[],
+        min_at_bar: 6,
+        min_mean_pcc: 0.88,
+    };
+    check_recovery(&library, "ours", 1..4, 40.0, &bars);
 }
 
 #[test]
@@ -240,11 +267,11 @@ fn build_all(library: &VisemeLibrary, seed: u64) -> VisemeLibrary {
 }
 
 /// The round trip: S1–S4 generated (method D) with the built library and with its source,
-/// compared on jawOpen. The bar is PCC ≥ 0.95; it is printed per sentence, and **not
-/// met everywhere yet** (where a viseme's source cycle opens with a stretch at rest, e.g. the
-/// published V1_BPM in S3, the built cycle starts its motion earlier). The assertion guards
-/// what is reached (≥ 0.88) so that a regression fails.
-fn round_trip(source: &VisemeLibrary, label: &str) {
+/// compared on jawOpen, printed per sentence. The bar, PCC ≥ 0.95, is asserted for the
+/// published library (`min_pcc`); for ours it is **not met yet** (0.92–0.95: our cycles open and
+/// close with a stretch at rest that no capture with rest gaps can delimit, so the built cycles
+/// are the motion alone, stretched), and the assertion guards what is reached.
+fn round_trip(source: &VisemeLibrary, label: &str, min_pcc: f64) {
     let built = build_all(source, 11);
     let config = GenerationConfig::default();
     for (name, specs) in material::SENTENCES {
@@ -263,14 +290,17 @@ fn round_trip(source: &VisemeLibrary, label: &str) {
             "{label} {name}: jawOpen PCC {pcc:.3} ({})",
             if pcc >= 0.95 { "bar met" } else { "bar missed" }
         );
-        assert!(pcc >= 0.88, "{label} {name}: jawOpen PCC {pcc:.3}");
+        assert!(
+            pcc >= min_pcc,
+            "{label} {name}: jawOpen PCC {pcc:.3}, below {min_pcc}"
+        );
     }
 }
 
 #[test]
 fn round_trip_through_a_built_library_keeps_s1_to_s4() {
     if let Some(library) = published() {
-        round_trip(&library, "published");
+        round_trip(&library, "published", 0.95);
     }
-    round_trip(&VisemeLibrary::embedded().unwrap(), "ours");
+    round_trip(&VisemeLibrary::embedded().unwrap(), "ours", 0.92);
 }

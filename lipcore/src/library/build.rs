@@ -30,14 +30,31 @@
 //!    the minima (a speaker who does not rest between repetitions). Each cycle is extended to
 //!    the rest level on both sides (to the local minima of the activity).
 //! 7. **Ends** (`ends`). With `articulation` (the default) a fast transition (at most
-//!    `transition_max_s`) into a hold at the start of a cycle, and out of a hold at its end, is
-//!    not part of the articulation: the cycle starts where the lead hold starts and ends where
-//!    the final hold ends. A hold is `hold_min_s` or longer with every active channel within
-//!    `hold_tolerance` × the cycle's peak activity, away from rest. This reads a take whose
-//!    cycles, like those of the published library, start from a posture and end on the held
-//!    target (its `V8_A` ends at jawOpen 0.95) without the speaker's return to rest. With
-//!    `rest` the cycle is the whole excursion, rest to rest, and the fused cycle is pinned to
-//!    the rest pose at both ends.
+//!    `transition_max_s`) out of a hold at the end of a cycle is not part of the articulation:
+//!    the cycle ends where the final hold ends. A hold is `hold_min_s` or longer with every
+//!    active channel within `hold_tolerance` × the cycle's peak activity, away from rest. This
+//!    reads a take whose cycles, like those of the published library, end on the held target
+//!    (its `V8_A` ends at jawOpen 0.95) without the speaker's return to rest. The start is
+//!    found from the rise (the first frame above the departure threshold, back down to its
+//!    foot) and what comes before it, after the previous cycle:
+//!    - a **lead posture** before the rise, however close to rest (the published `V1_BPM`
+//!      holds a near-rest posture for a third of its cycle, `V7_ZH` and `V10_E` drift towards
+//!      rest before rising): the best single change of level (least squares over the active
+//!      channels) between the previous cycle and the rise, at most as long as the articulation
+//!      after it and after the last held tracking gap, that stands out — the two levels at
+//!      least `lead_contrast` × the frames' RMS deviation from their own level apart, and half
+//!      the noise floor. The cycle starts where the lead posture is reached (with `rest`, where
+//!      the face left rest for it);
+//!    - else, for a cycle that ends on a held target, the fast approach from rest into a
+//!      hold (the hold starting within `transition_max_s` of the cycle's start and followed by
+//!      more motion), or, without a hold, a pause of the move from rest within
+//!      `transition_max_s` of the rise — its speed below `approach_pause` × its peak, the
+//!      motion going on after it rather than turning back (that is the articulation's peak) —
+//!      is the approach, left out;
+//!    - else the cycle starts at the foot of the rise.
+//!
+//!    With `rest` the cycle is the whole excursion, rest to rest, and the fused cycle is pinned
+//!    to the rest pose at both ends.
 //! 8. **Rejection**, each with its reason in the report: a cycle touching a held tracking gap;
 //!    shorter than `min_duration_ratio` or longer than `max_duration_ratio` × the median
 //!    duration; with a peak activity below `min_amplitude_ratio` × the median; and, after
@@ -74,7 +91,7 @@ pub enum Ends {
 
 /// Every parameter of a library build (the `[library]` configuration section).
 ///
-/// Its 22 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
+/// Its 24 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
 /// key of `[library]` (`library.dtw_iterations` in `--set` and in errors), and a user tunes them
 /// one at a time; nesting them would lengthen every key without grouping anything a user
 /// changes together.
@@ -116,6 +133,12 @@ pub struct BuildConfig {
     pub hold_min_s: f64,
     /// Longest transition into or out of a hold that is trimmed, s (default 0.25).
     pub transition_max_s: f64,
+    /// A posture held before a cycle's rise is its lead when its distance from the rest before
+    /// it is at least this × the frames' RMS deviation from their own level (default 1.5).
+    pub lead_contrast: f64,
+    /// A move from rest without a lead posture is an approach (left out) where its speed
+    /// falls below this fraction of its peak (default 0.5).
+    pub approach_pause: f64,
     /// Cycles shorter than this × the median duration are rejected (default 0.5).
     pub min_duration_ratio: f64,
     /// Cycles longer than this × the median duration are rejected (default 2).
@@ -150,6 +173,8 @@ impl Default for BuildConfig {
             hold_tolerance: 0.08,
             hold_min_s: 0.1,
             transition_max_s: 0.25,
+            lead_contrast: 1.5,
+            approach_pause: 0.5,
             min_duration_ratio: 0.5,
             max_duration_ratio: 2.0,
             min_amplitude_ratio: 0.4,
@@ -926,6 +951,194 @@ fn trim_to_articulation(
     out
 }
 
+/// Step 6b: where the cycle of the excursion `seg` starts, `lo` the first frame after the
+/// previous excursion (module documentation). `held_end`: the cycle ends on a held target.
+#[allow(clippy::too_many_arguments)]
+fn cycle_start(
+    s: &Signal,
+    active: &[Channel],
+    a: &[f64],
+    seg: Segment,
+    lo: usize,
+    noise: f64,
+    top: f64,
+    ends: ReadEnds,
+    config: &BuildConfig,
+) -> usize {
+    let ReadEnds {
+        held_end,
+        lead_hold,
+    } = ends;
+    let rate = config.sample_rate_hz;
+    let at = |i: usize| a.get(i).copied().unwrap_or(0.0);
+    let dep = config.departure_threshold * top;
+    // The rise: its first frame above the departure threshold, back down to its foot.
+    let lo = lo.min(seg.start);
+    let mut rise = (seg.start..=seg.end)
+        .find(|&i| at(i) > dep)
+        .unwrap_or(seg.start);
+    while rise > lo && at(rise - 1) < at(rise) {
+        rise -= 1;
+    }
+    let hold = ((config.hold_min_s * rate).round() as usize).max(2);
+    // A lead posture lasts no longer than the articulation after it, and lies after the last
+    // held tracking gap (held values are not a posture).
+    let mut lead_lo = lo.max(rise.saturating_sub(seg.end.saturating_sub(rise)));
+    if let Some(g) = (lead_lo..=rise)
+        .rev()
+        .find(|&i| s.mask.get(i).copied().unwrap_or(false))
+    {
+        lead_lo = g + 1;
+    }
+    if let Some(lead) = lead_posture(s, active, lead_lo, rise, hold, noise, config) {
+        return match config.ends {
+            Ends::Articulation => lead.reached,
+            Ends::Rest => lead.left_rest,
+        };
+    }
+    if config.ends == Ends::Rest || !held_end {
+        return rise;
+    }
+    if let Some(start) = lead_hold {
+        return start;
+    }
+    // No lead posture: a fast move from rest that pauses (its speed falls below half its
+    // peak, the motion going on the same way after) within `transition_max_s` is the approach.
+    let transition = (config.transition_max_s * rate).round() as usize;
+    let last = (rise + transition).min(seg.end.saturating_sub(2));
+    let velocity = |i: usize| -> Vec<f64> {
+        active
+            .iter()
+            .map(|&c| s.value(c, (i + 1).min(s.len() - 1)) - s.value(c, i.saturating_sub(1)))
+            .collect()
+    };
+    let speed = |i: usize| velocity(i).iter().map(|v| v * v).sum::<f64>().sqrt();
+    let mut peak = 0.0f64;
+    for m in rise + 1..last {
+        let (before, here, after) = (speed(m - 1), speed(m), speed(m + 1));
+        peak = peak.max(before);
+        if here <= before && here < after && here < config.approach_pause * peak {
+            if at(m) > 2.0 * noise {
+                // A pause, not the articulation turning back (its peak).
+                let (u, w) = (velocity(m.saturating_sub(2)), velocity(m + 2));
+                let dot: f64 = u.iter().zip(&w).map(|(x, y)| x * y).sum();
+                let norms = (u.iter().map(|x| x * x).sum::<f64>()
+                    * w.iter().map(|x| x * x).sum::<f64>())
+                .sqrt();
+                if dot >= -0.5 * norms {
+                    return m;
+                }
+            }
+            break;
+        }
+    }
+    rise
+}
+
+/// How step 7 read a cycle's ends: whether it ends on a held target, and where the hold
+/// after its approach from rest starts, if it found one.
+#[derive(Clone, Copy)]
+struct ReadEnds {
+    held_end: bool,
+    lead_hold: Option<usize>,
+}
+
+/// A posture held before the rise, away from the rest before it (see [`lead_posture`]).
+struct Lead {
+    /// The first frame off the rest before it.
+    left_rest: usize,
+    /// The first frame at the lead posture.
+    reached: usize,
+}
+
+/// The best single change of level over `lo..=rise` (least squares over the `active`
+/// channels), when the later level is a held posture (`hold` frames or more) that stands out:
+/// its distance from the earlier level at least `lead_contrast` × the frames' RMS deviation
+/// from their own level, and half the activity's noise floor.
+fn lead_posture(
+    s: &Signal,
+    active: &[Channel],
+    lo: usize,
+    rise: usize,
+    hold: usize,
+    noise: f64,
+    config: &BuildConfig,
+) -> Option<Lead> {
+    const REST_MIN: usize = 3;
+    let n = (rise + 1).checked_sub(lo)?;
+    if n < REST_MIN + hold {
+        return None;
+    }
+    // Prefix sums of each active channel and of its square over lo..=rise.
+    let k = active.len();
+    let mut sum = vec![0.0; (n + 1) * k];
+    let mut sq = vec![0.0; n + 1];
+    for i in 0..n {
+        let mut q = 0.0;
+        for (j, &c) in active.iter().enumerate() {
+            let v = s.value(c, lo + i);
+            let prev = sum.get(i * k + j).copied().unwrap_or(0.0);
+            if let Some(x) = sum.get_mut((i + 1) * k + j) {
+                *x = prev + v;
+            }
+            q += v * v;
+        }
+        let prev = sq.get(i).copied().unwrap_or(0.0);
+        if let Some(x) = sq.get_mut(i + 1) {
+            *x = prev + q;
+        }
+    }
+    let mean = |a: usize, b: usize| -> Vec<f64> {
+        (0..k)
+            .map(|j| {
+                let hi = sum.get(b * k + j).copied().unwrap_or(0.0);
+                let lo = sum.get(a * k + j).copied().unwrap_or(0.0);
+                (hi - lo) / (b - a) as f64
+            })
+            .collect()
+    };
+    let mut best: Option<(f64, usize)> = None;
+    for c in REST_MIN..=n - hold {
+        let (m1, m2) = (mean(0, c), mean(c, n));
+        let d2: f64 = m1.iter().zip(&m2).map(|(x, y)| (x - y) * (x - y)).sum();
+        let score = d2 * (c * (n - c)) as f64 / n as f64;
+        if best.is_none_or(|b| score > b.0) {
+            best = Some((score, c));
+        }
+    }
+    let (_, c) = best?;
+    let (m1, m2) = (mean(0, c), mean(c, n));
+    let norm2 = |m: &[f64]| m.iter().map(|v| v * v).sum::<f64>();
+    let total = sq.get(n).copied().unwrap_or(0.0);
+    let within = (total - c as f64 * norm2(&m1) - (n - c) as f64 * norm2(&m2)).max(0.0);
+    let rms = (within / n as f64).sqrt();
+    let delta = m1
+        .iter()
+        .zip(&m2)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt();
+    if delta < config.lead_contrast * rms || delta < 0.5 * noise {
+        return None;
+    }
+    let tol = (0.25 * delta).max(1.5 * rms);
+    let dist = |i: usize, m: &[f64]| -> f64 {
+        active
+            .iter()
+            .zip(m)
+            .map(|(&ch, v)| (s.value(ch, i) - v).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let c = lo + c;
+    let reached = (c..=rise).find(|&i| dist(i, &m2) <= tol).unwrap_or(c);
+    let mut left_rest = c;
+    while left_rest > lo && dist(left_rest - 1, &m1) > tol {
+        left_rest -= 1;
+    }
+    Some(Lead { left_rest, reached })
+}
+
 /// Linear resampling of a cycle to `n` poses, uniform in τ.
 fn resample_poses(poses: &[Pose], n: usize) -> Vec<Pose> {
     let m = poses.len();
@@ -1362,14 +1575,29 @@ impl Builder<'_> {
         report.period_s = period.map(|p| p as f64 / rate);
         let noise = noise_floor(&a, config);
         report.noise_floor = noise;
-        let (segs, _) = segments(&a, noise, period, config);
+        let (segs, top) = segments(&a, noise, period, config);
         report.cycles_found = segs.len();
+        let floors: Vec<usize> = std::iter::once(0)
+            .chain(segs.iter().map(|g| g.end + 1))
+            .collect();
         let cycles = segs
             .into_iter()
-            .map(|seg| {
-                let seg = match config.ends {
+            .zip(floors)
+            .map(|(seg, lo)| {
+                let trimmed = match config.ends {
                     Ends::Articulation => trim_to_articulation(s, active, seg, &a, noise, config),
                     Ends::Rest => seg,
+                };
+                let held_end = trimmed.end != seg.end;
+                let lead_hold = (trimmed.start != seg.start).then_some(trimmed.start);
+                let ends = ReadEnds {
+                    held_end,
+                    lead_hold,
+                };
+                let start = cycle_start(s, active, &a, seg, lo, noise, top, ends, config);
+                let seg = Segment {
+                    start: start.min(trimmed.end),
+                    ..trimmed
                 };
                 let poses: Vec<Pose> = (seg.start..=seg.end).map(|i| s.pose(i)).collect();
                 let lost = s

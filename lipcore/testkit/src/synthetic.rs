@@ -88,14 +88,7 @@ impl Settings {
             duration: (d_lo, d_lo + rng.range(0.2, 0.9)),
             amplitude: (a_lo, 2.0 - a_lo),
             gap: (g_lo, g_lo + rng.range(0.1, 1.0)),
-            transition: (
-                0.0,
-                if std::env::var_os("JUMP").is_some() {
-                    0.0
-                } else {
-                    t_hi
-                },
-            ),
+            transition: (0.0, t_hi),
             noise: rng.range(0.0, 0.015),
             tremor: rng.range(0.0, 0.015),
             tremor_hz: (3.0, 9.0),
@@ -195,11 +188,28 @@ fn lost_rows(settings: &Settings, frames: usize, rng: &mut Rng) -> Vec<bool> {
 /// A Live Link Face CSV of `cycle` repeated about `rest` as `settings` say, drawn from `rng`:
 /// the clean signal built per output frame directly, then noise and tremor.
 pub fn make_capture(cycle: &[Pose], rest: &Pose, settings: &Settings, rng: &mut Rng) -> String {
+    make_timed_capture(cycle, rest, settings, rng).0
+}
+
+/// [`make_capture`] with the truth: the capture's text and where each repetition of the cycle
+/// lies on its timeline, `(start_s, end_s)` from the capture's first row (the same draws, so
+/// the text is the one [`make_capture`] makes).
+pub fn make_timed_capture(
+    cycle: &[Pose],
+    rest: &Pose,
+    settings: &Settings,
+    rng: &mut Rng,
+) -> (String, Vec<(f64, f64)>) {
     let mut rest = *rest;
     for v in rest.0.iter_mut() {
         *v = (*v + rng.range(-settings.rest_jitter, settings.rest_jitter)).clamp(0.0, 1.0);
     }
     let pieces = pieces(cycle, &rest, settings, rng);
+    let spans = pieces
+        .iter()
+        .filter(|p| matches!(p.2, Piece::Cycle { .. }))
+        .map(|p| (p.0, p.1))
+        .collect();
     let rate = settings.rate_hz as f64;
     let frames = (settings.seconds * rate) as usize;
     // Tremor: one sinusoid per channel, random phase, one frequency.
@@ -259,7 +269,7 @@ pub fn make_capture(cycle: &[Pose], rest: &Pose, settings: &Settings, rng: &mut 
         }
         out.push('\n');
     }
-    out
+    (out, spans)
 }
 
 /// The `n` channels with the largest range over `cycle`, most active first.
