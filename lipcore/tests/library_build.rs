@@ -172,11 +172,38 @@ fn recovers_the_published_visemes_from_synthetic_captures() {
     let Some(library) = published() else { return };
     use VisemeId::*;
     let bars = Bars {
-        at_bar: &[V1Bpm, V3D, V6Zcs, V7Zh, V8A, V9O, V11I],
-        min_at_bar: 8,
-        min_mean_pcc: 0.92,
+        at_bar: &[V1Bpm, V3D, V6Zcs, V7Zh, V8A, V9O, V11I, V14Ai],
+        min_at_bar: 9,
+        min_mean_pcc: 0.96,
     };
     check_recovery(&library, "published", 1..4, 40.0, &bars);
+}
+
+/// The published V2_F has no lip motion (all zeros): its captures build as a still viseme,
+/// with a warning naming it, never an error.
+#[test]
+fn the_published_v2_f_builds_as_a_still_viseme_with_a_warning() {
+    let Some(library) = published() else { return };
+    for seed in 1..4 {
+        let mut rng = Rng(seed);
+        let settings = Settings::random(&mut rng, 40.0);
+        let source = library.viseme(VisemeId::V2F).frames();
+        let text = synthetic::make_capture(source, &library.rest(), &settings, &mut rng);
+        let capture = livelink::parse("V2_F.csv", &text, &ParseOptions::default()).unwrap();
+        let take = Take {
+            name: "V2_F.csv",
+            capture: &capture,
+            range_s: None,
+        };
+        let built = build::build_viseme(VisemeId::V2F, &[take], None, &BuildConfig::default())
+            .unwrap_or_else(|e| panic!("seed {seed}: {e} ({settings:?})"));
+        assert!(built.no_motion, "seed {seed}: {:?}", built.warnings);
+        assert!(
+            built.warnings.iter().any(|w| w.contains("V2_F")),
+            "seed {seed}: {:?}",
+            built.warnings
+        );
+    }
 }
 
 #[test]
@@ -184,8 +211,8 @@ fn recovers_our_visemes_from_synthetic_captures() {
     let library = VisemeLibrary::embedded().unwrap();
     let bars = Bars {
         at_bar: &[],
-        min_at_bar: 6,
-        min_mean_pcc: 0.88,
+        min_at_bar: 7,
+        min_mean_pcc: 0.92,
     };
     check_recovery(&library, "ours", 1..4, 40.0, &bars);
 }
@@ -267,11 +294,8 @@ fn build_all(library: &VisemeLibrary, seed: u64) -> VisemeLibrary {
 }
 
 /// The round trip: S1–S4 generated (method D) with the built library and with its source,
-/// compared on jawOpen, printed per sentence. The bar, PCC ≥ 0.95, is asserted for the
-/// published library (`min_pcc`); for ours it is **not met yet** (0.92–0.95: our cycles open and
-/// close with a stretch at rest that no capture with rest gaps can delimit, so the built cycles
-/// are the motion alone, stretched), and the assertion guards what is reached.
-fn round_trip(source: &VisemeLibrary, label: &str, min_pcc: f64) {
+/// compared on jawOpen, printed per sentence; the bar, PCC ≥ 0.95, asserted.
+fn round_trip(source: &VisemeLibrary, label: &str) {
     let built = build_all(source, 11);
     let config = GenerationConfig::default();
     for (name, specs) in material::SENTENCES {
@@ -291,8 +315,8 @@ fn round_trip(source: &VisemeLibrary, label: &str, min_pcc: f64) {
             if pcc >= 0.95 { "bar met" } else { "bar missed" }
         );
         assert!(
-            pcc >= min_pcc,
-            "{label} {name}: jawOpen PCC {pcc:.3}, below {min_pcc}"
+            pcc >= 0.95,
+            "{label} {name}: jawOpen PCC {pcc:.3}, below 0.95"
         );
     }
 }
@@ -300,7 +324,7 @@ fn round_trip(source: &VisemeLibrary, label: &str, min_pcc: f64) {
 #[test]
 fn round_trip_through_a_built_library_keeps_s1_to_s4() {
     if let Some(library) = published() {
-        round_trip(&library, "published", 0.95);
+        round_trip(&library, "published");
     }
-    round_trip(&VisemeLibrary::embedded().unwrap(), "ours", 0.92);
+    round_trip(&VisemeLibrary::embedded().unwrap(), "ours");
 }

@@ -18,7 +18,11 @@
 //!    tracked frames). Otherwise from the take's quiet stretches: the frames whose speed over
 //!    the active channels is below `quiet_fraction` of the take's 95th-percentile speed, and of
 //!    those the quarter least activated (the mouth at rest is the least deformed quiet pose);
-//!    their per-channel median.
+//!    their per-channel median. That rest is then refined to the pose the face comes back to
+//!    after each cycle: the median of the first `hold_min_s` of quiet frames after every fall
+//!    from a large excursion (above half the take's peak activity), since the least activated
+//!    quiet pose can be a cycle's lead posture (the published `V1_BPM` holds one below rest),
+//!    held longer than the rest between repetitions.
 //! 5. **Activity and period.** The activity is the distance from rest over the active
 //!    channels. Its autocorrelation gives the take's period (the strongest peak between
 //!    `min_period_s` and `max_period_s`; the shortest lag within 90 % of it, so a multiple of
@@ -960,6 +964,7 @@ fn cycle_start(
     a: &[f64],
     seg: Segment,
     lo: usize,
+    rest: &Pose,
     noise: f64,
     top: f64,
     ends: ReadEnds,
@@ -977,7 +982,7 @@ fn cycle_start(
     let mut rise = (seg.start..=seg.end)
         .find(|&i| at(i) > dep)
         .unwrap_or(seg.start);
-    while rise > lo && at(rise - 1) < at(rise) {
+    while rise > lo && at(rise - 1) < at(rise) && at(rise) > noise {
         rise -= 1;
     }
     let hold = ((config.hold_min_s * rate).round() as usize).max(2);
@@ -990,7 +995,7 @@ fn cycle_start(
     {
         lead_lo = g + 1;
     }
-    if let Some(lead) = lead_posture(s, active, lead_lo, rise, hold, noise, config) {
+    if let Some(lead) = lead_posture(s, active, lead_lo, rise, hold, rest, noise, config) {
         return match config.ends {
             Ends::Articulation => lead.reached,
             Ends::Rest => lead.left_rest,
@@ -999,7 +1004,16 @@ fn cycle_start(
     if config.ends == Ends::Rest || !held_end {
         return rise;
     }
-    if let Some(start) = lead_hold {
+    // An approach moves every active channel from rest straight to where the cycle starts.
+    let tol = config.hold_tolerance * top;
+    let straight = |to: usize| {
+        active.iter().all(|&c| {
+            let (v0, v1) = (s.value(c, rise), s.value(c, to));
+            let (lo, hi) = (v0.min(v1) - tol, v0.max(v1) + tol);
+            (rise..=to).all(|i| (lo..=hi).contains(&s.value(c, i)))
+        })
+    };
+    if let Some(start) = lead_hold.filter(|&h| h > rise && straight(h)) {
         return start;
     }
     // No lead posture: a fast move from rest that pauses (its speed falls below half its
@@ -1019,13 +1033,14 @@ fn cycle_start(
         peak = peak.max(before);
         if here <= before && here < after && here < config.approach_pause * peak {
             if at(m) > 2.0 * noise {
-                // A pause, not the articulation turning back (its peak).
-                let (u, w) = (velocity(m.saturating_sub(2)), velocity(m + 2));
-                let dot: f64 = u.iter().zip(&w).map(|(x, y)| x * y).sum();
-                let norms = (u.iter().map(|x| x * x).sum::<f64>()
-                    * w.iter().map(|x| x * x).sum::<f64>())
-                .sqrt();
-                if dot >= -0.5 * norms {
+                // A pause, not the articulation turning back (its peak): no channel goes back
+                // the way it came within `hold` frames.
+                let turns_back = active.iter().any(|&c| {
+                    let (v0, vm) = (s.value(c, rise), s.value(c, m));
+                    let way = (vm - v0).signum();
+                    (m + 1..=(m + hold).min(seg.end)).any(|i| (s.value(c, i) - vm) * way < -tol)
+                });
+                if !turns_back && straight(m) {
                     return m;
                 }
             }
@@ -1055,12 +1070,14 @@ struct Lead {
 /// channels), when the later level is a held posture (`hold` frames or more) that stands out:
 /// its distance from the earlier level at least `lead_contrast` × the frames' RMS deviation
 /// from their own level, and half the activity's noise floor.
+#[allow(clippy::too_many_arguments)]
 fn lead_posture(
     s: &Signal,
     active: &[Channel],
     lo: usize,
     rise: usize,
     hold: usize,
+    rest: &Pose,
     noise: f64,
     config: &BuildConfig,
 ) -> Option<Lead> {
@@ -1119,6 +1136,19 @@ fn lead_posture(
         .sum::<f64>()
         .sqrt();
     if delta < config.lead_contrast * rms || delta < 0.5 * noise {
+        return None;
+    }
+    // The earlier level is the rest pose (not the end of the previous cycle), the later one
+    // further from it.
+    let from_rest = |m: &[f64]| -> f64 {
+        active
+            .iter()
+            .zip(m)
+            .map(|(&ch, v)| (v - rest.get(ch)).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    if from_rest(&m1) > noise || from_rest(&m2) <= from_rest(&m1) {
         return None;
     }
     let tol = (0.25 * delta).max(1.5 * rms);
@@ -1594,7 +1624,7 @@ impl Builder<'_> {
                     held_end,
                     lead_hold,
                 };
-                let start = cycle_start(s, active, &a, seg, lo, noise, top, ends, config);
+                let start = cycle_start(s, active, &a, seg, lo, &rest, noise, top, ends, config);
                 let seg = Segment {
                     start: start.min(trimmed.end),
                     ..trimmed
@@ -1718,31 +1748,42 @@ impl Builder<'_> {
 }
 
 /// Step 4, without a neutral capture: the rest refined from the quiet stretches' `rest` to
-/// the median of the frames between the cycles found with it (the least activated quiet pose
-/// can be a cycle's lead posture); `rest` itself when fewer than 10 frames lie between.
+/// the pose the face comes back to after each cycle — the median of the `hold_min_s` of
+/// quiet frames that follow each fall from the take's large excursions (above half its peak
+/// activity) — since the least activated quiet pose can be a cycle's lead posture, held
+/// longer than the rest between repetitions; `rest` itself when fewer than 10 such frames
+/// are tracked.
 fn refine_rest(s: &Signal, active: &[Channel], rest: Pose, config: &BuildConfig) -> Pose {
     let a = activity(s, active, &rest);
-    let (segs, _) = segments(
-        &a,
-        noise_floor(&a, config),
-        period_frames(&a, config),
-        config,
-    );
-    let mut inside = vec![false; s.len()];
-    for seg in &segs {
-        for f in inside.iter_mut().take(seg.end + 1).skip(seg.start) {
-            *f = true;
+    let n = a.len();
+    let high = 0.5 * percentile(&a, 0.99);
+    let sp = speed(s, active, config.sample_rate_hz);
+    let quiet = config.quiet_fraction * percentile(&sp, 0.95);
+    let hold = ((config.hold_min_s * config.sample_rate_hz).round() as usize).max(2);
+    let above = |i: usize| a.get(i).is_some_and(|v| *v > high);
+    let mut after: Vec<Pose> = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if !above(i) || above(i + 1) {
+            i += 1;
+            continue;
         }
+        // The end of a large excursion: through the fall, then its first quiet frames.
+        let mut j = i + 1;
+        while j < n && !above(j) && sp.get(j).is_some_and(|v| *v > quiet) {
+            j += 1;
+        }
+        let mut k = j;
+        while k < n && k < j + hold && !above(k) && sp.get(k).is_some_and(|v| *v <= quiet) {
+            if !s.mask.get(k).copied().unwrap_or(true) {
+                after.push(s.pose(k));
+            }
+            k += 1;
+        }
+        i = k.max(i + 1);
     }
-    let between: Vec<Pose> = inside
-        .iter()
-        .zip(&s.mask)
-        .enumerate()
-        .filter(|(_, (inside, lost))| !**inside && !**lost)
-        .map(|(i, _)| s.pose(i))
-        .collect();
-    if between.len() >= 10 {
-        median_pose(&between)
+    if after.len() >= 10 {
+        median_pose(&after)
     } else {
         rest
     }

@@ -200,7 +200,20 @@ pub fn make_timed_capture(
     settings: &Settings,
     rng: &mut Rng,
 ) -> (String, Vec<(f64, f64)>) {
-    let mut rest = *rest;
+    // A cycle without lip motion (the published V2_F) is a face that does not move: repeating
+    // it is holding its pose, not jumping between it and the rest pose.
+    let still = Channel::ALL.into_iter().all(|c| {
+        let (lo, hi) = cycle
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                (l.min(p.get(c)), h.max(p.get(c)))
+            });
+        hi - lo < 0.01
+    });
+    let mut rest = match (still, cycle.first()) {
+        (true, Some(pose)) => *pose,
+        _ => *rest,
+    };
     for v in rest.0.iter_mut() {
         *v = (*v + rng.range(-settings.rest_jitter, settings.rest_jitter)).clamp(0.0, 1.0);
     }
