@@ -54,7 +54,10 @@
 //!      more motion), or, without a hold, a pause of the move from rest within
 //!      `transition_max_s` of the rise — its speed below `approach_pause` × its peak, the
 //!      motion going on after it rather than turning back (that is the articulation's peak) —
-//!      is the approach, left out;
+//!      is the approach, left out — unless, over the viseme's takes, the durations of the
+//!      moves read so correlate with those of the rest of their cycles (Pearson r ≥
+//!      `approach_scaling`, 8 or more of them): a speaker's approach takes its own time, what
+//!      belongs to the articulation lasts in proportion to it, so such moves are kept;
 //!    - else the cycle starts at the foot of the rise.
 //!
 //!    With `rest` the cycle is the whole excursion, rest to rest, and the fused cycle is pinned
@@ -95,7 +98,7 @@ pub enum Ends {
 
 /// Every parameter of a library build (the `[library]` configuration section).
 ///
-/// Its 24 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
+/// Its 25 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
 /// key of `[library]` (`library.dtw_iterations` in `--set` and in errors), and a user tunes them
 /// one at a time; nesting them would lengthen every key without grouping anything a user
 /// changes together.
@@ -143,6 +146,10 @@ pub struct BuildConfig {
     /// A move from rest without a lead posture is an approach (left out) where its speed
     /// falls below this fraction of its peak (default 0.5).
     pub approach_pause: f64,
+    /// Moves read as approaches from rest whose durations correlate at least this much with
+    /// the durations of the rest of their cycles scale with the articulation, so belong to it
+    /// and are kept (default 0.5).
+    pub approach_scaling: f64,
     /// Cycles shorter than this × the median duration are rejected (default 0.5).
     pub min_duration_ratio: f64,
     /// Cycles longer than this × the median duration are rejected (default 2).
@@ -179,6 +186,7 @@ impl Default for BuildConfig {
             transition_max_s: 0.25,
             lead_contrast: 1.5,
             approach_pause: 0.5,
+            approach_scaling: 0.5,
             min_duration_ratio: 0.5,
             max_duration_ratio: 2.0,
             min_amplitude_ratio: 0.4,
@@ -240,6 +248,7 @@ impl BuildConfig {
             ("min_duration_ratio", self.min_duration_ratio),
             ("min_amplitude_ratio", self.min_amplitude_ratio),
             ("dtw_band", self.dtw_band),
+            ("approach_pause", self.approach_pause),
         ] {
             if !fraction(v) {
                 return bad(field, v, "strictly between 0 and 1");
@@ -251,6 +260,12 @@ impl BuildConfig {
                 self.peak_threshold,
                 "above departure_threshold",
             );
+        }
+        if !(self.approach_scaling.is_finite() && (-1.0..=1.0).contains(&self.approach_scaling)) {
+            return bad("approach_scaling", self.approach_scaling, "in [-1, 1]");
+        }
+        if !(self.lead_contrast.is_finite() && self.lead_contrast > 0.0) {
+            return bad("lead_contrast", self.lead_contrast, "above 0");
         }
         if !(self.min_similarity.is_finite() && (-1.0..1.0).contains(&self.min_similarity)) {
             return bad("min_similarity", self.min_similarity, "in [-1, 1)");
@@ -969,7 +984,7 @@ fn cycle_start(
     top: f64,
     ends: ReadEnds,
     config: &BuildConfig,
-) -> usize {
+) -> Start {
     let ReadEnds {
         held_end,
         lead_hold,
@@ -996,13 +1011,21 @@ fn cycle_start(
         lead_lo = g + 1;
     }
     if let Some(lead) = lead_posture(s, active, lead_lo, rise, hold, rest, noise, config) {
-        return match config.ends {
+        let plain = match config.ends {
             Ends::Articulation => lead.reached,
             Ends::Rest => lead.left_rest,
         };
+        return Start {
+            plain,
+            approach: None,
+        };
     }
+    let plain = Start {
+        plain: rise,
+        approach: None,
+    };
     if config.ends == Ends::Rest || !held_end {
-        return rise;
+        return plain;
     }
     // An approach moves every active channel from rest straight to where the cycle starts.
     let tol = config.hold_tolerance * top;
@@ -1014,7 +1037,10 @@ fn cycle_start(
         })
     };
     if let Some(start) = lead_hold.filter(|&h| h > rise && straight(h)) {
-        return start;
+        return Start {
+            approach: Some(start),
+            ..plain
+        };
     }
     // No lead posture: a fast move from rest that pauses (its speed falls below half its
     // peak, the motion going on the same way after) within `transition_max_s` is the approach.
@@ -1041,13 +1067,16 @@ fn cycle_start(
                     (m + 1..=(m + hold).min(seg.end)).any(|i| (s.value(c, i) - vm) * way < -tol)
                 });
                 if !turns_back && straight(m) {
-                    return m;
+                    return Start {
+                        approach: Some(m),
+                        ..plain
+                    };
                 }
             }
             break;
         }
     }
-    rise
+    plain
 }
 
 /// How step 7 read a cycle's ends: whether it ends on a held target, and where the hold
@@ -1056,6 +1085,70 @@ fn cycle_start(
 struct ReadEnds {
     held_end: bool,
     lead_hold: Option<usize>,
+}
+
+/// Where a cycle may start (step 7): at `plain`, or, when the move from rest before it is an
+/// approach, where that approach ends.
+#[derive(Clone, Copy)]
+struct Start {
+    plain: usize,
+    approach: Option<usize>,
+}
+
+/// A cycle found in a take: its frames (starting at [`Start::plain`]) and where its approach
+/// from rest ends, if it has one.
+struct Candidate {
+    seg: Segment,
+    approach: Option<usize>,
+}
+
+/// Step 7, over every take of a viseme: whether the moves read as approaches from rest are
+/// left out. A speaker's approach takes its own time, while what belongs to the articulation
+/// lasts in proportion to it; so when those moves' durations correlate with the durations of
+/// the rest of their cycles (Pearson r ≥ `approach_scaling`, over 8 or more), they are part of
+/// the cycle and kept.
+fn approaches_are_apart<'a>(
+    cycles: impl Iterator<Item = &'a Candidate>,
+    config: &BuildConfig,
+) -> bool {
+    let (moves, rests): (Vec<f64>, Vec<f64>) = cycles
+        .filter_map(|c| {
+            let m = c.approach?;
+            Some(((m - c.seg.start) as f64, (c.seg.end - m) as f64))
+        })
+        .unzip();
+    if moves.len() < 8 {
+        return true;
+    }
+    crate::metrics::pearson(&moves, &rests).is_none_or(|r| r < config.approach_scaling)
+}
+
+/// The report and poses of the cycle `seg` of take number `ti` (signal `s`); a cycle touching
+/// a held tracking gap is rejected.
+fn cycle_of(ti: usize, s: &Signal, seg: Segment, rate: f64) -> (CycleReport, Vec<Pose>) {
+    let poses: Vec<Pose> = (seg.start..=seg.end).map(|i| s.pose(i)).collect();
+    let lost = s
+        .mask
+        .iter()
+        .take(seg.end + 1)
+        .skip(seg.start)
+        .filter(|m| **m)
+        .count();
+    let cycle = CycleReport {
+        take: ti,
+        start_s: s.offset_s + seg.start as f64 / rate,
+        end_s: s.offset_s + seg.end as f64 / rate,
+        peak_activity: seg.peak,
+        similarity: None,
+        kept: lost == 0,
+        rejected_because: (lost > 0).then(|| {
+            format!(
+                "tracking lost for {:.2} s inside the cycle",
+                lost as f64 / rate
+            )
+        }),
+    };
+    (cycle, poses)
 }
 
 /// A posture held before the rise, away from the rest before it (see [`lead_posture`]).
@@ -1495,8 +1588,8 @@ struct Cut {
     report: TakeReport,
     /// The take's rest pose.
     rest: Pose,
-    /// The cycles found, each with its poses (frames `start..=end` of the take).
-    cycles: Vec<(CycleReport, Vec<Pose>)>,
+    /// The cycles found, each with the end of its approach from rest if it has one.
+    cycles: Vec<Candidate>,
     /// Why the take was left out, if it was.
     warning: Option<String>,
 }
@@ -1533,28 +1626,31 @@ impl Builder<'_> {
             rests: Vec::new(),
             warnings: Vec::new(),
         };
+        let mut found: Vec<(usize, Candidate)> = Vec::new();
         for (ti, ((take, s), range)) in takes.iter().zip(signals).zip(ranges).enumerate() {
-            let cut = self.cut_take(ti, take, s, range);
+            let cut = self.cut_take(take, s, range);
             out.warnings.extend(cut.warning);
             out.rests.push(cut.rest);
-            for (cycle, poses) in cut.cycles {
-                out.cycles.push(cycle);
-                out.cycle_poses.push(poses);
-            }
+            found.extend(cut.cycles.into_iter().map(|c| (ti, c)));
             out.reports.push(cut.report);
+        }
+        let trim = approaches_are_apart(found.iter().map(|(_, c)| c), self.config);
+        for (ti, c) in found {
+            let Some(s) = signals.get(ti) else { continue };
+            let seg = match c.approach {
+                Some(start) if trim => Segment { start, ..c.seg },
+                _ => c.seg,
+            };
+            let (cycle, poses) = cycle_of(ti, s, seg, self.config.sample_rate_hz);
+            out.cycles.push(cycle);
+            out.cycle_poses.push(poses);
         }
         out
     }
 
-    /// Steps 4 to 8 for take number `ti`, `s` its signal and `range` its robust ranges: the
-    /// rest, the cycles, and the cycles touching a held tracking gap rejected.
-    fn cut_take(
-        &self,
-        ti: usize,
-        take: &Take<'_>,
-        s: &Signal,
-        range: &[f64; CHANNEL_COUNT],
-    ) -> Cut {
+    /// Steps 4 to 7 for one take, `s` its signal and `range` its robust ranges: the rest and
+    /// the cycles, with their approaches from rest (which [`Builder::cut_takes`] decides on).
+    fn cut_take(&self, take: &Take<'_>, s: &Signal, range: &[f64; CHANNEL_COUNT]) -> Cut {
         let (config, active) = (self.config, &self.active[..]);
         let rate = config.sample_rate_hz;
         let take_range = range.iter().copied().fold(0.0, f64::max);
@@ -1625,33 +1721,14 @@ impl Builder<'_> {
                     lead_hold,
                 };
                 let start = cycle_start(s, active, &a, seg, lo, &rest, noise, top, ends, config);
-                let seg = Segment {
-                    start: start.min(trimmed.end),
-                    ..trimmed
-                };
-                let poses: Vec<Pose> = (seg.start..=seg.end).map(|i| s.pose(i)).collect();
-                let lost = s
-                    .mask
-                    .iter()
-                    .take(seg.end + 1)
-                    .skip(seg.start)
-                    .filter(|m| **m)
-                    .count();
-                let cycle = CycleReport {
-                    take: ti,
-                    start_s: s.offset_s + seg.start as f64 / rate,
-                    end_s: s.offset_s + seg.end as f64 / rate,
-                    peak_activity: seg.peak,
-                    similarity: None,
-                    kept: lost == 0,
-                    rejected_because: (lost > 0).then(|| {
-                        format!(
-                            "tracking lost for {:.2} s inside the cycle",
-                            lost as f64 / rate
-                        )
-                    }),
-                };
-                (cycle, poses)
+                let end = trimmed.end;
+                Candidate {
+                    seg: Segment {
+                        start: start.plain.min(end),
+                        ..trimmed
+                    },
+                    approach: start.approach.map(|m| m.min(end)),
+                }
             })
             .collect();
         Cut {
