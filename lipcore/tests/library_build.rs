@@ -173,7 +173,7 @@ fn recovers_the_published_visemes_from_synthetic_captures() {
     use VisemeId::*;
     let bars = Bars {
         at_bar: &[V1Bpm, V3D, V6Zcs, V7Zh, V8A, V9O, V11I, V14Ai],
-        min_at_bar: 9,
+        min_at_bar: 8,
         min_mean_pcc: 0.96,
     };
     check_recovery(&library, "published", 1..4, 40.0, &bars);

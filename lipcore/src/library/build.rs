@@ -35,7 +35,8 @@
 //!    the rest level on both sides (to the local minima of the activity).
 //! 7. **Ends** (`ends`). With `articulation` (the default) a fast transition (at most
 //!    `transition_max_s`) out of a hold at the end of a cycle is not part of the articulation:
-//!    the cycle ends where the final hold ends. A hold is `hold_min_s` or longer with every
+//!    the cycle ends where the fall back to rest begins, after the final hold (or after the
+//!    target's last movement, as the published `V12_U`'s rises at its end). A hold is `hold_min_s` or longer with every
 //!    active channel within `hold_tolerance` × the cycle's peak activity, away from rest. This
 //!    reads a take whose cycles, like those of the published library, end on the held target
 //!    (its `V8_A` ends at jawOpen 0.95) without the speaker's return to rest. The start is
@@ -54,10 +55,13 @@
 //!      more motion), or, without a hold, a pause of the move from rest within
 //!      `transition_max_s` of the rise — its speed below `approach_pause` × its peak, the
 //!      motion going on after it rather than turning back (that is the articulation's peak) —
-//!      is the approach, left out — unless, over the viseme's takes, the durations of the
-//!      moves read so correlate with those of the rest of their cycles (Pearson r ≥
-//!      `approach_scaling`, 8 or more of them): a speaker's approach takes its own time, what
-//!      belongs to the articulation lasts in proportion to it, so such moves are kept;
+//!      or, without a pause, where the path bends off the straight line an approach runs on
+//!      (every channel in step, within half the noise floor), is the approach, left out —
+//!      provided the move took every channel straight from rest, and unless, over the
+//!      viseme's takes, the durations of the moves read so correlate with those of their
+//!      cycles (Pearson r ≥ `approach_scaling`, 8 or more of them): a speaker's approach takes
+//!      its own time, what belongs to the articulation lasts in proportion to it, so such
+//!      moves are kept;
 //!    - else the cycle starts at the foot of the rise.
 //!
 //!    With `rest` the cycle is the whole excursion, rest to rest, and the fused cycle is pinned
@@ -147,8 +151,8 @@ pub struct BuildConfig {
     /// falls below this fraction of its peak (default 0.5).
     pub approach_pause: f64,
     /// Moves read as approaches from rest whose durations correlate at least this much with
-    /// the durations of the rest of their cycles scale with the articulation, so belong to it
-    /// and are kept (default 0.5).
+    /// the durations of their cycles scale with the articulation, so belong to it and are kept
+    /// (default 0.6).
     pub approach_scaling: f64,
     /// Cycles shorter than this × the median duration are rejected (default 0.5).
     pub min_duration_ratio: f64,
@@ -186,7 +190,7 @@ impl Default for BuildConfig {
             transition_max_s: 0.25,
             lead_contrast: 1.5,
             approach_pause: 0.5,
-            approach_scaling: 0.5,
+            approach_scaling: 0.6,
             min_duration_ratio: 0.5,
             max_duration_ratio: 2.0,
             min_amplitude_ratio: 0.4,
@@ -942,6 +946,15 @@ fn trim_to_articulation(
         }
         j -= 1;
     }
+    // The return to rest is the fall that ends the excursion: the cycle goes on to where it
+    // starts (the target may still move after the hold, as the published V12_U's does).
+    if out.end != seg.end {
+        let mut k = seg.end;
+        while k > out.end && at(k - 1) > at(k) {
+            k -= 1;
+        }
+        out.end = k;
+    }
     // Start: the earliest frame within `transition` of the start that opens a hold followed
     // by more motion before the end (a lead hold; a rise into the final hold is articulation).
     // Only a cycle that ends on a held target (not back at rest) is read this way: one that
@@ -1076,7 +1089,46 @@ fn cycle_start(
             break;
         }
     }
-    plain
+    // Nor a pause: an approach runs on a straight line from rest (every channel in step), so
+    // where the path bends off its line, within `transition_max_s`, the articulation begins.
+    let bend = bend_after(s, active, rise, last, 0.5 * noise);
+    match bend {
+        Some(m) if at(m) > 2.0 * noise && straight(m) => Start {
+            approach: Some(m),
+            ..plain
+        },
+        _ => plain,
+    }
+}
+
+/// The last frame `m` in `from + 2..last` up to which the path of the `active` channels from
+/// `from` stays within `tol` of the straight line from `from` to `m`, when the path bends off
+/// before `last`; `None` when it runs straight to `last` (or bends at once).
+fn bend_after(s: &Signal, active: &[Channel], from: usize, last: usize, tol: f64) -> Option<usize> {
+    let point = |i: usize| -> Vec<f64> { active.iter().map(|&c| s.value(c, i)).collect() };
+    let p0 = point(from);
+    let off_line = |m: usize| -> bool {
+        let pm = point(m);
+        let d: Vec<f64> = pm.iter().zip(&p0).map(|(a, b)| a - b).collect();
+        let len2: f64 = d.iter().map(|v| v * v).sum();
+        if len2 <= 0.0 {
+            return false;
+        }
+        (from + 1..m).any(|i| {
+            let x: Vec<f64> = point(i).iter().zip(&p0).map(|(a, b)| a - b).collect();
+            let t = (x.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>() / len2).clamp(0.0, 1.0);
+            let e2: f64 = x.iter().zip(&d).map(|(a, b)| (a - t * b).powi(2)).sum();
+            e2 > tol * tol
+        })
+    };
+    let mut straight_to = None;
+    for m in from + 2..last {
+        if off_line(m) {
+            return straight_to;
+        }
+        straight_to = Some(m);
+    }
+    None
 }
 
 /// How step 7 read a cycle's ends: whether it ends on a held target, and where the hold
@@ -1105,8 +1157,8 @@ struct Candidate {
 /// Step 7, over every take of a viseme: whether the moves read as approaches from rest are
 /// left out. A speaker's approach takes its own time, while what belongs to the articulation
 /// lasts in proportion to it; so when those moves' durations correlate with the durations of
-/// the rest of their cycles (Pearson r ≥ `approach_scaling`, over 8 or more), they are part of
-/// the cycle and kept.
+/// their cycles (Pearson r ≥ `approach_scaling`, over 8 or more), they are part of the cycle
+/// and kept.
 fn approaches_are_apart<'a>(
     cycles: impl Iterator<Item = &'a Candidate>,
     config: &BuildConfig,
@@ -1114,7 +1166,7 @@ fn approaches_are_apart<'a>(
     let (moves, rests): (Vec<f64>, Vec<f64>) = cycles
         .filter_map(|c| {
             let m = c.approach?;
-            Some(((m - c.seg.start) as f64, (c.seg.end - m) as f64))
+            Some(((m - c.seg.start) as f64, (c.seg.end - c.seg.start) as f64))
         })
         .unzip();
     if moves.len() < 8 {
