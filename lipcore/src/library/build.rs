@@ -47,9 +47,10 @@
 //!      rest before rising): the best single change of level (least squares over the active
 //!      channels) between the previous cycle and the rise, at most as long as the articulation
 //!      after it and after the last held tracking gap, that stands out — the two levels at
-//!      least `lead_contrast` × the frames' RMS deviation from their own level apart, and half
-//!      the noise floor. The cycle starts where the lead posture is reached (with `rest`, where
-//!      the face left rest for it);
+//!      least `lead_contrast` × the frames' RMS deviation from their own level apart, the
+//!      earlier one at rest (within the noise floor), the later further from it. The cycle
+//!      starts where the lead posture is reached (with `rest`, where the face left rest for
+//!      it);
 //!    - else, for a cycle that ends on a held target, the fast approach from rest into a
 //!      hold (the hold starting within `transition_max_s` of the cycle's start and followed by
 //!      more motion), or, without a hold, a pause of the move from rest within
@@ -1214,7 +1215,8 @@ struct Lead {
 /// The best single change of level over `lo..=rise` (least squares over the `active`
 /// channels), when the later level is a held posture (`hold` frames or more) that stands out:
 /// its distance from the earlier level at least `lead_contrast` × the frames' RMS deviation
-/// from their own level, and half the activity's noise floor.
+/// from their own level, the earlier level at rest (within the noise floor of `rest`), the
+/// later one further from it.
 #[allow(clippy::too_many_arguments)]
 fn lead_posture(
     s: &Signal,
@@ -1280,7 +1282,7 @@ fn lead_posture(
         .map(|(x, y)| (x - y) * (x - y))
         .sum::<f64>()
         .sqrt();
-    if delta < config.lead_contrast * rms || delta < 0.5 * noise {
+    if delta < config.lead_contrast * rms {
         return None;
     }
     // The earlier level is the rest pose (not the end of the previous cycle), the later one
