@@ -14,6 +14,9 @@
 //!   the command does besides writing files).
 //!
 //! Run: `cargo bench -p lipcore --bench library_build`.
+//!
+//! **Figures** (2026-12-22, a 2-core machine shared with other builds): build 133 ms, parse +
+//! build 236 ms — within the target with room to spare.
 
 use std::hint::black_box;
 

@@ -111,10 +111,12 @@ struct Bars<'a> {
 /// rest gaps can delimit: our own library, never the published one), and whether the issue's
 /// bar (PCC ≥ 0.95, RMSE ≤ 0.03) is met.
 ///
-/// **The bar is not met for every viseme yet** (see the printed table): the visemes in
-/// `bars.at_bar` must meet it in every set; for the others the test guards what is reached
-/// (every moving viseme builds, the count at the bar and the mean PCC per set), so that a
-/// regression fails.
+/// **The bar is not met for every viseme yet** (see the printed table and the accuracy section
+/// of `lipcore::library::build`): the visemes in `bars.at_bar` must meet it in every set; for
+/// the others the test guards what is reached (every moving viseme builds, the count at the
+/// bar and the mean PCC per set), so that a regression fails. Published library, seeds 1–3:
+/// 10, 10 and 8 of 13 at the bar, mean PCC 0.987, 0.988, 0.970 (before the cycle starts were
+/// read from what precedes the rise: 7, 5, 5 and 0.962, 0.919, 0.925).
 fn check_recovery(
     library: &VisemeLibrary,
     label: &str,

@@ -82,6 +82,28 @@
 //!
 //! Fewer than `min_cycles` kept cycles is an error naming the viseme. Everything is
 //! deterministic: the same captures and configuration give bit-identical output.
+//!
+//! # Accuracy
+//! Measured on synthetic captures made by `lipcore_testkit::synthetic` from the published
+//! library (`../shared/reference/visemes-hust`), one capture per viseme with random settings
+//! (`Settings::random`: 30 or 60 Hz, repetitions of 0.5–1.9 × the cycle's second, amplitudes
+//! ±5–30 % about rest, rest gaps of 0.1–1.6 s, approaches from rest of 0–0.2 s, tracking noise
+//! and tremor up to 0.015, lost-tracking bursts), against the source cycle on its nine most
+//! active channels, with the default configuration (2026-12-22):
+//! - seeds 1–8, 40 s captures: 74 of 104 builds meet the bar (mean PCC ≥ 0.95 and RMSE
+//!   ≤ 0.03; 47 before the cycle starts were read as above), mean PCC 0.985 (0.930);
+//! - seeds 101–110, 60 s captures, never tuned on: 92 of 130 (48), mean PCC 0.986 (0.925).
+//!
+//! `V1_BPM`, `V3_D`, `V6_ZCS`, `V7_ZH`, `V9_O`, `V14_AI` meet it in nearly every set, `V8_A`
+//! and `V11_I` in most, `V4_GKH` and `V10_E` in half or more. What is left: `V12_U` (mean PCC 0.94–0.96; its
+//! approach from rest runs on into its fast first movement, so a short one cannot be told from
+//! the articulation), `V13_V` (0.96–0.97: the reverse, its own straight first rise read as an
+//! approach) and the RMSE of `V5_JQX` and `V13_V` (0.05–0.06). The RMSE bar is also bounded by
+//! the captures themselves: the fused amplitude is the mean of the repetitions' random
+//! amplitudes, so with ±30 % amplitudes and 20–30 repetitions it is off by a few per cent (with
+//! the amplitudes fixed, 104 of the 130 meet the bar). The round trip (S1–S4 generated with a
+//! library built from such captures and with its source) keeps jawOpen PCC ≥ 0.996 for the
+//! published library and ≥ 0.959 for ours (`lipcore/tests/library_build.rs`).
 
 use serde::{Deserialize, Serialize};
 
