@@ -15,8 +15,9 @@
 //!
 //! Run: `cargo bench -p lipcore --bench library_build`.
 //!
-//! **Figures** (2026-12-22, a 2-core machine shared with other builds): build 133 ms, parse +
-//! build 236 ms — within the target with room to spare.
+//! **Figures** (2026-12-22, a 2-core machine shared with other builds, so ±30 % with its
+//! load): build 133–205 ms (the build before the issue-12 segmentation work: 241 ms), parse +
+//! build 236–316 ms — within the target with room to spare.
 
 use std::hint::black_box;
 
