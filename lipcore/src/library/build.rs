@@ -16,7 +16,8 @@
 //!    below `min_motion` has no motion: it is built as its rest pose held, with a warning.
 //! 4. **Rest pose.** From the neutral capture when one is given (per-channel median of its
 //!    tracked frames). Otherwise from the take's quiet stretches: the frames whose speed over
-//!    the active channels is below `quiet_fraction` of the take's 95th-percentile speed, and of
+//!    the active channels is below `quiet_fraction` of the take's 95th-percentile speed (or
+//!    among its slowest fifth, when tremor keeps every frame above that), and of
 //!    those the quarter least activated (the mouth at rest is the least deformed quiet pose);
 //!    their per-channel median. That rest is then refined to the pose the face comes back to
 //!    after each cycle: the median of the first `hold_min_s` of quiet frames after every fall
@@ -57,7 +58,7 @@
 //!      `transition_max_s` of the rise — its speed below `approach_pause` × its peak, the
 //!      motion going on after it rather than turning back (that is the articulation's peak) —
 //!      or, without a pause, where the path bends off the straight line an approach runs on
-//!      (every channel in step, within half the noise floor), is the approach, left out —
+//!      (every channel in step, within 0.3 × the noise floor), is the approach, left out —
 //!      provided the move took every channel straight from rest, and unless, over the
 //!      viseme's takes, the durations of the moves read so correlate with those of their
 //!      cycles (Pearson r ≥ `approach_scaling`, 8 or more of them): a speaker's approach takes
@@ -89,21 +90,26 @@
 //! (`Settings::random`: 30 or 60 Hz, repetitions of 0.5–1.9 × the cycle's second, amplitudes
 //! ±5–30 % about rest, rest gaps of 0.1–1.6 s, approaches from rest of 0–0.2 s, tracking noise
 //! and tremor up to 0.015, lost-tracking bursts), against the source cycle on its nine most
-//! active channels, with the default configuration (2026-12-22):
-//! - seeds 1–8, 40 s captures: 74 of 104 builds meet the bar (mean PCC ≥ 0.95 and RMSE
-//!   ≤ 0.03; 47 before the cycle starts were read as above), mean PCC 0.985 (0.930);
-//! - seeds 101–110, 60 s captures, never tuned on: 92 of 130 (48), mean PCC 0.986 (0.925).
+//! active channels, with the default configuration (2026-12-22; in brackets, before the cycle
+//! starts, the rest and the quiet speed were read as described here):
+//! - seeds 1–8, 40 s captures (developed on): 78 of 104 builds meet the bar (mean PCC
+//!   ≥ 0.95 and RMSE ≤ 0.03) (47), mean PCC 0.987 (0.930);
+//! - seeds 101–110, 60 s (one choice made on them, the bend tolerance): 93 of 130 (48), mean
+//!   PCC 0.985 (0.925);
+//! - seeds 201–210, 60 s, never tuned on: 111 of 130 (60), mean PCC 0.989 (0.913).
 //!
-//! `V1_BPM`, `V3_D`, `V6_ZCS`, `V7_ZH`, `V9_O`, `V14_AI` meet it in nearly every set, `V8_A`
-//! and `V11_I` in most, `V4_GKH` and `V10_E` in half or more. What is left: `V12_U` (mean PCC 0.94–0.96; its
-//! approach from rest runs on into its fast first movement, so a short one cannot be told from
-//! the articulation), `V13_V` (0.96–0.97: the reverse, its own straight first rise read as an
-//! approach) and the RMSE of `V5_JQX` and `V13_V` (0.05–0.06). The RMSE bar is also bounded by
-//! the captures themselves: the fused amplitude is the mean of the repetitions' random
-//! amplitudes, so with ±30 % amplitudes and 20–30 repetitions it is off by a few per cent (with
-//! the amplitudes fixed, 104 of the 130 meet the bar). The round trip (S1–S4 generated with a
-//! library built from such captures and with its source) keeps jawOpen PCC ≥ 0.996 for the
-//! published library and ≥ 0.959 for ours (`lipcore/tests/library_build.rs`).
+//! Over those 28 sets, `V1_BPM` meets the bar in 28, `V3_D` 28, `V7_ZH` 27, `V9_O` 27,
+//! `V6_ZCS` 26, `V14_AI` 26, `V8_A` 24, `V11_I` 23, `V10_E` 19, `V4_GKH` 17, `V12_U` 16,
+//! `V5_JQX` 12, `V13_V` 11. What is left: `V12_U` (mean PCC 0.95–0.96: its approach from rest
+//! runs on into its fast first movement, so a short one cannot always be told from the
+//! articulation), `V13_V` (0.97–0.98: the reverse, its own straight first rise sometimes read
+//! as an approach) and the RMSE of `V5_JQX`, `V13_V`, `V4_GKH` (0.03–0.06 on average). The RMSE
+//! bar is also bounded by the captures themselves: the fused amplitude is the mean of the
+//! repetitions' random amplitudes, so with ±30 % amplitudes and 20–30 repetitions it is off by
+//! a few per cent (with the amplitudes fixed, about a tenth more of the builds meet the bar).
+//! The round trip (S1–S4 generated with a library built from such captures and with its
+//! source) keeps jawOpen PCC ≥ 0.998 for the published library and ≥ 0.959 for ours
+//! (`lipcore/tests/library_build.rs`).
 
 use serde::{Deserialize, Serialize};
 
@@ -696,10 +702,17 @@ fn speed(s: &Signal, active: &[Channel], rate: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The speed below which a frame is quiet: `quiet_fraction` × the take's 95th-percentile speed,
+/// or the speed of its slowest fifth of frames when that is higher (tremor can keep every
+/// frame above the fraction, rest and holds alike).
+fn quiet_speed(sp: &[f64], config: &BuildConfig) -> f64 {
+    (config.quiet_fraction * percentile(sp, 0.95)).max(percentile(sp, 0.2))
+}
+
 /// Rest from the quiet stretches (module documentation, step 4). `None` without quiet frames.
 fn quiet_rest(s: &Signal, active: &[Channel], config: &BuildConfig) -> Option<Pose> {
     let sp = speed(s, active, config.sample_rate_hz);
-    let threshold = config.quiet_fraction * percentile(&sp, 0.95);
+    let threshold = quiet_speed(&sp, config);
     let quiet: Vec<usize> = s
         .mask
         .iter()
@@ -1113,8 +1126,9 @@ fn cycle_start(
         }
     }
     // Nor a pause: an approach runs on a straight line from rest (every channel in step), so
-    // where the path bends off its line, within `transition_max_s`, the articulation begins.
-    let bend = bend_after(s, active, rise, last, 0.5 * noise);
+    // where the path bends off its line (by 0.3 × the noise floor), within
+    // `transition_max_s`, the articulation begins.
+    let bend = bend_after(s, active, rise, last, 0.3 * noise);
     match bend {
         Some(m) if at(m) > 2.0 * noise && straight(m) => Start {
             approach: Some(m),
@@ -1911,7 +1925,7 @@ fn refine_rest(s: &Signal, active: &[Channel], rest: Pose, config: &BuildConfig)
     let n = a.len();
     let high = 0.5 * percentile(&a, 0.99);
     let sp = speed(s, active, config.sample_rate_hz);
-    let quiet = config.quiet_fraction * percentile(&sp, 0.95);
+    let quiet = quiet_speed(&sp, config);
     let hold = ((config.hold_min_s * config.sample_rate_hz).round() as usize).max(2);
     let above = |i: usize| a.get(i).is_some_and(|v| *v > high);
     let mut after: Vec<Pose> = Vec::new();
