@@ -1098,7 +1098,9 @@ fn cycle_start(
     let velocity = |i: usize| -> Vec<f64> {
         active
             .iter()
-            .map(|&c| s.value(c, (i + 1).min(s.len() - 1)) - s.value(c, i.saturating_sub(1)))
+            .map(|&c| {
+                s.value(c, (i + 1).min(s.len().saturating_sub(1))) - s.value(c, i.saturating_sub(1))
+            })
             .collect()
     };
     let speed = |i: usize| velocity(i).iter().map(|v| v * v).sum::<f64>().sqrt();
