@@ -96,21 +96,33 @@ fn moving(library: &VisemeLibrary) -> Vec<VisemeId> {
         .collect()
 }
 
+/// What a capture set must reach: the visemes that meet the bar (PCC ≥ 0.95, RMSE ≤
+/// 0.03) in every set, how many meet it per set at least, and the mean PCC over visemes.
+struct Bars<'a> {
+    at_bar: &'a [VisemeId],
+    min_at_bar: usize,
+    min_mean_pcc: f64,
+}
+
 /// Recovers every moving viseme of `library` from captures with random settings (one per
 /// seed). Prints, per viseme, mean PCC and RMSE over the source's nine most active channels
 /// against the identifiable part of the source cycle and against the whole cycle (they differ
 /// only where the cycle opens or closes with a stretch at the rest pose, which no capture with
-/// rest gaps can delimit), and whether the bar (PCC ≥ 0.95, RMSE ≤ 0.03) is met.
+/// rest gaps can delimit: our own library, never the published one), and whether the issue's
+/// bar (PCC ≥ 0.95, RMSE ≤ 0.03) is met.
 ///
-/// **The bar is not met for every viseme yet** (see the printed table): this test guards what
-/// is reached — every moving viseme builds, the mean PCC over visemes stays ≥ 0.8, and at
-/// least `min_at_bar` visemes per capture set meet the bar — so that a regression fails.
+/// **The bar is not met for every viseme yet** (see the printed table and the accuracy section
+/// of `lipcore::library::build`): the visemes in `bars.at_bar` must meet it in every set; for
+/// the others the test guards what is reached (every moving viseme builds, the count at the
+/// bar and the mean PCC per set), so that a regression fails. Published library, seeds 1–3:
+/// 11, 10 and 9 of 13 at the bar, mean PCC 0.991, 0.988, 0.980 (before the cycle starts were
+/// read from what precedes the rise: 7, 5, 5 and 0.962, 0.919, 0.925).
 fn check_recovery(
     library: &VisemeLibrary,
     label: &str,
     seeds: std::ops::Range<u64>,
     seconds: f64,
-    min_at_bar: usize,
+    bars: &Bars<'_>,
 ) {
     let mut failures = Vec::new();
     for seed in seeds {
@@ -136,15 +148,21 @@ fn check_recovery(
                             ""
                         }
                     );
+                    if !ok && bars.at_bar.contains(&id) {
+                        failures.push(format!(
+                            "seed {seed} {id}: PCC {pcc:.3} RMSE {rmse:.4}, the bar is PCC ≥ 0.95 and RMSE ≤ 0.03 ({settings:?})"
+                        ));
+                    }
                 }
                 Err(e) => failures.push(format!("seed {seed} {id}: {e} ({settings:?})")),
             }
         }
         let mean = pcc_sum / count.max(1) as f64;
         println!("{label} seed {seed}: {at_bar} of {count} at the bar, mean PCC {mean:.3}");
-        if at_bar < min_at_bar || mean < 0.8 {
+        if at_bar < bars.min_at_bar || mean < bars.min_mean_pcc {
             failures.push(format!(
-                "seed {seed}: {at_bar} of {count} at the bar (guard {min_at_bar}), mean PCC {mean:.3} ({settings:?})"
+                "seed {seed}: {at_bar} of {count} at the bar (guard {}), mean PCC {mean:.3} (guard {}) ({settings:?})",
+                bars.min_at_bar, bars.min_mean_pcc
             ));
         }
     }
@@ -154,13 +172,51 @@ fn check_recovery(
 #[test]
 fn recovers_the_published_visemes_from_synthetic_captures() {
     let Some(library) = published() else { return };
-    check_recovery(&library, "published", 1..4, 40.0, 4);
+    use VisemeId::*;
+    let bars = Bars {
+        at_bar: &[V1Bpm, V3D, V6Zcs, V7Zh, V8A, V9O, V11I, V14Ai],
+        min_at_bar: 9,
+        min_mean_pcc: 0.97,
+    };
+    check_recovery(&library, "published", 1..4, 40.0, &bars);
+}
+
+/// The published V2_F has no lip motion (all zeros): its captures build as a still viseme,
+/// with a warning naming it, never an error.
+#[test]
+fn the_published_v2_f_builds_as_a_still_viseme_with_a_warning() {
+    let Some(library) = published() else { return };
+    for seed in 1..4 {
+        let mut rng = Rng(seed);
+        let settings = Settings::random(&mut rng, 40.0);
+        let source = library.viseme(VisemeId::V2F).frames();
+        let text = synthetic::make_capture(source, &library.rest(), &settings, &mut rng);
+        let capture = livelink::parse("V2_F.csv", &text, &ParseOptions::default()).unwrap();
+        let take = Take {
+            name: "V2_F.csv",
+            capture: &capture,
+            range_s: None,
+        };
+        let built = build::build_viseme(VisemeId::V2F, &[take], None, &BuildConfig::default())
+            .unwrap_or_else(|e| panic!("seed {seed}: {e} ({settings:?})"));
+        assert!(built.no_motion, "seed {seed}: {:?}", built.warnings);
+        assert!(
+            built.warnings.iter().any(|w| w.contains("V2_F")),
+            "seed {seed}: {:?}",
+            built.warnings
+        );
+    }
 }
 
 #[test]
 fn recovers_our_visemes_from_synthetic_captures() {
     let library = VisemeLibrary::embedded().unwrap();
-    check_recovery(&library, "ours", 1..4, 40.0, 4);
+    let bars = Bars {
+        at_bar: &[],
+        min_at_bar: 7,
+        min_mean_pcc: 0.92,
+    };
+    check_recovery(&library, "ours", 1..4, 40.0, &bars);
 }
 
 #[test]
@@ -240,10 +296,7 @@ fn build_all(library: &VisemeLibrary, seed: u64) -> VisemeLibrary {
 }
 
 /// The round trip: S1–S4 generated (method D) with the built library and with its source,
-/// compared on jawOpen. The bar is PCC ≥ 0.95; it is printed per sentence, and **not
-/// met everywhere yet** (where a viseme's source cycle opens with a stretch at rest, e.g. the
-/// published V1_BPM in S3, the built cycle starts its motion earlier). The assertion guards
-/// what is reached (≥ 0.88) so that a regression fails.
+/// compared on jawOpen, printed per sentence; the bar, PCC ≥ 0.95, asserted.
 fn round_trip(source: &VisemeLibrary, label: &str) {
     let built = build_all(source, 11);
     let config = GenerationConfig::default();
@@ -263,7 +316,10 @@ fn round_trip(source: &VisemeLibrary, label: &str) {
             "{label} {name}: jawOpen PCC {pcc:.3} ({})",
             if pcc >= 0.95 { "bar met" } else { "bar missed" }
         );
-        assert!(pcc >= 0.88, "{label} {name}: jawOpen PCC {pcc:.3}");
+        assert!(
+            pcc >= 0.95,
+            "{label} {name}: jawOpen PCC {pcc:.3}, below 0.95"
+        );
     }
 }
 

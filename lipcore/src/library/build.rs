@@ -16,9 +16,14 @@
 //!    below `min_motion` has no motion: it is built as its rest pose held, with a warning.
 //! 4. **Rest pose.** From the neutral capture when one is given (per-channel median of its
 //!    tracked frames). Otherwise from the take's quiet stretches: the frames whose speed over
-//!    the active channels is below `quiet_fraction` of the take's 95th-percentile speed, and of
+//!    the active channels is below `quiet_fraction` of the take's 95th-percentile speed (or
+//!    among its slowest fifth, when tremor keeps every frame above that), and of
 //!    those the quarter least activated (the mouth at rest is the least deformed quiet pose);
-//!    their per-channel median.
+//!    their per-channel median. That rest is then refined to the pose the face comes back to
+//!    after each cycle: the median of the first `hold_min_s` of quiet frames after every fall
+//!    from a large excursion (above half the take's peak activity), since the least activated
+//!    quiet pose can be a cycle's lead posture (the published `V1_BPM` holds one below rest),
+//!    held longer than the rest between repetitions.
 //! 5. **Activity and period.** The activity is the distance from rest over the active
 //!    channels. Its autocorrelation gives the take's period (the strongest peak between
 //!    `min_period_s` and `max_period_s`; the shortest lag within 90 % of it, so a multiple of
@@ -30,14 +35,39 @@
 //!    the minima (a speaker who does not rest between repetitions). Each cycle is extended to
 //!    the rest level on both sides (to the local minima of the activity).
 //! 7. **Ends** (`ends`). With `articulation` (the default) a fast transition (at most
-//!    `transition_max_s`) into a hold at the start of a cycle, and out of a hold at its end, is
-//!    not part of the articulation: the cycle starts where the lead hold starts and ends where
-//!    the final hold ends. A hold is `hold_min_s` or longer with every active channel within
-//!    `hold_tolerance` × the cycle's peak activity, away from rest. This reads a take whose
-//!    cycles, like those of the published library, start from a posture and end on the held
-//!    target (its `V8_A` ends at jawOpen 0.95) without the speaker's return to rest. With
-//!    `rest` the cycle is the whole excursion, rest to rest, and the fused cycle is pinned to
-//!    the rest pose at both ends.
+//!    `transition_max_s`) out of a hold at the end of a cycle is not part of the articulation:
+//!    the cycle ends where the fall back to rest begins, after the final hold (or after the
+//!    target's last movement, as the published `V12_U`'s rises at its end). A hold is `hold_min_s` or longer with every
+//!    active channel within `hold_tolerance` × the cycle's peak activity, away from rest. This
+//!    reads a take whose cycles, like those of the published library, end on the held target
+//!    (its `V8_A` ends at jawOpen 0.95) without the speaker's return to rest. The start is
+//!    found from the rise (the first frame above the departure threshold, back down to its
+//!    foot) and what comes before it, after the previous cycle:
+//!    - a **lead posture** before the rise, however close to rest (the published `V1_BPM`
+//!      holds a near-rest posture for a third of its cycle, `V7_ZH` and `V10_E` drift towards
+//!      rest before rising): the best single change of level (least squares over the active
+//!      channels) between the previous cycle and the rise, at most as long as the articulation
+//!      after it and after the last held tracking gap, that stands out — the two levels at
+//!      least `lead_contrast` × the frames' RMS deviation from their own level apart, the
+//!      earlier one at rest (within the noise floor), the later further from it. The cycle
+//!      starts where the lead posture is reached (with `rest`, where the face left rest for
+//!      it);
+//!    - else, for a cycle that ends on a held target, the fast approach from rest into a
+//!      hold (the hold starting within `transition_max_s` of the cycle's start and followed by
+//!      more motion), or, without a hold, a pause of the move from rest within
+//!      `transition_max_s` of the rise — its speed below `approach_pause` × its peak, the
+//!      motion going on after it rather than turning back (that is the articulation's peak) —
+//!      or, without a pause, where the path bends off the straight line an approach runs on
+//!      (every channel in step, within 0.3 × the noise floor), is the approach, left out —
+//!      provided the move took every channel straight from rest, and unless, over the
+//!      viseme's takes, the durations of the moves read so correlate with those of their
+//!      cycles (Pearson r ≥ `approach_scaling`, 8 or more of them): a speaker's approach takes
+//!      its own time, what belongs to the articulation lasts in proportion to it, so such
+//!      moves are kept;
+//!    - else the cycle starts at the foot of the rise.
+//!
+//!    With `rest` the cycle is the whole excursion, rest to rest, and the fused cycle is pinned
+//!    to the rest pose at both ends.
 //! 8. **Rejection**, each with its reason in the report: a cycle touching a held tracking gap;
 //!    shorter than `min_duration_ratio` or longer than `max_duration_ratio` × the median
 //!    duration; with a peak activity below `min_amplitude_ratio` × the median; and, after
@@ -53,6 +83,33 @@
 //!
 //! Fewer than `min_cycles` kept cycles is an error naming the viseme. Everything is
 //! deterministic: the same captures and configuration give bit-identical output.
+//!
+//! # Accuracy
+//! Measured on synthetic captures made by `lipcore_testkit::synthetic` from the published
+//! library (`../shared/reference/visemes-hust`), one capture per viseme with random settings
+//! (`Settings::random`: 30 or 60 Hz, repetitions of 0.5–1.9 × the cycle's second, amplitudes
+//! ±5–30 % about rest, rest gaps of 0.1–1.6 s, approaches from rest of 0–0.2 s, tracking noise
+//! and tremor up to 0.015, lost-tracking bursts), against the source cycle on its nine most
+//! active channels, with the default configuration (2026-12-22; in brackets, before the cycle
+//! starts, the rest and the quiet speed were read as described here):
+//! - seeds 1–8, 40 s captures (developed on): 78 of 104 builds meet the bar (mean PCC
+//!   ≥ 0.95 and RMSE ≤ 0.03) (47), mean PCC 0.987 (0.930);
+//! - seeds 101–110, 60 s (one choice made on them, the bend tolerance): 93 of 130 (48), mean
+//!   PCC 0.985 (0.925);
+//! - seeds 201–210, 60 s, never tuned on: 111 of 130 (60), mean PCC 0.989 (0.913).
+//!
+//! Over those 28 sets, `V1_BPM` meets the bar in 28, `V3_D` 28, `V7_ZH` 27, `V9_O` 27,
+//! `V6_ZCS` 26, `V14_AI` 26, `V8_A` 24, `V11_I` 23, `V10_E` 19, `V4_GKH` 17, `V12_U` 16,
+//! `V5_JQX` 12, `V13_V` 11. What is left: `V12_U` (mean PCC 0.95–0.96: its approach from rest
+//! runs on into its fast first movement, so a short one cannot always be told from the
+//! articulation), `V13_V` (0.97–0.98: the reverse, its own straight first rise sometimes read
+//! as an approach) and the RMSE of `V5_JQX`, `V13_V`, `V4_GKH` (0.03–0.06 on average). The RMSE
+//! bar is also bounded by the captures themselves: the fused amplitude is the mean of the
+//! repetitions' random amplitudes, so with ±30 % amplitudes and 20–30 repetitions it is off by
+//! a few per cent (with the amplitudes fixed, about a tenth more of the builds meet the bar).
+//! The round trip (S1–S4 generated with a library built from such captures and with its
+//! source) keeps jawOpen PCC ≥ 0.998 for the published library and ≥ 0.959 for ours
+//! (`lipcore/tests/library_build.rs`).
 
 use serde::{Deserialize, Serialize};
 
@@ -74,7 +131,7 @@ pub enum Ends {
 
 /// Every parameter of a library build (the `[library]` configuration section).
 ///
-/// Its 22 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
+/// Its 25 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
 /// key of `[library]` (`library.dtw_iterations` in `--set` and in errors), and a user tunes them
 /// one at a time; nesting them would lengthen every key without grouping anything a user
 /// changes together.
@@ -116,6 +173,16 @@ pub struct BuildConfig {
     pub hold_min_s: f64,
     /// Longest transition into or out of a hold that is trimmed, s (default 0.25).
     pub transition_max_s: f64,
+    /// A posture held before a cycle's rise is its lead when its distance from the rest before
+    /// it is at least this × the frames' RMS deviation from their own level (default 1.5).
+    pub lead_contrast: f64,
+    /// A move from rest without a lead posture is an approach (left out) where its speed
+    /// falls below this fraction of its peak (default 0.5).
+    pub approach_pause: f64,
+    /// Moves read as approaches from rest whose durations correlate at least this much with
+    /// the durations of their cycles scale with the articulation, so belong to it and are kept
+    /// (default 0.6).
+    pub approach_scaling: f64,
     /// Cycles shorter than this × the median duration are rejected (default 0.5).
     pub min_duration_ratio: f64,
     /// Cycles longer than this × the median duration are rejected (default 2).
@@ -150,6 +217,9 @@ impl Default for BuildConfig {
             hold_tolerance: 0.08,
             hold_min_s: 0.1,
             transition_max_s: 0.25,
+            lead_contrast: 1.5,
+            approach_pause: 0.5,
+            approach_scaling: 0.6,
             min_duration_ratio: 0.5,
             max_duration_ratio: 2.0,
             min_amplitude_ratio: 0.4,
@@ -211,6 +281,7 @@ impl BuildConfig {
             ("min_duration_ratio", self.min_duration_ratio),
             ("min_amplitude_ratio", self.min_amplitude_ratio),
             ("dtw_band", self.dtw_band),
+            ("approach_pause", self.approach_pause),
         ] {
             if !fraction(v) {
                 return bad(field, v, "strictly between 0 and 1");
@@ -222,6 +293,12 @@ impl BuildConfig {
                 self.peak_threshold,
                 "above departure_threshold",
             );
+        }
+        if !(self.approach_scaling.is_finite() && (-1.0..=1.0).contains(&self.approach_scaling)) {
+            return bad("approach_scaling", self.approach_scaling, "in [-1, 1]");
+        }
+        if !(self.lead_contrast.is_finite() && self.lead_contrast > 0.0) {
+            return bad("lead_contrast", self.lead_contrast, "above 0");
         }
         if !(self.min_similarity.is_finite() && (-1.0..1.0).contains(&self.min_similarity)) {
             return bad("min_similarity", self.min_similarity, "in [-1, 1)");
@@ -625,10 +702,17 @@ fn speed(s: &Signal, active: &[Channel], rate: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The speed below which a frame is quiet: `quiet_fraction` × the take's 95th-percentile speed,
+/// or the speed of its slowest fifth of frames when that is higher (tremor can keep every
+/// frame above the fraction, rest and holds alike).
+fn quiet_speed(sp: &[f64], config: &BuildConfig) -> f64 {
+    (config.quiet_fraction * percentile(sp, 0.95)).max(percentile(sp, 0.2))
+}
+
 /// Rest from the quiet stretches (module documentation, step 4). `None` without quiet frames.
 fn quiet_rest(s: &Signal, active: &[Channel], config: &BuildConfig) -> Option<Pose> {
     let sp = speed(s, active, config.sample_rate_hz);
-    let threshold = config.quiet_fraction * percentile(&sp, 0.95);
+    let threshold = quiet_speed(&sp, config);
     let quiet: Vec<usize> = s
         .mask
         .iter()
@@ -898,6 +982,15 @@ fn trim_to_articulation(
         }
         j -= 1;
     }
+    // The return to rest is the fall that ends the excursion: the cycle goes on to where it
+    // starts (the target may still move after the hold, as the published V12_U's does).
+    if out.end != seg.end {
+        let mut k = seg.end;
+        while k > out.end && at(k - 1) > at(k) {
+            k -= 1;
+        }
+        out.end = k;
+    }
     // Start: the earliest frame within `transition` of the start that opens a hold followed
     // by more motion before the end (a lead hold; a rise into the final hold is articulation).
     // Only a cycle that ends on a held target (not back at rest) is read this way: one that
@@ -924,6 +1017,341 @@ fn trim_to_articulation(
         j += 1;
     }
     out
+}
+
+/// Step 6b: where the cycle of the excursion `seg` starts, `lo` the first frame after the
+/// previous excursion (module documentation). `held_end`: the cycle ends on a held target.
+#[allow(clippy::too_many_arguments)]
+fn cycle_start(
+    s: &Signal,
+    active: &[Channel],
+    a: &[f64],
+    seg: Segment,
+    lo: usize,
+    rest: &Pose,
+    noise: f64,
+    top: f64,
+    ends: ReadEnds,
+    config: &BuildConfig,
+) -> Start {
+    let ReadEnds {
+        held_end,
+        lead_hold,
+    } = ends;
+    let rate = config.sample_rate_hz;
+    let at = |i: usize| a.get(i).copied().unwrap_or(0.0);
+    let dep = config.departure_threshold * top;
+    // The rise: its first frame above the departure threshold, back down to its foot.
+    let lo = lo.min(seg.start);
+    let mut rise = (seg.start..=seg.end)
+        .find(|&i| at(i) > dep)
+        .unwrap_or(seg.start);
+    while rise > lo && at(rise - 1) < at(rise) && at(rise) > noise {
+        rise -= 1;
+    }
+    let hold = ((config.hold_min_s * rate).round() as usize).max(2);
+    // A lead posture lasts no longer than the articulation after it, and lies after the last
+    // held tracking gap (held values are not a posture).
+    let mut lead_lo = lo.max(rise.saturating_sub(seg.end.saturating_sub(rise)));
+    if let Some(g) = (lead_lo..=rise)
+        .rev()
+        .find(|&i| s.mask.get(i).copied().unwrap_or(false))
+    {
+        lead_lo = g + 1;
+    }
+    if let Some(lead) = lead_posture(s, active, lead_lo, rise, hold, rest, noise, config) {
+        let plain = match config.ends {
+            Ends::Articulation => lead.reached,
+            Ends::Rest => lead.left_rest,
+        };
+        return Start {
+            plain,
+            approach: None,
+        };
+    }
+    let plain = Start {
+        plain: rise,
+        approach: None,
+    };
+    if config.ends == Ends::Rest || !held_end {
+        return plain;
+    }
+    // An approach moves every active channel from rest straight to where the cycle starts.
+    let tol = config.hold_tolerance * top;
+    let straight = |to: usize| {
+        active.iter().all(|&c| {
+            let (v0, v1) = (s.value(c, rise), s.value(c, to));
+            let (lo, hi) = (v0.min(v1) - tol, v0.max(v1) + tol);
+            (rise..=to).all(|i| (lo..=hi).contains(&s.value(c, i)))
+        })
+    };
+    if let Some(start) = lead_hold.filter(|&h| h > rise && straight(h)) {
+        return Start {
+            approach: Some(start),
+            ..plain
+        };
+    }
+    // No lead posture: a fast move from rest that pauses (its speed falls below half its
+    // peak, the motion going on the same way after) within `transition_max_s` is the approach.
+    let transition = (config.transition_max_s * rate).round() as usize;
+    let last = (rise + transition).min(seg.end.saturating_sub(2));
+    let velocity = |i: usize| -> Vec<f64> {
+        active
+            .iter()
+            .map(|&c| {
+                s.value(c, (i + 1).min(s.len().saturating_sub(1))) - s.value(c, i.saturating_sub(1))
+            })
+            .collect()
+    };
+    let speed = |i: usize| velocity(i).iter().map(|v| v * v).sum::<f64>().sqrt();
+    let mut peak = 0.0f64;
+    for m in rise + 1..last {
+        let (before, here, after) = (speed(m - 1), speed(m), speed(m + 1));
+        peak = peak.max(before);
+        if here <= before && here < after && here < config.approach_pause * peak {
+            if at(m) > 2.0 * noise {
+                // A pause, not the articulation turning back (its peak): no channel goes back
+                // the way it came within `hold` frames.
+                let turns_back = active.iter().any(|&c| {
+                    let (v0, vm) = (s.value(c, rise), s.value(c, m));
+                    let way = (vm - v0).signum();
+                    (m + 1..=(m + hold).min(seg.end)).any(|i| (s.value(c, i) - vm) * way < -tol)
+                });
+                if !turns_back && straight(m) {
+                    return Start {
+                        approach: Some(m),
+                        ..plain
+                    };
+                }
+            }
+            break;
+        }
+    }
+    // Nor a pause: an approach runs on a straight line from rest (every channel in step), so
+    // where the path bends off its line (by 0.3 × the noise floor), within
+    // `transition_max_s`, the articulation begins.
+    let bend = bend_after(s, active, rise, last, 0.3 * noise);
+    match bend {
+        Some(m) if at(m) > 2.0 * noise && straight(m) => Start {
+            approach: Some(m),
+            ..plain
+        },
+        _ => plain,
+    }
+}
+
+/// The last frame `m` in `from + 2..last` up to which the path of the `active` channels from
+/// `from` stays within `tol` of the straight line from `from` to `m`, when the path bends off
+/// before `last`; `None` when it runs straight to `last` (or bends at once).
+fn bend_after(s: &Signal, active: &[Channel], from: usize, last: usize, tol: f64) -> Option<usize> {
+    let point = |i: usize| -> Vec<f64> { active.iter().map(|&c| s.value(c, i)).collect() };
+    let p0 = point(from);
+    let off_line = |m: usize| -> bool {
+        let pm = point(m);
+        let d: Vec<f64> = pm.iter().zip(&p0).map(|(a, b)| a - b).collect();
+        let len2: f64 = d.iter().map(|v| v * v).sum();
+        if len2 <= 0.0 {
+            return false;
+        }
+        (from + 1..m).any(|i| {
+            let x: Vec<f64> = point(i).iter().zip(&p0).map(|(a, b)| a - b).collect();
+            let t = (x.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>() / len2).clamp(0.0, 1.0);
+            let e2: f64 = x.iter().zip(&d).map(|(a, b)| (a - t * b).powi(2)).sum();
+            e2 > tol * tol
+        })
+    };
+    let mut straight_to = None;
+    for m in from + 2..last {
+        if off_line(m) {
+            return straight_to;
+        }
+        straight_to = Some(m);
+    }
+    None
+}
+
+/// How step 7 read a cycle's ends: whether it ends on a held target, and where the hold
+/// after its approach from rest starts, if it found one.
+#[derive(Clone, Copy)]
+struct ReadEnds {
+    held_end: bool,
+    lead_hold: Option<usize>,
+}
+
+/// Where a cycle may start (step 7): at `plain`, or, when the move from rest before it is an
+/// approach, where that approach ends.
+#[derive(Clone, Copy)]
+struct Start {
+    plain: usize,
+    approach: Option<usize>,
+}
+
+/// A cycle found in a take: its frames (starting at [`Start::plain`]) and where its approach
+/// from rest ends, if it has one.
+struct Candidate {
+    seg: Segment,
+    approach: Option<usize>,
+}
+
+/// Step 7, over every take of a viseme: whether the moves read as approaches from rest are
+/// left out. A speaker's approach takes its own time, while what belongs to the articulation
+/// lasts in proportion to it; so when those moves' durations correlate with the durations of
+/// their cycles (Pearson r ≥ `approach_scaling`, over 8 or more), they are part of the cycle
+/// and kept.
+fn approaches_are_apart<'a>(
+    cycles: impl Iterator<Item = &'a Candidate>,
+    config: &BuildConfig,
+) -> bool {
+    let (moves, rests): (Vec<f64>, Vec<f64>) = cycles
+        .filter_map(|c| {
+            let m = c.approach?;
+            Some(((m - c.seg.start) as f64, (c.seg.end - c.seg.start) as f64))
+        })
+        .unzip();
+    if moves.len() < 8 {
+        return true;
+    }
+    crate::metrics::pearson(&moves, &rests).is_none_or(|r| r < config.approach_scaling)
+}
+
+/// The report and poses of the cycle `seg` of take number `ti` (signal `s`); a cycle touching
+/// a held tracking gap is rejected.
+fn cycle_of(ti: usize, s: &Signal, seg: Segment, rate: f64) -> (CycleReport, Vec<Pose>) {
+    let poses: Vec<Pose> = (seg.start..=seg.end).map(|i| s.pose(i)).collect();
+    let lost = s
+        .mask
+        .iter()
+        .take(seg.end + 1)
+        .skip(seg.start)
+        .filter(|m| **m)
+        .count();
+    let cycle = CycleReport {
+        take: ti,
+        start_s: s.offset_s + seg.start as f64 / rate,
+        end_s: s.offset_s + seg.end as f64 / rate,
+        peak_activity: seg.peak,
+        similarity: None,
+        kept: lost == 0,
+        rejected_because: (lost > 0).then(|| {
+            format!(
+                "tracking lost for {:.2} s inside the cycle",
+                lost as f64 / rate
+            )
+        }),
+    };
+    (cycle, poses)
+}
+
+/// A posture held before the rise, away from the rest before it (see [`lead_posture`]).
+struct Lead {
+    /// The first frame off the rest before it.
+    left_rest: usize,
+    /// The first frame at the lead posture.
+    reached: usize,
+}
+
+/// The best single change of level over `lo..=rise` (least squares over the `active`
+/// channels), when the later level is a held posture (`hold` frames or more) that stands out:
+/// its distance from the earlier level at least `lead_contrast` × the frames' RMS deviation
+/// from their own level, the earlier level at rest (within the noise floor of `rest`), the
+/// later one further from it.
+#[allow(clippy::too_many_arguments)]
+fn lead_posture(
+    s: &Signal,
+    active: &[Channel],
+    lo: usize,
+    rise: usize,
+    hold: usize,
+    rest: &Pose,
+    noise: f64,
+    config: &BuildConfig,
+) -> Option<Lead> {
+    const REST_MIN: usize = 3;
+    let n = (rise + 1).checked_sub(lo)?;
+    if n < REST_MIN + hold {
+        return None;
+    }
+    // Prefix sums of each active channel and of its square over lo..=rise.
+    let k = active.len();
+    let mut sum = vec![0.0; (n + 1) * k];
+    let mut sq = vec![0.0; n + 1];
+    for i in 0..n {
+        let mut q = 0.0;
+        for (j, &c) in active.iter().enumerate() {
+            let v = s.value(c, lo + i);
+            let prev = sum.get(i * k + j).copied().unwrap_or(0.0);
+            if let Some(x) = sum.get_mut((i + 1) * k + j) {
+                *x = prev + v;
+            }
+            q += v * v;
+        }
+        let prev = sq.get(i).copied().unwrap_or(0.0);
+        if let Some(x) = sq.get_mut(i + 1) {
+            *x = prev + q;
+        }
+    }
+    let mean = |a: usize, b: usize| -> Vec<f64> {
+        (0..k)
+            .map(|j| {
+                let hi = sum.get(b * k + j).copied().unwrap_or(0.0);
+                let lo = sum.get(a * k + j).copied().unwrap_or(0.0);
+                (hi - lo) / (b - a) as f64
+            })
+            .collect()
+    };
+    let mut best: Option<(f64, usize)> = None;
+    for c in REST_MIN..=n - hold {
+        let (m1, m2) = (mean(0, c), mean(c, n));
+        let d2: f64 = m1.iter().zip(&m2).map(|(x, y)| (x - y) * (x - y)).sum();
+        let score = d2 * (c * (n - c)) as f64 / n as f64;
+        if best.is_none_or(|b| score > b.0) {
+            best = Some((score, c));
+        }
+    }
+    let (_, c) = best?;
+    let (m1, m2) = (mean(0, c), mean(c, n));
+    let norm2 = |m: &[f64]| m.iter().map(|v| v * v).sum::<f64>();
+    let total = sq.get(n).copied().unwrap_or(0.0);
+    let within = (total - c as f64 * norm2(&m1) - (n - c) as f64 * norm2(&m2)).max(0.0);
+    let rms = (within / n as f64).sqrt();
+    let delta = m1
+        .iter()
+        .zip(&m2)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt();
+    if delta < config.lead_contrast * rms {
+        return None;
+    }
+    // The earlier level is the rest pose (not the end of the previous cycle), the later one
+    // further from it.
+    let from_rest = |m: &[f64]| -> f64 {
+        active
+            .iter()
+            .zip(m)
+            .map(|(&ch, v)| (v - rest.get(ch)).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    if from_rest(&m1) > noise || from_rest(&m2) <= from_rest(&m1) {
+        return None;
+    }
+    let tol = (0.25 * delta).max(1.5 * rms);
+    let dist = |i: usize, m: &[f64]| -> f64 {
+        active
+            .iter()
+            .zip(m)
+            .map(|(&ch, v)| (s.value(ch, i) - v).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let c = lo + c;
+    let reached = (c..=rise).find(|&i| dist(i, &m2) <= tol).unwrap_or(c);
+    let mut left_rest = c;
+    while left_rest > lo && dist(left_rest - 1, &m1) > tol {
+        left_rest -= 1;
+    }
+    Some(Lead { left_rest, reached })
 }
 
 /// Linear resampling of a cycle to `n` poses, uniform in τ.
@@ -1252,8 +1680,8 @@ struct Cut {
     report: TakeReport,
     /// The take's rest pose.
     rest: Pose,
-    /// The cycles found, each with its poses (frames `start..=end` of the take).
-    cycles: Vec<(CycleReport, Vec<Pose>)>,
+    /// The cycles found, each with the end of its approach from rest if it has one.
+    cycles: Vec<Candidate>,
     /// Why the take was left out, if it was.
     warning: Option<String>,
 }
@@ -1290,28 +1718,31 @@ impl Builder<'_> {
             rests: Vec::new(),
             warnings: Vec::new(),
         };
+        let mut found: Vec<(usize, Candidate)> = Vec::new();
         for (ti, ((take, s), range)) in takes.iter().zip(signals).zip(ranges).enumerate() {
-            let cut = self.cut_take(ti, take, s, range);
+            let cut = self.cut_take(take, s, range);
             out.warnings.extend(cut.warning);
             out.rests.push(cut.rest);
-            for (cycle, poses) in cut.cycles {
-                out.cycles.push(cycle);
-                out.cycle_poses.push(poses);
-            }
+            found.extend(cut.cycles.into_iter().map(|c| (ti, c)));
             out.reports.push(cut.report);
+        }
+        let trim = approaches_are_apart(found.iter().map(|(_, c)| c), self.config);
+        for (ti, c) in found {
+            let Some(s) = signals.get(ti) else { continue };
+            let seg = match c.approach {
+                Some(start) if trim => Segment { start, ..c.seg },
+                _ => c.seg,
+            };
+            let (cycle, poses) = cycle_of(ti, s, seg, self.config.sample_rate_hz);
+            out.cycles.push(cycle);
+            out.cycle_poses.push(poses);
         }
         out
     }
 
-    /// Steps 4 to 8 for take number `ti`, `s` its signal and `range` its robust ranges: the
-    /// rest, the cycles, and the cycles touching a held tracking gap rejected.
-    fn cut_take(
-        &self,
-        ti: usize,
-        take: &Take<'_>,
-        s: &Signal,
-        range: &[f64; CHANNEL_COUNT],
-    ) -> Cut {
+    /// Steps 4 to 7 for one take, `s` its signal and `range` its robust ranges: the rest and
+    /// the cycles, with their approaches from rest (which [`Builder::cut_takes`] decides on).
+    fn cut_take(&self, take: &Take<'_>, s: &Signal, range: &[f64; CHANNEL_COUNT]) -> Cut {
         let (config, active) = (self.config, &self.active[..]);
         let rate = config.sample_rate_hz;
         let take_range = range.iter().copied().fold(0.0, f64::max);
@@ -1362,38 +1793,34 @@ impl Builder<'_> {
         report.period_s = period.map(|p| p as f64 / rate);
         let noise = noise_floor(&a, config);
         report.noise_floor = noise;
-        let (segs, _) = segments(&a, noise, period, config);
+        let (segs, top) = segments(&a, noise, period, config);
         report.cycles_found = segs.len();
+        let floors: Vec<usize> = std::iter::once(0)
+            .chain(segs.iter().map(|g| g.end + 1))
+            .collect();
         let cycles = segs
             .into_iter()
-            .map(|seg| {
-                let seg = match config.ends {
+            .zip(floors)
+            .map(|(seg, lo)| {
+                let trimmed = match config.ends {
                     Ends::Articulation => trim_to_articulation(s, active, seg, &a, noise, config),
                     Ends::Rest => seg,
                 };
-                let poses: Vec<Pose> = (seg.start..=seg.end).map(|i| s.pose(i)).collect();
-                let lost = s
-                    .mask
-                    .iter()
-                    .take(seg.end + 1)
-                    .skip(seg.start)
-                    .filter(|m| **m)
-                    .count();
-                let cycle = CycleReport {
-                    take: ti,
-                    start_s: s.offset_s + seg.start as f64 / rate,
-                    end_s: s.offset_s + seg.end as f64 / rate,
-                    peak_activity: seg.peak,
-                    similarity: None,
-                    kept: lost == 0,
-                    rejected_because: (lost > 0).then(|| {
-                        format!(
-                            "tracking lost for {:.2} s inside the cycle",
-                            lost as f64 / rate
-                        )
-                    }),
+                let held_end = trimmed.end != seg.end;
+                let lead_hold = (trimmed.start != seg.start).then_some(trimmed.start);
+                let ends = ReadEnds {
+                    held_end,
+                    lead_hold,
                 };
-                (cycle, poses)
+                let start = cycle_start(s, active, &a, seg, lo, &rest, noise, top, ends, config);
+                let end = trimmed.end;
+                Candidate {
+                    seg: Segment {
+                        start: start.plain.min(end),
+                        ..trimmed
+                    },
+                    approach: start.approach.map(|m| m.min(end)),
+                }
             })
             .collect();
         Cut {
@@ -1490,31 +1917,42 @@ impl Builder<'_> {
 }
 
 /// Step 4, without a neutral capture: the rest refined from the quiet stretches' `rest` to
-/// the median of the frames between the cycles found with it (the least activated quiet pose
-/// can be a cycle's lead posture); `rest` itself when fewer than 10 frames lie between.
+/// the pose the face comes back to after each cycle — the median of the `hold_min_s` of
+/// quiet frames that follow each fall from the take's large excursions (above half its peak
+/// activity) — since the least activated quiet pose can be a cycle's lead posture, held
+/// longer than the rest between repetitions; `rest` itself when fewer than 10 such frames
+/// are tracked.
 fn refine_rest(s: &Signal, active: &[Channel], rest: Pose, config: &BuildConfig) -> Pose {
     let a = activity(s, active, &rest);
-    let (segs, _) = segments(
-        &a,
-        noise_floor(&a, config),
-        period_frames(&a, config),
-        config,
-    );
-    let mut inside = vec![false; s.len()];
-    for seg in &segs {
-        for f in inside.iter_mut().take(seg.end + 1).skip(seg.start) {
-            *f = true;
+    let n = a.len();
+    let high = 0.5 * percentile(&a, 0.99);
+    let sp = speed(s, active, config.sample_rate_hz);
+    let quiet = quiet_speed(&sp, config);
+    let hold = ((config.hold_min_s * config.sample_rate_hz).round() as usize).max(2);
+    let above = |i: usize| a.get(i).is_some_and(|v| *v > high);
+    let mut after: Vec<Pose> = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if !above(i) || above(i + 1) {
+            i += 1;
+            continue;
         }
+        // The end of a large excursion: through the fall, then its first quiet frames.
+        let mut j = i + 1;
+        while j < n && !above(j) && sp.get(j).is_some_and(|v| *v > quiet) {
+            j += 1;
+        }
+        let mut k = j;
+        while k < n && k < j + hold && !above(k) && sp.get(k).is_some_and(|v| *v <= quiet) {
+            if !s.mask.get(k).copied().unwrap_or(true) {
+                after.push(s.pose(k));
+            }
+            k += 1;
+        }
+        i = k.max(i + 1);
     }
-    let between: Vec<Pose> = inside
-        .iter()
-        .zip(&s.mask)
-        .enumerate()
-        .filter(|(_, (inside, lost))| !**inside && !**lost)
-        .map(|(i, _)| s.pose(i))
-        .collect();
-    if between.len() >= 10 {
-        median_pose(&between)
+    if after.len() >= 10 {
+        median_pose(&after)
     } else {
         rest
     }
