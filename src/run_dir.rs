@@ -388,10 +388,15 @@ pub fn write_sim(dir: &Path, run: &SimRun, manifest: &mut Manifest) -> anyhow::R
                 livelink::write_to(&run.achieved, out)
             })?,
             OutputFile::TrackedCsv => {
-                let tracked = run
-                    .tracked()
+                // Row by row, so an hour's run does not hold a second trajectory; every frame's
+                // estimate fails alike (a command count), so the first one says whether any can.
+                run.tracked_pose(0)
                     .context("cannot estimate the tracked blendshapes")?;
-                write_text(dir, file, manifest, |out| livelink::write_to(&tracked, out))?;
+                let poses = (0..run.frames.len())
+                    .map(|i| run.tracked_pose(i).map_err(|_| std::fmt::Error));
+                write_text(dir, file, manifest, |out| {
+                    livelink::write_poses_to(run.achieved.frame_rate_hz, poses, out)
+                })?;
             }
             other => bail!("{}: not one of the twin's files", other.name()),
         }

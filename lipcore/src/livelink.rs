@@ -770,6 +770,21 @@ pub fn write(trajectory: &Trajectory) -> String {
 /// [`write`] into `out` row by row (an hour's CSV is over 100 MB: a caller writing a file
 /// passes a writer instead of holding the text). Fails only when `out` does.
 pub fn write_to(trajectory: &Trajectory, out: &mut impl std::fmt::Write) -> std::fmt::Result {
+    write_poses_to(
+        trajectory.frame_rate_hz,
+        trajectory.frames.iter().map(|p| Ok(*p)),
+        out,
+    )
+}
+
+/// Poses at `frame_rate_hz` from 0 s into `out` in the layout [`write`] writes, one row per
+/// pose as the iterator yields it (so a caller can compute each row on the fly). Fails when
+/// `out` does or a pose is an `Err` (the rows before it are written).
+pub fn write_poses_to(
+    frame_rate_hz: f64,
+    poses: impl IntoIterator<Item = Result<Pose, std::fmt::Error>>,
+    out: &mut impl std::fmt::Write,
+) -> std::fmt::Result {
     out.write_str("Timecode,BlendshapeCount")?;
     for column in LIVE_LINK_COLUMNS {
         out.write_char(',')?;
@@ -780,8 +795,9 @@ pub fn write_to(trajectory: &Trajectory, out: &mut impl std::fmt::Write) -> std:
         .iter()
         .map(|c| Channel::from_name(c))
         .collect();
-    for (i, pose) in trajectory.frames.iter().enumerate() {
-        let t = i as f64 / trajectory.frame_rate_hz;
+    for (i, pose) in poses.into_iter().enumerate() {
+        let pose = pose?;
+        let t = i as f64 / frame_rate_hz;
         // Always a 60 FPS timecode, as Live Link Face writes and [`parse`] reads by default: a
         // 30 Hz trajectory once wrote `FF` at 30 FPS and read back at half its duration.
         out.write_str(&format_timecode(t, ParseOptions::default().timecode_fps))?;

@@ -20,6 +20,7 @@
 //! link's rate and latency as well as the servo's dynamics, and not the lead; the achieved
 //! blendshapes, on the trajectory's own timeline, show the mouth with the lead.
 
+use lipcore::blendshape::Pose;
 use lipcore::retarget::{CommandTrajectory, Retargeting};
 use lipcore::trajectory::Trajectory;
 
@@ -135,21 +136,25 @@ impl SimRun {
     pub fn tracked(&self) -> Result<Trajectory, SimError> {
         let mut tracked = Trajectory::new(self.achieved.frame_rate_hz);
         tracked.start_s = self.achieved.start_s;
-        tracked.frames.reserve_exact(self.frames.len());
-        let mut m = vec![0.0; self.command_ranges_rad.len()];
-        for frame in &self.frames {
-            for ((slot, af), [min, max]) in m
-                .iter_mut()
-                .zip(&frame.actuators)
-                .zip(&self.command_ranges_rad)
-            {
-                *slot = (af.position_rad - min) / (max - min);
-            }
-            tracked
-                .frames
-                .push(self.retargeting.achieved_from_commands(&m)?);
-        }
+        tracked.frames = (0..self.frames.len())
+            .map(|i| self.tracked_pose(i))
+            .collect::<Result<_, _>>()?;
         Ok(tracked)
+    }
+
+    /// Frame `i` of [`SimRun::tracked`] (a pose per frame, for a writer that streams it); the
+    /// rest pose past the frames.
+    pub fn tracked_pose(&self, i: usize) -> Result<Pose, SimError> {
+        let Some(frame) = self.frames.get(i) else {
+            return Ok(Pose::default());
+        };
+        let m: Vec<f64> = frame
+            .actuators
+            .iter()
+            .zip(&self.command_ranges_rad)
+            .map(|(af, [min, max])| (af.position_rad - min) / (max - min))
+            .collect();
+        Ok(self.retargeting.achieved_from_commands(&m)?)
     }
 
     /// Actuator `k`'s command at frame `i`; `None` past the frames or the actuators.
