@@ -187,6 +187,7 @@ pub(super) fn candidates(
             .filter(|&(k, is_peak)| is_peak && low.get(k).is_some_and(|&v| v >= nucleus_db))
             .map(|(k, _)| k)
             .collect();
+        let peaks = without_ripples(low, peaks);
         for (&left, &right) in peaks.iter().zip(peaks.iter().skip(1)) {
             let Some(k) = lowest(low, left + 1..right) else {
                 continue;
@@ -198,10 +199,20 @@ pub(super) fn candidates(
             if depth < config.valley_min_db {
                 continue;
             }
-            // The next consonant begins where the energy falls fastest into the valley.
-            let descent = (left + 1..=k)
+            // The next consonant begins where the energy falls fastest into the valley, or
+            // where it has fallen halfway there (in dB) when that is [`FADE_S`] or more later:
+            // a vowel that fades before its closure, whose steepest fall is the fade's; the
+            // consonant begins where the fade ends.
+            let steepest = (left + 1..=k)
                 .min_by(|&a, &b| slope(low, a).total_cmp(&slope(low, b)))
                 .unwrap_or(k);
+            let halfway = halfway_down(low, left, k).unwrap_or(steepest);
+            let fade = ((FADE_S / hop).round() as usize).max(1);
+            let descent = if halfway >= steepest + fade {
+                halfway
+            } else {
+                steepest
+            };
             // After a nasal coda the fall is the coda's, not the next syllable's. A nasal
             // murmur is dark, its high band the quietest of the valley, and whatever follows it
             // (vowel, glide, liquid, fricative) brings high-band energy: the coda ends at the
@@ -321,4 +332,61 @@ fn fallbacks(
         previous = previous.max(restart_s);
     }
     fallbacks
+}
+
+/// A fall into a valley that reaches halfway this much after its steepest point is a fade,
+/// seconds (see `candidates`).
+const FADE_S: f64 = 0.01;
+
+/// A peak this much quieter than both its neighbours …
+const RIPPLE_UNDER_DB: f64 = 6.0;
+/// … that rises less than this above the lower of the valleys around it is a ripple inside
+/// one valley (a stop's voice bar, a creak), not a nucleus, dB.
+const RIPPLE_PROMINENCE_DB: f64 = 4.0;
+
+/// The peaks of `values` that are nuclei: a small peak deep inside a valley (far under the
+/// nuclei on both sides, barely over the valley around it) would split one consonant's
+/// valley into two shallow ones, each too shallow to mark the boundary. Removed one at a
+/// time, lowest first.
+fn without_ripples(values: &[f64], mut peaks: Vec<usize>) -> Vec<usize> {
+    let at = |k: usize| values.get(k).copied().unwrap_or(f64::NEG_INFINITY);
+    let floor_between = |a: usize, b: usize| {
+        values
+            .get(a..=b)
+            .unwrap_or_default()
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+    };
+    loop {
+        let ripple = peaks
+            .windows(3)
+            .enumerate()
+            .filter_map(|(i, w)| {
+                let &[l, p, r] = w else { return None };
+                let prominence = at(p) - floor_between(l, p).min(floor_between(p, r));
+                let under = at(l).min(at(r)) - at(p);
+                (under >= RIPPLE_UNDER_DB && prominence < RIPPLE_PROMINENCE_DB)
+                    .then_some((i + 1, at(p)))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        match ripple {
+            Some((i, _)) => {
+                peaks.remove(i);
+            }
+            None => return peaks,
+        }
+    }
+}
+
+/// The last frame in `from..to` (falling from the peak at `from` to the valley at `to`)
+/// still above the level halfway (in dB) between them: where the vowel's energy ends and
+/// the consonant begins.
+fn halfway_down(values: &[f64], from: usize, to: usize) -> Option<usize> {
+    let (&top, &bottom) = (values.get(from)?, values.get(to)?);
+    let half = 0.5 * (top + bottom);
+    (from..to)
+        .rev()
+        .find(|&k| values.get(k).is_some_and(|&v| v >= half))
+        .map(|k| k + 1)
 }

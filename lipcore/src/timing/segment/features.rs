@@ -244,6 +244,11 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
     }
 }
 
+/// The window of the long noise floor, seconds (see `adaptive_levels`).
+const LONG_FLOOR_S: f64 = 0.1;
+/// The long noise floor lies at most this far over the 20 ms one, dB.
+const LONG_FLOOR_CAP_DB: f64 = 4.0;
+
 /// Frames this quiet are digital silence, dBFS (16-bit dither is about −100 dBFS).
 const DIGITAL_SILENCE_DB: f64 = -110.0;
 
@@ -475,11 +480,35 @@ fn adaptive_levels(
         })
         .collect();
     // The minimum of a noise lies under its typical level: the bias brings it back up.
-    let floor = sliding_min(&audible, half)
+    // A fluctuating noise (babble, the crackle of an old record) dips far under its typical
+    // level over 20 ms but hardly over 100 ms: the floor is also at least the quietest 100 ms
+    // within twice the window (a steady noise's minimum is about the same either way, and
+    // twice the window holds a pause or the lead-in), but no more than
+    // [`LONG_FLOOR_CAP_DB`] over the 20 ms one (where speech runs on for seconds without a
+    // 100 ms pause, that minimum is speech).
+    let long_width = ((LONG_FLOOR_S / hop_s).round() as usize).max(1) | 1;
+    let long: Vec<f64> = smooth(mean_square, long_width)
         .into_iter()
         .map(|v| {
+            let db = to_db(v);
+            if db <= DIGITAL_SILENCE_DB {
+                f64::INFINITY
+            } else {
+                db
+            }
+        })
+        .collect();
+    let floor = sliding_min(&audible, half)
+        .into_iter()
+        .zip(sliding_min(&long, 2 * half))
+        .map(|(v, l)| {
             if v.is_finite() {
-                v + config.floor_bias_db
+                let long = if l.is_finite() {
+                    l.min(v + LONG_FLOOR_CAP_DB)
+                } else {
+                    v
+                };
+                (v + config.floor_bias_db).max(long)
             } else {
                 FLOOR_DB
             }
