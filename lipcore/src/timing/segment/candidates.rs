@@ -33,6 +33,10 @@ pub(super) struct Candidate {
     /// the energy or spectrum rises fastest out of the valley (the coda is part of the
     /// valley; the next syllable begins where it ends), seconds.
     pub coda_end_s: f64,
+    /// Where a syllable with a nasal coda ends here before a nasal or liquid onset (m n l r):
+    /// the coda and the onset share the valley, and the boundary lies midway between the fall
+    /// into it and the rise out of it, seconds.
+    pub shared_end_s: f64,
     /// A gap's end: where the next syllable starts after a pause, seconds.
     pub gap_end_s: f64,
     /// Penalty for a syllable that swallows this candidate.
@@ -49,6 +53,7 @@ impl Candidate {
             at_s: t,
             end_s: t,
             coda_end_s: t,
+            shared_end_s: t,
             gap_end_s: t,
             swallow_penalty,
             strength: super::assess::NO_EVIDENCE,
@@ -147,6 +152,7 @@ pub(super) fn candidates(
                 at_s: 0.5 * (time(gs) + time(ge)),
                 end_s: time(gs),
                 coda_end_s: time(gs),
+                shared_end_s: time(gs),
                 gap_end_s: time(ge),
                 swallow_penalty: penalty,
                 strength: 1.0,
@@ -227,6 +233,7 @@ pub(super) fn candidates(
                 at_s: time(k),
                 end_s: time(descent),
                 coda_end_s: time(rise),
+                shared_end_s: 0.5 * (time(descent) + time(rise.max(descent))),
                 gap_end_s: time(descent),
                 swallow_penalty: config.valley_penalty_per_db * depth,
                 strength: (depth / super::assess::CLEAR_VALLEY_DB).clamp(0.3, 1.0),
@@ -296,6 +303,7 @@ fn voicing_breaks(
             at_s: 0.5 * (offset + onset) as f64 * hop,
             end_s,
             coda_end_s: end_s,
+            shared_end_s: end_s,
             gap_end_s: end_s,
             swallow_penalty: config.voicing_break_penalty,
             strength: 0.8,

@@ -403,6 +403,9 @@ pub struct SyllablePlan {
     /// The syllable starts with a sonorant, a glide or its vowel (m n l r, y w, zero initial):
     /// after a nasal coda there is no fall in energy where it begins.
     pub sonorant_onset: bool,
+    /// The syllable starts with a nasal or a liquid (m n l r): after a nasal coda the two
+    /// share one valley of the energy, and the boundary lies inside it.
+    pub sonorant_consonant_onset: bool,
     /// The syllable starts with an obstruent (a stop, affricate or fricative: b p d t g k z c
     /// s zh ch sh j q x f h): a silent stretch before it may be its closure, or its frication
     /// hidden under noise.
@@ -418,6 +421,8 @@ struct NextOnset {
     sonorant: bool,
     /// It starts with an obstruent ([`SyllablePlan::obstruent_onset`]).
     obstruent: bool,
+    /// It starts with a nasal or a liquid ([`SyllablePlan::sonorant_consonant_onset`]).
+    consonant: bool,
 }
 
 /// How boundary `j` (after syllable `j`) uses candidate `c`.
@@ -442,10 +447,10 @@ fn placement(
     next: NextOnset,
     config: &SegmentationConfig,
 ) -> Placement {
-    let end_s = if p.nasal_coda && next.sonorant {
-        c.coda_end_s
-    } else {
-        c.end_s
+    let end_s = match (p.nasal_coda && next.sonorant, next.consonant) {
+        (true, true) => c.shared_end_s,
+        (true, false) => c.coda_end_s,
+        (false, _) => c.end_s,
     };
     let long_gap = c.gap_end_s - c.end_s >= config.pause_min_s;
     let (pause, cost) = match (c.evidence, p.pause_after) {
@@ -522,6 +527,7 @@ pub fn segment(
                 let next = plan.get(j + 1).map_or(NextOnset::default(), |q| NextOnset {
                     sonorant: q.sonorant_onset,
                     obstruent: q.obstruent_onset,
+                    consonant: q.sonorant_consonant_onset,
                 });
                 Some((placement(c, p, next, config), c.strength))
             })
@@ -659,6 +665,7 @@ pub(crate) fn timeline(
             },
             sonorant_onset: matches!(s.initial.as_str(), "" | "m" | "n" | "l" | "r")
                 || s.pinyin.starts_with(['y', 'w']),
+            sonorant_consonant_onset: matches!(s.initial.as_str(), "m" | "n" | "l" | "r"),
             obstruent_onset: !matches!(s.initial.as_str(), "" | "m" | "n" | "l" | "r")
                 && !s.pinyin.starts_with(['y', 'w']),
             pause_after: i < last && after.get(i).is_some_and(Option::is_some),
@@ -725,6 +732,7 @@ mod tests {
             weight: 1.0,
             nasal_coda: false,
             sonorant_onset: false,
+            sonorant_consonant_onset: false,
             obstruent_onset: false,
             pause_after,
         }
@@ -738,6 +746,7 @@ mod tests {
             at_s: 1.1,
             end_s: 1.0,
             coda_end_s: 1.0,
+            shared_end_s: 1.0,
             gap_end_s: 1.2,
             swallow_penalty: config.pause_penalty,
             strength: 1.0,
@@ -746,10 +755,12 @@ mod tests {
         let obstruent = NextOnset {
             sonorant: false,
             obstruent: true,
+            consonant: false,
         };
         let sonorant = NextOnset {
             sonorant: true,
             obstruent: false,
+            consonant: true,
         };
         let closure = placement(&gap, &plan(false), obstruent, &config);
         assert_eq!((closure.next_start_s, closure.pause), (1.0, false));

@@ -155,8 +155,7 @@ impl Problem<'_> {
         self.finish(n, &kinds, &places, &swallowed, &states, &tables)
     }
 
-    /// The placement kind of each boundary j: bit 0 = ends a nasal coda before a sonorant
-    /// onset, bit 1 = punctuation after syllable j.
+    /// The placement kind of each boundary j (see [`KINDS`]).
     fn kinds(&self, nb: usize) -> Vec<usize> {
         (0..nb)
             .map(|j| {
@@ -164,10 +163,16 @@ impl Problem<'_> {
                 let next = self.plan.get(j + 1);
                 let coda =
                     p.is_some_and(|p| p.nasal_coda) && next.is_some_and(|q| q.sonorant_onset);
-                let obstruent = next.is_some_and(|q| q.obstruent_onset);
+                // Bit 2 says "obstruent" without a coda and "nasal or liquid" with one (after
+                // a coda before a sonorant the onset is no obstruent).
+                let bit2 = if coda {
+                    next.is_some_and(|q| q.sonorant_consonant_onset)
+                } else {
+                    next.is_some_and(|q| q.obstruent_onset)
+                };
                 usize::from(coda)
                     | (usize::from(p.is_some_and(|p| p.pause_after)) << 1)
-                    | (usize::from(obstruent) << 2)
+                    | (usize::from(bit2) << 2)
             })
             .collect()
     }
@@ -178,12 +183,14 @@ impl Problem<'_> {
             weight: 1.0,
             nasal_coda: k & 1 != 0,
             sonorant_onset: false,
+            sonorant_consonant_onset: false,
             obstruent_onset: false,
             pause_after: k & 2 != 0,
         };
         let next = |k: usize| NextOnset {
             sonorant: k & 1 != 0,
-            obstruent: k & 4 != 0,
+            obstruent: k & 4 != 0 && k & 1 == 0,
+            consonant: k & 4 != 0 && k & 1 != 0,
         };
         self.cands
             .iter()
@@ -376,7 +383,8 @@ struct Step {
 }
 
 /// The placement kinds of a boundary: bit 0, a nasal coda before a sonorant onset; bit 1,
-/// punctuation after the syllable; bit 2, the next syllable starts with an obstruent.
+/// punctuation after the syllable; bit 2, the next syllable starts with an obstruent (bit 0
+/// clear) or with a nasal or a liquid (bit 0 set).
 const KINDS: usize = 8;
 
 /// Element `k` (taken modulo [`KINDS`]) of a placement-kind table.
