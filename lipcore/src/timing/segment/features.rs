@@ -246,6 +246,9 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
 
 /// The window of the long noise floor, seconds (see `adaptive_levels`).
 const LONG_FLOOR_S: f64 = 0.1;
+/// The quantile of the 100 ms energies taken as the clip's background (see
+/// `adaptive_levels`).
+const BACKGROUND_QUANTILE: f64 = 0.1;
 /// The long noise floor lies at most this far over the 20 ms one, dB.
 const LONG_FLOOR_CAP_DB: f64 = 4.0;
 
@@ -498,6 +501,15 @@ fn adaptive_levels(
             }
         })
         .collect();
+    // The clip's background: the quietest tenth of its 100 ms stretches (digital silence
+    // counted as silence). In a clip with a little lead-in and tail that is its non-speech,
+    // whatever the noise: under babble or an old record's crackle the noise's typical level,
+    // which neither minimum reaches. A lower bound of the floor everywhere.
+    let all_long: Vec<f64> = long
+        .iter()
+        .map(|&v| if v.is_finite() { v } else { FLOOR_DB })
+        .collect();
+    let background = percentile(&all_long, BACKGROUND_QUANTILE);
     let floor = sliding_min(&audible, half)
         .into_iter()
         .zip(sliding_min(&long, 2 * half))
@@ -508,7 +520,7 @@ fn adaptive_levels(
                 } else {
                     v
                 };
-                (v + config.floor_bias_db).max(long)
+                (v + config.floor_bias_db).max(long).max(background)
             } else {
                 FLOOR_DB
             }

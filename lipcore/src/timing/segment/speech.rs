@@ -207,7 +207,8 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
             rejected.push(run);
         }
     }
-    let (&(start, _), &(_, end)) = speech.first().zip(speech.last())?;
+    let (&first, &last) = speech.first().zip(speech.last())?;
+    let (start, end) = outer_edges(features, config, first, last);
     let gaps = speech.windows(2).filter_map(|w| match w {
         [a, b] => Some((a.1, b.0)),
         _ => None,
@@ -222,3 +223,45 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
 
 /// The high band is frication when this far above its own floor, dB.
 const FRICATION_MARGIN_DB: f64 = 3.0;
+
+/// The utterance's first and last frames: the first speech stretch's start and the last's
+/// end, but no further than [`OUTER_SLACK_S`] out from the first and last *strong* frames:
+/// those [`OUTER_MARGIN_FACTOR`] times the edge margin over the floor and within
+/// [`OUTER_UNDER_PEAK_DB`] of the local speech level. Before and after the speech, noise that
+/// fluctuates (babble) and a room's reverberant tail keep rising over the edge margin and
+/// would join the speech; a weak initial, or a vowel's decay, outlasts its strong part by
+/// less than that.
+fn outer_edges(
+    features: &Features,
+    config: &SegmentationConfig,
+    first: (usize, usize),
+    last: (usize, usize),
+) -> (usize, usize) {
+    let slack = ((OUTER_SLACK_S / features.hop_s).round() as usize).max(1);
+    let strong = |k: usize| match (
+        features.total_db.get(k),
+        features.floor_db.get(k),
+        features.peak_db.get(k),
+    ) {
+        (Some(e), Some(f), Some(p)) => {
+            *e > (f + OUTER_MARGIN_FACTOR * config.edge_margin_db).max(p - OUTER_UNDER_PEAK_DB)
+        }
+        _ => false,
+    };
+    let start = (first.0..first.1)
+        .find(|&k| strong(k))
+        .map_or(first.0, |k| first.0.max(k.saturating_sub(slack)));
+    let end = (last.0..last.1)
+        .rev()
+        .find(|&k| strong(k))
+        .map_or(last.1, |k| last.1.min(k + 1 + slack));
+    (start, end.max(start + 1))
+}
+
+/// See `outer_edges`: the margin over the floor of a strong frame, as a multiple of the edge
+/// margin …
+const OUTER_MARGIN_FACTOR: f64 = 2.0;
+/// … how far under the local speech level it may be, dB …
+const OUTER_UNDER_PEAK_DB: f64 = 15.0;
+/// … and how far the utterance may reach out of its first and last strong frames, seconds.
+const OUTER_SLACK_S: f64 = 0.1;
