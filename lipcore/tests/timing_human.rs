@@ -7,7 +7,9 @@
 //!    label's start, or the start of the unlabelled interval right before it inside a word (a
 //!    stop closure or weak initial): forced aligners count those with the syllable, and so
 //!    does the segmenter. Asserted: every syllable inside its recording's speech, and a median
-//!    and p90 onset error that would catch a regression (the figures are printed).
+//!    and p90 onset error that would catch a regression (the figures are printed, overall and
+//!    by where the syllable starts: first in a word, inside a word after a vowel, after a
+//!    nasal coda; see `Boundary` for why they differ).
 //! 2. `LIPBENCH_REAL_DIR=DIR` (optional, for development): every `DIR/ID.wav` with a
 //!    `DIR/ID.lab` of tone-numbered pinyin (THCHS-30 style, words separated by spaces).
 //!    No boundaries, so only what the text and the audio alone can tell: that the first
@@ -18,6 +20,29 @@ use lipcore::audio::decode_wav;
 use lipcore::syllable::{PauseKind, Syllable, Transcript, TranscriptItem};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
 use lipcore_testkit::material;
+
+/// Where a syllable of `chao1922` starts, for the breakdown of the errors: the labels follow
+/// a forced aligner's convention (the consonant's start) only inside words after a syllable
+/// without a nasal coda. Before a word the labeller's `sil` holds the aspiration of p t k q
+/// c ch (the label starts at the vowel, where an aligner starts at the release), and after
+/// a nasal coda the unlabelled stretch read as the next syllable's initial holds the coda
+/// too (an aligner gives the coda to its own syllable).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Boundary {
+    WordInitial,
+    Internal,
+    AfterNasal,
+}
+
+impl Boundary {
+    fn describe(self) -> &'static str {
+        match self {
+            Boundary::WordInitial => "first syllable of a word (after `sil`)",
+            Boundary::Internal => "inside a word, after a vowel",
+            Boundary::AfterNasal => "inside a word, after a nasal coda",
+        }
+    }
+}
 
 /// An interval of a TextGrid's first tier.
 #[derive(Debug, Clone)]
@@ -123,12 +148,14 @@ fn chao1922_onsets() {
     names.sort();
     let config = TimingConfig::default();
     let mut all = Vec::new();
+    let mut by_kind: std::collections::BTreeMap<Boundary, Vec<f64>> = Default::default();
     for wav in names {
         let name = wav.file_name().unwrap().to_string_lossy().to_string();
         let grid = std::fs::read_to_string(wav.with_extension("TextGrid")).unwrap();
         let ivs = intervals(&grid);
         let mut words: Vec<Vec<String>> = vec![vec![]];
         let mut onsets = Vec::new();
+        let mut kinds = Vec::new();
         for (k, iv) in ivs.iter().enumerate() {
             match iv.text.as_str() {
                 "sil" => {
@@ -138,6 +165,19 @@ fn chao1922_onsets() {
                 }
                 "" => {}
                 label => {
+                    let before = words.last().unwrap().last();
+                    kinds.push(match before {
+                        None => Boundary::WordInitial,
+                        Some(p)
+                            if p.trim_end_matches(|c: char| c.is_ascii_digit())
+                                .ends_with('n')
+                                || p.trim_end_matches(|c: char| c.is_ascii_digit())
+                                    .ends_with("ng") =>
+                        {
+                            Boundary::AfterNasal
+                        }
+                        Some(_) => Boundary::Internal,
+                    });
                     words.last_mut().unwrap().push(modern(label));
                     let closure = k
                         .checked_sub(1)
@@ -188,6 +228,9 @@ fn chao1922_onsets() {
             errors.len(),
             errors.iter().copied().fold(0.0, f64::max)
         );
+        for (kind, e) in kinds.iter().zip(&errors) {
+            by_kind.entry(*kind).or_default().push(*e);
+        }
         let first = u.syllables.first().unwrap();
         let last = u.syllables.last().unwrap();
         assert!(
@@ -196,15 +239,24 @@ fn chao1922_onsets() {
         );
         all.extend(errors);
     }
+    for (kind, e) in &by_kind {
+        let (m, p) = material::median_p90(e);
+        println!(
+            "  {:<44} {:>3} syl  median {m:5.1} ms  p90 {p:5.1} ms",
+            kind.describe(),
+            e.len()
+        );
+    }
     let (median, p90) = material::median_p90(&all);
     println!(
         "chao1922 overall {} syllables  median {median:.1} ms  p90 {p90:.1} ms",
         all.len()
     );
-    // Regression guards at the figures reached (median 37 ms, p90 98 ms on 171 syllables):
-    // not yet issue 10's bar of 30 / 60 ms.
+    // Regression guards at the figures reached (median 23 ms, p90 82 ms on 171 syllables;
+    // inside words after a syllable without a nasal coda, the boundaries labelled as a
+    // forced aligner places them, 14 / 56 ms): not yet issue 10's bar of 30 / 60 ms overall.
     assert!(
-        median <= 42.0 && p90 <= 110.0,
+        median <= 26.0 && p90 <= 90.0,
         "median {median:.1} p90 {p90:.1}"
     );
 }

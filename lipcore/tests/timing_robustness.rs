@@ -5,7 +5,7 @@
 //! - additive white, pink and babble-like noise (five other clips of the set, resampled,
 //!   shifted and summed) at 20, 10 and 5 dB SNR (speech power over the syllables' spans);
 //! - a synthetic room impulse response (direct path plus a dense exponentially decaying tail),
-//!   RT60 0.3 and 0.8 s;
+//!   RT60 0.3, 0.5 and 0.8 s;
 //! - telephone band: 300–3,400 Hz and resampled to 8 kHz;
 //! - a breath (band-passed noise, 350 ms, −12 dB under the speech) or three clicks (keyboard
 //!   or mouse: 3 ms ringing bursts at the speech's peak level) in 0.6 s of lead-in before the
@@ -18,10 +18,11 @@
 //! error, worst error, and how many syllables start in the leading or end in the trailing
 //! non-speech) and asserts: issue 10's clean bar (median ≤ 6 ms, p90 ≤ 12 ms), also with a
 //! breath or clicks before the speech (and no syllable placed in them); its 10 dB SNR
-//! bar (median ≤ 20 ms, p90 ≤ 50 ms) for white and pink noise at 20 and 10 dB; median ≤ 8 ms
-//! and p90 ≤ 30 ms for the telephone band, the level ramp, −40 dBFS and clipping. Not
-//! asserted, because not met yet (see the accuracy note in
-//! `lipcore/src/timing/segment/mod.rs`): 5 dB SNR, babble and reverberation.
+//! bar (median ≤ 20 ms, p90 ≤ 50 ms) for white and pink noise at 20 and 10 dB and babble at
+//! 20 dB; median ≤ 8 ms and p90 ≤ 30 ms for the telephone band, the level ramp, −40 dBFS and
+//! clipping; and guards at the figures reached for babble at 10 dB and rooms of RT60 0.3 and
+//! 0.5 s, which miss the bar (see the accuracy note in `lipcore/src/timing/segment/mod.rs`).
+//! Not asserted: 5 dB SNR and RT60 0.8 s.
 
 use lipcore::audio::{Audio, decode_wav};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
@@ -426,6 +427,7 @@ fn snr_sweep_and_degradations_table() {
     }
     conditions.extend([
         Condition::Room(0.3),
+        Condition::Room(0.5),
         Condition::Room(0.8),
         Condition::Telephone,
         Condition::Breath,
@@ -472,11 +474,16 @@ fn snr_sweep_and_degradations_table() {
             outside
         );
         // Asserted: issue 10's clean bar, and its 10 dB SNR bar (median ≤ 20 ms, p90 ≤ 50 ms)
-        // for white and pink noise at 20 and 10 dB. Not asserted (printed, and reported as
-        // open): 5 dB, babble and reverberation, which the segmenter does not meet yet.
+        // for white and pink noise at 20 and 10 dB and babble at 20 dB. Guards at the figures
+        // reached (not issue 10's bar, which they miss): babble at 10 dB (median 6.4 ms, p90
+        // 91 ms) and rooms of RT60 0.3 and 0.5 s. Not asserted: 5 dB and RT60 0.8 s.
         let bar = match cond {
             Condition::Clean => Some((6.0, 12.0)),
             Condition::Noise(Noise::White | Noise::Pink, snr) if snr >= 10.0 => Some((20.0, 50.0)),
+            Condition::Noise(Noise::Babble, snr) if snr >= 20.0 => Some((20.0, 50.0)),
+            Condition::Noise(Noise::Babble, snr) if snr >= 10.0 => Some((10.0, 110.0)),
+            Condition::Room(rt60) if rt60 <= 0.3 => Some((25.0, 90.0)),
+            Condition::Room(rt60) if rt60 <= 0.5 => Some((40.0, 200.0)),
             Condition::Telephone | Condition::Quiet | Condition::Clipped | Condition::Ramp => {
                 Some((8.0, 30.0))
             }

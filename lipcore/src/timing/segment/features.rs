@@ -249,6 +249,10 @@ const LONG_FLOOR_S: f64 = 0.1;
 /// The quantile of the 100 ms energies taken as the clip's background (see
 /// `adaptive_levels`).
 const BACKGROUND_QUANTILE: f64 = 0.1;
+/// The background bounds the floor only where it lies more than this over the 20 ms
+/// minimum, dB: under white or pink noise it is within a dB or two of it, and raising the
+/// floor by that much loses weak initials at 5 dB SNR.
+const BACKGROUND_GATE_DB: f64 = 2.0;
 /// The long noise floor lies at most this far over the 20 ms one, dB.
 const LONG_FLOOR_CAP_DB: f64 = 4.0;
 
@@ -504,7 +508,8 @@ fn adaptive_levels(
     // The clip's background: the quietest tenth of its 100 ms stretches (digital silence
     // counted as silence). In a clip with a little lead-in and tail that is its non-speech,
     // whatever the noise: under babble or an old record's crackle the noise's typical level,
-    // which neither minimum reaches. A lower bound of the floor everywhere.
+    // which neither minimum reaches. A lower bound of the floor wherever it lies more than
+    // [`BACKGROUND_GATE_DB`] over the 20 ms minimum.
     let all_long: Vec<f64> = long
         .iter()
         .map(|&v| if v.is_finite() { v } else { FLOOR_DB })
@@ -517,6 +522,13 @@ fn adaptive_levels(
             if v.is_finite() {
                 let long = if l.is_finite() {
                     l.min(v + LONG_FLOOR_CAP_DB)
+                } else {
+                    v
+                };
+                // The background only where it stands over the minimum: a steady noise's
+                // quiet tenth is its minimum, near enough; a fluctuating one's is not.
+                let background = if background > v + BACKGROUND_GATE_DB {
+                    background
                 } else {
                     v
                 };

@@ -17,8 +17,13 @@
 //!    local SNR `s`; a window under twice the floor is left alone, so noise stays unvoiced).
 //!    An **adaptive noise floor**: the quietest 20 ms within
 //!    [`SegmentationConfig::floor_window_s`] (minimum statistics, so it follows hum, hiss,
-//!    room tone and level drift; digital silence left out), and the local speech level (the
-//!    loudest 20 ms within [`SegmentationConfig::level_window_s`]). A band's own floor (the
+//!    room tone and level drift; digital silence left out), raised to the quietest 100 ms
+//!    within twice that window (at most 4 dB higher: a fluctuating noise — babble, an old
+//!    record's crackle — dips far under its level over 20 ms, hardly over 100 ms) and, where
+//!    it lies more than 2 dB higher still, to the clip's *background*, the quietest tenth of
+//!    its 100 ms stretches (the noise's typical level in a clip with a little lead-in and
+//!    tail; under white or pink noise it is the minimum, near enough, and left out); and the
+//!    local speech level (the loudest 20 ms within [`SegmentationConfig::level_window_s`]). A band's own floor (the
 //!    pitch band's, the high band's) is its mean over the frames within 3 dB of that floor:
 //!    a band's own minimum would read several dB under its typical level. The **high band's
 //!    SNR** over 15 ms against its floor shows frication that noise under 2.5 kHz hides from
@@ -38,8 +43,10 @@
 //!    from its vowel. Where the floor is within [`SegmentationConfig::masking_range_db`] of
 //!    the speech, sustained frication (the high band 3 dB over its floor for 25 ms or more;
 //!    a click is shorter) is speech as well. The first and last speech frames bound the
-//!    utterance (before and after is leading and trailing non-speech); silent stretches
-//!    inside it are *gaps*.
+//!    utterance (before and after is leading and trailing non-speech), but no further than
+//!    100 ms out from its first and last *strong* frames (8 dB over the floor and within 15 dB
+//!    of the local speech level: babble and a room's reverberant tail keep rising over the
+//!    edge before and after the speech); silent stretches inside it are *gaps*.
 //! 3. **Boundary candidates** (`candidates.rs`):
 //!    - every gap, read as a pause (the syllable before ends at its start, the next starts at
 //!      its end) and, when shorter than [`SegmentationConfig::pause_min_s`], also as a stop
@@ -50,9 +57,14 @@
 //!      only before an obstruent initial where the text has no pause (a closure and the
 //!      frication or aspiration the noise hides: forced aligners give both to the syllable);
 //!    - every valley of the low band between two vowel-like peaks (a consonant between two
-//!      nuclei), placed where the energy falls fastest into it — where the consonant begins;
-//!      after a nasal coda followed by a sonorant, glide or vowel, where the high band first
-//!      rises out of the dark nasal murmur instead;
+//!      nuclei; a small peak deep inside a valley, 6 dB under the nuclei on both sides and
+//!      less than 4 dB over the valley around it, is a ripple, not a nucleus, and does not
+//!      split it), placed where the energy falls fastest into it — where the consonant
+//!      begins — or, when the fall only reaches halfway (in dB) 10 ms or more later, there (a
+//!      vowel that fades before its closure); after a nasal coda followed by a glide or a
+//!      vowel, where the high band first rises out of the dark nasal murmur instead, and
+//!      followed by a nasal or liquid (m n l r), midway between the fall and that rise (the
+//!      coda and the onset share the valley);
 //!    - every voiceless break between two voiced nuclei (a voiceless initial), placed where
 //!      the voicing stops, where no gap or valley already marks it;
 //!    - evenly spaced fallbacks in stretches with none, so any syllable count can be placed.
@@ -81,23 +93,31 @@
 //!
 //! **Accuracy** (absolute syllable-onset error, median / p90):
 //! - espeak-ng Mandarin (`tests/data/speech`, exact boundaries from the synthesizer; see its
-//!   README; `tests/segmentation.rs`): 4.6 / 10.0 ms on the development set, 4.5 / 9.4 ms on
-//!   the held-out set (4.5 / 9.6 ms together).
+//!   README; `tests/segmentation.rs`): 4.3 / 9.5 ms on the development set, 4.5 / 9.0 ms on
+//!   the held-out set (4.3 / 9.4 ms together, 481 syllables).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 22, 4.0 / 43, 34 / 153 ms; pink 2.7 / 22,
-//!   3.2 / 42, 5.0 / 60 ms; babble 7.8 / 264, 221 / 395, 193 / 395 ms; a room of RT60 0.3 s
-//!   29 / 229 ms, 0.8 s 64 / 271 ms; telephone band at 8 kHz 4.9 / 16 ms; a breath or clicks
-//!   before the first syllable 4.4 / 9.4 ms (no syllable placed in them); a −18 → 0 dB level
-//!   ramp 4.7 / 13 ms; 50 Hz hum with a DC offset 4.7 / 15 ms; −40 dBFS peak 4.2 / 11 ms;
-//!   +12 dB clipping 4.8 / 9.8 ms. So: clean, level, format and lead-in degradations, and
-//!   white and pink noise down to 10 dB SNR, are within issue 10's bars (10 dB: median
-//!   ≤ 20 ms, p90 ≤ 50 ms); at 5 dB of white noise the weaker initials and the utterance's
-//!   edges vanish under the floor and more than one syllable in ten starts 150 ms or more
-//!   off; babble (other voices in the lead-in and the closures, voiced and as loud as a weak
-//!   syllable, taken as speech) and reverberation are not handled.
+//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 19, 4.5 / 40, 51 / 155 ms; pink 2.6 / 17,
+//!   3.3 / 38, 7.2 / 78 ms; babble (four or five other clips of the set summed) 3.2 / 30,
+//!   6.4 / 91, 47 / 273 ms; a room of RT60 0.3 s 19 / 71 ms, 0.5 s 26 / 110 ms, 0.8 s
+//!   41 / 222 ms; telephone band at 8 kHz 5.0 / 18 ms; a breath or clicks before the first
+//!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
+//!   4.7 / 14 ms; 50 Hz hum with a DC offset 4.6 / 15 ms; −40 dBFS peak 3.9 / 11 ms; +12 dB
+//!   clipping 4.6 / 9.6 ms. So: clean, level, format and lead-in degradations, white and pink
+//!   noise down to 10 dB SNR and babble at 20 dB are within issue 10's bars (10 dB: median
+//!   ≤ 20 ms, p90 ≤ 50 ms); babble at 10 dB meets the median but not the p90 (in one clip
+//!   in ten a loud, voiced stretch of another talker in the lead-in or the tail, 9 dB under
+//!   the speech, is taken as a syllable and shifts the others); at 5 dB of white noise the
+//!   weaker initials and the utterance's edges vanish under the floor (34 / 153 ms before the
+//!   floor learned fluctuating noise: raising it costs a dB of the weakest initials there);
+//!   reverberation of 0.5 s and more fills the closures and smears the falls into them.
 //! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
-//!   closures counted with their syllable; `tests/timing_human.rs`): 38.7 / 101 ms on 171
-//!   syllables, every syllable inside the speech.
+//!   closures counted with their syllable; `tests/timing_human.rs`): 23.2 / 82 ms on 171
+//!   syllables, every syllable inside the speech; 13.9 / 59 ms inside words after a vowel,
+//!   where the labels follow a forced aligner's convention (the consonant's start); 24 / 82 ms
+//!   for a word's first syllable, where the labeller's silence holds the aspiration of an
+//!   aspirated initial (we start at the release, 56 ms before the label, as an aligner
+//!   does); 50 / 103 ms after a nasal coda, where the unlabelled stretch read as the next
+//!   initial holds the coda too.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
 //! energy marks the boundary, and boundaries that noise hides.
