@@ -253,6 +253,9 @@ const BACKGROUND_QUANTILE: f64 = 0.1;
 /// minimum, dB: under white or pink noise it is within a dB or two of it, and raising the
 /// floor by that much loses weak initials at 5 dB SNR.
 const BACKGROUND_GATE_DB: f64 = 2.0;
+/// … and only where it lies less than this over it, dB: in a clip cut to its speech the
+/// quietest tenth of its 100 ms stretches is speech, 20 dB and more over its closures.
+const BACKGROUND_CEILING_DB: f64 = 12.0;
 /// The long noise floor lies at most this far over the 20 ms one, dB.
 const LONG_FLOOR_CAP_DB: f64 = 4.0;
 
@@ -508,8 +511,8 @@ fn adaptive_levels(
     // The clip's background: the quietest tenth of its 100 ms stretches (digital silence
     // counted as silence). In a clip with a little lead-in and tail that is its non-speech,
     // whatever the noise: under babble or an old record's crackle the noise's typical level,
-    // which neither minimum reaches. A lower bound of the floor wherever it lies more than
-    // [`BACKGROUND_GATE_DB`] over the 20 ms minimum.
+    // which neither minimum reaches. A lower bound of the floor wherever it lies between
+    // [`BACKGROUND_GATE_DB`] and [`BACKGROUND_CEILING_DB`] over the 20 ms minimum.
     let all_long: Vec<f64> = long
         .iter()
         .map(|&v| if v.is_finite() { v } else { FLOOR_DB })
@@ -525,9 +528,13 @@ fn adaptive_levels(
                 } else {
                     v
                 };
-                // The background only where it stands over the minimum: a steady noise's
-                // quiet tenth is its minimum, near enough; a fluctuating one's is not.
-                let background = if background > v + BACKGROUND_GATE_DB {
+                // The background only where it stands over the minimum, but not far over
+                // it: a steady noise's quiet tenth is its minimum, near enough, a fluctuating
+                // one's a few dB over it; far more is speech over the silence of its
+                // closures (a clip cut to its speech, with hardly any non-speech).
+                let background = if background > v + BACKGROUND_GATE_DB
+                    && background < v + BACKGROUND_CEILING_DB
+                {
                     background
                 } else {
                     v

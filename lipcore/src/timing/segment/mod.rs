@@ -20,10 +20,12 @@
 //!    room tone and level drift; digital silence left out), raised to the quietest 100 ms
 //!    within twice that window (at most 4 dB higher: a fluctuating noise — babble, an old
 //!    record's crackle — dips far under its level over 20 ms, hardly over 100 ms) and, where
-//!    it lies more than 2 dB higher still, to the clip's *background*, the quietest tenth of
-//!    its 100 ms stretches (the noise's typical level in a clip with a little lead-in and
-//!    tail; under white or pink noise it is the minimum, near enough, and left out); and the
-//!    local speech level (the loudest 20 ms within [`SegmentationConfig::level_window_s`]). A band's own floor (the
+//!    it lies 2–12 dB over the 20 ms minimum, to the clip's *background*, the quietest tenth
+//!    of its 100 ms stretches (the noise's typical level in a clip with a little lead-in and
+//!    tail; under white or pink noise it is the minimum, near enough, and left out; in a clip
+//!    cut to its speech it is speech, far over the silence of its closures, and left out);
+//!    and the local speech level (the loudest 20 ms within
+//!    [`SegmentationConfig::level_window_s`]). A band's own floor (the
 //!    pitch band's, the high band's) is its mean over the frames within 3 dB of that floor:
 //!    a band's own minimum would read several dB under its typical level. The **high band's
 //!    SNR** over 15 ms against its floor shows frication that noise under 2.5 kHz hides from
@@ -97,26 +99,28 @@
 //!   the held-out set (4.3 / 9.4 ms together, 481 syllables).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
 //!   white noise at 20 / 10 / 5 dB SNR 2.5 / 19, 4.5 / 40, 51 / 155 ms; pink 2.6 / 17,
-//!   3.3 / 38, 7.2 / 78 ms; babble (four or five other clips of the set summed) 3.2 / 30,
-//!   6.4 / 91, 47 / 273 ms; a room of RT60 0.3 s 19 / 71 ms, 0.5 s 26 / 110 ms, 0.8 s
-//!   41 / 222 ms; telephone band at 8 kHz 5.0 / 18 ms; a breath or clicks before the first
+//!   3.3 / 38, 7.2 / 78 ms; babble (four or five other clips of the set summed) 4.2 / 47,
+//!   15 / 290, 93 / 311 ms; a room of RT60 0.3 s 20 / 75 ms, 0.5 s 27 / 119 ms, 0.8 s
+//!   42 / 223 ms; telephone band at 8 kHz 5.0 / 18 ms; a breath or clicks before the first
 //!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
-//!   4.7 / 14 ms; 50 Hz hum with a DC offset 4.6 / 15 ms; −40 dBFS peak 3.9 / 11 ms; +12 dB
-//!   clipping 4.6 / 9.6 ms. So: clean, level, format and lead-in degradations, white and pink
-//!   noise down to 10 dB SNR and babble at 20 dB are within issue 10's bars (10 dB: median
-//!   ≤ 20 ms, p90 ≤ 50 ms); babble at 10 dB meets the median but not the p90 (in one clip
-//!   in ten a loud, voiced stretch of another talker in the lead-in or the tail, 9 dB under
-//!   the speech, is taken as a syllable and shifts the others); at 5 dB of white noise the
-//!   weaker initials and the utterance's edges vanish under the floor (34 / 153 ms before the
-//!   floor learned fluctuating noise: raising it costs a dB of the weakest initials there);
-//!   reverberation of 0.5 s and more fills the closures and smears the falls into them.
+//!   4.7 / 13 ms; 50 Hz hum with a DC offset 4.6 / 15 ms; −40 dBFS peak 3.9 / 11 ms; +12 dB
+//!   clipping 4.6 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 11 ms. So: clean,
+//!   level, format and lead-in degradations, white and pink noise down to 10 dB SNR and
+//!   babble at 20 dB are within issue 10's bars (10 dB: median ≤ 20 ms, p90 ≤ 50 ms); babble
+//!   at 10 dB meets the median but not the p90: where the talkers' own pauses leave the
+//!   babble's quietest tenth more than 12 dB over its deepest dip, the background is not
+//!   trusted (a clip cut to its speech looks the same), and babble before or after the
+//!   speech, voiced and within 9 dB of it, is taken as a syllable and shifts the others; at
+//!   5 dB of white noise the weaker initials and the utterance's edges vanish under the
+//!   floor (34 / 153 ms before the floor learned fluctuating noise: the 100 ms minimum costs a
+//!   dB of the weakest initials there); reverberation of 0.5 s and more fills the closures
+//!   and smears the falls into them.
 //! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
 //!   closures counted with their syllable; `tests/timing_human.rs`): 23.2 / 82 ms on 171
 //!   syllables, every syllable inside the speech; 13.9 / 59 ms inside words after a vowel,
 //!   where the labels follow a forced aligner's convention (the consonant's start); 24 / 82 ms
 //!   for a word's first syllable, where the labeller's silence holds the aspiration of an
-//!   aspirated initial (we start at the release, 56 ms before the label, as an aligner
-//!   does); 50 / 103 ms after a nasal coda, where the unlabelled stretch read as the next
+//!   aspirated initial (we start at the release, as an aligner does; a median 56 ms before the label there); 50 / 103 ms after a nasal coda, where the unlabelled stretch read as the next
 //!   initial holds the coda too.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
