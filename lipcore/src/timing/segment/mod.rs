@@ -120,8 +120,9 @@
 //!   syllables, every syllable inside the speech; 13.9 / 59 ms inside words after a vowel,
 //!   where the labels follow a forced aligner's convention (the consonant's start); 24 / 82 ms
 //!   for a word's first syllable, where the labeller's silence holds the aspiration of an
-//!   aspirated initial (we start at the release, as an aligner does; a median 56 ms before the label there); 50 / 103 ms after a nasal coda, where the unlabelled stretch read as the next
-//!   initial holds the coda too.
+//!   aspirated initial (we start at the release, as an aligner does: a median 56 ms before
+//!   the label there); 50 / 103 ms after a nasal coda, where the unlabelled stretch read as
+//!   the next initial holds the coda too.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
 //! energy marks the boundary, and boundaries that noise hides.
