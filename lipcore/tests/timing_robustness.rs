@@ -23,8 +23,9 @@
 //! breath or clicks before the speech (and no syllable placed in them); its 10 dB SNR
 //! bar (median ≤ 20 ms, p90 ≤ 50 ms) for white and pink noise at 20 and 10 dB and babble at
 //! 20 dB; median ≤ 8 ms and p90 ≤ 30 ms for the telephone band, the level ramp, −40 dBFS,
-//! clipping and the clip cut to its speech; and guards at the figures reached for babble at 10 dB and rooms of RT60 0.3 and
-//! 0.5 s, which miss the bar (see the accuracy note in `lipcore/src/timing/segment/mod.rs`).
+//! clipping and the clip cut to its speech; and guards at the figures reached for babble at
+//! 10 dB and rooms of RT60 0.3 and 0.5 s, which miss the bar (see the accuracy note in
+//! `lipcore/src/timing/segment/mod.rs`).
 //! Not asserted: 5 dB SNR and RT60 0.8 s.
 
 use lipcore::audio::{Audio, decode_wav};

@@ -72,9 +72,9 @@
 //!    - evenly spaced fallbacks in stretches with none, so any syllable count can be placed.
 //! 4. **Dynamic programming** (`programme.rs`) chooses the `N − 1` boundaries in order,
 //!    minimising a log-normal duration prior around each syllable's expected length (the
-//!    speech's length shared by weight, neutral tones shorter), plus a penalty for each candidate a syllable swallows (in proportion
-//!    to a valley's depth; more for a gap; a pause-length gap inside a syllable is effectively
-//!    forbidden), plus a cost for a punctuation boundary that is not a pause and for a pause
+//!    speech's length shared by weight, neutral tones shorter), plus a penalty for each
+//!    candidate a syllable swallows (in proportion to a valley's depth; more for a gap; a
+//!    pause-length gap inside a syllable is effectively forbidden), plus a cost for a punctuation boundary that is not a pause and for a pause
 //!    where the text has none. Punctuation pauses thus land on silent stretches when there
 //!    are any (a comma with no pause in the audio is reported as a diagnostic), and long
 //!    unpunctuated silences become pauses. Boundary `j` is only looked for within a band of
