@@ -129,6 +129,21 @@ pub(super) fn candidates(
 ) -> Vec<Candidate> {
     let hop = features.hop_s;
     let time = |frame: usize| frame as f64 * hop;
+    let mut out = gaps(features, map, config);
+    out.extend(valleys(features, map, config));
+    out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    let voicing = voicing_breaks(features, map, &out, config);
+    out.extend(voicing);
+    out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    let fallbacks = fallbacks(&out, time(map.start), time(map.end), mean_s, hop, config);
+    out.extend(fallbacks);
+    out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    out
+}
+
+/// Every gap, as a pause and (when it may be one) as a closure.
+fn gaps(features: &Features, map: &SpeechMap, config: &SegmentationConfig) -> Vec<Candidate> {
+    let time = |frame: usize| frame as f64 * features.hop_s;
     let mut out: Vec<Candidate> = Vec::new();
     for &(gs, ge) in &map.gaps {
         let length_s = time(ge) - time(gs);
@@ -160,8 +175,14 @@ pub(super) fn candidates(
             });
         }
     }
+    out
+}
 
-    // Valleys of the low band inside each stretch of speech between gaps.
+/// Valleys of the low band inside each stretch of speech between gaps.
+fn valleys(features: &Features, map: &SpeechMap, config: &SegmentationConfig) -> Vec<Candidate> {
+    let hop = features.hop_s;
+    let time = |frame: usize| frame as f64 * hop;
+    let mut out: Vec<Candidate> = Vec::new();
     let low = &features.low_db;
     let high = &features.high_db;
     let slope = |v: &[f64], k: usize| match (v.get(k + 1), k.checked_sub(1).and_then(|j| v.get(j)))
@@ -241,13 +262,6 @@ pub(super) fn candidates(
             });
         }
     }
-    out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
-    let voicing = voicing_breaks(features, map, &out, config);
-    out.extend(voicing);
-    out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
-    let fallbacks = fallbacks(&out, time(map.start), time(map.end), mean_s, hop, config);
-    out.extend(fallbacks);
-    out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
     out
 }
 
