@@ -244,6 +244,21 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
     }
 }
 
+/// The window of the long noise floor, seconds (see `adaptive_levels`).
+const LONG_FLOOR_S: f64 = 0.1;
+/// The quantile of the 100 ms energies taken as the clip's background (see
+/// `adaptive_levels`).
+const BACKGROUND_QUANTILE: f64 = 0.1;
+/// The background bounds the floor only where it lies more than this over the 20 ms
+/// minimum, dB: under white or pink noise it is within a dB or two of it, and raising the
+/// floor by that much loses weak initials at 5 dB SNR.
+const BACKGROUND_GATE_DB: f64 = 2.0;
+/// … and only where it lies less than this over it, dB: in a clip cut to its speech the
+/// quietest tenth of its 100 ms stretches is speech, 20 dB and more over its closures.
+const BACKGROUND_CEILING_DB: f64 = 12.0;
+/// The long noise floor lies at most this far over the 20 ms one, dB.
+const LONG_FLOOR_CAP_DB: f64 = 4.0;
+
 /// Frames this quiet are digital silence, dBFS (16-bit dither is about −100 dBFS).
 const DIGITAL_SILENCE_DB: f64 = -110.0;
 
@@ -475,11 +490,56 @@ fn adaptive_levels(
         })
         .collect();
     // The minimum of a noise lies under its typical level: the bias brings it back up.
-    let floor = sliding_min(&audible, half)
+    // A fluctuating noise (babble, the crackle of an old record) dips far under its typical
+    // level over 20 ms but hardly over 100 ms: the floor is also at least the quietest 100 ms
+    // within twice the window (a steady noise's minimum is about the same either way, and
+    // twice the window holds a pause or the lead-in), but no more than
+    // [`LONG_FLOOR_CAP_DB`] over the 20 ms one (where speech runs on for seconds without a
+    // 100 ms pause, that minimum is speech).
+    let long_width = ((LONG_FLOOR_S / hop_s).round() as usize).max(1) | 1;
+    let long: Vec<f64> = smooth(mean_square, long_width)
         .into_iter()
         .map(|v| {
+            let db = to_db(v);
+            if db <= DIGITAL_SILENCE_DB {
+                f64::INFINITY
+            } else {
+                db
+            }
+        })
+        .collect();
+    // The clip's background: the quietest tenth of its 100 ms stretches (digital silence
+    // counted as silence). In a clip with a little lead-in and tail that is its non-speech,
+    // whatever the noise: under babble or an old record's crackle the noise's typical level,
+    // which neither minimum reaches. A lower bound of the floor wherever it lies between
+    // [`BACKGROUND_GATE_DB`] and [`BACKGROUND_CEILING_DB`] over the 20 ms minimum.
+    let all_long: Vec<f64> = long
+        .iter()
+        .map(|&v| if v.is_finite() { v } else { FLOOR_DB })
+        .collect();
+    let background = percentile(&all_long, BACKGROUND_QUANTILE);
+    let floor = sliding_min(&audible, half)
+        .into_iter()
+        .zip(sliding_min(&long, 2 * half))
+        .map(|(v, l)| {
             if v.is_finite() {
-                v + config.floor_bias_db
+                let long = if l.is_finite() {
+                    l.min(v + LONG_FLOOR_CAP_DB)
+                } else {
+                    v
+                };
+                // The background only where it stands over the minimum, but not far over
+                // it: a steady noise's quiet tenth is its minimum, near enough, a fluctuating
+                // one's a few dB over it; far more is speech over the silence of its
+                // closures (a clip cut to its speech, with hardly any non-speech).
+                let background = if background > v + BACKGROUND_GATE_DB
+                    && background < v + BACKGROUND_CEILING_DB
+                {
+                    background
+                } else {
+                    v
+                };
+                (v + config.floor_bias_db).max(long).max(background)
             } else {
                 FLOOR_DB
             }
