@@ -392,8 +392,8 @@ pub fn write_sim(dir: &Path, run: &SimRun, manifest: &mut Manifest) -> anyhow::R
                 // estimate fails alike (a command count), so the first one says whether any can.
                 run.tracked_pose(0)
                     .context("cannot estimate the tracked blendshapes")?;
-                let poses = (0..run.frames.len())
-                    .map(|i| run.tracked_pose(i).map_err(|_| std::fmt::Error));
+                let poses =
+                    (0..run.frames.len()).map(|i| run.tracked_pose(i).map_err(|_| std::fmt::Error));
                 write_text(dir, file, manifest, |out| {
                     livelink::write_poses_to(run.achieved.frame_rate_hz, poses, out)
                 })?;
