@@ -329,3 +329,50 @@ fn physical_quantities_outside_their_range_name_the_field_and_the_range() {
         assert!(min < max && *min >= 0.0, "{field}");
     }
 }
+
+/// Hand corrections (the paper's expert refinement): `[[retargeting.corrections]]` entries add
+/// to one weight of the map the rows give; a bad entry names its field; the design and the
+/// calibration rewrite the rows and keep the corrections.
+#[test]
+fn hand_corrections_add_to_the_rows_and_survive_a_rewrite_of_them() {
+    use lipcore::blendshape::Channel;
+    let corrections = "\n[[retargeting.corrections]]\nactuator = \"corner_pull_left\"\nchannel = \"mouthSmileLeft\"\nadd = 0.05\nnote = \"a broader smile than the capture gives\"\n";
+    let text = format!("{EMBEDDED_DEFAULT_TOML}{corrections}");
+    let base = HeadModel::embedded_default().unwrap();
+    let corrected = HeadModel::from_toml_str("c.toml", &text).unwrap();
+    let a = base.actuator_index("corner_pull_left").unwrap();
+    let c = Channel::MouthSmileLeft.index();
+    let delta = corrected.retargeting().w()[a][c] - base.retargeting().w()[a][c];
+    assert!((delta - 0.05).abs() < 1e-12, "{delta}");
+    // Rewriting the rows (what `model design` and `calibrate fit` do) keeps the section.
+    let rows = sim::design::rows_of(base.retargeting(), base.retargeting_notes());
+    let rewritten = sim::design::replace_rows("c.toml", &text, &rows).unwrap();
+    assert!(rewritten.contains(corrections.trim()), "{rewritten}");
+    let again = HeadModel::from_toml_str("c.toml", &rewritten).unwrap();
+    assert_eq!(again.retargeting().w(), corrected.retargeting().w());
+    assert_eq!(
+        sim::design::replace_rows("c.toml", &rewritten, &rows).unwrap(),
+        rewritten
+    );
+    for (from, to, expected) in [
+        (
+            "actuator = \"corner_pull_left\"\nchannel",
+            "actuator = \"corner_pul_left\"\nchannel",
+            "retargeting.corrections[0].actuator",
+        ),
+        (
+            "channel = \"mouthSmileLeft\"",
+            "channel = \"mouthSmileLef\"",
+            "retargeting.corrections[0].channel",
+        ),
+        ("add = 0.05", "add = nan", "retargeting.corrections[0].add"),
+        ("add = 0.05", "ad = 0.05", "ad"),
+    ] {
+        let bad = text.replacen(from, to, 1);
+        assert_ne!(bad, text);
+        let err = HeadModel::from_toml_str("c.toml", &bad)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(expected), "{err}");
+    }
+}

@@ -424,6 +424,7 @@ impl Design {
             }
         }
         out.push_str(&self.rows_toml());
+        out.push_str(&other_tables(text.get(rows_at..).unwrap_or("")));
         Ok(out.trim_end().to_string() + "\n")
     }
 }
@@ -465,8 +466,9 @@ pub fn rows_toml(rows: &[Row<'_>]) -> String {
     out
 }
 
-/// `text` (a model file) with everything from its first `[[retargeting.rows]]` to the end
-/// replaced by `rows` (a model's rows are its last tables); other lines are kept.
+/// `text` (a model file) with its `[[retargeting.rows]]` tables replaced by `rows`, written
+/// where the first one was; every other line is kept, the tables after the rows (such as
+/// `[[retargeting.corrections]]`) after the new rows.
 pub fn replace_rows(source_name: &str, text: &str, rows: &str) -> Result<String, DesignError> {
     let Some(at) = text.find("[[retargeting.rows]]") else {
         return Err(DesignError::Apply {
@@ -475,7 +477,26 @@ pub fn replace_rows(source_name: &str, text: &str, rows: &str) -> Result<String,
         });
     };
     let head = text.get(..at).unwrap_or(text);
-    Ok((head.to_string() + rows).trim_end().to_string() + "\n")
+    let rest = other_tables(text.get(at..).unwrap_or(""));
+    Ok((head.to_string() + rows + &rest).trim_end().to_string() + "\n")
+}
+
+/// The lines of `text` outside its `[[retargeting.rows]]` tables (a table runs from its header
+/// to the next header).
+fn other_tables(text: &str) -> String {
+    let mut out = String::new();
+    let mut in_rows = false;
+    for line in text.lines() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('[') {
+            in_rows = trimmed.starts_with("[[retargeting.rows]]");
+        }
+        if !in_rows {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out
 }
 
 /// The rows of `map`, with `notes` (one per row; missing ones empty).
@@ -982,6 +1003,13 @@ mod tests {
         );
         assert!(out.contains("[retargeting]\ninverse_ridge = 1.0e-4\n\n[[retargeting.rows]]\nactuator = \"pull\"\noffset"));
         assert_eq!(out.matches("[[retargeting.rows]]").count(), 1);
+        // A hand-corrections table after the rows is kept.
+        let corrected = format!(
+            "{text}\n[[retargeting.corrections]]\nactuator = \"pull\"\nchannel = \"jawOpen\"\nadd = 0.1\n"
+        );
+        let out2 = design().apply_to_toml("m.toml", &corrected).unwrap();
+        assert!(out2.ends_with("[[retargeting.corrections]]\nactuator = \"pull\"\nchannel = \"jawOpen\"\nadd = 0.1\n"), "{out2}");
+        assert_eq!(design().apply_to_toml("m.toml", &out2).unwrap(), out2);
         // Applying twice is a fixed point.
         assert_eq!(design().apply_to_toml("m.toml", &out).unwrap(), out);
         let err = design()

@@ -65,6 +65,11 @@ pub(crate) fn check_model(source: &str, table: &toml::Table) -> Result<(), Model
     if let Some(rt) = table.get("retargeting").and_then(toml::Value::as_table) {
         check_table::<raw::RawRetargeting>(source, "retargeting", rt)?;
         check_array::<raw::RawRow>(source, "retargeting.rows", rt.get("rows"))?;
+        check_array::<raw::RawCorrection>(
+            source,
+            "retargeting.corrections",
+            rt.get("corrections"),
+        )?;
         if let Some(rows) = rt.get("rows").and_then(toml::Value::as_array) {
             for (i, row) in rows.iter().enumerate() {
                 if let Some(weights) = row.get("weights").and_then(toml::Value::as_table) {

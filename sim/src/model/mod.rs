@@ -1136,6 +1136,26 @@ impl Validator<'_> {
                 self.row_map(&raw.rows, &names)?
             }
         };
+        let mut w = w;
+        for (i, c) in raw.corrections.iter().enumerate() {
+            let path = format!("retargeting.corrections[{i}]");
+            let Some(a) = names.iter().position(|n| *n == c.actuator) else {
+                return Err(self.invalid(
+                    format!("{path}.actuator"),
+                    format!("the model has no actuator `{}`", c.actuator),
+                ));
+            };
+            let Some(channel) = Channel::from_name(&c.channel) else {
+                return Err(self.invalid(
+                    format!("{path}.channel"),
+                    format!("`{}` is not an ARKit lip blendshape", c.channel),
+                ));
+            };
+            let add = self.finite(&format!("{path}.add"), c.add)?;
+            if let Some(entry) = w.get_mut(a).and_then(|row| row.get_mut(channel.index())) {
+                *entry += add;
+            }
+        }
         let map = Retargeting::with_inverse_ridge(names, w, offset, ridge)
             .map_err(|e| self.invalid("retargeting", e.to_string()))?;
         Ok((map, notes))

@@ -158,8 +158,21 @@ pub(crate) struct RawRetargeting {
     pub inverse_ridge: Option<f64>,
     #[serde(default)]
     pub rows: Vec<RawRow>,
+    #[serde(default)]
+    pub corrections: Vec<RawCorrection>,
     pub w: Option<Vec<Vec<f64>>>,
     pub offset: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawCorrection {
+    pub actuator: String,
+    pub channel: String,
+    pub add: f64,
+    #[serde(default)]
+    #[allow(dead_code)] // documentation in the file, not used by the map
+    pub note: String,
 }
 
 #[derive(Debug, Clone, Deserialize)]
