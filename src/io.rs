@@ -84,26 +84,26 @@ pub fn read_text(path: &Path) -> anyhow::Result<String> {
 }
 
 /// A file-system operation on an output that failed: the file, what was being done, and the
-/// operating system's error.
+/// operating system's error. The error is part of the message and not a `source` as well, so a
+/// chain printed whole (`{:#}`) says it once.
 #[derive(Debug, thiserror::Error)]
-#[error("{}: cannot {action}: {source}", path.display())]
+#[error("{}: cannot {action}: {reason}", path.display())]
 pub struct FsError {
-    /// The file or directory concerned.
+    /// The file or directory concerned: the output, not the temporary it is written through.
     pub path: PathBuf,
     /// What was being done (`create directory`, `write`, `rename to recording.rrd`, …).
     pub action: String,
     /// The OS error.
-    #[source]
-    pub source: std::io::Error,
+    pub reason: std::io::Error,
 }
 
 impl FsError {
     /// A closure turning an [`std::io::Error`] on `path` into an [`FsError`].
     pub fn on<'a>(path: &'a Path, action: &'a str) -> impl FnOnce(std::io::Error) -> FsError + 'a {
-        move |source| FsError {
+        move |reason| FsError {
             path: path.to_path_buf(),
             action: action.to_string(),
-            source,
+            reason,
         }
     }
 }
@@ -122,9 +122,9 @@ pub fn replace<E: From<FsError>>(
     refuse_special(path)?;
     let tmp = temporary_sibling(path);
     let result = fill(&tmp).and_then(|()| {
-        sync(&tmp)?;
-        let action = format!("rename to {}", path.display());
-        fs::rename(&tmp, path).map_err(FsError::on(&tmp, &action))?;
+        sync(&tmp, path)?;
+        let action = format!("move its temporary {} into place", tmp.display());
+        fs::rename(&tmp, path).map_err(FsError::on(path, &action))?;
         Ok(())
     });
     if result.is_err() {
@@ -137,7 +137,7 @@ pub fn replace<E: From<FsError>>(
 /// Writes `contents` to `path` atomically (see [`replace`]).
 pub fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
     replace(path, |tmp| {
-        fs::write(tmp, contents).map_err(FsError::on(tmp, "write"))?;
+        fs::write(tmp, contents).map_err(FsError::on(path, "write"))?;
         Ok(())
     })
 }
@@ -158,10 +158,10 @@ pub fn write_atomic_with(
     fill: impl FnOnce(&mut BufWriter<fs::File>) -> std::io::Result<()>,
 ) -> anyhow::Result<()> {
     replace(path, |tmp| -> Result<(), FsError> {
-        let file = fs::File::create(tmp).map_err(FsError::on(tmp, "create"))?;
+        let file = fs::File::create(tmp).map_err(FsError::on(path, "create"))?;
         let mut out = BufWriter::with_capacity(1 << 16, file);
-        fill(&mut out).map_err(FsError::on(tmp, "write"))?;
-        out.flush().map_err(FsError::on(tmp, "write"))
+        fill(&mut out).map_err(FsError::on(path, "write"))?;
+        out.flush().map_err(FsError::on(path, "write"))
     })?;
     Ok(())
 }
@@ -209,7 +209,7 @@ fn refuse_special(path: &Path) -> Result<(), FsError> {
                  choose another output path)",
                 kind_of(&meta)
             ),
-            source: std::io::Error::from(std::io::ErrorKind::AlreadyExists),
+            reason: std::io::Error::from(std::io::ErrorKind::AlreadyExists),
         }),
         _ => Ok(()),
     }
@@ -268,10 +268,11 @@ fn temporary_pid(name: &str) -> Option<u32> {
         .flatten()
 }
 
-fn sync(path: &Path) -> Result<(), FsError> {
+/// Syncs the temporary `tmp` of the output `path` (errors name the output).
+fn sync(tmp: &Path, path: &Path) -> Result<(), FsError> {
     let file = fs::OpenOptions::new()
         .write(true)
-        .open(path)
+        .open(tmp)
         .map_err(FsError::on(path, "open for sync"))?;
     file.sync_all().map_err(FsError::on(path, "sync"))
 }
@@ -313,6 +314,26 @@ fn temporary_sibling(path: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Regression: a failed write named the temporary (`.out.csv.<pid>.<n>.tmp`) and printed the
+    /// OS error twice in the whole chain (`{:#}`): once in the message, once as its source.
+    #[test]
+    fn a_failed_write_names_the_output_and_says_why_once() {
+        let dir = std::env::temp_dir().join(format!("lipbench-io-fail-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("out.csv");
+        let err = write_atomic_with(&path, |_| Err(std::io::Error::other("the disk is full")))
+            .unwrap_err();
+        let message = format!("{err:#}");
+        assert!(
+            message.starts_with(&format!("{}: cannot write", path.display())),
+            "{message}"
+        );
+        assert_eq!(message.matches("the disk is full").count(), 1, "{message}");
+        assert!(!message.contains(".tmp"), "{message}");
+        assert!(!path.exists() && temporaries(&dir).is_empty());
+        fs::remove_dir_all(&dir).unwrap();
+    }
 
     fn temporaries(dir: &Path) -> Vec<PathBuf> {
         fs::read_dir(dir)

@@ -94,7 +94,7 @@ pub(crate) fn write_mcap(
             .create(true)
             .truncate(true)
             .open(tmp)
-            .map_err(FsError::on(tmp, "create"))?;
+            .map_err(FsError::on(path, "create"))?;
         let mut writer = mcap::WriteOptions::new()
             .profile(profile)
             .library(library())
@@ -112,7 +112,7 @@ pub(crate) fn write_mcap(
         let mut file = writer
             .into_inner()
             .into_inner()
-            .map_err(|e| FsError::on(tmp, "write")(e.into_error()))?;
+            .map_err(|e| FsError::on(path, "write")(e.into_error()))?;
         canonical_summary_in_file(&mut file, tmp)
     })
 }
