@@ -17,7 +17,7 @@
 //!    between holds vary, so the plan is not periodic and only one lag fits — and refuses a
 //!    capture whose best lag is weak or not clearly better than the best one away from it (a
 //!    wrong file, another robot, a capture of something else).
-//! 3. [`samples`]: the settled part of each hold (its last `settled_fraction`), averaged over the
+//! 3. [`samples`]: the settled part of each hold (all but its first [`SETTLE_S`]), averaged over the
 //!    frames the capture has (tracking gaps left out): the pose the face showed for the commands
 //!    the robot held.
 //! 4. [`fit`]: first the face's response to the commands, `V ≈ F·M + c` (27 × K gains, ridge
@@ -27,7 +27,8 @@
 //!    designed map's error on held-out holds' requested poses). Fitting the inverse directly —
 //!    commands regressed on captured poses, `Retargeting::calibrate` — learns the camera's
 //!    cross-talk as if it were the face: on head14 with the virtual capture it recovered 12 % of
-//!    the PCC a wrong W had lost, the forward fit 77 % (`sim/tests/calibration.rs`). Each
+//!    the PCC a wrong W had lost, the forward fit 78 % (58 % through a noisy 30 Hz capture with
+//!    gaps; `sim/tests/calibration.rs`). Each
 //!    channel's error counts by the inverse of its spread over the targets, as in a per-channel
 //!    correlation (unweighted, 40 %), and μ is the largest candidate within one standard error
 //!    of the best (the smallest candidate overfits the plan's poses: −10 %). Reported per
@@ -112,7 +113,7 @@ impl Default for PlanConfig {
             pair_level: 0.7,
             lead_in_s: 1.0,
             move_s: 0.25,
-            hold_s: 0.8,
+            hold_s: 1.0,
             rest_s: 0.35,
             frame_rate_hz: 60.0,
         }
@@ -400,6 +401,11 @@ pub fn align(
     Ok(alignment)
 }
 
+/// How long the start of each hold is left out of its sample, s: a servo loop of ζ ≈ 0.7 at
+/// 10 Hz settles in about 0.1 s, and a phone's tracking adds its latency jitter. The rest of
+/// the hold is averaged: the more frames, the less tracking noise in the sample.
+pub const SETTLE_S: f64 = 0.15;
+
 /// One hold as captured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HoldSample {
@@ -416,7 +422,7 @@ pub struct HoldSample {
 }
 
 /// The settled part of each hold of `plan` in `capture` (aligned by `alignment`; `skip` marks
-/// its tracking gaps): the last `settled_fraction` of the hold, averaged, with `commands[i]`
+/// its tracking gaps): the hold after its first `settle_s` (see [`SETTLE_S`]), averaged, with `commands[i]`
 /// the robot held in hold `i`. Holds with fewer than 3 captured frames are left out.
 pub fn samples(
     plan: &Plan,
@@ -424,11 +430,11 @@ pub fn samples(
     capture: &Trajectory,
     skip: &[bool],
     alignment: &Alignment,
-    settled_fraction: f64,
+    settle_s: f64,
 ) -> Result<Vec<HoldSample>, CalibrationError> {
-    if !(settled_fraction > 0.0 && settled_fraction <= 1.0) {
+    if !(settle_s.is_finite() && settle_s >= 0.0) {
         return Err(CalibrationError::Config(format!(
-            "settled_fraction {settled_fraction} must be in (0, 1]"
+            "settle_s {settle_s} must be ≥ 0"
         )));
     }
     if commands.len() != plan.holds.len() {
@@ -441,7 +447,7 @@ pub fn samples(
     let fps = capture.frame_rate_hz;
     let mut out = Vec::new();
     for (hold, m) in plan.holds.iter().zip(commands) {
-        let from = hold.end_s - settled_fraction * (hold.end_s - hold.start_s) + alignment.lag_s;
+        let from = (hold.start_s + settle_s).min(hold.end_s) + alignment.lag_s;
         let to = hold.end_s + alignment.lag_s;
         let first = ((from - capture.start_s) * fps).ceil().max(0.0) as usize;
         let last = ((to - capture.start_s) * fps).floor().max(0.0) as usize;

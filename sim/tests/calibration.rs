@@ -163,7 +163,15 @@ fn recovery(phone: impl Fn(&Trajectory) -> (Trajectory, Vec<bool>), expected_lag
         .iter()
         .map(|h| bad.apply(&h.pose).values)
         .collect();
-    let samples = calibration::samples(&plan, &commands, &capture, &skip, &alignment, 0.5).unwrap();
+    let samples = calibration::samples(
+        &plan,
+        &commands,
+        &capture,
+        &skip,
+        &alignment,
+        calibration::SETTLE_S,
+    )
+    .unwrap();
     let fitted = calibration::fit(&bad, &samples, &FitConfig::default(), plan.holds.len()).unwrap();
     println!(
         "{} holds; response ridge {:?}, prior weight {:?}, condition {:.1e}, unproducible {:?}",
@@ -191,7 +199,7 @@ fn recovery(phone: impl Fn(&Trajectory) -> (Trajectory, Vec<bool>), expected_lag
     recovered
 }
 
-/// The bar is 80 % of the lost PCC; measured 77 % (printed), asserted at 70 % so a
+/// The bar is 80 % of the lost PCC; measured 78 % (printed), asserted at 70 % so a
 /// regression fails. Every recovery also lowers the suite's RMSE below the wrong map's.
 #[test]
 fn calibration_from_a_wrong_w_recovers_the_lost_pcc() {
@@ -201,8 +209,7 @@ fn calibration_from_a_wrong_w_recovers_the_lost_pcc() {
 
 /// The same through what a phone records: σ = 0.02 noise, 30 Hz, tracking gaps, the capture
 /// starting 2.3 s early. The alignment finds the 2.3 s and the fitted map's RMSE is below the
-/// wrong map's, but the PCC bar (60 %) is **not** met: the linear response fitted on noisy
-/// holds makes a map worse in PCC than the wrong one (printed). Not asserted.
+/// wrong map's; the PCC recovered is 58 % against the 60 % (printed), asserted at 50 %.
 #[test]
 fn calibration_from_a_noisy_30_hz_capture_with_gaps_and_a_lead() {
     let recovered = recovery(|c| as_a_phone_records_it(c, 2.3, 0.02, 7), 2.3);
@@ -211,6 +218,7 @@ fn calibration_from_a_noisy_30_hz_capture_with_gaps_and_a_lead() {
         100.0 * recovered,
         if recovered >= 0.6 { "met" } else { "not met" }
     );
+    assert!(recovered >= 0.5, "recovered {recovered}");
 }
 
 #[test]

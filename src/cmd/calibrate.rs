@@ -228,13 +228,14 @@ fn plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
 fn timing_sheet(file: &PlanFile, plan: &Plan) -> String {
     let mut out = format!(
         "# Calibration plan for {}\n\n{} holds over {:.1} s at {} Hz. Each pose is reached by a \
-         {:.2} s move from rest, held, and released to rest; the fit uses the last half of each \
-         hold.\n\n| # | from s | to s | holds |\n|---:|---:|---:|---|\n",
+         {:.2} s move from rest, held, and released to rest; the fit averages each hold after \
+         its first {:.2} s.\n\n| # | from s | to s | holds |\n|---:|---:|---:|---|\n",
         file.model,
         plan.holds.len(),
         plan.requested.duration_s(),
         file.frame_rate_hz,
         PlanConfig::default().move_s,
+        calibration::SETTLE_S,
     );
     for (i, h) in plan.holds.iter().enumerate() {
         let _ = writeln!(
@@ -362,7 +363,7 @@ fn fit(args: FitArgs) -> anyhow::Result<ExitCode> {
         &capture.trajectory,
         &capture.skip,
         &alignment,
-        0.5,
+        calibration::SETTLE_S,
     )?;
     let fitted = calibration::fit(map, &samples, &FitConfig::default(), plan.holds.len())
         .with_context(|| format!("cannot fit {model_name} to {shown}"))?;
