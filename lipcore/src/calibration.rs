@@ -82,6 +82,15 @@ pub enum CalibrationError {
         /// The minimum.
         needed: usize,
     },
+    /// The face's response cannot be fitted: the held commands do not vary enough.
+    #[error(
+        "calibration: the face's response to the commands cannot be fitted from {holds} holds: \
+         the held commands do not vary independently enough"
+    )]
+    Singular {
+        /// Holds the fit was given.
+        holds: usize,
+    },
     /// The fit itself failed.
     #[error(transparent)]
     Retarget(#[from] RetargetError),
@@ -754,11 +763,8 @@ fn choose_one_se(
     Ok((chosen, scored.into_iter().map(|(c, e, _)| (c, e)).collect()))
 }
 
-fn singular(samples: usize) -> CalibrationError {
-    CalibrationError::Retarget(RetargetError::Singular {
-        ridge: 0.0,
-        samples,
-    })
+fn singular(holds: usize) -> CalibrationError {
+    CalibrationError::Singular { holds }
 }
 
 /// Fits the face's response to the commands on `samples` and designs the map that makes the
@@ -813,7 +819,7 @@ pub fn fit(
     let all: Vec<&HoldSample> = samples.iter().collect();
     let response = fit_response(&all, k, response_ridge.0).ok_or_else(|| singular(all.len()))?;
     let prior_weight = choose_one_se(&config.prior_weights, config.folds, |weight, f| {
-        let (train, test) = split.get(f).ok_or_else(|| singular(0))?;
+        let (train, test) = split.get(f).ok_or_else(|| singular(samples.len()))?;
         let targets: Vec<Pose> = train.iter().map(|h| h.requested).collect();
         let map = design_map(&response, &targets, prior, weight)?;
         Ok(requested_error(
