@@ -22,18 +22,19 @@
 //!    the robot held.
 //! 4. [`fit`]: first the face's response to the commands, `V ≈ F·M + c` (27 × K gains, ridge
 //!    chosen by k-fold cross-validation over the holds on the held-out captures); then the map
-//!    `(W, b)` that makes that face show the requested poses of the holds (and rest) most
-//!    closely, pulled toward the prior map with a weight μ chosen by cross-validation (the
+//!    W that makes that face show the requested poses of the holds most closely, pulled toward
+//!    the prior map with a weight μ chosen by cross-validation (the
 //!    designed map's error on held-out holds' requested poses). Fitting the inverse directly —
 //!    commands regressed on captured poses, `Retargeting::calibrate` — learns the camera's
 //!    cross-talk as if it were the face: on head14 with the virtual capture it recovered 12 % of
-//!    the PCC a wrong W had lost, the forward fit 78 % (58 % through a noisy 30 Hz capture with
-//!    gaps; `sim/tests/calibration.rs`). Each
-//!    channel's error counts by the inverse of its spread over the targets, as in a per-channel
-//!    correlation (unweighted, 40 %), and μ is the largest candidate within one standard error
-//!    of the best (the smallest candidate overfits the plan's poses: −10 %). Reported per
+//!    the PCC a wrong W had lost, the forward fit 77 % (67 % through a noisy 30 Hz capture with
+//!    gaps; `sim/tests/calibration.rs`). The prior's offsets b are kept: rest is where the
+//!    servos rest (fitting b moved the jaw's rest below its range, a clamp at every pause).
+//!    Each channel's error counts by the inverse of its spread over the targets, as in a
+//!    per-channel correlation (unweighted, 40 %), and μ is the largest candidate within one
+//!    standard error of the best (the smallest candidate overfits the plan's poses). Reported per
 //!    channel: the residual on held-out holds before (the prior's inverse of the commands) and
-//!    after (the fitted response), the channels the robot cannot produce, the conditioning.
+//!    after (the fitted response); the channels the robot cannot produce; the conditioning.
 
 use crate::blendshape::{CHANNEL_COUNT, Channel, Pose};
 use nalgebra::{DMatrix, DVector};
@@ -594,11 +595,11 @@ fn fit_response(holds: &[&HoldSample], k: usize, ridge: f64) -> Option<Response>
     Some(Response { gain, offset })
 }
 
-/// The map `(W, b)` whose commands the face, as `response` predicts it, turns into `targets`
-/// (and rest) most closely, pulled toward `prior` with weight `weight`
-/// (relative to the problem's scale): the Sylvester equation `FᵀF Θ S + μ Θ = Fᵀ T + μ Θ₀`
-/// with `S = Σ x xᵀ`, `T = Σ (V − c) xᵀ`, `x = [V; 1]`, solved in the eigenbases of `FᵀF` and
-/// `S`.
+/// The map W whose commands, with the prior's offsets b kept (rest stays where the servos rest),
+/// the face as `response` predicts it turns into `targets` most closely, pulled toward the
+/// prior's W with weight `weight` (relative to the problem's scale): the Sylvester equation
+/// `FᵀF W S + μ W = Fᵀ T + μ W₀` with `S = Σ V Vᵀ`, `T = Σ (V − c − F b) Vᵀ`, each channel's
+/// error weighted ([`channel_weights`]), solved in the eigenbases of `FᵀF` and `S`.
 fn design_map(
     response: &Response,
     targets: &[Pose],
@@ -606,36 +607,22 @@ fn design_map(
     weight: f64,
 ) -> Result<Retargeting, RetargetError> {
     let k = prior.actuator_count();
-    let n = CHANNEL_COUNT + 1;
+    let n = CHANNEL_COUNT;
+    let b = DVector::from_column_slice(prior.offset());
+    let at_rest = &response.gain * &b + &response.offset;
+    let weights = channel_weights(targets);
+    let root: DVector<f64> = weights.map(f64::sqrt);
     let mut s = DMatrix::<f64>::zeros(n, n);
     let mut t = DMatrix::<f64>::zeros(CHANNEL_COUNT, n);
-    let rest = Pose::default();
-    for v in targets.iter().chain(std::iter::once(&rest)) {
-        let x = augmented(&v.0);
+    for v in targets {
+        let x = DVector::from_column_slice(&v.0);
         s.ger(1.0, &x, &x, 1.0);
-        let target = DVector::from_column_slice(&v.0) - &response.offset;
+        let target = (&x - &at_rest).component_mul(&root);
         t.ger(1.0, &target, &x, 1.0);
     }
-    // Each channel's error weighted (`channel_weights`).
-    let weights = channel_weights(targets);
-    let f = DMatrix::<f64>::from_fn(CHANNEL_COUNT, k, |r, c| {
-        response.gain[(r, c)] * weights[r].sqrt()
-    });
-    for r in 0..CHANNEL_COUNT {
-        let w = weights[r].sqrt();
-        for col in 0..n {
-            t[(r, col)] *= w;
-        }
-    }
-    let f = &f;
-    let ftf = f.transpose() * f;
-    let theta0 = DMatrix::<f64>::from_fn(k, n, |row, col| {
-        if col < CHANNEL_COUNT {
-            prior.w()[row][col]
-        } else {
-            prior.offset()[row]
-        }
-    });
+    let f = DMatrix::<f64>::from_fn(CHANNEL_COUNT, k, |r, c| response.gain[(r, c)] * root[r]);
+    let ftf = f.transpose() * &f;
+    let theta0 = DMatrix::<f64>::from_fn(k, n, |row, col| prior.w()[row][col]);
     let ftf_eigen = ftf.clone().symmetric_eigen();
     let s_eigen = s.clone().symmetric_eigen();
     let scale = (ftf.trace() / k as f64) * (s.trace() / n as f64);
@@ -644,16 +631,16 @@ fn design_map(
     let (u, q) = (&ftf_eigen.eigenvectors, &s_eigen.eigenvectors);
     let mut tilde = u.transpose() * rhs * q;
     for a in 0..k {
-        for b in 0..n {
-            let d = ftf_eigen.eigenvalues[a].max(0.0) * s_eigen.eigenvalues[b].max(0.0) + mu;
-            tilde[(a, b)] /= d;
+        for c in 0..n {
+            let d = ftf_eigen.eigenvalues[a].max(0.0) * s_eigen.eigenvalues[c].max(0.0) + mu;
+            tilde[(a, c)] /= d;
         }
     }
     let theta = u * tilde * q.transpose();
     let w: Vec<[f64; CHANNEL_COUNT]> = (0..k)
         .map(|row| std::array::from_fn(|col| theta[(row, col)]))
         .collect();
-    let offset: Vec<f64> = (0..k).map(|row| theta[(row, CHANNEL_COUNT)]).collect();
+    let offset: Vec<f64> = prior.offset().to_vec();
     Retargeting::with_inverse_ridge(
         prior.actuator_names().to_vec(),
         w,
@@ -663,15 +650,16 @@ fn design_map(
 }
 
 /// The weight of each channel's error in the design: the inverse of its variance over
-/// `targets` and rest, floored at 0.05², so a channel that moves little counts as much as the
-/// jaw, as it does in a per-channel correlation.
+/// `targets` and rest, floored at 0.1², so a channel that moves little counts about as much as
+/// the jaw, as it does in a per-channel correlation (floored at 0.05², the fit bent the jaw and
+/// the lip servos into clamps to quiet the smallest channels' cross-talk).
 fn channel_weights(targets: &[Pose]) -> DVector<f64> {
     let count = (targets.len() + 1) as f64;
     DVector::<f64>::from_fn(CHANNEL_COUNT, |c, _| {
         let mean = targets.iter().map(|v| v.0[c]).sum::<f64>() / count;
         let var =
             (targets.iter().map(|v| (v.0[c] - mean).powi(2)).sum::<f64>() + mean * mean) / count;
-        1.0 / var.max(0.05 * 0.05)
+        1.0 / var.max(0.1 * 0.1)
     })
 }
 

@@ -199,7 +199,7 @@ fn recovery(phone: impl Fn(&Trajectory) -> (Trajectory, Vec<bool>), expected_lag
     recovered
 }
 
-/// The bar is 80 % of the lost PCC; measured 78 % (printed), asserted at 70 % so a
+/// The bar is 80 % of the lost PCC; measured 77 % (printed), asserted at 70 % so a
 /// regression fails. Every recovery also lowers the suite's RMSE below the wrong map's.
 #[test]
 fn calibration_from_a_wrong_w_recovers_the_lost_pcc() {
@@ -209,7 +209,7 @@ fn calibration_from_a_wrong_w_recovers_the_lost_pcc() {
 
 /// The same through what a phone records: σ = 0.02 noise, 30 Hz, tracking gaps, the capture
 /// starting 2.3 s early. The alignment finds the 2.3 s and the fitted map's RMSE is below the
-/// wrong map's; the PCC recovered is 58 % against the 60 % (printed), asserted at 50 %.
+/// wrong map's; the PCC recovered is 67 % against the 60 % (printed), asserted at 60 %.
 #[test]
 fn calibration_from_a_noisy_30_hz_capture_with_gaps_and_a_lead() {
     let recovered = recovery(|c| as_a_phone_records_it(c, 2.3, 0.02, 7), 2.3);
@@ -218,7 +218,7 @@ fn calibration_from_a_noisy_30_hz_capture_with_gaps_and_a_lead() {
         100.0 * recovered,
         if recovered >= 0.6 { "met" } else { "not met" }
     );
-    assert!(recovered >= 0.5, "recovered {recovered}");
+    assert!(recovered >= 0.6, "recovered {recovered}");
 }
 
 #[test]
