@@ -23,17 +23,18 @@
 //! 4. [`fit`]: first the face's response to the commands, `V ≈ F·M + c` (27 × K gains, ridge
 //!    chosen by k-fold cross-validation over the holds on the held-out captures); then the map
 //!    W that makes that face show the requested poses of the holds most closely, pulled toward
-//!    the prior map with a weight μ chosen by cross-validation (the
-//!    designed map's error on held-out holds' requested poses). Fitting the inverse directly —
+//!    the prior map with a weight μ chosen by cross-validation (the designed map's error on
+//!    held-out holds' requested poses). Fitting the inverse directly —
 //!    commands regressed on captured poses, `Retargeting::calibrate` — learns the camera's
 //!    cross-talk as if it were the face: on head14 with the virtual capture it recovered 12 % of
-//!    the PCC a wrong W had lost, the forward fit 77 % (67 % through a noisy 30 Hz capture with
+//!    the PCC a wrong W had lost, the forward fit 94 % (61 % through a noisy 30 Hz capture with
 //!    gaps; `sim/tests/calibration.rs`). The prior's offsets b are kept: rest is where the
 //!    servos rest (fitting b moved the jaw's rest below its range, a clamp at every pause).
 //!    Each channel's error counts by the inverse of its spread over the targets, as in a
-//!    per-channel correlation (unweighted, 40 %), and μ is the largest candidate within one
-//!    standard error of the best (the smallest candidate overfits the plan's poses). Reported per
-//!    channel: the residual on held-out holds before (the prior's inverse of the commands) and
+//!    per-channel correlation (unweighted, 40 %); the commands of the holds and of every frame
+//!    of the library the head will play are kept in [0, 1] (penalised where the robot would
+//!    clamp them: a clamped command is motion the fit counted on and the head does not make).
+//!    Reported per channel: the residual on held-out holds before (the prior's inverse of the commands) and
 //!    after (the fitted response); the channels the robot cannot produce; the conditioning.
 
 use crate::blendshape::{CHANNEL_COUNT, Channel, Pose};
@@ -597,12 +598,17 @@ fn fit_response(holds: &[&HoldSample], k: usize, ridge: f64) -> Option<Response>
 
 /// The map W whose commands, with the prior's offsets b kept (rest stays where the servos rest),
 /// the face as `response` predicts it turns into `targets` most closely, pulled toward the
-/// prior's W with weight `weight` (relative to the problem's scale): the Sylvester equation
-/// `FᵀF W S + μ W = Fᵀ T + μ W₀` with `S = Σ V Vᵀ`, `T = Σ (V − c − F b) Vᵀ`, each channel's
-/// error weighted ([`channel_weights`]), solved in the eigenbases of `FᵀF` and `S`.
+/// prior's W with weight `weight` (relative to the problem's scale), each channel's error
+/// weighted ([`channel_weights`]), and no command of a target or of an `in_range` pose outside
+/// [0, 1] (the clamp the robot would apply): the normal equations
+/// `(S ⊗ FᵀΩF + μ I + λ Σ_v V Vᵀ ⊗ e_k e_kᵀ) vec W = vec(FᵀΩ T + μ W₀) + λ Σ_v (bound − b_k) e_k Vᵀ`
+/// over the K × 27 weights, with `S = Σ V Vᵀ`, `T = Σ (V − c − F b) Vᵀ`, solved by Cholesky; the
+/// violations `v` (a target's command for actuator k below 0 or above 1) are found and
+/// penalised in up to [`CLAMP_ROUNDS`] rounds.
 fn design_map(
     response: &Response,
     targets: &[Pose],
+    in_range: &[Pose],
     prior: &Retargeting,
     weight: f64,
 ) -> Result<Retargeting, RetargetError> {
@@ -611,35 +617,94 @@ fn design_map(
     let b = DVector::from_column_slice(prior.offset());
     let at_rest = &response.gain * &b + &response.offset;
     let weights = channel_weights(targets);
-    let root: DVector<f64> = weights.map(f64::sqrt);
     let mut s = DMatrix::<f64>::zeros(n, n);
     let mut t = DMatrix::<f64>::zeros(CHANNEL_COUNT, n);
     for v in targets {
         let x = DVector::from_column_slice(&v.0);
         s.ger(1.0, &x, &x, 1.0);
-        let target = (&x - &at_rest).component_mul(&root);
+        let target = (&x - &at_rest).component_mul(&weights);
         t.ger(1.0, &target, &x, 1.0);
     }
-    let f = DMatrix::<f64>::from_fn(CHANNEL_COUNT, k, |r, c| response.gain[(r, c)] * root[r]);
-    let ftf = f.transpose() * &f;
-    let theta0 = DMatrix::<f64>::from_fn(k, n, |row, col| prior.w()[row][col]);
-    let ftf_eigen = ftf.clone().symmetric_eigen();
-    let s_eigen = s.clone().symmetric_eigen();
+    let weighted_gain =
+        DMatrix::<f64>::from_fn(CHANNEL_COUNT, k, |r, c| response.gain[(r, c)] * weights[r]);
+    let ftf = response.gain.transpose() * &weighted_gain; // FᵀΩF, K × K
+    let ft_t = response.gain.transpose() * t; // FᵀΩT, K × 27
     let scale = (ftf.trace() / k as f64) * (s.trace() / n as f64);
     let mu = weight * scale.max(1e-12);
-    let rhs = f.transpose() * t + &theta0 * mu;
-    let (u, q) = (&ftf_eigen.eigenvectors, &s_eigen.eigenvectors);
-    let mut tilde = u.transpose() * rhs * q;
-    for a in 0..k {
-        for c in 0..n {
-            let d = ftf_eigen.eigenvalues[a].max(0.0) * s_eigen.eigenvalues[c].max(0.0) + mu;
-            tilde[(a, c)] /= d;
+    // The clamp penalty: far above the fit's own scale, so a violation is all but removed.
+    let lambda = 1e3 * scale.max(1e-12) / (s.trace() / n as f64).max(1e-12);
+    // vec W index: row a (actuator), column c (channel) → a + k·c (column-major).
+    let index = |a: usize, c: usize| a + k * c;
+    let mut base = DMatrix::<f64>::zeros(k * n, k * n);
+    let mut rhs = DVector::<f64>::zeros(k * n);
+    for c in 0..n {
+        for d in 0..n {
+            let scd = s[(c, d)];
+            if scd == 0.0 {
+                continue;
+            }
+            for a in 0..k {
+                for e in 0..k {
+                    base[(index(a, c), index(e, d))] += scd * ftf[(a, e)];
+                }
+            }
+        }
+        for a in 0..k {
+            base[(index(a, c), index(a, c))] += mu;
+            rhs[index(a, c)] = ft_t[(a, c)] + mu * prior.w()[a][c];
         }
     }
-    let theta = u * tilde * q.transpose();
-    let w: Vec<[f64; CHANNEL_COUNT]> = (0..k)
-        .map(|row| std::array::from_fn(|col| theta[(row, col)]))
-        .collect();
+    let mut violations: Vec<(usize, usize, f64)> = Vec::new();
+    let mut w = prior.w().to_vec();
+    for _ in 0..CLAMP_ROUNDS {
+        let mut a_mat = base.clone();
+        let mut r = rhs.clone();
+        for &(act, j, bound) in &violations {
+            let Some(v) = targets.iter().chain(in_range).nth(j) else {
+                continue;
+            };
+            for c in 0..n {
+                let vc = v.0[c];
+                if vc == 0.0 {
+                    continue;
+                }
+                for d in 0..n {
+                    a_mat[(index(act, c), index(act, d))] += lambda * vc * v.0[d];
+                }
+                r[index(act, c)] += lambda * (bound - b[act]) * vc;
+            }
+        }
+        let Some(cholesky) = a_mat.cholesky() else {
+            return Err(RetargetError::Singular {
+                ridge: mu,
+                samples: targets.len(),
+            });
+        };
+        let theta = cholesky.solve(&r);
+        w = (0..k)
+            .map(|a| std::array::from_fn(|c| theta[index(a, c)]))
+            .collect();
+        let mut found = false;
+        for (j, v) in targets.iter().chain(in_range).enumerate() {
+            for (act, row) in w.iter().enumerate() {
+                let m = b[act] + row.iter().zip(v.0).map(|(x, y)| x * y).sum::<f64>();
+                let bound = if m < 0.0 {
+                    0.0
+                } else if m > 1.0 {
+                    1.0
+                } else {
+                    continue;
+                };
+                if !violations.iter().any(|&(x, y, _)| x == act && y == j) {
+                    violations.push((act, j, bound));
+                    found = true;
+                }
+            }
+        }
+        if !found {
+            break;
+        }
+    }
     let offset: Vec<f64> = prior.offset().to_vec();
     Retargeting::with_inverse_ridge(
         prior.actuator_names().to_vec(),
@@ -648,6 +713,9 @@ fn design_map(
         prior.inverse_ridge(),
     )
 }
+
+/// Rounds of finding and penalising the targets' clamped commands in the design.
+const CLAMP_ROUNDS: usize = 4;
 
 /// The weight of each channel's error in the design: the inverse of its variance over
 /// `targets` and rest, floored at 0.1², so a channel that moves little counts about as much as
@@ -719,49 +787,19 @@ fn choose(
     Ok((best, scored))
 }
 
-/// The *largest* candidate whose cross-validated error is within one standard error of the
-/// least (the one-standard-error rule: the most regularised choice the data cannot tell from
-/// the best), and every candidate with its error; `error(candidate, fold)` is the fold's summed
-/// squared error and its count.
-fn choose_one_se(
-    candidates: &[f64],
-    folds: usize,
-    error: impl Fn(f64, usize) -> Result<(f64, usize), CalibrationError>,
-) -> Result<(f64, Vec<(f64, f64)>), CalibrationError> {
-    let mut scored = Vec::with_capacity(candidates.len());
-    for &c in candidates {
-        let mut per_fold = Vec::with_capacity(folds);
-        for f in 0..folds {
-            let (sq, n) = error(c, f)?;
-            per_fold.push((sq / n.max(1) as f64).sqrt());
-        }
-        let mean = per_fold.iter().sum::<f64>() / folds as f64;
-        let var =
-            per_fold.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (folds - 1).max(1) as f64;
-        scored.push((c, mean, (var / folds as f64).sqrt()));
-    }
-    let Some(&(_, best, se)) = scored.iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
-        return Err(CalibrationError::Config("no candidate weights".into()));
-    };
-    let chosen = scored
-        .iter()
-        .filter(|(_, e, _)| *e <= best + se)
-        .map(|(c, _, _)| *c)
-        .fold(f64::NEG_INFINITY, f64::max);
-    Ok((chosen, scored.into_iter().map(|(c, e, _)| (c, e)).collect()))
-}
-
 fn singular(holds: usize) -> CalibrationError {
     CalibrationError::Singular { holds }
 }
 
 /// Fits the face's response to the commands on `samples` and designs the map that makes the
-/// face show the requested poses of the holds through it, against `prior` (see the module
-/// documentation). `plan_holds` is the plan's hold count, for the error when too few were
-/// captured.
+/// face show the requested poses of the holds through it, against `prior`, with the commands of
+/// the holds and of the `in_range` poses (e.g. every frame of the viseme library the robot will
+/// play) kept inside [0, 1] (see the module documentation). `plan_holds` is the plan's hold
+/// count, for the error when too few were captured.
 pub fn fit(
     prior: &Retargeting,
     samples: &[HoldSample],
+    in_range: &[Pose],
     config: &FitConfig,
     plan_holds: usize,
 ) -> Result<Calibration, CalibrationError> {
@@ -806,19 +844,20 @@ pub fn fit(
     // The prior's weight: the designed map's error on held-out requested poses.
     let all: Vec<&HoldSample> = samples.iter().collect();
     let response = fit_response(&all, k, response_ridge.0).ok_or_else(|| singular(all.len()))?;
-    let prior_weight = choose_one_se(&config.prior_weights, config.folds, |weight, f| {
-        let (train, test) = split.get(f).ok_or_else(|| singular(samples.len()))?;
-        let targets: Vec<Pose> = train.iter().map(|h| h.requested).collect();
-        let map = design_map(&response, &targets, prior, weight)?;
-        Ok(requested_error(
-            &response,
-            &map,
-            test,
-            &channel_weights(&targets),
-        ))
+    let prior_weight = choose(&config.prior_weights, |weight| {
+        let mut sq = 0.0;
+        let mut n = 0;
+        for (train, test) in &split {
+            let targets: Vec<Pose> = train.iter().map(|h| h.requested).collect();
+            let map = design_map(&response, &targets, in_range, prior, weight)?;
+            let (e, c) = requested_error(&response, &map, test, &channel_weights(&targets));
+            sq += e;
+            n += c;
+        }
+        Ok((sq, n))
     })?;
     let targets: Vec<Pose> = samples.iter().map(|h| h.requested).collect();
-    let retargeting = design_map(&response, &targets, prior, prior_weight.0)?;
+    let retargeting = design_map(&response, &targets, in_range, prior, prior_weight.0)?;
     // Per-channel residuals on held-out holds.
     let mut before = [0.0; CHANNEL_COUNT];
     let mut after = [0.0; CHANNEL_COUNT];
@@ -995,7 +1034,14 @@ mod tests {
                 }
             })
             .collect();
-        let fit = fit(&prior, &samples, &FitConfig::default(), plan.holds.len()).unwrap();
+        let fit = fit(
+            &prior,
+            &samples,
+            &[],
+            &FitConfig::default(),
+            plan.holds.len(),
+        )
+        .unwrap();
         for h in &plan.holds {
             let shown = face(&fit.retargeting.apply(&h.pose).values);
             for c in &channels {
@@ -1011,7 +1057,7 @@ mod tests {
         assert!(fit.unproducible.is_empty());
         assert!(fit.residuals.iter().all(|r| r.after <= r.before + 1e-9));
         // Too few holds is an error that says how many.
-        let err = super::fit(&prior, &samples[..5], &FitConfig::default(), 14).unwrap_err();
+        let err = super::fit(&prior, &samples[..5], &[], &FitConfig::default(), 14).unwrap_err();
         assert!(err.to_string().contains("5 of 14 holds"), "{err}");
     }
 }

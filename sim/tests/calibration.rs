@@ -39,6 +39,23 @@ fn wrong(design: &Retargeting) -> Retargeting {
     .unwrap()
 }
 
+/// Every frame of the library at the largest energy gain: what the calibrated head must play
+/// without a clamp.
+fn library_frames() -> Vec<lipcore::blendshape::Pose> {
+    let library = VisemeLibrary::embedded().unwrap();
+    let gain = GenerationConfig::default().energy.gain_max;
+    let rest = library.rest();
+    library
+        .visemes()
+        .iter()
+        .flat_map(|v| {
+            v.frames()
+                .iter()
+                .map(|f| sim::design::gained(&rest, f, gain))
+        })
+        .collect()
+}
+
 fn the_plan(model: &HeadModel) -> Plan {
     let library = VisemeLibrary::embedded().unwrap();
     let upper = Envelope::of_library(&library, GenerationConfig::default().energy.gain_max).upper;
@@ -172,7 +189,14 @@ fn recovery(phone: impl Fn(&Trajectory) -> (Trajectory, Vec<bool>), expected_lag
         calibration::SETTLE_S,
     )
     .unwrap();
-    let fitted = calibration::fit(&bad, &samples, &FitConfig::default(), plan.holds.len()).unwrap();
+    let fitted = calibration::fit(
+        &bad,
+        &samples,
+        &library_frames(),
+        &FitConfig::default(),
+        plan.holds.len(),
+    )
+    .unwrap();
     println!(
         "{} holds; response ridge {:?}, prior weight {:?}, condition {:.1e}, unproducible {:?}",
         samples.len(),
@@ -199,17 +223,17 @@ fn recovery(phone: impl Fn(&Trajectory) -> (Trajectory, Vec<bool>), expected_lag
     recovered
 }
 
-/// The bar is 80 % of the lost PCC; measured 77 % (printed), asserted at 70 % so a
+/// The bar is 80 % of the lost PCC; measured 94 % (printed), asserted at 80 % so a
 /// regression fails. Every recovery also lowers the suite's RMSE below the wrong map's.
 #[test]
 fn calibration_from_a_wrong_w_recovers_the_lost_pcc() {
     let recovered = recovery(|c| (c.clone(), Vec::new()), 0.0);
-    assert!(recovered >= 0.7, "recovered {recovered}");
+    assert!(recovered >= 0.8, "recovered {recovered}");
 }
 
 /// The same through what a phone records: σ = 0.02 noise, 30 Hz, tracking gaps, the capture
 /// starting 2.3 s early. The alignment finds the 2.3 s and the fitted map's RMSE is below the
-/// wrong map's; the PCC recovered is 67 % against the 60 % (printed), asserted at 60 %.
+/// wrong map's; the PCC recovered is 61 % against the 60 % (printed), asserted at 60 %.
 #[test]
 fn calibration_from_a_noisy_30_hz_capture_with_gaps_and_a_lead() {
     let recovered = recovery(|c| as_a_phone_records_it(c, 2.3, 0.02, 7), 2.3);

@@ -74,10 +74,17 @@ pub struct FitArgs {
     /// The capture of the face while it played the plan (Live Link Face CSV).
     #[arg(long, value_name = "FACE.csv")]
     pub capture: PathBuf,
+    /// The viseme library the head will play: the calibrated map keeps every frame of it (at
+    /// the largest energy gain) inside the command ranges. The built-in one when absent.
+    #[arg(long, value_name = "DIR")]
+    pub visemes: Option<PathBuf>,
     /// The model to write (atomically; never one of the inputs), with `.calibration.md`,
     /// `.json` and `.svg` beside it.
     #[arg(long, value_name = "M2.toml")]
     pub out: PathBuf,
+    /// Configuration file and overrides (`generation.energy.gain_max`).
+    #[command(flatten)]
+    pub config: ConfigArgs,
 }
 
 /// Runs `lipbench calibrate …`.
@@ -365,8 +372,26 @@ fn fit(args: FitArgs) -> anyhow::Result<ExitCode> {
         &alignment,
         calibration::SETTLE_S,
     )?;
-    let fitted = calibration::fit(map, &samples, &FitConfig::default(), plan.holds.len())
-        .with_context(|| format!("cannot fit {model_name} to {shown}"))?;
+    let library = crate::load::library(args.visemes.as_deref())?;
+    let gain = args.config.load()?.generation.energy.gain_max;
+    let rest = library.rest();
+    let in_range: Vec<Pose> = library
+        .visemes()
+        .iter()
+        .flat_map(|v| {
+            v.frames()
+                .iter()
+                .map(|f| sim::design::gained(&rest, f, gain))
+        })
+        .collect();
+    let fitted = calibration::fit(
+        map,
+        &samples,
+        &in_range,
+        &FitConfig::default(),
+        plan.holds.len(),
+    )
+    .with_context(|| format!("cannot fit {model_name} to {shown}"))?;
     let rows = sim::design::rows_of(&fitted.retargeting, model.retargeting_notes());
     let new_text = sim::design::replace_rows(&model_name, &text, &rows)?;
     let new_model = HeadModel::from_toml_str(&args.out.display().to_string(), &new_text)

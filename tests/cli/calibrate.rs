@@ -54,6 +54,27 @@ fn the_loop_runs_on_the_twin_and_refuses_what_does_not_belong_to_the_plan() {
     }
     let md = std::fs::read_to_string(dir.join("head14-cal.calibration.md")).unwrap();
     assert!(md.contains("| jawOpen |"), "{md}");
+    // Regression: a calibrated map once put the jaw's rest command below its range, a clamp at
+    // every pause. The calibrated head speaks S1 with no clamped command.
+    let scenario = super::common::scenario(
+        &dir,
+        "s1-calibrated",
+        &format!(
+            "model = \"{}\"\n[checks]\nmax_command_clamp = 0.0\n",
+            s(&out)
+        ),
+    );
+    let (stdout, _) = expect_exit(
+        &[
+            "run",
+            s(&scenario),
+            "--no-record",
+            "--out",
+            s(&dir.join("runs")),
+        ],
+        0,
+    );
+    assert!(stdout.contains("as expected"), "{stdout}");
 
     // A capture of something else: refused, nothing written.
     let other = stand_in_capture(&dir, "s1", "一个大西瓜");
