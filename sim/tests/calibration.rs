@@ -232,17 +232,20 @@ fn calibration_from_a_wrong_w_recovers_the_lost_pcc() {
 }
 
 /// The same through what a phone records: σ = 0.02 noise, 30 Hz, tracking gaps, the capture
-/// starting 2.3 s early. The alignment finds the 2.3 s and the fitted map's RMSE is below the
-/// wrong map's; the PCC recovered is 61 % against the 60 % (printed), asserted at 60 %.
+/// starting 2.3 s early, with four noise seeds. The alignment finds the 2.3 s and the fitted
+/// map's RMSE is below the wrong map's every time; the PCC recovered was 95, 68, 93 and 61 %
+/// (printed) against the 60 %, asserted for each.
 #[test]
 fn calibration_from_a_noisy_30_hz_capture_with_gaps_and_a_lead() {
-    let recovered = recovery(|c| as_a_phone_records_it(c, 2.3, 0.02, 7), 2.3);
-    println!(
-        "noisy capture: {:.0} % of the lost PCC recovered (bar 60 %: {})",
-        100.0 * recovered,
-        if recovered >= 0.6 { "met" } else { "not met" }
-    );
-    assert!(recovered >= 0.6, "recovered {recovered}");
+    for seed in [1, 2, 3, 7] {
+        let recovered = recovery(|c| as_a_phone_records_it(c, 2.3, 0.02, seed), 2.3);
+        println!(
+            "noisy capture, seed {seed}: {:.0} % of the lost PCC recovered (bar 60 %: {})",
+            100.0 * recovered,
+            if recovered >= 0.6 { "met" } else { "not met" }
+        );
+        assert!(recovered >= 0.6, "seed {seed}: recovered {recovered}");
+    }
 }
 
 #[test]
