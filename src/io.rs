@@ -277,6 +277,19 @@ fn sync(tmp: &Path, path: &Path) -> Result<(), FsError> {
     file.sync_all().map_err(FsError::on(path, "sync"))
 }
 
+/// Refuses, naming the file, when writing the file `out` would replace one of `inputs` (see
+/// [`refuse_to_overwrite`]).
+pub fn refuse_to_overwrite_file(out: &Path, inputs: &[&Path]) -> anyhow::Result<()> {
+    let Some(name) = out.file_name() else {
+        return Ok(());
+    };
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    refuse_to_overwrite(dir, &[&name.to_string_lossy()], inputs)
+}
+
 /// Refuses, naming the file, when writing any of `names` into `dir` would replace one of
 /// `inputs` (compared after resolving links and relative paths), so a run never overwrites
 /// what the user gave it.

@@ -237,6 +237,16 @@ impl Retargeting {
         &self.offset
     }
 
+    /// The channels the map produces: those whose column of W is not all zero, in ARKit
+    /// order.
+    pub fn produced_channels(&self) -> Vec<Channel> {
+        Channel::ALL
+            .iter()
+            .copied()
+            .filter(|c| self.w.iter().any(|row| row[c.index()] != 0.0))
+            .collect()
+    }
+
     /// The ridge λ of the inverse map.
     pub fn inverse_ridge(&self) -> f64 {
         self.inverse_ridge

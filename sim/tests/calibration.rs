@@ -4,7 +4,7 @@
 
 mod common;
 
-use lipcore::blendshape::{CHANNEL_COUNT, Channel};
+use lipcore::blendshape::CHANNEL_COUNT;
 use lipcore::calibration::{self, AlignConfig, FitConfig, Plan, PlanConfig};
 use lipcore::generate::GenerationConfig;
 use lipcore::library::VisemeLibrary;
@@ -42,34 +42,14 @@ fn wrong(design: &Retargeting) -> Retargeting {
 /// Every frame of the library at the largest energy gain: what the calibrated head must play
 /// without a clamp.
 fn library_frames() -> Vec<lipcore::blendshape::Pose> {
-    let library = VisemeLibrary::embedded().unwrap();
     let gain = GenerationConfig::default().energy.gain_max;
-    let rest = library.rest();
-    library
-        .visemes()
-        .iter()
-        .flat_map(|v| {
-            v.frames()
-                .iter()
-                .map(|f| sim::design::gained(&rest, f, gain))
-        })
-        .collect()
+    sim::design::library_frames(&VisemeLibrary::embedded().unwrap(), gain)
 }
 
 fn the_plan(model: &HeadModel) -> Plan {
     let library = VisemeLibrary::embedded().unwrap();
     let upper = Envelope::of_library(&library, GenerationConfig::default().energy.gain_max).upper;
-    let produced: Vec<Channel> = Channel::ALL
-        .iter()
-        .copied()
-        .filter(|c| {
-            model
-                .retargeting()
-                .w()
-                .iter()
-                .any(|row| row[c.index()].abs() > 1e-6)
-        })
-        .collect();
+    let produced = model.retargeting().produced_channels();
     calibration::plan(&upper, &produced, &PlanConfig::default()).unwrap()
 }
 

@@ -5,38 +5,13 @@ mod common;
 
 use lipcore::blendshape::{Channel, Pose};
 use sim::capture::VirtualCapture;
-use sim::config::SimConfig;
 use sim::geometry::MouthGeometry;
 use sim::model::HeadModel;
-use sim::twin::Twin;
 
 /// `pose` retargeted by the model's own map and held on the twin (ramped in over 0.3 s,
 /// settled 1.5 s): the mouth's geometry.
 fn hold(model: &HeadModel, pose: &Pose) -> MouthGeometry {
-    let config = SimConfig::default();
-    let commands = model.retargeting().apply(pose);
-    let target: Vec<f64> = commands
-        .values
-        .iter()
-        .zip(model.actuators())
-        .map(|(m, a)| a.command_to_rad(*m))
-        .collect();
-    let start: Vec<f64> = model
-        .actuators()
-        .iter()
-        .zip(model.retargeting().offset())
-        .map(|(a, b)| a.command_to_rad(b.clamp(0.0, 1.0)))
-        .collect();
-    let mut twin = Twin::new(model, &config).unwrap();
-    let mut now = start.clone();
-    for i in 0..1500 {
-        let w = (i as f64 / 300.0).min(1.0);
-        for ((n, s), t) in now.iter_mut().zip(&start).zip(&target) {
-            *n = s + w * (t - s);
-        }
-        twin.step(&now).unwrap();
-    }
-    twin.geometry()
+    sim::design::hold(model, pose, 1.5, 0.3).unwrap().geometry()
 }
 
 fn pose(values: &[(Channel, f64)]) -> Pose {

@@ -136,28 +136,17 @@ fn model_text(path: Option<&Path>) -> anyhow::Result<(String, String, HeadModel)
     Ok((name, text, model))
 }
 
-/// The channels `model`'s map produces (a column of W not all zero).
-fn produced(model: &HeadModel) -> Vec<Channel> {
-    Channel::ALL
-        .iter()
-        .copied()
-        .filter(|c| {
-            model
-                .retargeting()
-                .w()
-                .iter()
-                .any(|row| row[c.index()].abs() > 1e-9)
-        })
-        .collect()
-}
-
 fn plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let config = args.config.load()?;
     config.simulation.validate()?;
     let (_, _, model) = model_text(args.model.as_deref())?;
     let library = crate::load::library(args.visemes.as_deref())?;
     let envelope = Envelope::of_library(&library, config.generation.energy.gain_max);
-    let plan = calibration::plan(&envelope.upper, &produced(&model), &PlanConfig::default())?;
+    let plan = calibration::plan(
+        &envelope.upper,
+        &model.retargeting().produced_channels(),
+        &PlanConfig::default(),
+    )?;
     let file = PlanFile {
         format: PLAN_FORMAT.into(),
         version: PLAN_VERSION,
@@ -218,7 +207,7 @@ fn plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
         plan.holds.len(),
         plan.requested.duration_s(),
         model.name(),
-        produced(&model).len(),
+        model.retargeting().produced_channels().len(),
         OutputFile::names(manifest.files()).join(", "),
         args.out.display()
     );
@@ -320,7 +309,7 @@ fn fit(args: FitArgs) -> anyhow::Result<ExitCode> {
     inputs.extend([plan_json.as_path(), plan_csv.as_path()]);
     let reports = report_paths(&args.out);
     for path in std::iter::once(&args.out).chain(reports.iter()) {
-        refuse_to_overwrite(path, &inputs)?;
+        io::refuse_to_overwrite_file(path, &inputs)?;
     }
     let (model_name, text, model) = model_text(args.model.as_deref())?;
     let (file, plan) = read_plan(&args.plan)?;
@@ -442,17 +431,6 @@ fn report_paths(out: &Path) -> [PathBuf; 3] {
         .file_stem()
         .map_or_else(|| "model".into(), |s| s.to_string_lossy().into_owned());
     ["md", "json", "svg"].map(|ext| out.with_file_name(format!("{stem}.calibration.{ext}")))
-}
-
-fn refuse_to_overwrite(path: &Path, inputs: &[&Path]) -> anyhow::Result<()> {
-    let Some(name) = path.file_name() else {
-        return Ok(());
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    io::refuse_to_overwrite(dir, &[&name.to_string_lossy()], inputs)
 }
 
 #[derive(Serialize)]

@@ -73,22 +73,10 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// Refuses to write `out` over any of `inputs`.
-fn refuse_to_overwrite_inputs(out: &Path, inputs: &[&Path]) -> anyhow::Result<()> {
-    let Some(name) = out.file_name() else {
-        return Ok(());
-    };
-    let dir = match out.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    io::refuse_to_overwrite(dir, &[&name.to_string_lossy()], inputs)
-}
-
 fn design(args: DesignArgs) -> anyhow::Result<ExitCode> {
     let mut inputs: Vec<&Path> = vec![args.design.as_path()];
     inputs.extend(args.model.as_deref());
-    refuse_to_overwrite_inputs(&args.out, &inputs)?;
+    io::refuse_to_overwrite_file(&args.out, &inputs)?;
     let gain_max = args.config.load()?.generation.energy.gain_max;
     let (model_name, model_text) = match &args.model {
         Some(path) => (path.display().to_string(), io::read_text(path)?),
@@ -127,7 +115,7 @@ fn design(args: DesignArgs) -> anyhow::Result<ExitCode> {
 fn export(args: ExportArgs) -> anyhow::Result<ExitCode> {
     let model = crate::load::model(args.model.as_deref())?;
     if let Some(input) = &args.model {
-        refuse_to_overwrite_inputs(&args.out, &[input.as_path()])?;
+        io::refuse_to_overwrite_file(&args.out, &[input.as_path()])?;
     }
     let config = args.config.load()?.simulation;
     config.validate()?;

@@ -54,7 +54,9 @@ use crate::twin::{SimError, Twin};
 
 mod report;
 
-pub use report::{DesignReport, SIZING_WINDOW_S, SizingRow, VisemeHold, gained, peaks, report};
+pub use report::{
+    DesignReport, SIZING_WINDOW_S, SizingRow, VisemeHold, gained, library_frames, peaks, report,
+};
 
 /// The design-file format version this crate reads.
 pub const DESIGN_FORMAT_VERSION: u32 = 1;
@@ -862,14 +864,9 @@ pub struct PoseCheck {
     pub max_lip_torque_nm: (f64, String),
 }
 
-/// Holds `pose` (retargeted by the model's own map) on the twin, ramped in over `ramp_s` and
-/// settled for `settle_s`, and reports its worst cable and lip servo.
-pub fn check_pose(
-    model: &HeadModel,
-    pose: &Pose,
-    settle_s: f64,
-    ramp_s: f64,
-) -> Result<PoseCheck, SimError> {
+/// `pose` retargeted by the model's own map and held on the twin: ramped in from rest over
+/// `ramp_s` and settled for `settle_s`; the twin as it then is.
+pub fn hold(model: &HeadModel, pose: &Pose, settle_s: f64, ramp_s: f64) -> Result<Twin, SimError> {
     let config = SimConfig::default();
     let commands = model.retargeting().apply(pose);
     let target: Vec<f64> = commands
@@ -895,6 +892,17 @@ pub fn check_pose(
         }
         twin.step(&now)?;
     }
+    Ok(twin)
+}
+
+/// Holds `pose` ([`hold`]) and reports its worst cable and lip servo.
+pub fn check_pose(
+    model: &HeadModel,
+    pose: &Pose,
+    settle_s: f64,
+    ramp_s: f64,
+) -> Result<PoseCheck, SimError> {
+    let twin = hold(model, pose, settle_s, ramp_s)?;
     let mut check = PoseCheck {
         max_tension_n: (0.0, String::new()),
         max_slack_m: (0.0, String::new()),

@@ -70,6 +70,17 @@ pub fn gained(rest: &Pose, frame: &Pose, gain: f64) -> Pose {
     pose
 }
 
+/// Every frame of every viseme of `library` at `gain` ([`gained`]): the poses the robot will be
+/// asked for, at their largest.
+pub fn library_frames(library: &VisemeLibrary, gain: f64) -> Vec<Pose> {
+    let rest = library.rest();
+    library
+        .visemes()
+        .iter()
+        .flat_map(|v| v.frames().iter().map(|f| gained(&rest, f, gain)))
+        .collect()
+}
+
 /// Each viseme's peak at `gain`, library order.
 pub fn peaks(library: &VisemeLibrary, gain: f64) -> Vec<(VisemeId, Pose)> {
     let rest = library.rest();
@@ -120,17 +131,12 @@ pub fn report(
             }
         })
         .collect();
-    let mut clamped = 0;
-    let mut frames = 0;
-    for v in library.visemes() {
-        for frame in v.frames() {
-            frames += 1;
-            let commands = derived.retargeting().apply(&gained(&rest, frame, gain_max));
-            if commands.clamped.iter().any(|&c| c) {
-                clamped += 1;
-            }
-        }
-    }
+    let all = library_frames(library, gain_max);
+    let frames = all.len();
+    let clamped = all
+        .iter()
+        .filter(|p| derived.retargeting().apply(p).clamped.iter().any(|&c| c))
+        .count();
     let holds = peaks
         .iter()
         .map(|(id, pose)| {
