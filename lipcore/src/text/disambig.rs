@@ -15,23 +15,36 @@
 //!   before and after;
 //! - the system reading and where it came from (a phrase-dictionary word, a context rule, or
 //!   the character's default);
+//! - for each string of 2 to 4 Han characters around it that is not a word of the phrase
+//!   dictionary, whether a large phrase list (phrase-pinyin-data's `large_pinyin`, 400,000
+//!   words and set phrases; `data/phrase_readings.bin`) reads the character there as the
+//!   candidate, by the string's length (also shared by all characters): word knowledge for
+//!   the contexts that twenty sentences a character never show (操纵杆 gǎn, 贴吧 bā). The
+//!   phrase dictionary's own words are left out: their reading is already the system reading
+//!   (大夫 dàifu, where the list has the official dàfū);
 //!
 //! and, shared by all characters (the evidence that a rare character's few examples cannot
 //! give), whether the candidate *is* the system reading, by where that came from, and whether it
 //! has the system reading's syllable.
 //!
 //! # Accuracy
-//! On the CPP benchmark's dev split (the marked polyphone of each sentence, toneful): 96.97 %
-//! (toneless 98.33 %) on the held-out fifth (`k % 5 == 4`) for this design trained on the other
-//! four fifths, and 96.74 % (toneless 98.42 %) in 5-fold cross-validation over all of dev. The
-//! shipped model is trained on all of dev (`tools/polyphone/README.md`).
+//! On the CPP benchmark's dev split (the marked polyphone of each sentence, toneful), model
+//! alone (`train_polyphone`, 儿 excluded): 97.08 % (toneless 98.59 %) in 5-fold
+//! cross-validation over all of dev (96.76 % without the phrase-list feature); the whole front
+//! end 97.05 % (98.56 %) in the same folds, 97.22 % on the held-out fifth; 96.60 % on the
+//! four inner folds of the training part that chose the design (96.37 % without). The shipped
+//! model is trained on all of dev (`tools/polyphone/README.md` has the whole front end's
+//! figures).
 //!
 //! # The data
 //! `lipcore/data/polyphone_model.bin`, written by `lipcore/examples/train_polyphone.rs`
 //! (format there and in [`Model::parse`]), embedded with `include_bytes!` and read in place:
 //! the candidate table (a few kB) is parsed once, the weights (sorted hashed keys, `i16`
 //! weights) are binary-searched where they lie. Keys are 32-bit FNV-1a hashes of feature,
-//! character and candidate: a collision costs a little accuracy, never correctness.
+//! character and candidate: a collision costs a little accuracy, never correctness. The phrase
+//! list is `data/phrase_readings.bin` (`tools/polyphone/phrase_readings.py`, sources and licence
+//! in `data/LICENSE-phrase-readings.txt`): sorted 32-bit hashes of (phrase, place, reading),
+//! binary-searched in place.
 //!
 //! The confidence of a decision is the softmax probability of the chosen candidate over all
 //! candidates (scores in perceptron units); it and the alternatives are what
@@ -45,6 +58,51 @@ use super::polyphone::{PhraseDictionary, Segment};
 
 const MODEL: &[u8] = include_bytes!("../../data/polyphone_model.bin");
 const MAGIC: &[u8; 4] = b"LPM1";
+
+/// The minority readings of polyphonic characters in a large phrase list
+/// (`tools/polyphone/phrase_readings.py`): `LPR1`, u32 n, n ascending u32 [`phrase_key`]s.
+const PHRASE_READINGS: &[u8] = include_bytes!("../../data/phrase_readings.bin");
+
+/// The key of `phrase` reading its character at `position` as `reading` (tone-numbered).
+fn phrase_key(phrase: &[char], position: usize, reading: &str) -> u32 {
+    let mut h = Fnv::new().bytes(b"lp");
+    let mut utf8 = [0u8; 4];
+    for &c in phrase {
+        h = h.bytes(c.encode_utf8(&mut utf8).as_bytes());
+    }
+    let h = h
+        .bytes(&[position.min(255) as u8])
+        .bytes(reading.as_bytes())
+        .0;
+    (h >> 32) as u32 ^ (h as u32)
+}
+
+/// True if the phrase list reads `phrase`'s character at `position` as `reading`, a reading
+/// that is not the character's most frequent one in the list.
+fn phrase_reads(phrase: &[char], position: usize, reading: &str) -> bool {
+    let Some(keys) = PHRASE_READINGS
+        .strip_prefix(b"LPR1")
+        .and_then(|r| r.get(4..))
+    else {
+        return false;
+    };
+    let key = phrase_key(phrase, position, reading);
+    let key_at = |i: usize| -> u32 {
+        keys.get(4 * i..4 * i + 4)
+            .and_then(|b| b.try_into().ok())
+            .map_or(u32::MAX, u32::from_le_bytes)
+    };
+    let (mut lo, mut hi) = (0, keys.len() / 4);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        match key_at(mid).cmp(&key) {
+            std::cmp::Ordering::Less => lo = mid + 1,
+            std::cmp::Ordering::Greater => hi = mid,
+            std::cmp::Ordering::Equal => return true,
+        }
+    }
+    false
+}
 
 /// The characters of the context rules (`polyphone`'s table, 为 among them) and 传: their readings are
 /// grammatical constructions (particles, verb or classifier, V不了; 为 wèi "for" or wéi "be, as")
@@ -206,6 +264,9 @@ pub(crate) struct Features {
     sys: String,
     /// Its syllable without tone.
     sys_plain: String,
+    /// The Han strings of 2 to 4 characters around the character, each with the character's
+    /// place in it (what [`phrase_reads`] is asked about).
+    spans: Vec<(Vec<char>, usize)>,
 }
 
 impl Features {
@@ -230,6 +291,13 @@ impl Features {
             let f = Fnv::new().bytes(b"agree").bytes(&[self.source.tag()]).0;
             keys.push(key(f, '*', "="));
             keys.push(key(f, self.c, "="));
+        }
+        for (span, place) in &self.spans {
+            if phrase_reads(span, *place, candidate) {
+                let f = Fnv::new().bytes(b"lp").bytes(&[span.len() as u8]).0;
+                keys.push(key(f, '*', "="));
+                keys.push(key(f, self.c, candidate));
+            }
         }
         if candidate.trim_end_matches(|c: char| c.is_ascii_digit()) == self.sys_plain {
             let f = Fnv::new().bytes(b"plain").bytes(&[self.source.tag()]).0;
@@ -339,10 +407,24 @@ pub(crate) fn features(view: &RunView<'_>, readings: &[Reading], i: usize) -> Op
         h = h.bytes(sys.as_bytes());
         context.push(h.0);
     }
+    let mut spans = Vec::new();
+    for len in 2..=4usize {
+        for start in (at + 1).saturating_sub(len)..=at {
+            // A word of the phrase dictionary speaks for itself (its reading is the system
+            // reading's source): the list is asked about the strings it does not have.
+            if let Some(span) = view.text.get(start..start + len)
+                && span.iter().all(|&c| super::hanzi::is_han(c))
+                && !PhraseDictionary::get().is_phrase(&span.iter().collect::<String>())
+            {
+                spans.push((span.to_vec(), at - start));
+            }
+        }
+    }
     Some(Features {
         c,
         context,
         source,
+        spans,
         sys_plain: sys_reading.syllable.spelling(),
         sys,
     })
@@ -613,6 +695,25 @@ mod tests {
         assert!(keys.windows(2).all(|w| w[0] < w[1]));
         assert!(Model::parse(b"LPM0").is_none());
         assert!(Model::parse(b"LPM1\x01\0\0\0\xff\0\0\0").is_none());
+    }
+
+    #[test]
+    fn the_phrase_list_reads() {
+        let keys: Vec<u32> = PHRASE_READINGS
+            .strip_prefix(b"LPR1")
+            .unwrap()
+            .chunks_exact(4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        assert_eq!(keys[0] as usize, keys.len() - 1);
+        assert!(keys.len() > 100_000);
+        // Keys ascend (the binary search needs it).
+        assert!(keys[1..].windows(2).all(|w| w[0] < w[1]));
+        let chars = |s: &str| s.chars().collect::<Vec<char>>();
+        assert!(phrase_reads(&chars("操纵杆"), 2, "gan3"));
+        assert!(!phrase_reads(&chars("操纵杆"), 2, "gan1"));
+        assert!(phrase_reads(&chars("贴吧"), 1, "ba1"));
+        assert!(!phrase_reads(&chars("贴吧"), 1, "ba5"));
     }
 
     #[test]
