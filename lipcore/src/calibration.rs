@@ -28,7 +28,8 @@
 //!    commands regressed on captured poses, `Retargeting::calibrate` — learns the camera's
 //!    cross-talk as if it were the face: on head14 with the virtual capture it recovered 12 % of
 //!    the PCC a wrong W had lost, the forward fit 94 % (61–95 % through a noisy 30 Hz capture with
-//!    gaps, four noise seeds; `sim/tests/calibration.rs`). The prior's offsets b are kept: rest is where the
+//!    gaps, four noise seeds; 63 % when every row is scaled alike, an error the cross-validated
+//!    μ leaves near the prior; `sim/tests/calibration.rs`). The prior's offsets b are kept: rest is where the
 //!    servos rest (fitting b moved the jaw's rest below its range, a clamp at every pause).
 //!    Each channel's error counts by the inverse of its spread over the targets, as in a
 //!    per-channel correlation (unweighted, 40 %); the commands of the holds and of every frame

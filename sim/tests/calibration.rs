@@ -16,11 +16,15 @@ use sim::design::Envelope;
 use sim::model::HeadModel;
 use sim::run::simulate_commands;
 
-/// W with rows scaled 0.6–1.4 and its small (follower) terms dropped.
-fn wrong(design: &Retargeting) -> Retargeting {
-    let scales = [
-        1.4, 0.6, 1.3, 0.7, 1.2, 0.8, 1.35, 0.65, 1.25, 0.75, 1.15, 0.85, 1.4, 0.6,
-    ];
+/// Rows scaled 0.6–1.4, different for each actuator.
+const MIXED: [f64; 14] = [
+    1.4, 0.6, 1.3, 0.7, 1.2, 0.8, 1.35, 0.65, 1.25, 0.75, 1.15, 0.85, 1.4, 0.6,
+];
+/// Every row scaled 0.7.
+const UNIFORM: [f64; 14] = [0.7; 14];
+
+/// W with its rows scaled by `scales` and its small (follower) terms dropped.
+fn wrong(design: &Retargeting, scales: &[f64]) -> Retargeting {
     let w: Vec<[f64; CHANNEL_COUNT]> = design
         .w()
         .iter()
@@ -138,10 +142,14 @@ fn as_a_phone_records_it(
 
 /// Plan, play through the wrong W, capture (transformed by `phone`), fit; the suite's
 /// requested-vs-captured PCC recovered, as a fraction of what the wrong W lost.
-fn recovery(phone: impl Fn(&Trajectory) -> (Trajectory, Vec<bool>), expected_lag_s: f64) -> f64 {
+fn recovery(
+    scales: &[f64],
+    phone: impl Fn(&Trajectory) -> (Trajectory, Vec<bool>),
+    expected_lag_s: f64,
+) -> f64 {
     let model = common::head14();
     let design = model.retargeting().clone();
-    let bad = wrong(&design);
+    let bad = wrong(&design, scales);
     let plan = the_plan(&model);
     println!(
         "plan: {} holds, {:.1} s",
@@ -203,12 +211,22 @@ fn recovery(phone: impl Fn(&Trajectory) -> (Trajectory, Vec<bool>), expected_lag
     recovered
 }
 
-/// The bar is 80 % of the lost PCC; measured 94 % (printed), asserted at 80 % so a
-/// regression fails. Every recovery also lowers the suite's RMSE below the wrong map's.
+/// The bar is 80 % of the lost PCC. From rows scaled differently (0.6–1.4) it is met:
+/// 94 % (printed), asserted. From every row scaled 0.7 it is **not**: 63 % (printed, asserted at
+/// 55 %) — the cross-validation then chooses the strongest pull toward the prior and a scale
+/// error a correlation cannot see stays (the jaw's row keeps its 0.7). Every recovery lowers the
+/// suite's RMSE below the wrong map's.
 #[test]
 fn calibration_from_a_wrong_w_recovers_the_lost_pcc() {
-    let recovered = recovery(|c| (c.clone(), Vec::new()), 0.0);
+    let recovered = recovery(&MIXED, |c| (c.clone(), Vec::new()), 0.0);
     assert!(recovered >= 0.8, "recovered {recovered}");
+    let uniform = recovery(&UNIFORM, |c| (c.clone(), Vec::new()), 0.0);
+    println!(
+        "rows all ×0.7: {:.0} % of the lost PCC recovered (bar 80 %: {})",
+        100.0 * uniform,
+        if uniform >= 0.8 { "met" } else { "not met" }
+    );
+    assert!(uniform >= 0.55, "recovered {uniform}");
 }
 
 /// The same through what a phone records: σ = 0.02 noise, 30 Hz, tracking gaps, the capture
@@ -218,7 +236,7 @@ fn calibration_from_a_wrong_w_recovers_the_lost_pcc() {
 #[test]
 fn calibration_from_a_noisy_30_hz_capture_with_gaps_and_a_lead() {
     for seed in [1, 2, 3, 7] {
-        let recovered = recovery(|c| as_a_phone_records_it(c, 2.3, 0.02, seed), 2.3);
+        let recovered = recovery(&MIXED, |c| as_a_phone_records_it(c, 2.3, 0.02, seed), 2.3);
         println!(
             "noisy capture, seed {seed}: {:.0} % of the lost PCC recovered (bar 60 %: {})",
             100.0 * recovered,
