@@ -517,8 +517,8 @@ fn report_md(
         "# Calibration of {model}\n\nCapture `{capture}` aligned at {:+.2} s (activity PCC {:.3}; \
          the best lag half a hold or more away {:.3}). {} holds fitted.\n\n\
          - The face's response to the commands: ridge {} (cross-validated over the holds).\n\
-         - The prior's weight μ = {} (the largest within one standard error of the best \
-         cross-validated error).\n\
+         - The prior's weight μ = {} (the least error on held-out holds' requested poses, \
+         cross-validated).\n\
          - Conditioning of the commands over the holds: {:.2e}.\n",
         alignment.lag_s,
         alignment.score,
