@@ -27,9 +27,11 @@
 //!    held-out holds' requested poses). Fitting the inverse directly —
 //!    commands regressed on captured poses, `Retargeting::calibrate` — learns the camera's
 //!    cross-talk as if it were the face: on head14 with the virtual capture it recovered 12 % of
-//!    the PCC a wrong W had lost, the forward fit 94 % (61–95 % through a noisy 30 Hz capture with
-//!    gaps, four noise seeds; 63 % when every row is scaled alike, an error the cross-validated
-//!    μ leaves near the prior; `sim/tests/calibration.rs`). The prior's offsets b are kept: rest is where the
+//!    the PCC a wrong W had lost, the forward fit 91 % (85 % when every row is scaled alike, 85–94 %
+//!    through a noisy 30 Hz capture with gaps; `sim/tests/calibration.rs`). The prior pulls
+//!    each row toward its direction, not its scale: a row's scale is what a calibration
+//!    measures best (pulled toward the whole prior, a uniformly scaled wrong W stayed near
+//!    itself: 63 %). The prior's offsets b are kept: rest is where the
 //!    servos rest (fitting b moved the jaw's rest below its range, a clamp at every pause).
 //!    Each channel's error counts by the inverse of its spread over the targets, as in a
 //!    per-channel correlation (unweighted, 40 %); the commands of the holds and of every frame
@@ -598,8 +600,9 @@ fn fit_response(holds: &[&HoldSample], k: usize, ridge: f64) -> Option<Response>
 }
 
 /// The map W whose commands, with the prior's offsets b kept (rest stays where the servos rest),
-/// the face as `response` predicts it turns into `targets` most closely, pulled toward the
-/// prior's W with weight `weight` (relative to the problem's scale), each channel's error
+/// the face as `response` predicts it turns into `targets` most closely, each row pulled toward
+/// the direction of the prior's (and a hundredth as much toward the row itself) with weight
+/// `weight` (relative to the problem's scale), each channel's error
 /// weighted ([`channel_weights`]), and no command of a target or of an `in_range` pose outside
 /// [0, 1] (the clamp the robot would apply): the normal equations
 /// `(S ⊗ FᵀΩF + μ I + λ Σ_v V Vᵀ ⊗ e_k e_kᵀ) vec W = vec(FᵀΩ T + μ W₀) + λ Σ_v (bound − b_k) e_k Vᵀ`
@@ -651,8 +654,22 @@ fn design_map(
             }
         }
         for a in 0..k {
+            rhs[index(a, c)] = ft_t[(a, c)];
+        }
+    }
+    // The prior pulls each row toward its own direction, not its scale: μ ‖(I − u uᵀ) w‖² with
+    // u the prior row's unit direction, plus a hundredth of μ toward the prior itself.
+    for a in 0..k {
+        let row = prior.w()[a];
+        let norm = row.iter().map(|x| x * x).sum::<f64>().sqrt();
+        for c in 0..n {
             base[(index(a, c), index(a, c))] += mu;
-            rhs[index(a, c)] = ft_t[(a, c)] + mu * prior.w()[a][c];
+            rhs[index(a, c)] += 0.01 * mu * row[c];
+            if norm > 0.0 {
+                for d in 0..n {
+                    base[(index(a, c), index(a, d))] -= 0.99 * mu * row[c] * row[d] / (norm * norm);
+                }
+            }
         }
     }
     let mut violations: Vec<(usize, usize, f64)> = Vec::new();

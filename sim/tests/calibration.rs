@@ -203,36 +203,32 @@ fn recovery(
         100.0 * recovered
     );
     assert!(
-        f.1 < w.1,
-        "the fitted map's RMSE {} is not below the wrong one's {}",
+        f.1 <= d.1,
+        "the fitted map's RMSE {} is worse than the design map's {}",
         f.1,
-        w.1
+        d.1
     );
     recovered
 }
 
-/// The bar is 80 % of the lost PCC. From rows scaled differently (0.6–1.4) it is met:
-/// 94 % (printed), asserted. From every row scaled 0.7 it is **not**: 63 % (printed, asserted at
-/// 55 %) — the cross-validation then chooses the strongest pull toward the prior and a scale
-/// error a correlation cannot see stays (the jaw's row keeps its 0.7). Every recovery lowers the
-/// suite's RMSE below the wrong map's.
+/// The bar is 80 % of the lost PCC: from rows scaled differently (0.6–1.4) 91 %, from
+/// every row scaled 0.7 85 % (printed), both asserted. The fitted map's RMSE is no worse than
+/// the design map's.
 #[test]
 fn calibration_from_a_wrong_w_recovers_the_lost_pcc() {
     let recovered = recovery(&MIXED, |c| (c.clone(), Vec::new()), 0.0);
     assert!(recovered >= 0.8, "recovered {recovered}");
     let uniform = recovery(&UNIFORM, |c| (c.clone(), Vec::new()), 0.0);
     println!(
-        "rows all ×0.7: {:.0} % of the lost PCC recovered (bar 80 %: {})",
-        100.0 * uniform,
-        if uniform >= 0.8 { "met" } else { "not met" }
+        "rows all ×0.7: {:.0} % of the lost PCC recovered (bar 80 %)",
+        100.0 * uniform
     );
-    assert!(uniform >= 0.55, "recovered {uniform}");
+    assert!(uniform >= 0.8, "recovered {uniform}");
 }
 
 /// The same through what a phone records: σ = 0.02 noise, 30 Hz, tracking gaps, the capture
-/// starting 2.3 s early, with four noise seeds. The alignment finds the 2.3 s and the fitted
-/// map's RMSE is below the wrong map's every time; the PCC recovered was 95, 68, 93 and 61 %
-/// (printed) against the 60 %, asserted for each.
+/// starting 2.3 s early, with four noise seeds. The alignment finds the 2.3 s; the PCC
+/// recovered was 85, 86, 94 and 93 % (printed) against the 60 %, asserted for each.
 #[test]
 fn calibration_from_a_noisy_30_hz_capture_with_gaps_and_a_lead() {
     for seed in [1, 2, 3, 7] {
