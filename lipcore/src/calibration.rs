@@ -672,13 +672,15 @@ fn design_map(
             }
         }
     }
+    // Every pose whose commands must stay in range, indexed by the violations.
+    let bounded: Vec<&Pose> = targets.iter().chain(in_range).collect();
     let mut violations: Vec<(usize, usize, f64)> = Vec::new();
     let mut w = prior.w().to_vec();
     for _ in 0..CLAMP_ROUNDS {
         let mut a_mat = base.clone();
         let mut r = rhs.clone();
         for &(act, j, bound) in &violations {
-            let Some(v) = targets.iter().chain(in_range).nth(j) else {
+            let Some(v) = bounded.get(j) else {
                 continue;
             };
             for c in 0..n {
@@ -703,7 +705,7 @@ fn design_map(
             .map(|a| std::array::from_fn(|c| theta[index(a, c)]))
             .collect();
         let mut found = false;
-        for (j, v) in targets.iter().chain(in_range).enumerate() {
+        for (j, v) in bounded.iter().enumerate() {
             for (act, row) in w.iter().enumerate() {
                 let m = b[act] + row.iter().zip(v.0).map(|(x, y)| x * y).sum::<f64>();
                 let bound = if m < 0.0 {

@@ -86,10 +86,7 @@ fn the_library_fits_the_command_ranges_without_a_clamp() {
     let rest = library.rest();
     for v in library.visemes() {
         for (f, frame) in v.frames().iter().enumerate() {
-            let mut pose = rest;
-            for (o, (r, x)) in pose.0.iter_mut().zip(rest.0.iter().zip(frame.0)) {
-                *o = (r + gain_max() * (x - r)).clamp(0.0, 1.0);
-            }
+            let pose = design::gained(&rest, frame, gain_max());
             let c = model.retargeting().apply(&pose);
             assert!(
                 !c.clamped.iter().any(|&x| x),
@@ -110,10 +107,7 @@ fn the_library_peaks_hold_without_fighting_or_losing_an_anchor() {
     let library = VisemeLibrary::embedded().unwrap();
     let rest = library.rest();
     for v in library.visemes() {
-        let mut pose = rest;
-        for (o, (r, x)) in pose.0.iter_mut().zip(rest.0.iter().zip(v.peak().0)) {
-            *o = (r + gain_max() * (x - r)).clamp(0.0, 1.0);
-        }
+        let pose = design::gained(&rest, &v.peak(), gain_max());
         let check = design::check_pose(&model, &pose, 1.0, 0.3).unwrap();
         println!("{:?}: {check:?}", v.id());
         assert!(check.max_tension_n.0 < 3.0, "{:?}: {check:?}", v.id());
