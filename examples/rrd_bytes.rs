@@ -41,11 +41,11 @@ fn group(path: &str) -> String {
     if path.starts_with('(') {
         return path.to_string();
     }
+    // Each source of series is one entity (`/blendshapes/generated`, `/actuators/torque`):
+    // its own group; so is each mouth entity.
     let parts: Vec<&str> = path.trim_start_matches('/').split('/').collect();
     match parts.as_slice() {
-        ["blendshapes", source, ..] => format!("/blendshapes/{source}/*"),
-        ["actuators", _, field] => format!("/actuators/*/{field}"),
-        ["mouth", ..] | ["audio", ..] => path.to_string(),
+        ["blendshapes" | "actuators" | "mouth" | "audio", ..] => path.to_string(),
         [first, ..] => format!("/{first}"),
         [] => "/".to_string(),
     }

@@ -12,6 +12,7 @@
 
 use lipcore::metrics::Comparison;
 use sim::geometry::{Isometry, StaticGeometry};
+use sim::model::BodyId;
 use sim::report::Episode as SimEpisode;
 use sim::run::SimRun;
 
@@ -20,8 +21,8 @@ use lipcore::trajectory::Trajectory;
 
 use crate::record::{
     ActuatorSeries, ActuatorTrack, CableInfo, CableState, CaptureMetrics, Episode, FourBar, Limit,
-    MakeFrame, MetricSet, MouthAnimation, MouthFrame, Point3, RigidTransform, RunRecord, Scores,
-    Series,
+    MakeFrame, MetricSet, MouthAnimation, MouthFrame, Point3, RigidTransform, RoutingBody,
+    RunRecord, Scores, Series,
 };
 use crate::results::{CaptureTrack, JobResult, RunMetrics};
 
@@ -272,10 +273,16 @@ fn mouth(run: &SimRun) -> MouthAnimation<'_> {
             .iter()
             .zip(&g.cable_max_tension_n)
             .zip(&g.cable_anchors)
-            .map(|((name, max), &anchor)| CableInfo {
+            .zip(g.cable_routing_bodies.iter().zip(&g.cable_routing_points_m))
+            .map(|(((name, max), &anchor), (body, point))| CableInfo {
                 name: name.clone(),
                 max_tension_n: *max as f32,
                 anchor,
+                routing_body: match body {
+                    BodyId::Skull => RoutingBody::Skull,
+                    BodyId::Jaw => RoutingBody::Jaw,
+                },
+                routing_point_m: to_recording_frame(*point),
             })
             .collect(),
         frames: Vec::new(),

@@ -95,6 +95,12 @@ pub struct StaticGeometry {
     pub cable_anchors: Vec<usize>,
     /// Maximum tension of each cable, N (for colour scales).
     pub cable_max_tension_n: Vec<f64>,
+    /// Body each cable's routing point (sheath exit) is fixed to.
+    pub cable_routing_bodies: Vec<BodyId>,
+    /// Each cable's routing point in its body's frame (the skull frame, or the jaw frame, which
+    /// is the skull frame with the jaw closed): [`CableGeometry::routing_point_m`] is this point
+    /// placed by the body.
+    pub cable_routing_points_m: Vec<[f64; 3]>,
     /// Actuator names, model order.
     pub actuator_names: Vec<String>,
 }
@@ -133,6 +139,12 @@ impl StaticGeometry {
             cable_actuators: model.cables().iter().map(|c| c.actuator).collect(),
             cable_anchors: model.cables().iter().map(|c| c.anchor).collect(),
             cable_max_tension_n: model.cables().iter().map(|c| c.max_tension_n).collect(),
+            cable_routing_bodies: model.cables().iter().map(|c| c.routing_body).collect(),
+            cable_routing_points_m: model
+                .cables()
+                .iter()
+                .map(|c| arr(&c.routing_point_m))
+                .collect(),
             actuator_names: model.actuators().iter().map(|a| a.name.clone()).collect(),
         }
     }

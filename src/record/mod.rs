@@ -212,6 +212,18 @@ impl RigidTransform {
             p[2] + w * t[2] + ut[2] + tz,
         ]
     }
+
+    /// `Rᵀ·(p − t)`: the point `p` of the parent frame in the child frame (the inverse of
+    /// [`RigidTransform::apply`]).
+    pub fn apply_inverse(&self, p: Point3) -> Point3 {
+        let [x, y, z, w] = self.rotation_xyzw;
+        let [tx, ty, tz] = self.translation_m;
+        RigidTransform {
+            translation_m: [0.0; 3],
+            rotation_xyzw: [-x, -y, -z, w],
+        }
+        .apply([p[0] - tx, p[1] - ty, p[2] - tz])
+    }
 }
 
 /// Makes mouth frame `i` on demand (see [`MouthAnimation::made`]).
@@ -318,7 +330,28 @@ pub struct CableInfo {
     pub max_tension_n: f32,
     /// The anchor it pulls: an index into each frame's [`MouthFrame::anchors_m`].
     pub anchor: usize,
+    /// The body its routing point (sheath exit) is fixed to.
+    pub routing_body: RoutingBody,
+    /// The routing point in that body's frame (the skull frame, or the jaw frame of
+    /// [`MouthFrame::world_from_jaw`]). Every frame's [`CableState::routing_m`] is this point
+    /// placed by its body ([`validate`] checks it), so the `.rrd` draws the cable from a
+    /// static point in its body's frame.
+    pub routing_point_m: Point3,
 }
+
+/// The body a cable's routing point is fixed to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RoutingBody {
+    /// The skull: the point does not move.
+    #[default]
+    Skull,
+    /// The jaw: the point moves with [`MouthFrame::world_from_jaw`].
+    Jaw,
+}
+
+/// How far a frame's routing point may lie from its cable's static routing point placed by its
+/// body, metres: the `f32` rounding of the two placements, with a margin.
+pub const ROUTING_TOLERANCE_M: f32 = 1e-6;
 
 /// The mouth at one instant.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -577,6 +610,36 @@ pub fn validate(run: &RunRecord<'_>) -> Result<(), RecordError> {
                 mouth.cables.len(),
                 frame.cables.len(),
             )?;
+            for (info, state) in mouth.cables.iter().zip(&frame.cables) {
+                let placed = match info.routing_body {
+                    RoutingBody::Skull => info.routing_point_m,
+                    RoutingBody::Jaw => frame.world_from_jaw.apply(info.routing_point_m),
+                };
+                let within = placed
+                    .iter()
+                    .zip(&state.routing_m)
+                    .all(|(a, b)| (a - b).abs() <= ROUTING_TOLERANCE_M);
+                // A NaN is not within either.
+                if !within {
+                    let off = placed
+                        .iter()
+                        .zip(&state.routing_m)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0f32, |m, d| if d > m || d.is_nan() { d } else { m });
+                    return Err(input(
+                        &format!("{name} cable {:?}", info.name),
+                        format!(
+                            "routing point {:?} is {off:e} m from its static routing point \
+                             placed by the {}",
+                            state.routing_m,
+                            match info.routing_body {
+                                RoutingBody::Skull => "skull",
+                                RoutingBody::Jaw => "jaw",
+                            }
+                        ),
+                    ));
+                }
+            }
         }
     }
     Ok(())

@@ -1,28 +1,39 @@
 //! The Rerun recording, `recording.rrd`.
 //!
 //! # Entities
-//! All temporal data is on the duration timeline [`TIMELINE`] (`time`, seconds).
+//! All temporal data is on the duration timeline [`TIMELINE`] (`time`, seconds). A source of
+//! series is one entity whose channels are the instances of one `Scalars` batch, named by its
+//! static `SeriesLines` names: one plot per source, whose lines the legend toggles.
 //!
 //! | entity                                   | archetype       | content                                  |
 //! |------------------------------------------|-----------------|------------------------------------------|
 //! | `/mouth`                                 | ViewCoordinates | static: FLU (x forward, y left, z up)    |
 //! | `/mouth/skull`                           | LineStrips3D    | static skull outline                     |
 //! | `/mouth/jaw`                             | LineStrips3D, Transform3D | static jaw outline in the jaw frame; the jaw's pose `world_from_jaw` in time |
-//! | `/mouth/lips/upper`, `/mouth/lips/lower` | LineStrips3D    | lip contours through the anchors         |
-//! | `/mouth/anchors`                         | Points3D        | lip anchors (labels static)              |
-//! | `/mouth/cables`                          | LineStrips3D    | routing point → anchor, coloured by tension |
+//! | `/mouth/lips`                            | LineStrips3D    | two strips, upper and lower lip, corner to corner through the anchors |
+//! | `/mouth/cables`                          | Arrows3D        | skull-routed cables: static origins (routing points), vectors to the anchors and colours (tension) in time |
+//! | `/mouth/jaw/cables`                      | Arrows3D        | jaw-routed cables, the same in the jaw frame |
 //! | `/mouth/four_bar`                        | LineStrips3D    | servo pivot → horn tip → rod's jaw end → jaw hinge |
-//! | `/blendshapes/{generated,achieved,capture}/<channel>` | Scalars | ARKit channel (`jawOpen`, …)  |
-//! | `/actuators/<name>/{command,position,torque,utilisation}` | Scalars | rad, rad, N·m, 1 |
+//! | `/mouth/anchors`                         | Points3D        | only anchors on no lip contour (none on head14), labelled |
+//! | `/blendshapes/{generated,achieved,capture}` | Scalars      | 27 instances: the ARKit channels in `Channel::ALL` order, named `jawOpen`, … |
+//! | `/actuators/{command,position,torque,utilisation}` | Scalars | one instance per actuator, named after it: rad, rad, N·m, 1 |
 //! | `/audio/rms`, `/audio/rms_dbfs`          | Scalars         | the audio's RMS envelope                 |
 //! | `/events`                                | TextLog         | syllables (INFO), saturation episodes (WARN) |
 //! | `/metrics`                               | TextDocument    | static markdown: PCC/RMSE/MAJ vs capture |
+//!
+//! The mouth holds each moving point once where it can: the lips' vertices are the anchors (so
+//! an anchor on a lip is not drawn again as a point), and a cable is an arrow from its routing
+//! point, static in the frame of the body it is fixed to, to its anchor (the arrow's tip marks
+//! the anchor). What a frame's data determine is recoverable from the file exactly: the
+//! anchors are the lip vertices bit for bit, the routing points the static origins (placed by
+//! the jaw's pose for jaw-routed cables); the arrows' tips reach the anchors within `f32`
+//! rounding (< 1 µm).
 //!
 //! In the jawOpen view generated is blue, achieved orange and capture green. The mouth has the
 //! colours of the Foxglove scene in `run.mcap`: cables go from dark purple (no load) to yellow
 //! (maximum tension) on viridis, pale grey when slack, red above the maximum. Colours, radii and
 //! labels that never change are static; the cables' colours change with their tension and are
-//! logged with their segments.
+//! logged with their vectors.
 //!
 //! Series go through `send_columns`: one Arrow chunk per entity and [`CHUNK_ROWS`] rows (about
 //! two minutes), the fastest path through the SDK and nearly the most compact file, with
@@ -30,48 +41,42 @@
 //!
 //! # Rows: only those the viewer needs, exactly
 //! Nothing is decimated or rounded; rows that show nothing new are left out:
-//! - a scalar series keeps its [`kept_rows`]: every sample except those inside a stretch of
-//!   equal values (bit for bit), whose first and last rows are kept. The time-series view draws
-//!   straight lines between rows, so it draws the same line; the value at any sample's time is
-//!   that sample's. A channel that never moves (`jawLeft` of most runs) is two rows;
+//! - a source keeps its [`kept_rows`]: every sample except those inside a stretch where every
+//!   channel of the source keeps its value (bit for bit), whose first and last rows are kept.
+//!   The time-series view draws straight lines between rows, so it draws the same lines; the
+//!   values at any sample's time are that sample's;
 //! - the 3D entities keep the first frame and each frame where they change (the 3D view shows
 //!   the latest row at the time cursor, so a repeated frame would show nothing new);
 //! - the jaw is rigid: its outline is static, in the jaw frame, and it moves by a `Transform3D`
 //!   per frame (translation and quaternion, 28 bytes, where the outline's points were 84).
 //!
-//! A row of a series is then what is seen at that time, and the row count of an entity is the
-//! number of changes plus the ends, not the number of frames: readers reconstruct a series at
-//! any time as the latest row at or before it (the read-back tests do, against the input).
+//! A row of an entity is then what is seen at that time: readers reconstruct a series at any
+//! time as the latest row at or before it (the read-back tests do, against the input).
 //!
 //! # Size
-//! Measured with `cargo run --example rrd_bytes -- recording.rrd` (bytes per entity as stored):
-//! on the `passage` scenario (47.4 s of speech, no capture) 11.5 → 10.7 MB per minute of
-//! speech; on the synthetic bench run (with a capture) 12.7 → 11.9 MB/min. The 5 MB/min aim is
-//! out of reach of this layout without losing data, for this reason: a scalar row costs
-//! 22.5 bytes on disk, of which the value is 8 (a moving `f64` does not compress) and 14.5 the
-//! bookkeeping every row of an entity carries — a row id (16 bytes, 4 after LZ4), a time (8,
-//! about 7) and a list offset (4, about 3.5). The passage run has 110 scalar series at 60 FPS
-//! (27 + 27 blendshapes, 56 actuator series); after the rows above are left out 274 000 rows
-//! remain (86 %): 6.2 MB, 7.8 MB/min before the mouth, whose 13 anchors, 15 lip points, 13
-//! cables and pose move in every frame of a simulated run (2.6 MB/min). Neither lever the SDK
-//! could offer exists in 0.36: its file sink always compresses with LZ4
-//! (`EncodingOptions::PROTOBUF_COMPRESSED`; its one option is whether to write the footer), and
-//! chunks from `send_columns` pass its batcher unchanged.
-//!
-//! What would reach the aim changes what is recorded, so it is left to a decision: logging each
-//! source as one multi-instance entity (`/blendshapes/generated` with 27 scalars a row) divides
-//! the bookkeeping by the instances (an estimate from the costs above: ≈ 6.7 MB/min for
-//! passage, still over the aim with the mouth), at the price of the per-channel entity paths
-//! that make single channels selectable in the viewer. Velocity and torque limit, which would
-//! add 28 more series, stay in the MCAP only ([`ACTUATOR_FIELDS`]).
+//! Measured with `cargo run --example rrd_bytes -- recording.rrd` (bytes per entity as stored),
+//! on the `passage` scenario (47.4 s of speech, no capture): **4.94 MB per minute of speech**
+//! (10.2 MB/min with one entity per channel and the anchors, lips and cables each holding the
+//! anchors). Where the bytes go, per minute: the actuators 1.81 MB (56 series), the blendshapes
+//! 1.16 MB (54), the mouth 1.64 MB (lips 0.62, cables 0.76, linkage 0.14, jaw pose 0.12), the
+//! audio envelope 0.14 MB, and the footer, blueprint and static data 0.2 MB, which longer runs
+//! share out. A moving `f64` does not compress (its 8 bytes are about 8.8 on disk with the
+//! row's share of the bookkeeping); what the layout saves is the bookkeeping every row of an
+//! entity carries — a row id (16 bytes, 4 after LZ4), a time (8, about 7) and a list offset
+//! (4, about 3.5) — which a source's channels now share, and the anchors' positions, which
+//! were written three times. The SDK's file sink always compresses with LZ4
+//! (`EncodingOptions::PROTOBUF_COMPRESSED`), and chunks from `send_columns` pass its batcher
+//! unchanged. Velocity and torque limit stay in the MCAP only ([`ACTUATOR_FIELDS`]).
 //!
 //! # Blueprint
 //! The layout travels in the same file, as a blueprint store plus the command that makes it the
 //! active and default layout (`RecordingStreamBuilder::with_blueprint`), so `rerun
 //! recording.rrd` opens on it: the 3D mouth on the left; on the right, jawOpen generated vs
-//! achieved vs capture (coloured as above through blueprint overrides), actuator utilisation,
-//! and a tab group of the events log and (with a capture) the metrics document. Views for parts
-//! a run lacks (no mouth, no actuators, no capture) are left out.
+//! achieved vs capture (each source's entity with only its jawOpen line visible, coloured as
+//! above, through blueprint overrides), actuator utilisation, and a tab group of the events
+//! log, (with a capture) the metrics document, a plot per blendshape source and one per
+//! actuator field (command, position, torque). Views for parts a run lacks (no mouth, no
+//! actuators, no capture) are left out.
 
 use std::borrow::Cow;
 use std::fs;
@@ -86,14 +91,15 @@ use rerun::blueprint::{
 };
 use rerun::external::re_log_encoding::{Decodable as _, StreamFooter};
 use rerun::{
-    LineStrips3D, MediaType, Points3D, Quaternion, RecordingStream, RecordingStreamBuilder,
-    Scalars, SeriesLines, TextDocument, TextLog, TextLogLevel, TimeColumn, Transform3D,
-    ViewCoordinates,
+    Arrows3D, LineStrips3D, MediaType, Points3D, Quaternion, RecordingStream,
+    RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TextLog, TextLogLevel, TimeColumn,
+    Transform3D, ViewCoordinates,
 };
 
 use super::colors::{self, Rgba};
 use super::{
-    CableInfo, MetricSet, MouthAnimation, MouthFrame, Point3, RecordError, RunRecord, frame_times,
+    ActuatorSeries, CableInfo, MetricSet, MouthAnimation, MouthFrame, Point3, RecordError,
+    RoutingBody, RunRecord, frame_times,
 };
 use crate::io::FsError;
 
@@ -102,10 +108,10 @@ pub const APPLICATION_ID: &str = "lipbench";
 /// The timeline everything temporal is on: a duration, in seconds from the utterance's start.
 pub const TIMELINE: &str = "time";
 
-/// The actuator series in the `.rrd`, one entity each under `/actuators/<name>/`: command,
-/// position and torque, and utilisation |τ|/τ_max(ω). Velocity and the torque limit are in the
-/// MCAP (`/actuators/state`); here every per-frame series costs about 20 bytes a frame, so the
-/// four that answer "did it follow, and how close to its limit" are kept.
+/// The actuator series in the `.rrd`, one entity each, `/actuators/<field>`, with an instance
+/// per actuator: command, position and torque, and utilisation |τ|/τ_max(ω). Velocity and the
+/// torque limit are in the MCAP (`/actuators/state`); here every series costs about 9 bytes a
+/// frame, so the four that answer "did it follow, and how close to its limit" are kept.
 pub const ACTUATOR_FIELDS: [&str; 4] = ["command", "position", "torque", "utilisation"];
 
 /// Line radii, metres (scene units). Thin enough to see a 2 mm cable beside a 20 mm lip.
@@ -211,9 +217,17 @@ fn log_run(rec: &RecordingStream, run: &RunRecord<'_>) -> SdkResult {
     }
     log_actuators(rec, run)?;
     if let Some(energy) = run.energy {
-        let dbfs: Vec<f64> = energy.values.iter().map(|&v| dbfs(v)).collect();
-        log_scalars(rec, "/audio/rms", energy.times_s, energy.values)?;
-        log_scalars(rec, "/audio/rms_dbfs", energy.times_s, &dbfs)?;
+        let at = |values: &[f64], i: usize| values.get(i).copied().unwrap_or(f64::NAN);
+        log_series(rec, "/audio/rms", energy.times_s, &["rms"], |i, _| {
+            at(energy.values, i)
+        })?;
+        log_series(
+            rec,
+            "/audio/rms_dbfs",
+            energy.times_s,
+            &["rms dBFS"],
+            |i, _| dbfs(at(energy.values, i)),
+        )?;
     }
     log_events(rec, run)?;
     if let Some(metrics) = run.metrics {
@@ -245,21 +259,17 @@ fn time_column(times_s: impl IntoIterator<Item = f64>) -> TimeColumn {
 }
 
 /// The rows of a sampled series that draw it exactly: every row except those inside a stretch
-/// of equal values, of which the first and the last are kept. The time-series view draws a
-/// straight line between consecutive rows, so the kept rows draw the same line as all of them,
-/// and the latest-at value at any sample time is the sample's own: the series is reconstructed
-/// exactly (see the read-back tests). A constant series is two rows.
+/// of equal rows, of which the first and the last are kept; `same(i, j)` says whether rows `i`
+/// and `j` of the `len` rows are equal (for a multi-instance series: every instance). The
+/// time-series view draws a straight line between consecutive rows, so the kept rows draw the
+/// same lines as all of them, and the latest-at value at any sample time is the sample's own:
+/// the series is reconstructed exactly (see the read-back tests). A constant series is two rows.
 ///
 /// Equality is of the bits: `-0.0` differs from `0.0`, and a stretch of identical NaNs (drawn as
 /// a gap) is a stretch like any other.
-pub(crate) fn kept_rows(values: &[f64]) -> Vec<usize> {
-    let same = |a: Option<&f64>, b: Option<&f64>| matches!((a, b), (Some(a), Some(b)) if a.to_bits() == b.to_bits());
-    (0..values.len())
-        .filter(|&i| {
-            let value = values.get(i);
-            let previous = i.checked_sub(1).and_then(|j| values.get(j));
-            !(same(previous, value) && same(value, values.get(i + 1)))
-        })
+pub(crate) fn kept_rows(len: usize, same: impl Fn(usize, usize) -> bool) -> Vec<usize> {
+    (0..len)
+        .filter(|&i| !(i > 0 && i + 1 < len && same(i - 1, i) && same(i, i + 1)))
         .collect()
 }
 
@@ -289,46 +299,91 @@ fn point_bits<'a>(points: impl IntoIterator<Item = &'a Point3>) -> Vec<u32> {
         .collect()
 }
 
-/// One scalar series, reduced to its [`kept_rows`].
-fn log_scalars(rec: &RecordingStream, path: &str, times_s: &[f64], values: &[f64]) -> SdkResult {
-    for part in kept_rows(values).chunks(CHUNK_ROWS) {
+/// The series of one source as one entity at `path`: instance `k` of every row is series `k`,
+/// named `names[k]` (static `SeriesLines` names: the legend of the source's plot, whose lines a
+/// user toggles), and `value(i, k)` is its value at `times_s[i]`. The rows are the
+/// [`kept_rows`] of all instances together; one row carries a time, a row id and the values, so
+/// the bookkeeping of a row is shared by every series of the source.
+fn log_series(
+    rec: &RecordingStream,
+    path: &str,
+    times_s: &[f64],
+    names: &[&str],
+    value: impl Fn(usize, usize) -> f64,
+) -> SdkResult {
+    let width = names.len();
+    rec.log_static(path, &SeriesLines::new().with_names(names.iter().copied()))?;
+    let same =
+        |i: usize, j: usize| (0..width).all(|k| value(i, k).to_bits() == value(j, k).to_bits());
+    for part in kept_rows(times_s.len(), same).chunks(CHUNK_ROWS) {
         let times = part.iter().filter_map(|&i| times_s.get(i).copied());
-        let values = part.iter().filter_map(|&i| values.get(i).copied());
+        let values: Vec<f64> = part
+            .iter()
+            .flat_map(|&i| (0..width).map(move |k| (i, k)))
+            .map(|(i, k)| value(i, k))
+            .collect();
         rec.send_columns(
             path,
             [time_column(times)],
-            Scalars::new(values).columns_of_unit_batches()?,
+            Scalars::new(values).columns(std::iter::repeat_n(width, part.len()))?,
         )?;
     }
     Ok(())
 }
 
+/// The ARKit names of the channels, in [`Channel::ALL`] order: the instances of a blendshape
+/// entity.
+fn channel_names() -> Vec<&'static str> {
+    Channel::ALL.iter().map(|c| c.arkit_name()).collect()
+}
+
 fn log_trajectory(rec: &RecordingStream, source: &str, t: &Trajectory) -> SdkResult {
     let times = frame_times(t);
-    for channel in Channel::ALL {
-        let path = format!("/blendshapes/{source}/{}", channel.arkit_name());
-        let values: Vec<f64> = t.frames.iter().map(|p| p.get(channel)).collect();
-        log_scalars(rec, &path, &times, &values)?;
+    log_series(
+        rec,
+        &format!("/blendshapes/{source}"),
+        &times,
+        &channel_names(),
+        |i, k| {
+            t.frames
+                .get(i)
+                .zip(Channel::ALL.get(k))
+                .map_or(f64::NAN, |(pose, &c)| pose.get(c))
+        },
+    )
+}
+
+/// The actuator series of one field of every actuator (command, position, …).
+fn actuator_field(a: &ActuatorSeries, field: usize) -> &[f64] {
+    match field {
+        0 => &a.command_rad,
+        1 => &a.position_rad,
+        2 => &a.torque_nm,
+        _ => &a.utilisation,
     }
-    Ok(())
 }
 
 fn log_actuators(rec: &RecordingStream, run: &RunRecord<'_>) -> SdkResult {
     let track = run.actuators;
-    for a in track.series {
-        for (field, values) in ACTUATOR_FIELDS.iter().zip([
-            &a.command_rad,
-            &a.position_rad,
-            &a.torque_nm,
-            &a.utilisation,
-        ]) {
-            log_scalars(
-                rec,
-                &format!("/actuators/{}/{field}", a.name),
-                track.times_s,
-                values,
-            )?;
-        }
+    if track.series.is_empty() {
+        return Ok(());
+    }
+    let names: Vec<&str> = track.series.iter().map(|a| a.name.as_str()).collect();
+    for (field, name) in ACTUATOR_FIELDS.iter().enumerate() {
+        log_series(
+            rec,
+            &format!("/actuators/{name}"),
+            track.times_s,
+            &names,
+            |i, k| {
+                track
+                    .series
+                    .get(k)
+                    .and_then(|a| actuator_field(a, field).get(i))
+                    .copied()
+                    .unwrap_or(f64::NAN)
+            },
+        )?;
     }
     Ok(())
 }
@@ -376,14 +431,9 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
         log.jaw(&mouth.jaw_outline_m)?;
     }
     log.strips(
-        "/mouth/lips/upper",
-        &|f| mouth.upper_lip(f),
-        LIP_RADIUS_M,
-        colors::LIPS,
-    )?;
-    log.strips(
-        "/mouth/lips/lower",
-        &|f| mouth.lower_lip(f),
+        "/mouth/lips",
+        &|f| vec![mouth.upper_lip(f), mouth.lower_lip(f)],
+        &["upper lip", "lower lip"],
         LIP_RADIUS_M,
         colors::LIPS,
     )?;
@@ -392,24 +442,38 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
             "/mouth/four_bar",
             &|f| {
                 f.four_bar
-                    .map(|l| vec![l.horn_pivot_m, l.horn_tip_m, l.rod_jaw_end_m, l.jaw_hinge_m])
+                    .map(|l| {
+                        vec![vec![
+                            l.horn_pivot_m,
+                            l.horn_tip_m,
+                            l.rod_jaw_end_m,
+                            l.jaw_hinge_m,
+                        ]]
+                    })
                     .unwrap_or_default()
             },
+            &["four-bar: servo horn, rod, jaw lever"],
             LINKAGE_RADIUS_M,
             colors::LINKAGE,
         )?;
     }
-    if !mouth.anchor_names.is_empty() {
-        log.anchors(&mouth.anchor_names)?;
-    }
-    if !mouth.cables.is_empty() {
-        log.cables(&mouth.cables)?;
+    log.loose_anchors()?;
+    for (body, path) in [
+        (RoutingBody::Skull, "/mouth/cables"),
+        (RoutingBody::Jaw, "/mouth/jaw/cables"),
+    ] {
+        let cables: Vec<usize> = (0..mouth.cables.len())
+            .filter(|&i| mouth.cables.get(i).is_some_and(|c| c.routing_body == body))
+            .collect();
+        if !cables.is_empty() {
+            log.cables(path, body, &cables)?;
+        }
     }
     Ok(())
 }
 
-/// The mouth's frames and the recording they go to. Each entity (each component of the
-/// cables) keeps only the frames where it changes.
+/// The mouth's frames and the recording they go to. Each entity keeps only the frames where
+/// it changes.
 struct MouthLog<'a> {
     rec: &'a RecordingStream,
     mouth: &'a MouthAnimation<'a>,
@@ -461,42 +525,62 @@ impl MouthLog<'_> {
         Ok(())
     }
 
-    /// One line strip per frame at `path`, drawn with `radius` and `color`.
+    /// Line strips at `path`, `strips(frame)` of them per frame (as many as `labels`), drawn
+    /// with `radius` and `color`.
     fn strips(
         &self,
         path: &str,
-        strip: &dyn Fn(&MouthFrame) -> Vec<Point3>,
+        strips: &dyn Fn(&MouthFrame) -> Vec<Vec<Point3>>,
+        labels: &[&str],
         radius: f32,
         color: Rgba,
     ) -> SdkResult {
-        let kept = changed_frames(self.mouth, |f| point_bits(&strip(f)));
+        let kept = changed_frames(self.mouth, |f| point_bits(strips(f).iter().flatten()));
         for part in kept.chunks(CHUNK_ROWS) {
             let frames = self.kept(part);
+            let made: Vec<Vec<Vec<Point3>>> = frames.iter().map(strips).collect();
             self.rec.send_columns(
                 path,
                 [self.times(&frames)],
-                LineStrips3D::new(frames.iter().map(strip)).columns_of_unit_batches()?,
+                LineStrips3D::new(made.iter().flatten().map(|s| s.iter().copied()))
+                    .columns(made.iter().map(Vec::len))?,
             )?;
         }
         self.rec.log_static(
             path,
             &LineStrips3D::update_fields()
                 .with_radii([radius])
-                .with_colors([color]),
+                .with_colors([color])
+                .with_labels(labels.iter().copied())
+                .with_show_labels(false),
         )?;
         Ok(())
     }
 
-    /// The lip anchors as labelled points.
-    fn anchors(&self, names: &[String]) -> SdkResult {
-        let kept = changed_frames(self.mouth, |f| point_bits(&f.anchors_m));
+    /// The anchors on no lip contour, as labelled points (those on a contour are the lips'
+    /// vertices, drawn with them). A model whose anchors all lie on the lips has none.
+    fn loose_anchors(&self) -> SdkResult {
+        let mouth = self.mouth;
+        let loose: Vec<usize> = (0..mouth.anchor_names.len())
+            .filter(|i| !mouth.upper_contour.contains(i) && !mouth.lower_contour.contains(i))
+            .collect();
+        if loose.is_empty() {
+            return Ok(());
+        }
+        let points = |f: &MouthFrame| -> Vec<Point3> {
+            loose
+                .iter()
+                .filter_map(|&i| f.anchors_m.get(i).copied())
+                .collect()
+        };
+        let kept = changed_frames(mouth, |f| point_bits(&points(f)));
         for part in kept.chunks(CHUNK_ROWS) {
-            let anchors = self.kept(part);
+            let frames = self.kept(part);
             self.rec.send_columns(
                 "/mouth/anchors",
-                [self.times(&anchors)],
-                Points3D::new(anchors.iter().flat_map(|f| f.anchors_m.iter().copied()))
-                    .columns(std::iter::repeat_n(names.len(), anchors.len()))?,
+                [self.times(&frames)],
+                Points3D::new(frames.iter().flat_map(&points))
+                    .columns(std::iter::repeat_n(loose.len(), frames.len()))?,
             )?;
         }
         self.rec.log_static(
@@ -504,49 +588,70 @@ impl MouthLog<'_> {
             &Points3D::update_fields()
                 .with_radii([ANCHOR_RADIUS_M])
                 .with_colors([colors::ANCHOR])
-                .with_labels(names.iter().map(String::as_str))
+                .with_labels(
+                    loose
+                        .iter()
+                        .filter_map(|&i| mouth.anchor_names.get(i))
+                        .map(String::as_str),
+                )
                 .with_show_labels(false),
         )?;
         Ok(())
     }
 
-    /// The cables as segments coloured by tension. Segments and colours go in one chunk, with
-    /// the frames where either changes: colours alone would change nearly as often (measured:
-    /// 81 % of the frames of the passage scenario), and two chunks cost more than the rows
-    /// they save.
-    fn cables(&self, cables: &[CableInfo]) -> SdkResult {
-        let segments = |f: &MouthFrame| -> Vec<[Point3; 2]> {
-            f.cables
+    /// The cables routed on `body`, at `path` (a child of the body's entity, so in its frame),
+    /// as arrows from their routing points — static in that frame — to their anchors: the
+    /// vectors and the tension colours change in time. Vectors and colours go in one chunk,
+    /// with the frames where either changes: colours alone would change nearly as often
+    /// (measured: 81 % of the frames of the passage scenario), and two chunks cost more than
+    /// the rows they save.
+    fn cables(&self, path: &str, body: RoutingBody, cables: &[usize]) -> SdkResult {
+        let infos: Vec<&CableInfo> = cables
+            .iter()
+            .filter_map(|&i| self.mouth.cables.get(i))
+            .collect();
+        let vectors = |f: &MouthFrame| -> Vec<Point3> {
+            infos
                 .iter()
-                .zip(cables)
-                .map(|(c, info)| [c.routing_m, self.mouth.cable_anchor(f, info)])
+                .map(|info| {
+                    let anchor = self.mouth.cable_anchor(f, info);
+                    let anchor = match body {
+                        RoutingBody::Skull => anchor,
+                        RoutingBody::Jaw => f.world_from_jaw.apply_inverse(anchor),
+                    };
+                    let origin = info.routing_point_m;
+                    [0, 1, 2].map(|k| anchor[k] - origin[k])
+                })
                 .collect()
         };
         let cable_colors = |f: &MouthFrame| -> Vec<Rgba> {
-            f.cables
+            cables
                 .iter()
-                .zip(cables)
-                .map(|(c, info)| colors::cable(c.tension_n, info.max_tension_n, c.slack))
+                .zip(&infos)
+                .filter_map(|(&i, info)| {
+                    let c = f.cables.get(i)?;
+                    Some(colors::cable(c.tension_n, info.max_tension_n, c.slack))
+                })
                 .collect()
         };
-        let kept = changed_frames(self.mouth, |f| {
-            (point_bits(segments(f).iter().flatten()), cable_colors(f))
-        });
+        let kept = changed_frames(self.mouth, |f| (point_bits(&vectors(f)), cable_colors(f)));
         for part in kept.chunks(CHUNK_ROWS) {
-            let kept_frames = self.kept(part);
+            let frames = self.kept(part);
             self.rec.send_columns(
-                "/mouth/cables",
-                [self.times(&kept_frames)],
-                LineStrips3D::new(kept_frames.iter().flat_map(&segments))
-                    .with_colors(kept_frames.iter().flat_map(&cable_colors))
-                    .columns(std::iter::repeat_n(cables.len(), kept_frames.len()))?,
+                path,
+                [self.times(&frames)],
+                Arrows3D::update_fields()
+                    .with_vectors(frames.iter().flat_map(&vectors))
+                    .with_colors(frames.iter().flat_map(&cable_colors))
+                    .columns(std::iter::repeat_n(cables.len(), frames.len()))?,
             )?;
         }
         self.rec.log_static(
-            "/mouth/cables",
-            &LineStrips3D::update_fields()
+            path,
+            &Arrows3D::update_fields()
+                .with_origins(infos.iter().map(|c| c.routing_point_m))
                 .with_radii([CABLE_RADIUS_M])
-                .with_labels(cables.iter().map(|c| c.name.as_str()))
+                .with_labels(infos.iter().map(|c| c.name.as_str()))
                 .with_show_labels(false),
         )?;
         Ok(())
@@ -555,42 +660,43 @@ impl MouthLog<'_> {
 
 /// The viewer layout for `run`; see the module docs.
 fn blueprint(run: &RunRecord<'_>) -> Blueprint {
-    let jaw = Channel::JawOpen.arkit_name();
-    let sources = [
+    let jaw = Channel::JawOpen;
+    let sources: Vec<(&str, Rgba)> = [
         ("generated", true, colors::GENERATED),
         ("achieved", run.achieved.is_some(), colors::ACHIEVED),
         ("capture", run.capture.is_some(), colors::CAPTURE),
-    ];
-    let jaw_paths: Vec<String> = sources
-        .iter()
-        .filter(|(_, present, _)| *present)
-        .map(|(source, _, _)| format!("/blendshapes/{source}/{jaw}"))
-        .collect();
-    // Colours and legend names as blueprint overrides: one source, one colour, in both files.
-    let mut jaw_view = TimeSeriesView::new(format!("{jaw}: generated vs achieved vs capture"))
-        .with_origin("/blendshapes")
-        .with_contents(jaw_paths);
-    for (source, present, color) in sources {
-        if present {
-            jaw_view = jaw_view.with_override(
-                format!("/blendshapes/{source}/{jaw}"),
-                &SeriesLines::new()
-                    .with_colors([color])
-                    .with_names([format!("{jaw} {source}")]),
-            );
-        }
+    ]
+    .into_iter()
+    .filter(|(_, present, _)| *present)
+    .map(|(source, _, color)| (source, color))
+    .collect();
+    // jawOpen of every source in one plot: each source's entity with only its jawOpen line
+    // visible, in the source's colour (the colours of both files) and named after the source.
+    let mut jaw_view = TimeSeriesView::new(format!(
+        "{}: generated vs achieved vs capture",
+        jaw.arkit_name()
+    ))
+    .with_origin("/blendshapes")
+    .with_contents(
+        sources
+            .iter()
+            .map(|(source, _)| format!("/blendshapes/{source}")),
+    );
+    for (source, color) in &sources {
+        jaw_view = jaw_view.with_override(
+            format!("/blendshapes/{source}"),
+            &SeriesLines::new()
+                .with_colors(Channel::ALL.map(|_| *color))
+                .with_names(Channel::ALL.map(|c| format!("{} {source}", c.arkit_name())))
+                .with_visible_series(Channel::ALL.map(|c| c == jaw)),
+        );
     }
     let mut right: Vec<ContainerLike> = vec![jaw_view.into()];
-    if !run.actuators.series.is_empty() {
+    let simulated = !run.actuators.series.is_empty();
+    if simulated {
         right.push(
             TimeSeriesView::new("actuator utilisation |τ|/τmax(ω)")
-                .with_origin("/actuators")
-                .with_contents(
-                    run.actuators
-                        .series
-                        .iter()
-                        .map(|a| format!("/actuators/{}/utilisation", a.name)),
-                )
+                .with_origin("/actuators/utilisation")
                 .into(),
         );
     }
@@ -602,6 +708,24 @@ fn blueprint(run: &RunRecord<'_>) -> Blueprint {
                 .with_origin("/metrics")
                 .into(),
         );
+    }
+    // A plot per source, every channel a line the legend toggles.
+    for (source, _) in &sources {
+        tabs.push(
+            TimeSeriesView::new(format!("blendshapes {source}"))
+                .with_origin(format!("/blendshapes/{source}"))
+                .into(),
+        );
+    }
+    if simulated {
+        // Utilisation has its own view above.
+        for (field, unit) in ACTUATOR_FIELDS.iter().zip(["rad", "rad", "N·m"]) {
+            tabs.push(
+                TimeSeriesView::new(format!("actuator {field} ({unit})"))
+                    .with_origin(format!("/actuators/{field}"))
+                    .into(),
+            );
+        }
     }
     right.push(Tabs::new(tabs).into());
     let right: ContainerLike = Vertical::new(right).into();

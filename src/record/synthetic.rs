@@ -10,7 +10,8 @@ use lipcore::viseme::VisemeId;
 
 use crate::record::{
     ActuatorSeries, ActuatorTrack, CableInfo, CableState, CaptureMetrics, Episode, FourBar, Limit,
-    MetricSet, MouthAnimation, MouthFrame, Point3, RigidTransform, RunRecord, Scores, Series,
+    MetricSet, MouthAnimation, MouthFrame, Point3, RigidTransform, RoutingBody, RunRecord, Scores,
+    Series,
 };
 
 /// The owned data a [`RunRecord`] borrows.
@@ -359,6 +360,17 @@ fn rotate_about_y(p: Point3, pivot: Point3, angle_rad: f32) -> Point3 {
     [pivot[0] + c * dx + s * dz, p[1], pivot[2] - s * dx + c * dz]
 }
 
+/// Cable `anchor`'s routing point, in the skull frame or (`on_jaw`) the jaw frame (origin at
+/// the hinge): behind and beside its anchor's rest position.
+fn synthetic_routing(anchor: usize, on_jaw: bool) -> Point3 {
+    let y = 0.03 * (anchor as f32 - 6.0) / 6.0;
+    if on_jaw {
+        [0.10, y * 1.5, -0.02]
+    } else {
+        [0.03, y * 1.5, 0.01]
+    }
+}
+
 fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation<'static> {
     // Skull profile: an ellipse in the sagittal (x–z) plane, 40 points, closed.
     let skull_outline_m: Vec<Point3> = (0..=40)
@@ -381,10 +393,20 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation<'static>
     let cables: Vec<CableInfo> = anchor_names
         .iter()
         .enumerate()
-        .map(|(anchor, n)| CableInfo {
-            name: format!("cable_{n}"),
-            max_tension_n: 20.0,
-            anchor,
+        .map(|(anchor, n)| {
+            // Cables of the lower lip leave a sheath on the jaw; the others one on the skull.
+            let on_jaw = anchor >= 8;
+            CableInfo {
+                name: format!("cable_{n}"),
+                max_tension_n: 20.0,
+                anchor,
+                routing_body: if on_jaw {
+                    RoutingBody::Jaw
+                } else {
+                    RoutingBody::Skull
+                },
+                routing_point_m: synthetic_routing(anchor, on_jaw),
+            }
         })
         .collect();
     let upper_contour: Vec<usize> = [0].into_iter().chain(2..8).chain([1]).collect();
@@ -412,13 +434,16 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation<'static>
             let mut anchors_m = vec![corner_l, corner_r];
             anchors_m.extend(&upper);
             anchors_m.extend(&lower);
-            let cables = anchors_m
+            let cable_states = cables
                 .iter()
                 .enumerate()
-                .map(|(c, &a)| {
+                .map(|(c, info)| {
                     let tension = (8.0 + 14.0 * ((t as f32) * 1.7 + c as f32).sin()).max(0.0);
                     CableState {
-                        routing_m: [0.03, a[1] * 1.5, a[2] + 0.01],
+                        routing_m: match info.routing_body {
+                            RoutingBody::Skull => info.routing_point_m,
+                            RoutingBody::Jaw => world_from_jaw.apply(info.routing_point_m),
+                        },
                         tension_n: tension,
                         slack: tension < 0.05,
                     }
@@ -436,7 +461,7 @@ fn mouth(times: &[f64], actuators: &[ActuatorSeries]) -> MouthAnimation<'static>
                 time_s: t,
                 world_from_jaw,
                 anchors_m,
-                cables,
+                cables: cable_states,
                 four_bar: Some(FourBar {
                     horn_pivot_m,
                     horn_tip_m,

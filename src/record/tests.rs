@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use lipcore::blendshape::Channel;
 use rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint;
 use rerun::log::{Chunk, LogMsg};
-use rerun::{Scalars, StoreKind, TextLog};
+use rerun::{Scalars, SeriesLines, StoreKind, TextLog};
 use serde_json::Value;
 
 use super::synthetic::{self, SyntheticRun};
@@ -57,8 +57,10 @@ struct Rrd {
     rows: BTreeMap<String, usize>,
     /// Entity paths with static data.
     static_paths: BTreeSet<String>,
-    /// Scalar values per entity, in time order.
-    scalars: BTreeMap<String, Vec<f64>>,
+    /// Scalar rows per entity, in time order: each row's instances.
+    scalars: BTreeMap<String, Vec<Vec<f64>>>,
+    /// The static series names (`SeriesLines`) per entity: the instances' names.
+    series_names: BTreeMap<String, Vec<String>>,
     /// Time points (ns) per entity on the `time` timeline.
     times_ns: BTreeMap<String, Vec<i64>>,
     /// `/events` texts.
@@ -102,6 +104,14 @@ fn read_rrd(path: &Path) -> Rrd {
                     {
                         out.recording_name = names.first().map(|n| n.as_str().to_string());
                     }
+                    for names in
+                        chunk.iter_slices::<String>(SeriesLines::descriptor_names().component)
+                    {
+                        out.series_names.insert(
+                            path.clone(),
+                            names.iter().map(|n| n.as_str().to_string()).collect(),
+                        );
+                    }
                     continue;
                 }
                 *out.rows.entry(path.clone()).or_default() += chunk.num_rows();
@@ -118,7 +128,7 @@ fn read_rrd(path: &Path) -> Rrd {
                     out.scalars
                         .entry(path.clone())
                         .or_default()
-                        .extend_from_slice(values);
+                        .push(values.to_vec());
                 }
                 for texts in chunk.iter_slices::<String>(TextLog::descriptor_text().component) {
                     out.events
@@ -196,16 +206,20 @@ fn ns(t_s: f64) -> i64 {
     (t_s * 1e9).round() as i64
 }
 
-/// A scalar series as read back (`rows`: time ns, value) against the input it was made from:
-/// - every row is an input sample, value for value (bits);
+/// A source's series as read back (`rows`: time ns, the row's instances) against the series
+/// it was made from (`columns[k]`, instance `k`, sampled at `times_s`):
+/// - every row is an input sample, instance for instance (bits);
 /// - the first and the last samples are rows;
-/// - the latest-at value at every sample's time is that sample's value, exactly;
-/// - where samples were left out between two rows, the two rows are equal (so the line drawn
-///   between them is the line through the samples left out);
+/// - the latest-at row at every sample's time is that sample's, exactly;
+/// - where samples were left out between two rows, the two rows are equal (so the lines drawn
+///   between them are the lines through the samples left out);
 /// - minimal: no three consecutive rows are equal (the middle one would add nothing).
-fn check_series(entity: &str, rows: &[(i64, f64)], times_s: &[f64], values: &[f64]) {
-    assert_eq!(times_s.len(), values.len());
-    let bits = |v: f64| v.to_bits();
+fn check_series(entity: &str, rows: &[(i64, Vec<f64>)], times_s: &[f64], columns: &[&[f64]]) {
+    let bits = |row: &[f64]| row.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+    let sample = |i: usize| columns.iter().map(|c| c[i].to_bits()).collect::<Vec<u64>>();
+    for c in columns {
+        assert_eq!(times_s.len(), c.len(), "{entity}");
+    }
     let times_ns: Vec<i64> = times_s.iter().map(|&t| ns(t)).collect();
     let index: Vec<usize> = rows
         .iter()
@@ -214,33 +228,33 @@ fn check_series(entity: &str, rows: &[(i64, f64)], times_s: &[f64], values: &[f6
                 .iter()
                 .position(|s| s == t)
                 .unwrap_or_else(|| panic!("{entity}: row at {t} ns is no sample"));
-            assert_eq!(bits(*v), bits(values[i]), "{entity}: row {i}");
+            assert_eq!(bits(v), sample(i), "{entity}: row {i}");
             i
         })
         .collect();
     assert_eq!(index.first(), Some(&0), "{entity}: first sample");
     assert_eq!(
         index.last(),
-        Some(&(values.len() - 1)),
+        Some(&(times_s.len() - 1)),
         "{entity}: last sample"
     );
-    for (t, v) in times_ns.iter().zip(values) {
-        let shown = latest_at(rows, *t).copied();
-        assert_eq!(shown.map(bits), Some(bits(*v)), "{entity} at {t} ns");
+    for (i, t) in times_ns.iter().enumerate() {
+        let shown = latest_at(rows, *t).map(|v| bits(v));
+        assert_eq!(shown, Some(sample(i)), "{entity} at {t} ns");
     }
     for (w, r) in index.windows(2).zip(rows.windows(2)) {
         assert!(w[0] < w[1], "{entity}: rows in time order");
         if w[1] > w[0] + 1 {
             assert_eq!(
-                bits(r[0].1),
-                bits(r[1].1),
+                bits(&r[0].1),
+                bits(&r[1].1),
                 "{entity}: samples {w:?} left out"
             );
         }
     }
     for r in rows.windows(3) {
         assert!(
-            !(bits(r[0].1) == bits(r[1].1) && bits(r[1].1) == bits(r[2].1)),
+            !(bits(&r[0].1) == bits(&r[1].1) && bits(&r[1].1) == bits(&r[2].1)),
             "{entity}: redundant row at {} ns",
             r[1].0
         );
@@ -303,68 +317,93 @@ fn rrd_holds_every_entity_exactly_and_a_blueprint() {
     assert!(temporaries(&dir).is_empty());
     let rrd = read_rrd(&path);
 
-    // Every scalar series: its kept rows reproduce it exactly.
+    // Every source is one entity whose instances are its channels (named in the legend): its
+    // kept rows reproduce every channel exactly.
     let frames = run.generated.len();
     let frame_times: Vec<f64> = (0..frames).map(|i| run.generated.time_s(i)).collect();
-    let mut series: BTreeMap<String, (&[f64], Vec<f64>)> = BTreeMap::new();
+    // Per entity: sample times, series names, the series.
+    type Source<'a> = (&'a [f64], Vec<String>, Vec<Vec<f64>>);
+    let mut series: BTreeMap<String, Source> = BTreeMap::new();
+    let channel_names: Vec<String> = Channel::ALL
+        .iter()
+        .map(|c| c.arkit_name().to_string())
+        .collect();
     for (source, t) in [
         ("generated", &run.generated),
         ("achieved", &run.achieved),
         ("capture", &run.capture),
     ] {
-        for c in Channel::ALL {
-            series.insert(
-                format!("/blendshapes/{source}/{}", c.arkit_name()),
-                (&frame_times, t.channel(c)),
-            );
-        }
+        series.insert(
+            format!("/blendshapes/{source}"),
+            (
+                &frame_times,
+                channel_names.clone(),
+                Channel::ALL.iter().map(|&c| t.channel(c)).collect(),
+            ),
+        );
     }
-    for a in &run.actuators {
-        for (field, values) in rrd::ACTUATOR_FIELDS.iter().zip([
-            &a.command_rad,
-            &a.position_rad,
-            &a.torque_nm,
-            &a.utilisation,
-        ]) {
-            series.insert(
-                format!("/actuators/{}/{field}", a.name),
-                (&run.actuator_times_s, values.clone()),
-            );
-        }
+    let actuator_names: Vec<String> = run.actuators.iter().map(|a| a.name.clone()).collect();
+    for (field, name) in rrd::ACTUATOR_FIELDS.iter().enumerate() {
+        let columns = run
+            .actuators
+            .iter()
+            .map(|a| {
+                [
+                    &a.command_rad,
+                    &a.position_rad,
+                    &a.torque_nm,
+                    &a.utilisation,
+                ][field]
+                    .clone()
+            })
+            .collect();
+        series.insert(
+            format!("/actuators/{name}"),
+            (&run.actuator_times_s, actuator_names.clone(), columns),
+        );
     }
     let dbfs: Vec<f64> = run.energy.iter().map(|&v| rrd::dbfs(v)).collect();
     series.insert(
         "/audio/rms".to_string(),
-        (&run.energy_times_s, run.energy.clone()),
+        (
+            &run.energy_times_s,
+            vec!["rms".to_string()],
+            vec![run.energy.clone()],
+        ),
     );
-    series.insert("/audio/rms_dbfs".to_string(), (&run.energy_times_s, dbfs));
-    for (entity, (times_s, values)) in &series {
-        let rows: Vec<(i64, f64)> = rrd.times_ns[entity]
+    series.insert(
+        "/audio/rms_dbfs".to_string(),
+        (
+            &run.energy_times_s,
+            vec!["rms dBFS".to_string()],
+            vec![dbfs],
+        ),
+    );
+    for (entity, (times_s, names, columns)) in &series {
+        assert_eq!(&rrd.series_names[entity], names, "{entity}");
+        let rows: Vec<(i64, Vec<f64>)> = rrd.times_ns[entity]
             .iter()
             .copied()
-            .zip(rrd.scalars[entity].iter().copied())
+            .zip(rrd.scalars[entity].iter().cloned())
             .collect();
         assert_eq!(rows.len(), rrd.rows[entity], "{entity}");
-        check_series(entity, &rows, times_s, values);
+        let columns: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
+        check_series(entity, &rows, times_s, &columns);
     }
-    // A constant series is two rows.
-    assert_eq!(rrd.rows["/blendshapes/generated/jawLeft"], 2);
-    // Fewer rows than samples: the synthetic speech has pauses, where the generated motion and
-    // the commands rest (about 8 % of the samples).
-    let all_rows: usize = series.keys().map(|e| rrd.rows[e]).sum();
-    let all_samples: usize = series.values().map(|(t, _)| t.len()).sum();
+    // Fewer rows than samples where a whole source rests: the synthetic speech has pauses,
+    // where the generated motion rests, and the mouth holds still for 30 frames.
     assert!(
-        all_rows * 100 < all_samples * 95,
-        "{all_rows} of {all_samples}"
+        rrd.rows["/blendshapes/generated"] < frames,
+        "{}",
+        rrd.rows["/blendshapes/generated"]
     );
 
     let mut entities: BTreeSet<String> = series.keys().cloned().collect();
     for entity in [
         "/mouth/jaw",
-        "/mouth/lips/upper",
-        "/mouth/lips/lower",
-        "/mouth/anchors",
+        "/mouth/lips",
         "/mouth/cables",
+        "/mouth/jaw/cables",
         "/mouth/four_bar",
         "/events",
     ] {
@@ -380,9 +419,9 @@ fn rrd_holds_every_entity_exactly_and_a_blueprint() {
         "/mouth",
         "/mouth/skull",
         "/mouth/jaw",
-        "/mouth/lips/upper",
+        "/mouth/lips",
         "/mouth/cables",
-        "/mouth/anchors",
+        "/mouth/jaw/cables",
         "/metrics",
     ] {
         assert!(
@@ -393,10 +432,8 @@ fn rrd_holds_every_entity_exactly_and_a_blueprint() {
     }
     assert_eq!(rrd.recording_name.as_deref(), Some("synthetic"));
 
-    // Values and times survive: jawOpen generated, frame by frame, on the `time` timeline.
-    let jaw = "/blendshapes/generated/jawOpen";
-    assert_eq!(rrd.scalars[jaw].len(), rrd.times_ns[jaw].len());
-    assert_eq!(rrd.times_ns[jaw][0], 0);
+    // Times survive, on the `time` timeline.
+    assert_eq!(rrd.times_ns["/blendshapes/generated"][0], 0);
 
     // Events: syllables with pinyin, episodes with subject and limit, in time order.
     assert!(
@@ -429,7 +466,20 @@ fn rrd_holds_every_entity_exactly_and_a_blueprint() {
     classes.sort();
     assert_eq!(
         classes,
-        ["3D", "TextDocument", "TextLog", "TimeSeries", "TimeSeries"]
+        [
+            "3D",
+            "TextDocument",
+            "TextLog",
+            // jawOpen of the sources, utilisation, a plot per source, command, position, torque
+            "TimeSeries",
+            "TimeSeries",
+            "TimeSeries",
+            "TimeSeries",
+            "TimeSeries",
+            "TimeSeries",
+            "TimeSeries",
+            "TimeSeries"
+        ]
     );
     assert!(
         rrd.blueprint_paths.contains("/viewport"),
@@ -456,7 +506,7 @@ fn rrd_mouth_shows_every_frame_exactly() {
 
     // The jaw: a static outline placed by a pose per frame lands where the jaw is.
     use rerun::components::{Color, LineStrip3D, Position3D, RotationQuat, Translation3D};
-    use rerun::{LineStrips3D, Points3D, Transform3D};
+    use rerun::{Arrows3D, LineStrips3D, Points3D, Transform3D};
     let outline = static_component::<LineStrip3D>(
         &path,
         "/mouth/jaw",
@@ -509,8 +559,7 @@ fn rrd_mouth_shows_every_frame_exactly() {
         }
     }
 
-    // Lips, anchors, the linkage and the cables (their segments and colours apart): at every
-    // frame the viewer shows that frame.
+    // The lips and the linkage: at every frame the viewer shows that frame.
     let strips = |entity: &str| -> Vec<(i64, Vec<u32>)> {
         component_rows::<LineStrip3D>(&path, entity, LineStrips3D::descriptor_strips().component)
             .into_iter()
@@ -518,15 +567,34 @@ fn rrd_mouth_shows_every_frame_exactly() {
             .collect()
     };
     let points = |p: &[Point3]| f32_bits(p.iter().flatten());
+    let lips = strips("/mouth/lips");
+    assert!(lips.len() <= frames.len() - 30, "{}", lips.len());
     check_latest_at(
-        "/mouth/lips/upper",
-        &strips("/mouth/lips/upper"),
-        &expected(&|f| points(&run.mouth.upper_lip(f))),
+        "/mouth/lips",
+        &lips,
+        &expected(&|f| {
+            let mut bits = points(&run.mouth.upper_lip(f));
+            bits.extend(points(&run.mouth.lower_lip(f)));
+            bits
+        }),
     );
-    check_latest_at(
-        "/mouth/lips/lower",
-        &strips("/mouth/lips/lower"),
-        &expected(&|f| points(&run.mouth.lower_lip(f))),
+    // Every anchor is on a lip (the synthetic mouth's are): the lips' vertices are the anchors,
+    // exactly, so no separate anchor points are recorded.
+    let on_lips: BTreeSet<usize> = run
+        .mouth
+        .upper_contour
+        .iter()
+        .chain(&run.mouth.lower_contour)
+        .copied()
+        .collect();
+    assert_eq!(on_lips.len(), run.mouth.anchor_names.len());
+    assert!(
+        component_rows::<Position3D>(
+            &path,
+            "/mouth/anchors",
+            Points3D::descriptor_positions().component
+        )
+        .is_empty()
     );
     let four_bar = |f: &MouthFrame| {
         let l = f.four_bar.unwrap();
@@ -537,54 +605,83 @@ fn rrd_mouth_shows_every_frame_exactly() {
         &strips("/mouth/four_bar"),
         &expected(&four_bar),
     );
-    let anchors: Vec<(i64, Vec<u32>)> = component_rows::<Position3D>(
-        &path,
-        "/mouth/anchors",
-        Points3D::descriptor_positions().component,
-    )
-    .into_iter()
-    .map(|(t, p)| (t, f32_bits(p.iter().flat_map(|p| &p.0.0))))
-    .collect();
-    assert!(anchors.len() <= frames.len() - 30, "{}", anchors.len());
-    check_latest_at(
-        "/mouth/anchors",
-        &anchors,
-        &expected(&|f| points(&f.anchors_m)),
-    );
-    // The cables: segments and their colours, which change together in one row.
-    let cable_strips = strips("/mouth/cables");
-    let cable_colors = component_rows::<Color>(
-        &path,
-        "/mouth/cables",
-        LineStrips3D::descriptor_colors().component,
-    );
-    assert_eq!(cable_strips.len(), cable_colors.len());
-    let cables: Vec<(i64, Vec<u32>)> = cable_strips
-        .into_iter()
-        .zip(cable_colors)
-        .map(|((t, mut bits), (t2, c))| {
-            assert_eq!(t, t2);
-            bits.extend(c.iter().map(|c| c.0.0));
-            (t, bits)
-        })
-        .collect();
-    check_latest_at(
-        "/mouth/cables",
-        &cables,
-        &expected(&|f| {
-            let mut bits = points(
-                &f.cables
+
+    // The cables: arrows from their routing points, static in their body's frame, to their
+    // anchors, coloured by tension. Skull-routed cables are in the skull frame, jaw-routed ones
+    // under the jaw (in its frame): placed by the jaw's pose, each arrow runs from the frame's
+    // routing point to the frame's anchor.
+    use rerun::components::Vector3D;
+    for (body, entity) in [
+        (RoutingBody::Skull, "/mouth/cables"),
+        (RoutingBody::Jaw, "/mouth/jaw/cables"),
+    ] {
+        let cables: Vec<usize> = (0..run.mouth.cables.len())
+            .filter(|&i| run.mouth.cables[i].routing_body == body)
+            .collect();
+        assert!(!cables.is_empty(), "{entity}");
+        let origins =
+            static_component::<Position3D>(&path, entity, Arrows3D::descriptor_origins().component)
+                .unwrap();
+        let origins: Vec<Point3> = origins.iter().map(|p| p.0.0).collect();
+        let expected_origins: Vec<Point3> = cables
+            .iter()
+            .map(|&i| run.mouth.cables[i].routing_point_m)
+            .collect();
+        assert_eq!(origins, expected_origins, "{entity}");
+        let vectors =
+            component_rows::<Vector3D>(&path, entity, Arrows3D::descriptor_vectors().component);
+        let cable_colors =
+            component_rows::<Color>(&path, entity, Arrows3D::descriptor_colors().component);
+        assert_eq!(vectors.len(), cable_colors.len(), "{entity}");
+        assert!(
+            vectors.len() <= frames.len() - 30,
+            "{entity}: {}",
+            vectors.len()
+        );
+        let colour_rows: Vec<(i64, Vec<u32>)> = cable_colors
+            .iter()
+            .map(|(t, c)| (*t, c.iter().map(|c| c.0.0).collect()))
+            .collect();
+        check_latest_at(
+            &format!("{entity} colours"),
+            &colour_rows,
+            &expected(&|f| {
+                cables
                     .iter()
-                    .zip(&run.mouth.cables)
-                    .flat_map(|(c, info)| [c.routing_m, run.mouth.cable_anchor(f, info)])
-                    .collect::<Vec<_>>(),
-            );
-            bits.extend(f.cables.iter().zip(&run.mouth.cables).map(|(c, info)| {
-                u32::from_be_bytes(colors::cable(c.tension_n, info.max_tension_n, c.slack))
-            }));
-            bits
-        }),
-    );
+                    .map(|&i| {
+                        let (c, info) = (&f.cables[i], &run.mouth.cables[i]);
+                        u32::from_be_bytes(colors::cable(c.tension_n, info.max_tension_n, c.slack))
+                    })
+                    .collect()
+            }),
+        );
+        for (frame, t) in frames.iter().zip(&frame_ns) {
+            let shown = latest_at(&vectors, *t).unwrap();
+            for ((&i, origin), vector) in cables.iter().zip(&origins).zip(shown) {
+                let tip: Point3 = [0, 1, 2].map(|k| origin[k] + vector.0.0[k]);
+                let (start, end) = match body {
+                    RoutingBody::Skull => (*origin, tip),
+                    RoutingBody::Jaw => (
+                        frame.world_from_jaw.apply(*origin),
+                        frame.world_from_jaw.apply(tip),
+                    ),
+                };
+                let info = &run.mouth.cables[i];
+                for (drawn, wanted) in [
+                    (start, frame.cables[i].routing_m),
+                    (end, run.mouth.cable_anchor(frame, info)),
+                ] {
+                    for (a, b) in drawn.iter().zip(&wanted) {
+                        assert!(
+                            (a - b).abs() < 1e-6,
+                            "{entity} {}: {drawn:?} vs {wanted:?}",
+                            info.name
+                        );
+                    }
+                }
+            }
+        }
+    }
 }
 
 proptest::proptest! {
@@ -598,20 +695,63 @@ proptest::proptest! {
         let palette = [0.0, -0.0, 1.0, f64::NAN, 0.25];
         let values: Vec<f64> = picks.iter().map(|&k| palette[k]).collect();
         let times_s: Vec<f64> = (0..values.len()).map(|i| i as f64 / 60.0).collect();
-        let kept = rrd::kept_rows(&values);
-        let rows: Vec<(i64, f64)> = kept.iter().map(|&i| (ns(times_s[i]), values[i])).collect();
+        let kept = rrd::kept_rows(values.len(), |i, j| values[i].to_bits() == values[j].to_bits());
+        let rows: Vec<(i64, Vec<f64>)> =
+            kept.iter().map(|&i| (ns(times_s[i]), vec![values[i]])).collect();
         if values.is_empty() {
             proptest::prop_assert!(kept.is_empty());
         } else {
-            check_series("series", &rows, &times_s, &values);
+            check_series("series", &rows, &times_s, &[&values]);
         }
+    }
+
+    /// `apply_inverse` undoes `apply` for any pose (the jaw-routed cables are drawn in the jaw
+    /// frame through it).
+    #[test]
+    fn apply_inverse_undoes_apply(
+        q in proptest::array::uniform4(-1.0f32..1.0),
+        t in proptest::array::uniform3(-0.1f32..0.1),
+        p in proptest::array::uniform3(-0.1f32..0.1),
+    ) {
+        let norm = q.iter().map(|c| c * c).sum::<f32>().sqrt();
+        proptest::prop_assume!(norm > 0.1);
+        let pose = RigidTransform {
+            translation_m: t,
+            rotation_xyzw: q.map(|c| c / norm),
+        };
+        let back = pose.apply_inverse(pose.apply(p));
+        for (a, b) in back.iter().zip(&p) {
+            proptest::prop_assert!((a - b).abs() < 1e-6, "{back:?} vs {p:?}");
+        }
+    }
+
+    /// The same for a source of two series: a row is left out only where both rest.
+    #[test]
+    fn kept_rows_reproduce_any_pair_of_series_exactly(
+        picks in proptest::collection::vec((0usize..3, 0usize..3), 1..60),
+    ) {
+        let palette = [0.0, 1.0, f64::NAN];
+        let a: Vec<f64> = picks.iter().map(|&(k, _)| palette[k]).collect();
+        let b: Vec<f64> = picks.iter().map(|&(_, k)| palette[k]).collect();
+        let times_s: Vec<f64> = (0..a.len()).map(|i| i as f64 / 60.0).collect();
+        let same = |i: usize, j: usize| {
+            a[i].to_bits() == a[j].to_bits() && b[i].to_bits() == b[j].to_bits()
+        };
+        let rows: Vec<(i64, Vec<f64>)> = rrd::kept_rows(a.len(), same)
+            .into_iter()
+            .map(|i| (ns(times_s[i]), vec![a[i], b[i]]))
+            .collect();
+        check_series("pair", &rows, &times_s, &[&a, &b]);
     }
 }
 
 #[test]
 fn kept_rows_of_simple_series() {
     let check = |values: &[f64], expected: &[usize]| {
-        assert_eq!(rrd::kept_rows(values), expected, "{values:?}");
+        let kept = rrd::kept_rows(values.len(), |i, j| {
+            values[i].to_bits() == values[j].to_bits()
+        });
+        assert_eq!(kept, expected, "{values:?}");
     };
     check(&[], &[]);
     check(&[3.0], &[0]);
@@ -631,18 +771,28 @@ fn rrd_of_a_generate_only_run_has_no_simulation_entities() {
     let rrd = read_rrd(&path);
     assert!(rrd.rows.keys().all(|p| !p.starts_with("/actuators")
         && !p.starts_with("/mouth")
-        && !p.contains("/achieved/")
-        && !p.contains("/capture/")));
-    assert_eq!(
-        rrd.rows
-            .keys()
-            .filter(|p| p.starts_with("/blendshapes/generated/"))
-            .count(),
-        27
-    );
+        && !p.contains("/achieved")
+        && !p.contains("/capture")));
+    assert_eq!(rrd.series_names["/blendshapes/generated"].len(), 27);
     let mut classes = rrd.view_classes.clone();
     classes.sort();
-    assert_eq!(classes, ["TextLog", "TimeSeries"]);
+    // jawOpen, the generated source's plot, the events
+    assert_eq!(classes, ["TextLog", "TimeSeries", "TimeSeries"]);
+}
+
+/// Issue 15: the layout's size. The synthetic run has every source (a capture too), 14
+/// actuators and a mouth of 13 anchors and cables moving in every frame: 4.77 MB a minute when
+/// this test was written (the `passage` scenario, without a capture: 4.94; see `rrd.rs`).
+/// Fails when a change to the layout costs a sixth more.
+#[test]
+fn rrd_size_per_minute_stays_under_the_layouts_budget() {
+    let run = synthetic::run(60.0);
+    let dir = scratch("rrd-size");
+    let path = dir.join(RRD_FILE);
+    rrd::write(&path, &run.record()).unwrap();
+    let mb_per_min = fs::metadata(&path).unwrap().len() as f64 / 1e6;
+    println!("synthetic 60 s run: {mb_per_min:.2} MB per minute");
+    assert!(mb_per_min < 5.5, "{mb_per_min:.2} MB per minute");
 }
 
 #[test]
@@ -1298,6 +1448,32 @@ fn bad_input_is_rejected_before_anything_is_written() {
             ..run.record()
         },
         "anchor 13 of 13",
+    );
+    // A cable whose routing point in the frames is not its static one placed by its body (the
+    // `.rrd` draws it from the static one): a skull-routed cable that moves, and a jaw-routed
+    // cable said to be on the skull.
+    let mut moved = run.mouth.clone();
+    moved.frames[7].cables[0].routing_m[2] += 1e-4;
+    check(
+        RunRecord {
+            mouth: Some(&moved),
+            ..run.record()
+        },
+        "mouth frame 7 cable \"cable_corner_left\": routing point",
+    );
+    let mut body = run.mouth.clone();
+    let jaw_cable = body
+        .cables
+        .iter()
+        .position(|c| c.routing_body == RoutingBody::Jaw)
+        .unwrap();
+    body.cables[jaw_cable].routing_body = RoutingBody::Skull;
+    check(
+        RunRecord {
+            mouth: Some(&body),
+            ..run.record()
+        },
+        "from its static routing point placed by the skull",
     );
 
     let mut short = run.actuators.clone();

@@ -185,8 +185,9 @@ fn shards_split_the_suite_and_ablation_runs_every_method() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// A `.rrd`'s rows per entity path (static rows left out), and its scalar rows in time order:
-/// (time on `time` in ns, value).
+/// A `.rrd`'s rows per entity path (static rows left out), and its scalar series in time
+/// order, one per instance, keyed `<entity>/<series name>` (a source's entity holds its series
+/// as instances named by its static `SeriesLines` names): (time on `time` in ns, value).
 type RrdRows = (BTreeMap<String, usize>, BTreeMap<String, Vec<(i64, f64)>>);
 
 fn rrd_series(path: &Path) -> RrdRows {
@@ -195,24 +196,40 @@ fn rrd_series(path: &Path) -> RrdRows {
     let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
     let timeline = rerun::TimelineName::from("time");
     let scalars = rerun::Scalars::descriptor_scalars().component;
+    let series_names = rerun::SeriesLines::descriptor_names().component;
     let mut rows: BTreeMap<String, usize> = BTreeMap::new();
-    let mut series: BTreeMap<String, Vec<(i64, f64)>> = BTreeMap::new();
+    let mut names: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    let mut entity_rows: BTreeMap<String, Vec<(i64, Vec<f64>)>> = BTreeMap::new();
     for msg in DecoderApp::decode_lazy(file) {
         if let LogMsg::ArrowMsg(_, arrow) = msg.unwrap() {
             let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
+            let entity = chunk.entity_path().to_string();
             if chunk.is_static() {
+                for n in chunk.iter_slices::<String>(series_names) {
+                    names.insert(entity.clone(), n.iter().map(|n| n.to_string()).collect());
+                }
                 continue;
             }
-            let entity = chunk.entity_path().to_string();
             *rows.entry(entity.clone()).or_default() += chunk.num_rows();
             let times = chunk.iter_component_indices(timeline, scalars);
             let values = chunk.iter_slices::<f64>(scalars);
-            let scalar_rows = times.zip(values).map(|((t, _), v)| (t.as_i64(), v[0]));
-            series.entry(entity).or_default().extend(scalar_rows);
+            let scalar_rows = times
+                .zip(values)
+                .map(|((t, _), v)| (t.as_i64(), v.to_vec()));
+            entity_rows.entry(entity).or_default().extend(scalar_rows);
         }
     }
-    for rows in series.values_mut() {
-        rows.sort_by_key(|(t, _)| *t);
+    let mut series: BTreeMap<String, Vec<(i64, f64)>> = BTreeMap::new();
+    for (entity, mut list) in entity_rows {
+        // Entities without series names hold no scalars (the mouth, the events).
+        let Some(names) = names.get(&entity) else {
+            continue;
+        };
+        list.sort_by_key(|(t, _)| *t);
+        for (k, name) in names.iter().enumerate() {
+            let one = list.iter().map(|(t, v)| (*t, v[k])).collect();
+            series.insert(format!("{entity}/{name}"), one);
+        }
     }
     (rows, series)
 }
@@ -312,9 +329,9 @@ fn runs_are_deterministic_and_their_recordings_read_back() {
     );
 
     // The .rrd reproduces the run's own CSVs exactly: generated and achieved blendshapes, the
-    // jaw's torque and the pucker's utilisation. A series keeps only the rows the view needs
-    // (a stretch of equal values is its first and last row), so a series that never changes
-    // is two rows, while one that moves keeps (nearly) every frame.
+    // jaw's torque and the pucker's utilisation. A source (one entity, its channels the
+    // instances) keeps only the rows the view needs: a stretch where every channel rests is its
+    // first and last row.
     let out = one.join("with_capture");
     let (rows, series) = rrd_series(&out.join("recording.rrd"));
     let frames = 106;
@@ -333,7 +350,6 @@ fn runs_are_deterministic_and_their_recordings_read_back() {
             let rows = &series[&entity];
             check_series(&entity, rows, &blendshape_times, &values);
             if values.iter().all(|v| v.to_bits() == values[0].to_bits()) {
-                assert_eq!(rows.len(), 2, "{entity} is constant");
                 constant += 1;
             }
         }
@@ -358,16 +374,18 @@ fn runs_are_deterministic_and_their_recordings_read_back() {
         let key = Some(("actuator", actuator));
         let times = csv_column(&actuators, "time_s", key);
         let values = csv_column(&actuators, column, key);
-        let entity = format!("/actuators/{actuator}/{field}");
+        let entity = format!("/actuators/{field}/{actuator}");
         check_series(&entity, &series[&entity], &times, &values);
     }
-    for (entity, n) in &rows {
-        if ["/blendshapes/", "/actuators/", "/audio/"]
-            .iter()
-            .any(|prefix| entity.starts_with(prefix))
-        {
-            assert_eq!(series[entity].len(), *n, "{entity}: a scalar in every row");
-        }
+    for (key, values) in &series {
+        let entity = key.rsplit_once('/').unwrap().0;
+        assert_eq!(values.len(), rows[entity], "{key}: a value in every row");
+    }
+    for source in ["generated", "achieved", "capture"] {
+        assert!(
+            rows.contains_key(&format!("/blendshapes/{source}")),
+            "{rows:?}"
+        );
     }
     assert!(
         rows.get("/events").is_some_and(|&n| n >= 5),
