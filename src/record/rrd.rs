@@ -273,24 +273,6 @@ pub(crate) fn kept_rows(len: usize, same: impl Fn(usize, usize) -> bool) -> Vec<
         .collect()
 }
 
-/// The first frame and every frame whose `key` differs from the one before: all a latest-at
-/// view (the 3D view) needs, since a dropped frame would show what the frame before it shows.
-fn changed_frames<K: PartialEq>(
-    mouth: &MouthAnimation<'_>,
-    key: impl Fn(&MouthFrame) -> K,
-) -> Vec<usize> {
-    let mut previous: Option<K> = None;
-    let mut kept = Vec::new();
-    for (i, frame) in mouth.each_frame().enumerate() {
-        let k = key(&frame);
-        if previous.as_ref() != Some(&k) {
-            kept.push(i);
-            previous = Some(k);
-        }
-    }
-    kept
-}
-
 /// The bits of points, for exact comparison (`0.0` ≠ `-0.0`, a NaN equals itself).
 fn point_bits<'a>(points: impl IntoIterator<Item = &'a Point3>) -> Vec<u32> {
     points
@@ -423,24 +405,183 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
                 .with_colors([colors::SKULL]),
         )?;
     }
-    if mouth.frame_count() == 0 {
+    let Some(first) = mouth.frame(0) else {
         return Ok(());
+    };
+    let log = MouthLog::new(rec, mouth, first.four_bar.is_some());
+    log.statics()?;
+    // Each frame is made once, a chunk at a time, and every entity takes its rows from it.
+    let mut previous = Previous::default();
+    let count = mouth.frame_count();
+    for start in (0..count).step_by(CHUNK_ROWS) {
+        let chunk: Vec<Cow<'_, MouthFrame>> = (start..count.min(start + CHUNK_ROWS))
+            .filter_map(|i| mouth.frame(i))
+            .collect();
+        log.chunk(&chunk, &mut previous)?;
     }
-    let log = MouthLog { rec, mouth };
-    if !mouth.jaw_outline_m.is_empty() {
-        log.jaw(&mouth.jaw_outline_m)?;
+    Ok(())
+}
+
+/// What each mouth entity showed last (the key of its last row), carried across chunks.
+#[derive(Default)]
+struct Previous {
+    jaw: Option<Vec<u32>>,
+    lips: Option<Vec<u32>>,
+    four_bar: Option<Vec<u32>>,
+    anchors: Option<Vec<u32>>,
+    cables: [Option<(Vec<u32>, Vec<Rgba>)>; 2],
+}
+
+/// The frames of `chunk` an entity keeps: the first of the run and each whose `key` differs
+/// from the frame before it (`previous`: the key of the last kept frame, across chunks). All a
+/// latest-at view (the 3D view) needs, since a dropped frame would show what the frame before
+/// it shows.
+pub(crate) fn changed<'f, K: PartialEq>(
+    chunk: &'f [Cow<'_, MouthFrame>],
+    previous: &mut Option<K>,
+    key: impl Fn(&MouthFrame) -> K,
+) -> Vec<&'f MouthFrame> {
+    let mut kept = Vec::new();
+    for frame in chunk {
+        let k = key(frame);
+        if previous.as_ref() != Some(&k) {
+            kept.push(frame.as_ref());
+            *previous = Some(k);
+        }
     }
-    log.strips(
-        "/mouth/lips",
-        &|f| vec![mouth.upper_lip(f), mouth.lower_lip(f)],
-        &["upper lip", "lower lip"],
-        LIP_RADIUS_M,
-        colors::LIPS,
-    )?;
-    if mouth.each_frame().any(|f| f.four_bar.is_some()) {
-        log.strips(
-            "/mouth/four_bar",
-            &|f| {
+    kept
+}
+
+/// The mouth's entities and the recording they go to (see the module docs).
+struct MouthLog<'a> {
+    rec: &'a RecordingStream,
+    mouth: &'a MouthAnimation<'a>,
+    four_bar: bool,
+    /// The anchors on no lip contour (drawn as points; those on a contour are the lips'
+    /// vertices).
+    loose_anchors: Vec<usize>,
+    /// The cables routed on the skull and on the jaw, with their entity paths: indices into
+    /// [`MouthAnimation::cables`].
+    cable_groups: [(RoutingBody, &'static str, Vec<usize>); 2],
+}
+
+impl<'a> MouthLog<'a> {
+    fn new(rec: &'a RecordingStream, mouth: &'a MouthAnimation<'a>, four_bar: bool) -> Self {
+        let on = |body: RoutingBody| -> Vec<usize> {
+            (0..mouth.cables.len())
+                .filter(|&i| mouth.cables.get(i).is_some_and(|c| c.routing_body == body))
+                .collect()
+        };
+        MouthLog {
+            rec,
+            mouth,
+            four_bar,
+            loose_anchors: (0..mouth.anchor_names.len())
+                .filter(|i| !mouth.upper_contour.contains(i) && !mouth.lower_contour.contains(i))
+                .collect(),
+            cable_groups: [
+                (RoutingBody::Skull, "/mouth/cables", on(RoutingBody::Skull)),
+                (RoutingBody::Jaw, "/mouth/jaw/cables", on(RoutingBody::Jaw)),
+            ],
+        }
+    }
+
+    /// What never changes: the jaw's outline (in the jaw frame), and the radii, colours and
+    /// labels of the lips, the linkage, the loose anchors and the cables (with the cables'
+    /// origins, their routing points in their body's frame).
+    fn statics(&self) -> SdkResult {
+        let (rec, mouth) = (self.rec, self.mouth);
+        if !mouth.jaw_outline_m.is_empty() {
+            rec.log_static(
+                "/mouth/jaw",
+                &LineStrips3D::new([mouth.jaw_outline_m.iter().copied()])
+                    .with_radii([JAW_RADIUS_M])
+                    .with_colors([colors::JAW]),
+            )?;
+        }
+        let strips = |labels: &[&str], radius: f32, color: Rgba| {
+            LineStrips3D::update_fields()
+                .with_radii([radius])
+                .with_colors([color])
+                .with_labels(labels.iter().copied())
+                .with_show_labels(false)
+        };
+        rec.log_static(
+            "/mouth/lips",
+            &strips(&["upper lip", "lower lip"], LIP_RADIUS_M, colors::LIPS),
+        )?;
+        if self.four_bar {
+            rec.log_static(
+                "/mouth/four_bar",
+                &strips(
+                    &["four-bar: servo horn, rod, jaw lever"],
+                    LINKAGE_RADIUS_M,
+                    colors::LINKAGE,
+                ),
+            )?;
+        }
+        if !self.loose_anchors.is_empty() {
+            rec.log_static(
+                "/mouth/anchors",
+                &Points3D::update_fields()
+                    .with_radii([ANCHOR_RADIUS_M])
+                    .with_colors([colors::ANCHOR])
+                    .with_labels(
+                        self.loose_anchors
+                            .iter()
+                            .filter_map(|&i| mouth.anchor_names.get(i))
+                            .map(String::as_str),
+                    )
+                    .with_show_labels(false),
+            )?;
+        }
+        for (_, path, cables) in self.cable_groups.iter().filter(|g| !g.2.is_empty()) {
+            let infos = cables.iter().filter_map(|&i| mouth.cables.get(i));
+            rec.log_static(
+                *path,
+                &Arrows3D::update_fields()
+                    .with_origins(infos.clone().map(|c| c.routing_point_m))
+                    .with_radii([CABLE_RADIUS_M])
+                    .with_labels(infos.map(|c| c.name.as_str()))
+                    .with_show_labels(false),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The rows of every entity from one chunk of frames.
+    fn chunk(&self, chunk: &[Cow<'_, MouthFrame>], previous: &mut Previous) -> SdkResult {
+        let times = |kept: &[&MouthFrame]| time_column(kept.iter().map(|f| f.time_s));
+        let mouth = self.mouth;
+        if !mouth.jaw_outline_m.is_empty() {
+            // The jaw is rigid: its pose places the static outline.
+            let kept = changed(chunk, &mut previous.jaw, |f| {
+                let pose = f.world_from_jaw;
+                point_bits([&pose.translation_m])
+                    .into_iter()
+                    .chain(pose.rotation_xyzw.map(f32::to_bits))
+                    .collect::<Vec<u32>>()
+            });
+            // A chunk where it holds still adds no row: its last row shows on.
+            if !kept.is_empty() {
+                self.rec.send_columns(
+                    "/mouth/jaw",
+                    [times(&kept)],
+                    Transform3D::update_fields()
+                        .with_many_translation(kept.iter().map(|f| f.world_from_jaw.translation_m))
+                        .with_many_quaternion(
+                            kept.iter()
+                                .map(|f| Quaternion::from_xyzw(f.world_from_jaw.rotation_xyzw)),
+                        )
+                        .columns_of_unit_batches()?,
+                )?;
+            }
+        }
+        self.strips("/mouth/lips", chunk, &mut previous.lips, &|f| {
+            vec![mouth.upper_lip(f), mouth.lower_lip(f)]
+        })?;
+        if self.four_bar {
+            self.strips("/mouth/four_bar", chunk, &mut previous.four_bar, &|f| {
                 f.four_bar
                     .map(|l| {
                         vec![vec![
@@ -451,169 +592,77 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
                         ]]
                     })
                     .unwrap_or_default()
-            },
-            &["four-bar: servo horn, rod, jaw lever"],
-            LINKAGE_RADIUS_M,
-            colors::LINKAGE,
-        )?;
-    }
-    log.loose_anchors()?;
-    for (body, path) in [
-        (RoutingBody::Skull, "/mouth/cables"),
-        (RoutingBody::Jaw, "/mouth/jaw/cables"),
-    ] {
-        let cables: Vec<usize> = (0..mouth.cables.len())
-            .filter(|&i| mouth.cables.get(i).is_some_and(|c| c.routing_body == body))
-            .collect();
-        if !cables.is_empty() {
-            log.cables(path, body, &cables)?;
+            })?;
         }
-    }
-    Ok(())
-}
-
-/// The mouth's frames and the recording they go to. Each entity keeps only the frames where
-/// it changes.
-struct MouthLog<'a> {
-    rec: &'a RecordingStream,
-    mouth: &'a MouthAnimation<'a>,
-}
-
-impl MouthLog<'_> {
-    /// The times of the `kept` frames.
-    fn times(&self, kept: &[MouthFrame]) -> TimeColumn {
-        time_column(kept.iter().map(|f| f.time_s).collect::<Vec<f64>>())
-    }
-
-    /// The `kept` frames (made one chunk at a time when the frames are made on demand).
-    fn kept(&self, kept: &[usize]) -> Vec<MouthFrame> {
-        kept.iter()
-            .filter_map(|&i| self.mouth.frame(i).map(Cow::into_owned))
-            .collect()
-    }
-
-    /// The jaw: its outline once, in the jaw frame, and its pose in time.
-    fn jaw(&self, outline_m: &[Point3]) -> SdkResult {
-        self.rec.log_static(
-            "/mouth/jaw",
-            &LineStrips3D::new([outline_m.iter().copied()])
-                .with_radii([JAW_RADIUS_M])
-                .with_colors([colors::JAW]),
-        )?;
-        let kept = changed_frames(self.mouth, |f| {
-            let pose = f.world_from_jaw;
-            point_bits([&pose.translation_m])
-                .into_iter()
-                .chain(pose.rotation_xyzw.map(f32::to_bits))
-                .collect::<Vec<u32>>()
-        });
-        for part in kept.chunks(CHUNK_ROWS) {
-            let poses = self.kept(part);
-            self.rec.send_columns(
-                "/mouth/jaw",
-                [self.times(&poses)],
-                Transform3D::update_fields()
-                    .with_many_translation(poses.iter().map(|f| f.world_from_jaw.translation_m))
-                    .with_many_quaternion(
-                        poses
-                            .iter()
-                            .map(|f| Quaternion::from_xyzw(f.world_from_jaw.rotation_xyzw)),
-                    )
-                    .columns_of_unit_batches()?,
-            )?;
+        if !self.loose_anchors.is_empty() {
+            let points = |f: &MouthFrame| -> Vec<Point3> {
+                self.loose_anchors
+                    .iter()
+                    .filter_map(|&i| f.anchors_m.get(i).copied())
+                    .collect()
+            };
+            let kept = changed(chunk, &mut previous.anchors, |f| point_bits(&points(f)));
+            if !kept.is_empty() {
+                self.rec.send_columns(
+                    "/mouth/anchors",
+                    [times(&kept)],
+                    Points3D::new(kept.iter().flat_map(|f| points(f)))
+                        .columns(std::iter::repeat_n(self.loose_anchors.len(), kept.len()))?,
+                )?;
+            }
+        }
+        for ((body, path, cables), previous) in self.cable_groups.iter().zip(&mut previous.cables) {
+            if !cables.is_empty() {
+                self.cables(path, *body, cables, chunk, previous)?;
+            }
         }
         Ok(())
     }
 
-    /// Line strips at `path`, `strips(frame)` of them per frame (as many as `labels`), drawn
-    /// with `radius` and `color`.
+    /// The line strips `strips(frame)` at `path`, from the frames of `chunk` where they change.
     fn strips(
         &self,
         path: &str,
+        chunk: &[Cow<'_, MouthFrame>],
+        previous: &mut Option<Vec<u32>>,
         strips: &dyn Fn(&MouthFrame) -> Vec<Vec<Point3>>,
-        labels: &[&str],
-        radius: f32,
-        color: Rgba,
     ) -> SdkResult {
-        let kept = changed_frames(self.mouth, |f| point_bits(strips(f).iter().flatten()));
-        for part in kept.chunks(CHUNK_ROWS) {
-            let frames = self.kept(part);
-            let made: Vec<Vec<Vec<Point3>>> = frames.iter().map(strips).collect();
-            self.rec.send_columns(
-                path,
-                [self.times(&frames)],
-                LineStrips3D::new(made.iter().flatten().map(|s| s.iter().copied()))
-                    .columns(made.iter().map(Vec::len))?,
-            )?;
-        }
-        self.rec.log_static(
-            path,
-            &LineStrips3D::update_fields()
-                .with_radii([radius])
-                .with_colors([color])
-                .with_labels(labels.iter().copied())
-                .with_show_labels(false),
-        )?;
-        Ok(())
-    }
-
-    /// The anchors on no lip contour, as labelled points (those on a contour are the lips'
-    /// vertices, drawn with them). A model whose anchors all lie on the lips has none.
-    fn loose_anchors(&self) -> SdkResult {
-        let mouth = self.mouth;
-        let loose: Vec<usize> = (0..mouth.anchor_names.len())
-            .filter(|i| !mouth.upper_contour.contains(i) && !mouth.lower_contour.contains(i))
-            .collect();
-        if loose.is_empty() {
+        let kept = changed(chunk, previous, |f| point_bits(strips(f).iter().flatten()));
+        if kept.is_empty() {
             return Ok(());
         }
-        let points = |f: &MouthFrame| -> Vec<Point3> {
-            loose
-                .iter()
-                .filter_map(|&i| f.anchors_m.get(i).copied())
-                .collect()
-        };
-        let kept = changed_frames(mouth, |f| point_bits(&points(f)));
-        for part in kept.chunks(CHUNK_ROWS) {
-            let frames = self.kept(part);
-            self.rec.send_columns(
-                "/mouth/anchors",
-                [self.times(&frames)],
-                Points3D::new(frames.iter().flat_map(&points))
-                    .columns(std::iter::repeat_n(loose.len(), frames.len()))?,
-            )?;
-        }
-        self.rec.log_static(
-            "/mouth/anchors",
-            &Points3D::update_fields()
-                .with_radii([ANCHOR_RADIUS_M])
-                .with_colors([colors::ANCHOR])
-                .with_labels(
-                    loose
-                        .iter()
-                        .filter_map(|&i| mouth.anchor_names.get(i))
-                        .map(String::as_str),
-                )
-                .with_show_labels(false),
+        let made: Vec<Vec<Vec<Point3>>> = kept.iter().map(|f| strips(f)).collect();
+        self.rec.send_columns(
+            path,
+            [time_column(kept.iter().map(|f| f.time_s))],
+            LineStrips3D::new(made.iter().flatten().map(|s| s.iter().copied()))
+                .columns(made.iter().map(Vec::len))?,
         )?;
         Ok(())
     }
 
-    /// The cables routed on `body`, at `path` (a child of the body's entity, so in its frame),
-    /// as arrows from their routing points — static in that frame — to their anchors: the
-    /// vectors and the tension colours change in time. Vectors and colours go in one chunk,
-    /// with the frames where either changes: colours alone would change nearly as often
-    /// (measured: 81 % of the frames of the passage scenario), and two chunks cost more than
-    /// the rows they save.
-    fn cables(&self, path: &str, body: RoutingBody, cables: &[usize]) -> SdkResult {
-        let infos: Vec<&CableInfo> = cables
+    /// The cables routed on `body` (indices into [`MouthAnimation::cables`]), at `path` (a child
+    /// of the body's entity, so in its frame), as arrows from their static origins to their
+    /// anchors: the vectors and the tension colours change in time. Vectors and colours go in
+    /// one chunk, with the frames where either changes: colours alone would change nearly as
+    /// often (measured: 81 % of the frames of the passage scenario), and two chunks cost more
+    /// than the rows they save.
+    fn cables(
+        &self,
+        path: &str,
+        body: RoutingBody,
+        cables: &[usize],
+        chunk: &[Cow<'_, MouthFrame>],
+        previous: &mut Option<(Vec<u32>, Vec<Rgba>)>,
+    ) -> SdkResult {
+        let infos: Vec<(usize, &CableInfo)> = cables
             .iter()
-            .filter_map(|&i| self.mouth.cables.get(i))
+            .filter_map(|&i| self.mouth.cables.get(i).map(|c| (i, c)))
             .collect();
         let vectors = |f: &MouthFrame| -> Vec<Point3> {
             infos
                 .iter()
-                .map(|info| {
+                .map(|(_, info)| {
                     let anchor = self.mouth.cable_anchor(f, info);
                     let anchor = match body {
                         RoutingBody::Skull => anchor,
@@ -625,34 +674,27 @@ impl MouthLog<'_> {
                 .collect()
         };
         let cable_colors = |f: &MouthFrame| -> Vec<Rgba> {
-            cables
+            infos
                 .iter()
-                .zip(&infos)
-                .filter_map(|(&i, info)| {
+                .filter_map(|&(i, info)| {
                     let c = f.cables.get(i)?;
                     Some(colors::cable(c.tension_n, info.max_tension_n, c.slack))
                 })
                 .collect()
         };
-        let kept = changed_frames(self.mouth, |f| (point_bits(&vectors(f)), cable_colors(f)));
-        for part in kept.chunks(CHUNK_ROWS) {
-            let frames = self.kept(part);
-            self.rec.send_columns(
-                path,
-                [self.times(&frames)],
-                Arrows3D::update_fields()
-                    .with_vectors(frames.iter().flat_map(&vectors))
-                    .with_colors(frames.iter().flat_map(&cable_colors))
-                    .columns(std::iter::repeat_n(cables.len(), frames.len()))?,
-            )?;
+        let kept = changed(chunk, previous, |f| {
+            (point_bits(&vectors(f)), cable_colors(f))
+        });
+        if kept.is_empty() {
+            return Ok(());
         }
-        self.rec.log_static(
+        self.rec.send_columns(
             path,
-            &Arrows3D::update_fields()
-                .with_origins(infos.iter().map(|c| c.routing_point_m))
-                .with_radii([CABLE_RADIUS_M])
-                .with_labels(infos.iter().map(|c| c.name.as_str()))
-                .with_show_labels(false),
+            [time_column(kept.iter().map(|f| f.time_s))],
+            Arrows3D::update_fields()
+                .with_vectors(kept.iter().flat_map(|f| vectors(f)))
+                .with_colors(kept.iter().flat_map(|f| cable_colors(f)))
+                .columns(std::iter::repeat_n(infos.len(), kept.len()))?,
         )?;
         Ok(())
     }

@@ -745,6 +745,33 @@ proptest::proptest! {
     }
 }
 
+/// The mouth's frames go to the recording a chunk at a time: a frame that repeats the last one
+/// of the chunk before is left out like any other repeat, and the first frame of all is kept.
+#[test]
+fn mouth_frames_left_out_across_chunks() {
+    let frames: Vec<MouthFrame> = [0.0f32, 0.0, 1.0, 1.0, 1.0, 2.0]
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| MouthFrame {
+            time_s: i as f64,
+            anchors_m: vec![[x, 0.0, 0.0]],
+            ..MouthFrame::default()
+        })
+        .collect();
+    let cows: Vec<Cow<'_, MouthFrame>> = frames.iter().map(Cow::Borrowed).collect();
+    let key = |f: &MouthFrame| f.anchors_m[0][0].to_bits();
+    let mut previous = None;
+    let mut kept = Vec::new();
+    for chunk in cows.chunks(3) {
+        kept.extend(
+            rrd::changed(chunk, &mut previous, key)
+                .iter()
+                .map(|f| f.time_s),
+        );
+    }
+    assert_eq!(kept, [0.0, 2.0, 5.0]);
+}
+
 #[test]
 fn kept_rows_of_simple_series() {
     let check = |values: &[f64], expected: &[usize]| {
