@@ -17,6 +17,7 @@ pub mod generate;
 pub mod library;
 pub mod livelink;
 pub mod metrics;
+pub mod number;
 pub mod phonology;
 pub mod retarget;
 pub mod speech;

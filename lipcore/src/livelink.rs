@@ -804,7 +804,10 @@ pub fn write_poses_to(
         write!(out, ",{}", LIVE_LINK_COLUMNS.len())?;
         for channel in &lip_at {
             match channel {
-                Some(c) => write!(out, ",{}", pose.get(*c))?,
+                Some(c) => {
+                    out.write_char(',')?;
+                    crate::number::write_f64(out, pose.get(*c))?;
+                }
                 None => out.write_str(",0")?,
             }
         }

@@ -1,10 +1,13 @@
 //! CSV renderings of a run, into any [`std::fmt::Write`] row by row (`write_*`: the caller
 //! streams them into a file, an hour's `actuators.csv` being over 600 MB) or as strings: one
 //! row per frame (`commands.csv`), one row per actuator per frame (`actuators.csv`) and one
-//! row per cable per frame (`cables.csv`). Numbers use Rust's shortest round-trip formatting,
-//! so the files are deterministic and lossless; flags are `0`/`1`.
+//! row per cable per frame (`cables.csv`). Numbers are shortest round-trip decimals in the
+//! layout of Rust's `Display` ([`lipcore::number`], five times faster), so the files are
+//! deterministic and lossless; flags are `0`/`1`.
 
 use std::fmt::{self, Write};
+
+use lipcore::number::write_f64;
 
 use crate::report::{Limit, LimitMap, Subject};
 use crate::run::{FrameCommand, SimRun};
@@ -25,16 +28,18 @@ pub fn write_commands_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
     }
     out.write_char('\n')?;
     for (i, frame) in run.frames.iter().enumerate() {
-        write!(out, "{}", frame.time_s)?;
+        write_f64(out, frame.time_s)?;
         for (k, a) in frame.actuators.iter().enumerate() {
             let c = command(run, i, k);
-            write!(
-                out,
-                ",{},{},{}",
-                c.command,
-                c.command_rad,
-                u8::from(a.flags[Limit::CommandClamp])
-            )?;
+            for v in [c.command, c.command_rad] {
+                out.write_char(',')?;
+                write_f64(out, v)?;
+            }
+            out.write_str(if a.flags[Limit::CommandClamp] {
+                ",1"
+            } else {
+                ",0"
+            })?;
         }
         out.write_char('\n')?;
     }
@@ -87,16 +92,9 @@ pub fn write_actuators_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
     for (i, frame) in run.frames.iter().enumerate() {
         for (k, (a, name)) in frame.actuators.iter().zip(names).enumerate() {
             let c = command(run, i, k);
-            let set: Vec<&str> = a
-                .flags
-                .iter()
-                .filter(|(_, set)| **set)
-                .map(|(l, _)| l.tag())
-                .collect();
-            write!(
-                out,
-                "{},{i},{name},{},{},{},{},{},{},{},{},{}",
-                frame.time_s,
+            write_f64(out, frame.time_s)?;
+            write!(out, ",{i},{name}")?;
+            for v in [
                 c.command,
                 c.command_rad,
                 a.delivered_command_rad,
@@ -105,8 +103,22 @@ pub fn write_actuators_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
                 a.torque_nm,
                 a.torque_limit_nm,
                 a.utilisation,
-                set.join("|"),
-            )?;
+            ] {
+                out.write_char(',')?;
+                write_f64(out, v)?;
+            }
+            out.write_char(',')?;
+            let set = a
+                .flags
+                .iter()
+                .filter(|(_, set)| **set)
+                .map(|(l, _)| l.tag());
+            for (j, tag) in set.enumerate() {
+                if j > 0 {
+                    out.write_char('|')?;
+                }
+                out.write_str(tag)?;
+            }
             push_flags(out, &a.flags)?;
         }
     }
@@ -150,14 +162,13 @@ pub fn write_cables_csv(run: &SimRun, out: &mut impl Write) -> fmt::Result {
             .zip(&g.cable_actuators)
         {
             let actuator = g.actuator_names.get(*actuator).map_or("", String::as_str);
-            write!(
-                out,
-                "{},{i},{name},{actuator},{},{},{}",
-                frame.time_s,
-                c.tension_n,
-                c.free_length_m,
-                u8::from(c.taut(run.report.config.slack_tension_n)),
-            )?;
+            write_f64(out, frame.time_s)?;
+            write!(out, ",{i},{name},{actuator},")?;
+            write_f64(out, c.tension_n)?;
+            out.write_char(',')?;
+            write_f64(out, c.free_length_m)?;
+            let taut = c.taut(run.report.config.slack_tension_n);
+            out.write_str(if taut { ",1" } else { ",0" })?;
             push_flags(out, &c.flags)?;
         }
     }

@@ -67,3 +67,69 @@ fn two_runs_hash_the_same() {
     .unwrap();
     assert_ne!(fingerprint(&a), fingerprint(&c));
 }
+
+/// The CSV files are lossless: every number of `actuators.csv`, `cables.csv` and
+/// `commands.csv` reads back to the run's value, bit for bit (their numbers are written by
+/// `lipcore::number`, not `Display`).
+#[test]
+fn csv_files_read_back_bit_for_bit() {
+    let model = common::head14();
+    let trajectory = sim::synthetic::utterance(1.0, 5);
+    let run = simulate(&model, &trajectory, &SimConfig::default()).unwrap();
+    let rows = |text: &str| -> Vec<Vec<String>> {
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    let bits = |cell: &str| cell.parse::<f64>().unwrap().to_bits();
+    let actuators = rows(&sim::csv::actuators_csv(&run));
+    let k = model.actuators().len();
+    assert_eq!(actuators.len(), run.frames.len() * k);
+    for (row, cells) in actuators.iter().enumerate() {
+        let (i, a) = (row / k, row % k);
+        let frame = &run.frames[i];
+        let s = &frame.actuators[a];
+        let c = run.frame_command(i, a).unwrap();
+        assert_eq!(bits(&cells[0]), frame.time_s.to_bits());
+        for (cell, v) in cells[3..11].iter().zip([
+            c.command,
+            c.command_rad,
+            s.delivered_command_rad,
+            s.position_rad,
+            s.velocity_rad_s,
+            s.torque_nm,
+            s.torque_limit_nm,
+            s.utilisation,
+        ]) {
+            assert_eq!(
+                bits(cell),
+                v.to_bits(),
+                "actuators.csv row {row}: {cell} vs {v}"
+            );
+        }
+    }
+    let cables = rows(&sim::csv::cables_csv(&run));
+    let n = model.cables().len();
+    assert_eq!(cables.len(), run.frames.len() * n);
+    for (row, cells) in cables.iter().enumerate() {
+        let c = &run.frames[row / n].cables[row % n];
+        assert_eq!(
+            bits(&cells[4]),
+            c.tension_n.to_bits(),
+            "cables.csv row {row}"
+        );
+        assert_eq!(
+            bits(&cells[5]),
+            c.free_length_m.to_bits(),
+            "cables.csv row {row}"
+        );
+    }
+    for (i, cells) in rows(&sim::csv::commands_csv(&run)).iter().enumerate() {
+        for a in 0..k {
+            let c = run.frame_command(i, a).unwrap();
+            assert_eq!(bits(&cells[1 + 3 * a]), c.command.to_bits());
+            assert_eq!(bits(&cells[2 + 3 * a]), c.command_rad.to_bits());
+        }
+    }
+}
