@@ -46,9 +46,11 @@
 //!    the speech, sustained frication (the high band 3 dB over its floor for 25 ms or more;
 //!    a click is shorter) is speech as well. The first and last speech frames bound the
 //!    utterance (before and after is leading and trailing non-speech), but no further than
-//!    100 ms out from its first and last *strong* frames (8 dB over the floor and within 15 dB
-//!    of the local speech level: babble and a room's reverberant tail keep rising over the
-//!    edge before and after the speech); silent stretches inside it are *gaps*.
+//!    100 ms out from the first and last *strong* frames of the whole speech (8 dB over the
+//!    floor and within 15 dB of the local speech level: babble and a room's reverberant tail
+//!    keep rising over the edge before and after the speech; a stretch of babble without a
+//!    strong frame, cut from the speech by a dip, is left out whole); silent stretches inside
+//!    it are *gaps*.
 //! 3. **Boundary candidates** (`candidates.rs`):
 //!    - every gap, read as a pause (the syllable before ends at its start, the next starts at
 //!      its end) and, when shorter than [`SegmentationConfig::pause_min_s`], also as a stop
@@ -99,7 +101,7 @@
 //!   the held-out set (4.3 / 9.4 ms together, 481 syllables).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
 //!   white noise at 20 / 10 / 5 dB SNR 2.5 / 19, 4.5 / 40, 51 / 155 ms; pink 2.6 / 17,
-//!   3.3 / 38, 7.2 / 78 ms; babble (four or five other clips of the set summed) 4.2 / 47,
+//!   3.3 / 38, 7.2 / 78 ms; babble (four or five other clips of the set summed) 4.2 / 41,
 //!   15 / 290, 93 / 311 ms; a room of RT60 0.3 s 20 / 75 ms, 0.5 s 27 / 119 ms, 0.8 s
 //!   42 / 223 ms; telephone band at 8 kHz 5.0 / 18 ms; a breath or clicks before the first
 //!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp

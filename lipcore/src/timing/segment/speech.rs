@@ -207,8 +207,14 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
             rejected.push(run);
         }
     }
-    let (&first, &last) = speech.first().zip(speech.last())?;
-    let (start, end) = outer_edges(features, config, first, last);
+    let (start, end) = outer_edges(features, config, &speech)?;
+    // Stretches wholly outside the utterance's edges are non-speech; one cut by an edge
+    // begins or ends there.
+    let speech: Vec<(usize, usize)> = speech
+        .into_iter()
+        .filter(|&(s, e)| e > start && s < end)
+        .map(|(s, e)| (s.max(start), e.min(end)))
+        .collect();
     let gaps = speech.windows(2).filter_map(|w| match w {
         [a, b] => Some((a.1, b.0)),
         _ => None,
@@ -225,18 +231,20 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
 const FRICATION_MARGIN_DB: f64 = 3.0;
 
 /// The utterance's first and last frames: the first speech stretch's start and the last's
-/// end, but no further than [`OUTER_SLACK_S`] out from the first and last *strong* frames:
-/// those [`OUTER_MARGIN_FACTOR`] times the edge margin over the floor and within
-/// [`OUTER_UNDER_PEAK_DB`] of the local speech level. Before and after the speech, noise that
-/// fluctuates (babble) and a room's reverberant tail keep rising over the edge margin and
-/// would join the speech; a weak initial, or a vowel's decay, outlasts its strong part by
-/// less than that.
+/// end, but no further than [`OUTER_SLACK_S`] out from the first and last *strong* frames of
+/// the whole speech: those [`OUTER_MARGIN_FACTOR`] times the edge margin over the floor and
+/// within [`OUTER_UNDER_PEAK_DB`] of the local speech level. Before and after the speech,
+/// noise that fluctuates (babble) and a room's reverberant tail keep rising over the edge
+/// margin and would join the speech; a weak initial, or a vowel's decay, outlasts its strong
+/// part by less than that. Stretches before the slack (or after it) are left out whole: a
+/// stretch of babble with no strong frame of its own, separated from the speech by a dip, is
+/// not the utterance's start. `None` when there is no speech.
 fn outer_edges(
     features: &Features,
     config: &SegmentationConfig,
-    first: (usize, usize),
-    last: (usize, usize),
-) -> (usize, usize) {
+    speech: &[(usize, usize)],
+) -> Option<(usize, usize)> {
+    let (&first, &last) = speech.first().zip(speech.last())?;
     let slack = ((OUTER_SLACK_S / features.hop_s).round() as usize).max(1);
     let strong = |k: usize| match (
         features.total_db.get(k),
@@ -248,14 +256,26 @@ fn outer_edges(
         }
         _ => false,
     };
-    let start = (first.0..first.1)
-        .find(|&k| strong(k))
-        .map_or(first.0, |k| first.0.max(k.saturating_sub(slack)));
-    let end = (last.0..last.1)
+    let frames = || speech.iter().flat_map(|&(s, e)| s..e);
+    let Some(first_strong) = frames().find(|&k| strong(k)) else {
+        return Some((first.0, last.1.max(first.0 + 1)));
+    };
+    let last_strong = frames().rev().find(|&k| strong(k)).unwrap_or(first_strong);
+    // The utterance starts with the speech stretch that reaches into the slack before its
+    // first strong frame (at the slack's start, or at the stretch's own start when later);
+    // it ends likewise.
+    let from = first_strong.saturating_sub(slack);
+    let start = speech
+        .iter()
+        .find(|&&(_, e)| e > from)
+        .map_or(first.0, |&(s, _)| s.max(from));
+    let to = last_strong + 1 + slack;
+    let end = speech
+        .iter()
         .rev()
-        .find(|&k| strong(k))
-        .map_or(last.1, |k| last.1.min(k + 1 + slack));
-    (start, end.max(start + 1))
+        .find(|&&(s, _)| s < to)
+        .map_or(last.1, |&(_, e)| e.min(to));
+    Some((start, end.max(start + 1)))
 }
 
 /// See `outer_edges`: the margin over the floor of a strong frame, as a multiple of the edge
