@@ -102,17 +102,19 @@
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
 //!   white noise at 20 / 10 / 5 dB SNR 2.5 / 19, 4.5 / 40, 51 / 155 ms; pink 2.6 / 17,
 //!   3.3 / 38, 7.2 / 78 ms; babble (four or five other clips of the set summed) 4.2 / 41,
-//!   15 / 290, 93 / 311 ms; a room of RT60 0.3 s 20 / 75 ms, 0.5 s 27 / 119 ms, 0.8 s
-//!   42 / 223 ms; telephone band at 8 kHz 5.0 / 18 ms; a breath or clicks before the first
+//!   7.3 / 92, 93 / 305 ms; a room of RT60 0.3 s 20 / 75 ms, 0.5 s 25 / 98 ms, 0.8 s
+//!   41 / 218 ms; telephone band at 8 kHz 5.0 / 18 ms; a breath or clicks before the first
 //!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
-//!   4.7 / 13 ms; 50 Hz hum with a DC offset 4.6 / 15 ms; −40 dBFS peak 3.9 / 11 ms; +12 dB
+//!   4.9 / 21 ms; 50 Hz hum with a DC offset 4.6 / 15 ms; −40 dBFS peak 3.9 / 11 ms; +12 dB
 //!   clipping 4.6 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 11 ms. So: clean,
 //!   level, format and lead-in degradations, white and pink noise down to 10 dB SNR and
 //!   babble at 20 dB are within issue 10's bars (10 dB: median ≤ 20 ms, p90 ≤ 50 ms); babble
 //!   at 10 dB meets the median but not the p90: where the talkers' own pauses leave the
 //!   babble's quietest tenth more than 12 dB over its deepest dip, the background is not
 //!   trusted (a clip cut to its speech looks the same), and babble before or after the
-//!   speech, voiced and within 9 dB of it, is taken as a syllable and shifts the others; at
+//!   speech, voiced and within 13.5 dB of it over 100 ms, is taken as a syllable and shifts
+//!   the others (before the utterance's edges asked for 100 ms of sound that loud, a
+//!   moment within 15 dB sufficed: 15 / 290 ms); at
 //!   5 dB of white noise the weaker initials and the utterance's edges vanish under the
 //!   floor (34 / 153 ms before the floor learned fluctuating noise: the 100 ms minimum costs a
 //!   dB of the weakest initials there); reverberation of 0.5 s and more fills the closures

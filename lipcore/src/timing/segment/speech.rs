@@ -233,7 +233,8 @@ const FRICATION_MARGIN_DB: f64 = 3.0;
 /// The utterance's first and last frames: the first speech stretch's start and the last's
 /// end, but no further than [`OUTER_SLACK_S`] out from the first and last *strong* frames of
 /// the whole speech: those [`OUTER_MARGIN_FACTOR`] times the edge margin over the floor and
-/// within [`OUTER_UNDER_PEAK_DB`] of the local speech level. Before and after the speech,
+/// within [`OUTER_UNDER_PEAK_DB`] of the local speech level, inside [`OUTER_NUCLEUS_S`] of
+/// sound within [`OUTER_SUSTAINED_UNDER_PEAK_DB`] of it. Before and after the speech,
 /// noise that fluctuates (babble) and a room's reverberant tail keep rising over the edge
 /// margin and would join the speech; a weak initial, or a vowel's decay, outlasts its strong
 /// part by less than that. Stretches before the slack (or after it) are left out whole: a
@@ -246,13 +247,25 @@ fn outer_edges(
 ) -> Option<(usize, usize)> {
     let (&first, &last) = speech.first().zip(speech.last())?;
     let slack = ((OUTER_SLACK_S / features.hop_s).round() as usize).max(1);
+    let nucleus = ((OUTER_NUCLEUS_S / features.hop_s).round() as usize).max(1) | 1;
+    let mean_square: Vec<f64> = features
+        .total_db
+        .iter()
+        .map(|&db| 10f64.powf(db / 10.0))
+        .collect();
+    let sustained: Vec<f64> = smooth(&mean_square, nucleus)
+        .into_iter()
+        .map(to_db)
+        .collect();
     let strong = |k: usize| match (
         features.total_db.get(k),
+        sustained.get(k),
         features.floor_db.get(k),
         features.peak_db.get(k),
     ) {
-        (Some(e), Some(f), Some(p)) => {
+        (Some(e), Some(m), Some(f), Some(p)) => {
             *e > (f + OUTER_MARGIN_FACTOR * config.edge_margin_db).max(p - OUTER_UNDER_PEAK_DB)
+                && *m > p - OUTER_SUSTAINED_UNDER_PEAK_DB
         }
         _ => false,
     };
@@ -285,3 +298,14 @@ const OUTER_MARGIN_FACTOR: f64 = 2.0;
 const OUTER_UNDER_PEAK_DB: f64 = 15.0;
 /// … and how far the utterance may reach out of its first and last strong frames, seconds.
 const OUTER_SLACK_S: f64 = 0.1;
+/// A strong frame is also inside a nucleus: its energy over this window (a vowel's length)
+/// within [`OUTER_SUSTAINED_UNDER_PEAK_DB`] of the local speech level, seconds …
+const OUTER_NUCLEUS_S: f64 = 0.1;
+/// … dB. Other talkers 10 dB under the speech (in power over its syllables) lie some 14–16 dB
+/// under its loudest 20 ms over a vowel's length, and reach within 15 dB of it only for a
+/// moment; the speaker's own first and last nuclei lie a few dB under it over 100 ms. Set
+/// from that, then checked on the degraded espeak-ng clips (`tests/timing_robustness.rs`):
+/// babble at 10 dB SNR wants it low (at 14 dB its p90 is 211 ms, at 13.5 dB 92 ms), the
+/// −18 → 0 dB level ramp high (at 13 dB one clip's first four syllables, 5 dB under the
+/// ramp's level a second later, are cut: p90 45 ms, 21 ms at 13.5 dB).
+const OUTER_SUSTAINED_UNDER_PEAK_DB: f64 = 13.5;
