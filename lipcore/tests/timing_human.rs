@@ -252,7 +252,7 @@ fn chao1922_onsets() {
         "chao1922 overall {} syllables  median {median:.1} ms  p90 {p90:.1} ms",
         all.len()
     );
-    // Regression guards at the figures reached (median 23 ms, p90 82 ms on 171 syllables;
+    // Regression guards at the figures reached (median 23 ms, p90 86 ms on 171 syllables;
     // inside words after a syllable without a nasal coda, the boundaries labelled as a
     // forced aligner places them, 14 / 56 ms): not yet issue 10's bar of 30 / 60 ms overall.
     assert!(

@@ -258,6 +258,12 @@ const BACKGROUND_GATE_DB: f64 = 2.0;
 const BACKGROUND_CEILING_DB: f64 = 12.0;
 /// The long noise floor lies at most this far over the 20 ms one, dB.
 const LONG_FLOOR_CAP_DB: f64 = 4.0;
+/// … and raises it only where it lies more than this over it, dB: a steady noise's quietest
+/// 100 ms lies within a dB or two of its quietest 20 ms (white noise 1–1.5 dB), a
+/// fluctuating one's (babble, a record's crackle) further; raising the floor under white or
+/// pink noise by that dB or so loses the weakest initials at 5 dB SNR (as
+/// [`BACKGROUND_GATE_DB`] says of the background).
+const LONG_FLOOR_GATE_DB: f64 = 2.0;
 
 /// Frames this quiet are digital silence, dBFS (16-bit dither is about −100 dBFS).
 const DIGITAL_SILENCE_DB: f64 = -110.0;
@@ -492,10 +498,10 @@ fn adaptive_levels(
     // The minimum of a noise lies under its typical level: the bias brings it back up.
     // A fluctuating noise (babble, the crackle of an old record) dips far under its typical
     // level over 20 ms but hardly over 100 ms: the floor is also at least the quietest 100 ms
-    // within twice the window (a steady noise's minimum is about the same either way, and
-    // twice the window holds a pause or the lead-in), but no more than
-    // [`LONG_FLOOR_CAP_DB`] over the 20 ms one (where speech runs on for seconds without a
-    // 100 ms pause, that minimum is speech).
+    // within twice the window (twice the window holds a pause or the lead-in) where that
+    // lies more than [`LONG_FLOOR_GATE_DB`] over the 20 ms one (a steady noise's minimum is
+    // about the same either way), but no more than [`LONG_FLOOR_CAP_DB`] over it (where
+    // speech runs on for seconds without a 100 ms pause, that minimum is speech).
     let long_width = ((LONG_FLOOR_S / hop_s).round() as usize).max(1) | 1;
     let long: Vec<f64> = smooth(mean_square, long_width)
         .into_iter()
@@ -523,7 +529,7 @@ fn adaptive_levels(
         .zip(sliding_min(&long, 2 * half))
         .map(|(v, l)| {
             if v.is_finite() {
-                let long = if l.is_finite() {
+                let long = if l.is_finite() && l > v + LONG_FLOOR_GATE_DB {
                     l.min(v + LONG_FLOOR_CAP_DB)
                 } else {
                     v

@@ -18,8 +18,10 @@
 //!    An **adaptive noise floor**: the quietest 20 ms within
 //!    [`SegmentationConfig::floor_window_s`] (minimum statistics, so it follows hum, hiss,
 //!    room tone and level drift; digital silence left out), raised to the quietest 100 ms
-//!    within twice that window (at most 4 dB higher: a fluctuating noise — babble, an old
-//!    record's crackle — dips far under its level over 20 ms, hardly over 100 ms) and, where
+//!    within twice that window where that is 2–4 dB higher (a fluctuating noise — babble, an
+//!    old record's crackle — dips far under its level over 20 ms, hardly over 100 ms; a
+//!    steady one's two minima lie within a dB or two, and raising the floor by that loses
+//!    the weakest initials) and, where
 //!    it lies 2–12 dB over the 20 ms minimum, to the clip's *background*, the quietest tenth
 //!    of its 100 ms stretches (the noise's typical level in a clip with a little lead-in and
 //!    tail; under white or pink noise it is the minimum, near enough, and left out; in a clip
@@ -97,15 +99,15 @@
 //!
 //! **Accuracy** (absolute syllable-onset error, median / p90):
 //! - espeak-ng Mandarin (`tests/data/speech`, exact boundaries from the synthesizer; see its
-//!   README; `tests/segmentation.rs`): 4.3 / 9.5 ms on the development set, 4.5 / 9.0 ms on
-//!   the held-out set (4.3 / 9.4 ms together, 481 syllables).
+//!   README; `tests/segmentation.rs`): 4.3 / 9.8 ms on the development set, 4.5 / 9.0 ms on
+//!   the held-out set (4.4 / 9.4 ms together, 481 syllables).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 19, 4.5 / 40, 51 / 155 ms; pink 2.6 / 17,
-//!   3.3 / 38, 7.2 / 78 ms; babble (four or five other clips of the set summed) 4.2 / 41,
+//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 17, 3.9 / 35, 34 / 153 ms; pink 2.7 / 16,
+//!   3.2 / 33, 5.0 / 57 ms; babble (four or five other clips of the set summed) 4.2 / 41,
 //!   7.3 / 92, 93 / 305 ms; a room of RT60 0.3 s 20 / 75 ms, 0.5 s 25 / 98 ms, 0.8 s
 //!   41 / 218 ms; telephone band at 8 kHz 5.0 / 18 ms; a breath or clicks before the first
 //!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
-//!   4.9 / 21 ms; 50 Hz hum with a DC offset 4.6 / 15 ms; −40 dBFS peak 3.9 / 11 ms; +12 dB
+//!   4.9 / 21 ms; 50 Hz hum with a DC offset 4.6 / 15 ms; −40 dBFS peak 4.0 / 11 ms; +12 dB
 //!   clipping 4.6 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 11 ms. So: clean,
 //!   level, format and lead-in degradations, white and pink noise down to 10 dB SNR and
 //!   babble at 20 dB are within issue 10's bars (10 dB: median ≤ 20 ms, p90 ≤ 50 ms); babble
@@ -116,13 +118,14 @@
 //!   the others (before the utterance's edges asked for 100 ms of sound that loud, a
 //!   moment within 15 dB sufficed: 15 / 290 ms); at
 //!   5 dB of white noise the weaker initials and the utterance's edges vanish under the
-//!   floor (34 / 153 ms before the floor learned fluctuating noise: the 100 ms minimum costs a
-//!   dB of the weakest initials there); reverberation of 0.5 s and more fills the closures
-//!   and smears the falls into them.
+//!   floor; reverberation of 0.3 s and more fills the closures and smears the falls into
+//!   them (the consonant after a vowel is placed a median 40 ms late at RT60 0.5 s: the
+//!   vowel's tail hides where it begins), and where a closure is filled a boundary is lost
+//!   and the syllables after it shift.
 //! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
-//!   closures counted with their syllable; `tests/timing_human.rs`): 23.2 / 82 ms on 171
+//!   closures counted with their syllable; `tests/timing_human.rs`): 23.2 / 86 ms on 171
 //!   syllables, every syllable inside the speech; 13.9 / 59 ms inside words after a vowel,
-//!   where the labels follow a forced aligner's convention (the consonant's start); 24 / 82 ms
+//!   where the labels follow a forced aligner's convention (the consonant's start); 24 / 86 ms
 //!   for a word's first syllable, where the labeller's silence holds the aspiration of an
 //!   aspirated initial (we start at the release, as an aligner does: a median 56 ms before
 //!   the label there); 50 / 103 ms after a nasal coda, where the unlabelled stretch read as
