@@ -247,25 +247,24 @@ fn outer_edges(
 ) -> Option<(usize, usize)> {
     let (&first, &last) = speech.first().zip(speech.last())?;
     let slack = ((OUTER_SLACK_S / features.hop_s).round() as usize).max(1);
-    let nucleus = ((OUTER_NUCLEUS_S / features.hop_s).round() as usize).max(1) | 1;
-    let mean_square: Vec<f64> = features
-        .total_db
-        .iter()
-        .map(|&db| 10f64.powf(db / 10.0))
-        .collect();
-    let sustained: Vec<f64> = smooth(&mean_square, nucleus)
-        .into_iter()
-        .map(to_db)
-        .collect();
+    // The energy over the nucleus window centred on frame `k` (shrinking at the clip's ends),
+    // dBFS: only for the few frames the search below tests past the first condition.
+    let half = ((OUTER_NUCLEUS_S / features.hop_s).round() as usize).max(1) / 2;
+    let sustained = |k: usize| {
+        let lo = k.saturating_sub(half);
+        let hi = (k + half + 1).min(features.total_db.len());
+        let window = features.total_db.get(lo..hi).unwrap_or_default();
+        let sum: f64 = window.iter().map(|&db| 10f64.powf(db / 10.0)).sum();
+        to_db(sum / window.len().max(1) as f64)
+    };
     let strong = |k: usize| match (
         features.total_db.get(k),
-        sustained.get(k),
         features.floor_db.get(k),
         features.peak_db.get(k),
     ) {
-        (Some(e), Some(m), Some(f), Some(p)) => {
+        (Some(e), Some(f), Some(p)) => {
             *e > (f + OUTER_MARGIN_FACTOR * config.edge_margin_db).max(p - OUTER_UNDER_PEAK_DB)
-                && *m > p - OUTER_SUSTAINED_UNDER_PEAK_DB
+                && sustained(k) > p - OUTER_SUSTAINED_UNDER_PEAK_DB
         }
         _ => false,
     };
