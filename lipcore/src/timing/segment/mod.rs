@@ -49,10 +49,11 @@
 //!    a click is shorter) is speech as well. The first and last speech frames bound the
 //!    utterance (before and after is leading and trailing non-speech), but no further than
 //!    100 ms out from the first and last *strong* frames of the whole speech (8 dB over the
-//!    floor and within 15 dB of the local speech level: babble and a room's reverberant tail
-//!    keep rising over the edge before and after the speech; a stretch of babble without a
-//!    strong frame, cut from the speech by a dip, is left out whole); silent stretches inside
-//!    it are *gaps*.
+//!    floor and within 15 dB of the local speech level, inside 100 ms — a vowel's length —
+//!    within 13.5 dB of it: babble and a room's reverberant tail keep rising over the edge
+//!    before and after the speech, and other talkers reach near the speech's level only for
+//!    a moment; a stretch of babble without a strong frame, cut from the speech by a dip, is
+//!    left out whole); silent stretches inside it are *gaps*.
 //! 3. **Boundary candidates** (`candidates.rs`):
 //!    - every gap, read as a pause (the syllable before ends at its start, the next starts at
 //!      its end) and, when shorter than [`SegmentationConfig::pause_min_s`], also as a stop
