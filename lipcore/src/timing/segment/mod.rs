@@ -116,10 +116,9 @@
 //!   babble's quietest tenth more than 12 dB over its deepest dip, the background is not
 //!   trusted (a clip cut to its speech looks the same), and babble before or after the
 //!   speech, voiced and within 13.5 dB of it over 100 ms, is taken as a syllable and shifts
-//!   the others (before the utterance's edges asked for 100 ms of sound that loud, a
-//!   moment within 15 dB sufficed: 15 / 290 ms); at
-//!   5 dB of white noise the weaker initials and the utterance's edges vanish under the
-//!   floor; reverberation of 0.3 s and more fills the closures and smears the falls into
+//!   the others (before the utterance's edges asked for 100 ms of sound that loud, a moment
+//!   within 15 dB sufficed: 15 / 290 ms); at 5 dB of white noise the weaker initials and the
+//!   utterance's edges vanish under the floor; reverberation of 0.3 s and more fills the closures and smears the falls into
 //!   them (the consonant after a vowel is placed a median 40 ms late at RT60 0.5 s: the
 //!   vowel's tail hides where it begins), and where a closure is filled a boundary is lost
 //!   and the syllables after it shift.
@@ -129,7 +128,8 @@
 //!   where the labels follow a forced aligner's convention (the consonant's start); 24 / 86 ms
 //!   for a word's first syllable, where the labeller's silence holds the aspiration of an
 //!   aspirated initial (we start at the release, as an aligner does: a median 56 ms before
-//!   the label there); 50 / 103 ms after a nasal coda, where the unlabelled stretch read as
+//!   the label there) and the murmur of a nasal one (`na3`: the label starts at the vowel);
+//!   50 / 103 ms after a nasal coda, where the unlabelled stretch read as
 //!   the next initial holds the coda too.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
