@@ -29,10 +29,13 @@ pub fn write_f64(out: &mut impl Write, value: f64) -> fmt::Result {
     }
     let mut buffer = zmij::Buffer::new();
     let text = buffer.format_finite(value);
-    let Some((mantissa, exponent)) = text.split_once('e') else {
+    // A byte scan of the ≤ 24 bytes: `split_once('e')` went through the general pattern
+    // searcher, two thirds of the digits' own cost in a profile of the passage run.
+    let Some(e) = text.bytes().position(|b| b == b'e') else {
         // Positional already: `Display` drops the fraction of an integer.
         return out.write_str(text.strip_suffix(".0").unwrap_or(text));
     };
+    let (mantissa, exponent) = (&text[..e], &text[e + 1..]);
     // `d.ddd` times ten to `exponent`: the digits, and where the point goes among them.
     let (negative, mantissa) = match mantissa.strip_prefix('-') {
         Some(m) => (true, m),
