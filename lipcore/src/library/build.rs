@@ -55,8 +55,10 @@
 //!    - else, for a cycle that ends on a held target, the fast approach from rest into a
 //!      hold (the hold starting within `transition_max_s` of the cycle's start and followed by
 //!      more motion), or, without a hold, a pause of the move from rest within
-//!      `transition_max_s` of the rise — its speed below `approach_pause` × its peak, the
-//!      motion going on after it rather than turning back (that is the articulation's peak) —
+//!      `transition_max_s` of the rise — its first slowing (an approach is one movement: a
+//!      pause after the speed has risen again is the articulation's), when its speed falls
+//!      below `approach_pause` × its peak there, the motion going on after it rather than
+//!      turning back (that is the articulation's peak) —
 //!      or, without a pause, where the path bends off the straight line an approach runs on
 //!      (every channel in step, within 0.3 × the noise floor), is the approach, left out —
 //!      provided the move took every channel straight from rest, and unless, over the
@@ -1091,8 +1093,9 @@ fn cycle_start(
             ..plain
         };
     }
-    // No lead posture: a fast move from rest that pauses (its speed falls below half its
-    // peak, the motion going on the same way after) within `transition_max_s` is the approach.
+    // No lead posture: a fast move from rest whose first slowing is a pause (its speed falls
+    // below `approach_pause` × its peak, the motion going on the same way after) within
+    // `transition_max_s` is the approach.
     let transition = (config.transition_max_s * rate).round() as usize;
     let last = (rise + transition).min(seg.end.saturating_sub(2));
     let velocity = |i: usize| -> Vec<f64> {
@@ -1108,8 +1111,10 @@ fn cycle_start(
     for m in rise + 1..last {
         let (before, here, after) = (speed(m - 1), speed(m), speed(m + 1));
         peak = peak.max(before);
-        if here <= before && here < after && here < config.approach_pause * peak {
-            if at(m) > 2.0 * noise {
+        // Only the first slowing is read: an approach is one movement, so a pause after the
+        // speed has risen again ends a movement of the articulation's own.
+        if here <= before && here < after {
+            if here < config.approach_pause * peak && at(m) > 2.0 * noise {
                 // A pause, not the articulation turning back (its peak): no channel goes back
                 // the way it came within `hold` frames.
                 let turns_back = active.iter().any(|&c| {
