@@ -1071,8 +1071,18 @@ fn cycle_start(
             approach: None,
         };
     }
+    // The zero-phase low-pass spreads a movement's onset earlier by about a quarter period of
+    // its cut-off. A cycle that ends on a held target leaves rest at once (a jump or a fast
+    // approach to its first pose), so its foot at rest lies that much before its first frame;
+    // one that returns to rest by itself eases out of rest, and its foot at the noise floor is
+    // already past its start.
+    let spread = if config.ends == Ends::Articulation && held_end && at(rise) <= noise {
+        onset_spread(config)
+    } else {
+        0
+    };
     let plain = Start {
-        plain: rise,
+        plain: (rise + spread).min(seg.end),
         approach: None,
     };
     if config.ends == Ends::Rest || !held_end {
@@ -1142,6 +1152,16 @@ fn cycle_start(
             ..plain
         },
         _ => plain,
+    }
+}
+
+/// How much earlier, in frames, the low-pass makes a movement's onset appear: a quarter
+/// period of its cut-off (`1 / (4 · lowpass_hz)`; 21 ms at 12 Hz), none without the filter.
+fn onset_spread(config: &BuildConfig) -> usize {
+    if config.lowpass_hz > 0.0 {
+        (config.sample_rate_hz / (4.0 * config.lowpass_hz)).round() as usize
+    } else {
+        0
     }
 }
 
