@@ -66,7 +66,11 @@
 //!      cycles (Pearson r ≥ `approach_scaling`, 8 or more of them): a speaker's approach takes
 //!      its own time, what belongs to the articulation lasts in proportion to it, so such
 //!      moves are kept;
-//!    - else the cycle starts at the foot of the rise.
+//!    - else the cycle starts at the foot of the rise; for a cycle that ends on a held target,
+//!      a quarter period of the low-pass's cut-off after it (`1 / (4 · lowpass_hz)`, one frame
+//!      at 12 Hz): such a cycle leaves rest at once, and the zero-phase filter spreads that
+//!      onset earlier by about as much (a cycle that returns to rest by itself eases out of
+//!      rest, and its foot at the noise floor is already past its start).
 //!
 //!    With `rest` the cycle is the whole excursion, rest to rest, and the fused cycle is pinned
 //!    to the rest pose at both ends.
@@ -92,25 +96,35 @@
 //! (`Settings::random`: 30 or 60 Hz, repetitions of 0.5–1.9 × the cycle's second, amplitudes
 //! ±5–30 % about rest, rest gaps of 0.1–1.6 s, approaches from rest of 0–0.2 s, tracking noise
 //! and tremor up to 0.015, lost-tracking bursts), against the source cycle on its nine most
-//! active channels, with the default configuration (2026-12-22; in brackets, before the cycle
-//! starts, the rest and the quiet speed were read as described here):
-//! - seeds 1–8, 40 s captures (developed on): 78 of 104 builds meet the bar (mean PCC
-//!   ≥ 0.95 and RMSE ≤ 0.03) (47), mean PCC 0.987 (0.930);
-//! - seeds 101–110, 60 s (one choice made on them, the bend tolerance): 93 of 130 (48), mean
-//!   PCC 0.985 (0.925);
-//! - seeds 201–210, 60 s, never tuned on: 111 of 130 (60), mean PCC 0.989 (0.913).
+//! active channels, with the default configuration (2026-12-22, measured by
+//! `lipcore/examples/build_recovery.rs`; in brackets, before only the first slowing of a move
+//! from rest was read as its pause and the foot corrected for the filter's spread, then before
+//! the cycle starts, the rest and the quiet speed were read as described here):
+//! - seeds 1–3, 40 s (the recovery test's): 12, 11 and 11 of 13 builds meet the bar
+//!   (mean PCC ≥ 0.95 and RMSE ≤ 0.03) (11, 10, 9);
+//! - seeds 1–8, 40 s captures (developed on): 88 of 104 (78; 47), mean PCC 0.989 (0.987;
+//!   0.930);
+//! - seeds 101–110, 60 s (developed on): 100 of 130 (93; 48), mean PCC 0.986 (0.985; 0.925);
+//! - seeds 201–210, 60 s, never tuned on: 111 of 130 (111; 60), mean PCC 0.988 (0.989; 0.913):
+//!   the last two changes neither won nor lost a build there.
 //!
-//! Over those 28 sets, `V1_BPM` meets the bar in 28, `V3_D` 28, `V7_ZH` 27, `V9_O` 27,
-//! `V6_ZCS` 26, `V14_AI` 26, `V8_A` 24, `V11_I` 23, `V10_E` 19, `V4_GKH` 17, `V12_U` 16,
-//! `V5_JQX` 12, `V13_V` 11. What is left: `V12_U` (mean PCC 0.95–0.96: its approach from rest
-//! runs on into its fast first movement, so a short one cannot always be told from the
-//! articulation), `V13_V` (0.97–0.98: the reverse, its own straight first rise sometimes read
-//! as an approach) and the RMSE of `V5_JQX`, `V13_V`, `V4_GKH` (0.03–0.06 on average). The RMSE
-//! bar is also bounded by the captures themselves: the fused amplitude is the mean of the
-//! repetitions' random amplitudes, so with ±30 % amplitudes and 20–30 repetitions it is off by
-//! a few per cent (with the amplitudes fixed, about a tenth more of the builds meet the bar).
+//! Over those 28 sets, `V1_BPM` meets the bar in 28, `V3_D` 28, `V9_O` 28, `V7_ZH` 27,
+//! `V6_ZCS` 26, `V14_AI` 26, `V8_A` 25, `V11_I` 23, `V5_JQX` 22, `V10_E` 20, `V4_GKH` 18,
+//! `V12_U` 16, `V13_V` 12. What is left is where a cycle starts when the capture cannot say:
+//! `V13_V` opens with a fast rise from near rest that slows at a tenth of the cycle, and when
+//! the approach from rest is a jump that slowing is read as the approach's pause (or, with a
+//! slow approach, the approach is kept); `V10_E` opens with a tenth of a cycle drifting within
+//! 0.05 of rest, too short for a lead posture and, under tracking noise and an approach of
+//! the same size, not to be told from rest; `V12_U` (mean PCC 0.92–0.95) needs its start to
+//! the frame, and the bend that ends its approach is found only to ±3 frames; `V4_GKH`'s first
+//! fast rise into a hold is read as an approach into a hold when the approach is a jump. Moves
+//! from rest that last a few frames are too short for their durations to show whether they
+//! scale with the repetition (`approach_scaling`). The RMSE bar is also bounded by the
+//! captures themselves: the fused amplitude is the mean of the repetitions' random
+//! amplitudes, so with ±30 % amplitudes and 20–30 repetitions it is off by a few per cent
+//! (about a quarter of the builds that miss the bar meet it with the source's amplitude).
 //! The round trip (S1–S4 generated with a library built from such captures and with its
-//! source) keeps jawOpen PCC ≥ 0.998 for the published library and ≥ 0.959 for ours
+//! source) keeps jawOpen PCC ≥ 0.998 for the published library and ≥ 0.962 for ours
 //! (`lipcore/tests/library_build.rs`).
 
 use serde::{Deserialize, Serialize};
@@ -144,7 +158,7 @@ pub struct BuildConfig {
     pub frames: usize,
     /// Rate the takes are resampled to before processing, Hz (default 60).
     pub sample_rate_hz: f64,
-    /// Cut-off of the zero-phase Butterworth low-pass, Hz (default 8: above the articulation,
+    /// Cut-off of the zero-phase Butterworth low-pass, Hz (default 12: above the articulation,
     /// below ARKit's frame-to-frame jitter; 0 turns the filter off).
     pub lowpass_hz: f64,
     /// How many of the viseme's most active channels drive segmentation and alignment
