@@ -17,7 +17,10 @@
 //!
 //! **Figures** (2026-12-22, a 2-core machine shared with other builds, so ±30 % with its
 //! load): build 133–205 ms (the build before the issue-12 segmentation work: 241 ms), parse +
-//! build 236–316 ms — within the target with room to spare.
+//! build 236–316 ms — within the target with room to spare. After the cycle-start changes of
+//! the same day (first slowing, foot after the filter's spread), measured back to back with
+//! the build before them on the machine under a load of 5–6: 197–217 ms against 170–214 ms,
+//! no difference beyond the load's noise.
 
 use std::hint::black_box;
 
