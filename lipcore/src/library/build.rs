@@ -54,7 +54,8 @@
 //!      it);
 //!    - else, for a cycle that ends on a held target, the fast approach from rest into a
 //!      hold (the hold starting within `transition_max_s` of the cycle's start and followed by
-//!      more motion), or, without a hold, a pause of the move from rest within
+//!      more motion, the move into it one movement: without a pause on its way, below), or,
+//!      without such a hold, a pause of the move from rest within
 //!      `transition_max_s` of the rise — its first slowing (an approach is one movement: a
 //!      pause after the speed has risen again is the articulation's), when its speed falls
 //!      below `approach_pause` × its peak there, the motion going on after it rather than
@@ -1111,7 +1112,31 @@ fn cycle_start(
             (rise..=to).all(|i| (lo..=hi).contains(&s.value(c, i)))
         })
     };
-    if let Some(start) = lead_hold.filter(|&h| h > rise && straight(h)) {
+    let velocity = |i: usize| -> Vec<f64> {
+        active
+            .iter()
+            .map(|&c| {
+                s.value(c, (i + 1).min(s.len().saturating_sub(1))) - s.value(c, i.saturating_sub(1))
+            })
+            .collect()
+    };
+    let speed = |i: usize| velocity(i).iter().map(|v| v * v).sum::<f64>().sqrt();
+    // The first slowing of the move from rest before `to`, if it slows to a pause (below
+    // `approach_pause` × its peak, away from rest).
+    let first_pause = |to: usize| -> Option<usize> {
+        let mut peak = 0.0f64;
+        for m in rise + 1..to {
+            let (before, here, after) = (speed(m - 1), speed(m), speed(m + 1));
+            peak = peak.max(before);
+            if here <= before && here < after {
+                return (here < config.approach_pause * peak && at(m) > 2.0 * noise).then_some(m);
+            }
+        }
+        None
+    };
+    // An approach into a hold is one movement: one that pauses on its way has ended before.
+    if let Some(start) = lead_hold.filter(|&h| h > rise && straight(h) && first_pause(h).is_none())
+    {
         return Start {
             approach: Some(start),
             ..plain
@@ -1122,38 +1147,21 @@ fn cycle_start(
     // `transition_max_s` is the approach.
     let transition = (config.transition_max_s * rate).round() as usize;
     let last = (rise + transition).min(seg.end.saturating_sub(2));
-    let velocity = |i: usize| -> Vec<f64> {
-        active
-            .iter()
-            .map(|&c| {
-                s.value(c, (i + 1).min(s.len().saturating_sub(1))) - s.value(c, i.saturating_sub(1))
-            })
-            .collect()
-    };
-    let speed = |i: usize| velocity(i).iter().map(|v| v * v).sum::<f64>().sqrt();
-    let mut peak = 0.0f64;
-    for m in rise + 1..last {
-        let (before, here, after) = (speed(m - 1), speed(m), speed(m + 1));
-        peak = peak.max(before);
-        // Only the first slowing is read: an approach is one movement, so a pause after the
-        // speed has risen again ends a movement of the articulation's own.
-        if here <= before && here < after {
-            if here < config.approach_pause * peak && at(m) > 2.0 * noise {
-                // A pause, not the articulation turning back (its peak): no channel goes back
-                // the way it came within `hold` frames.
-                let turns_back = active.iter().any(|&c| {
-                    let (v0, vm) = (s.value(c, rise), s.value(c, m));
-                    let way = (vm - v0).signum();
-                    (m + 1..=(m + hold).min(seg.end)).any(|i| (s.value(c, i) - vm) * way < -tol)
-                });
-                if !turns_back && straight(m) {
-                    return Start {
-                        approach: Some(m),
-                        ..plain
-                    };
-                }
-            }
-            break;
+    // Only the first slowing is read: an approach is one movement, so a pause after the speed
+    // has risen again ends a movement of the articulation's own.
+    if let Some(m) = first_pause(last) {
+        // A pause, not the articulation turning back (its peak): no channel goes back the way
+        // it came within `hold` frames.
+        let turns_back = active.iter().any(|&c| {
+            let (v0, vm) = (s.value(c, rise), s.value(c, m));
+            let way = (vm - v0).signum();
+            (m + 1..=(m + hold).min(seg.end)).any(|i| (s.value(c, i) - vm) * way < -tol)
+        });
+        if !turns_back && straight(m) {
+            return Start {
+                approach: Some(m),
+                ..plain
+            };
         }
     }
     // Nor a pause: an approach runs on a straight line from rest (every channel in step), so
