@@ -99,19 +99,19 @@
 //! and tremor up to 0.015, lost-tracking bursts), against the source cycle on its nine most
 //! active channels, with the default configuration (2026-12-22, measured by
 //! `lipcore/examples/build_recovery.rs`; in brackets, before only the first slowing of a move
-//! from rest was read as its pause and the foot corrected for the filter's spread, then before
-//! the cycle starts, the rest and the quiet speed were read as described here):
+//! from rest was read as its pause (into a hold too) and the foot corrected for the filter's
+//! spread, then before the cycle starts, the rest and the quiet speed were read as described
+//! here):
 //! - seeds 1–3, 40 s (the recovery test's): 12, 11 and 11 of 13 builds meet the bar
 //!   (mean PCC ≥ 0.95 and RMSE ≤ 0.03) (11, 10, 9);
 //! - seeds 1–8, 40 s captures (developed on): 88 of 104 (78; 47), mean PCC 0.989 (0.987;
 //!   0.930);
-//! - seeds 101–110, 60 s (developed on): 100 of 130 (93; 48), mean PCC 0.986 (0.985; 0.925);
-//! - seeds 201–210, 60 s, never tuned on: 111 of 130 (111; 60), mean PCC 0.988 (0.989; 0.913):
-//!   the last two changes neither won nor lost a build there.
+//! - seeds 101–110, 60 s (developed on): 102 of 130 (93; 48), mean PCC 0.986 (0.985; 0.925);
+//! - seeds 201–210, 60 s, never tuned on: 112 of 130 (111; 60), mean PCC 0.989 (0.989; 0.913).
 //!
 //! Over those 28 sets, `V1_BPM` meets the bar in 28, `V3_D` 28, `V9_O` 28, `V7_ZH` 27,
-//! `V6_ZCS` 26, `V14_AI` 26, `V8_A` 25, `V11_I` 23, `V5_JQX` 22, `V10_E` 20, `V4_GKH` 18,
-//! `V12_U` 16, `V13_V` 12. What is left is where a cycle starts when the capture cannot say:
+//! `V6_ZCS` 26, `V14_AI` 26, `V8_A` 25, `V11_I` 23, `V5_JQX` 22, `V10_E` 20, `V12_U` 19,
+//! `V4_GKH` 18, `V13_V` 12. What is left is where a cycle starts when the capture cannot say:
 //! `V13_V` opens with a fast rise from near rest that slows at a tenth of the cycle, and when
 //! the approach from rest is a jump that slowing is read as the approach's pause (or, with a
 //! slow approach, the approach is kept); `V10_E` opens with a tenth of a cycle drifting within
