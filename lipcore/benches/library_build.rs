@@ -18,9 +18,10 @@
 //! **Figures** (2026-12-22, a 2-core machine shared with other builds, so ±30 % with its
 //! load): build 133–205 ms (the build before the issue-12 segmentation work: 241 ms), parse +
 //! build 236–316 ms — within the target with room to spare. After the cycle-start changes of
-//! the same day (first slowing, foot after the filter's spread), measured back to back with
-//! the build before them on the machine under a load of 5–6: 197–217 ms against 170–214 ms,
-//! no difference beyond the load's noise.
+//! the same day (first slowing, foot after the filter's spread, approach into a hold as one
+//! movement), back to back with the build before them: 146–151 ms against 144–152 ms at a
+//! load of 3.6–3.9 (parse + build 256–276 ms), 197–217 ms against 170–214 ms at 5–6: no
+//! difference beyond the load's noise.
 
 use std::hint::black_box;
 
