@@ -54,9 +54,12 @@
 //!      it);
 //!    - else, for a cycle that ends on a held target, the fast approach from rest into a
 //!      hold (the hold starting within `transition_max_s` of the cycle's start and followed by
-//!      more motion), or, without a hold, a pause of the move from rest within
-//!      `transition_max_s` of the rise — its speed below `approach_pause` × its peak, the
-//!      motion going on after it rather than turning back (that is the articulation's peak) —
+//!      more motion, the move into it one movement: without a pause on its way, below), or,
+//!      without such a hold, a pause of the move from rest within
+//!      `transition_max_s` of the rise — its first slowing (an approach is one movement: a
+//!      pause after the speed has risen again is the articulation's), when its speed falls
+//!      below `approach_pause` × its peak there, the motion going on after it rather than
+//!      turning back (that is the articulation's peak) —
 //!      or, without a pause, where the path bends off the straight line an approach runs on
 //!      (every channel in step, within 0.3 × the noise floor), is the approach, left out —
 //!      provided the move took every channel straight from rest, and unless, over the
@@ -64,7 +67,11 @@
 //!      cycles (Pearson r ≥ `approach_scaling`, 8 or more of them): a speaker's approach takes
 //!      its own time, what belongs to the articulation lasts in proportion to it, so such
 //!      moves are kept;
-//!    - else the cycle starts at the foot of the rise.
+//!    - else the cycle starts at the foot of the rise; for a cycle that ends on a held target,
+//!      a quarter period of the low-pass's cut-off after it (`1 / (4 · lowpass_hz)`, one frame
+//!      at 12 Hz): such a cycle leaves rest at once, and the zero-phase filter spreads that
+//!      onset earlier by about as much (a cycle that returns to rest by itself eases out of
+//!      rest, and its foot at the noise floor is already past its start).
 //!
 //!    With `rest` the cycle is the whole excursion, rest to rest, and the fused cycle is pinned
 //!    to the rest pose at both ends.
@@ -90,25 +97,35 @@
 //! (`Settings::random`: 30 or 60 Hz, repetitions of 0.5–1.9 × the cycle's second, amplitudes
 //! ±5–30 % about rest, rest gaps of 0.1–1.6 s, approaches from rest of 0–0.2 s, tracking noise
 //! and tremor up to 0.015, lost-tracking bursts), against the source cycle on its nine most
-//! active channels, with the default configuration (2026-12-22; in brackets, before the cycle
-//! starts, the rest and the quiet speed were read as described here):
-//! - seeds 1–8, 40 s captures (developed on): 78 of 104 builds meet the bar (mean PCC
-//!   ≥ 0.95 and RMSE ≤ 0.03) (47), mean PCC 0.987 (0.930);
-//! - seeds 101–110, 60 s (one choice made on them, the bend tolerance): 93 of 130 (48), mean
-//!   PCC 0.985 (0.925);
-//! - seeds 201–210, 60 s, never tuned on: 111 of 130 (60), mean PCC 0.989 (0.913).
+//! active channels, with the default configuration (2026-12-22, measured by
+//! `lipcore/examples/build_recovery.rs`; in brackets, before only the first slowing of a move
+//! from rest was read as its pause (into a hold too) and the foot corrected for the filter's
+//! spread, then before the cycle starts, the rest and the quiet speed were read as described
+//! here):
+//! - seeds 1–3, 40 s (the recovery test's): 12, 11 and 11 of 13 builds meet the bar
+//!   (mean PCC ≥ 0.95 and RMSE ≤ 0.03) (11, 10, 9);
+//! - seeds 1–8, 40 s captures (developed on): 88 of 104 (78; 47), mean PCC 0.989 (0.987;
+//!   0.930);
+//! - seeds 101–110, 60 s (developed on): 102 of 130 (93; 48), mean PCC 0.986 (0.985; 0.925);
+//! - seeds 201–210, 60 s, never tuned on: 112 of 130 (111; 60), mean PCC 0.989 (0.989; 0.913).
 //!
-//! Over those 28 sets, `V1_BPM` meets the bar in 28, `V3_D` 28, `V7_ZH` 27, `V9_O` 27,
-//! `V6_ZCS` 26, `V14_AI` 26, `V8_A` 24, `V11_I` 23, `V10_E` 19, `V4_GKH` 17, `V12_U` 16,
-//! `V5_JQX` 12, `V13_V` 11. What is left: `V12_U` (mean PCC 0.95–0.96: its approach from rest
-//! runs on into its fast first movement, so a short one cannot always be told from the
-//! articulation), `V13_V` (0.97–0.98: the reverse, its own straight first rise sometimes read
-//! as an approach) and the RMSE of `V5_JQX`, `V13_V`, `V4_GKH` (0.03–0.06 on average). The RMSE
-//! bar is also bounded by the captures themselves: the fused amplitude is the mean of the
-//! repetitions' random amplitudes, so with ±30 % amplitudes and 20–30 repetitions it is off by
-//! a few per cent (with the amplitudes fixed, about a tenth more of the builds meet the bar).
+//! Over those 28 sets, `V1_BPM` meets the bar in 28, `V3_D` 28, `V9_O` 28, `V7_ZH` 27,
+//! `V6_ZCS` 26, `V14_AI` 26, `V8_A` 25, `V11_I` 23, `V5_JQX` 22, `V10_E` 20, `V12_U` 19,
+//! `V4_GKH` 18, `V13_V` 12. What is left is where a cycle starts when the capture cannot say:
+//! `V13_V` opens with a fast rise from near rest that slows at a tenth of the cycle, and when
+//! the approach from rest is a jump that slowing is read as the approach's pause (or, with a
+//! slow approach, the approach is kept); `V10_E` opens with a tenth of a cycle drifting within
+//! 0.05 of rest, too short for a lead posture and, under tracking noise and an approach of
+//! the same size, not to be told from rest; `V12_U` (mean PCC 0.92–0.95) needs its start to
+//! the frame, and the bend that ends its approach is found only to ±3 frames; `V4_GKH`'s first
+//! fast rise into a hold is read as an approach into a hold when the approach is a jump. Moves
+//! from rest that last a few frames are too short for their durations to show whether they
+//! scale with the repetition (`approach_scaling`). The RMSE bar is also bounded by the
+//! captures themselves: the fused amplitude is the mean of the repetitions' random
+//! amplitudes, so with ±30 % amplitudes and 20–30 repetitions it is off by a few per cent
+//! (about a quarter of the builds that miss the bar meet it with the source's amplitude).
 //! The round trip (S1–S4 generated with a library built from such captures and with its
-//! source) keeps jawOpen PCC ≥ 0.998 for the published library and ≥ 0.959 for ours
+//! source) keeps jawOpen PCC ≥ 0.998 for the published library and ≥ 0.962 for ours
 //! (`lipcore/tests/library_build.rs`).
 
 use serde::{Deserialize, Serialize};
@@ -142,7 +159,7 @@ pub struct BuildConfig {
     pub frames: usize,
     /// Rate the takes are resampled to before processing, Hz (default 60).
     pub sample_rate_hz: f64,
-    /// Cut-off of the zero-phase Butterworth low-pass, Hz (default 8: above the articulation,
+    /// Cut-off of the zero-phase Butterworth low-pass, Hz (default 12: above the articulation,
     /// below ARKit's frame-to-frame jitter; 0 turns the filter off).
     pub lowpass_hz: f64,
     /// How many of the viseme's most active channels drive segmentation and alignment
@@ -1069,8 +1086,18 @@ fn cycle_start(
             approach: None,
         };
     }
+    // The zero-phase low-pass spreads a movement's onset earlier by about a quarter period of
+    // its cut-off. A cycle that ends on a held target leaves rest at once (a jump or a fast
+    // approach to its first pose), so its foot at rest lies that much before its first frame;
+    // one that returns to rest by itself eases out of rest, and its foot at the noise floor is
+    // already past its start.
+    let spread = if config.ends == Ends::Articulation && held_end && at(rise) <= noise {
+        onset_spread(config)
+    } else {
+        0
+    };
     let plain = Start {
-        plain: rise,
+        plain: (rise + spread).min(seg.end),
         approach: None,
     };
     if config.ends == Ends::Rest || !held_end {
@@ -1085,16 +1112,6 @@ fn cycle_start(
             (rise..=to).all(|i| (lo..=hi).contains(&s.value(c, i)))
         })
     };
-    if let Some(start) = lead_hold.filter(|&h| h > rise && straight(h)) {
-        return Start {
-            approach: Some(start),
-            ..plain
-        };
-    }
-    // No lead posture: a fast move from rest that pauses (its speed falls below half its
-    // peak, the motion going on the same way after) within `transition_max_s` is the approach.
-    let transition = (config.transition_max_s * rate).round() as usize;
-    let last = (rise + transition).min(seg.end.saturating_sub(2));
     let velocity = |i: usize| -> Vec<f64> {
         active
             .iter()
@@ -1104,27 +1121,47 @@ fn cycle_start(
             .collect()
     };
     let speed = |i: usize| velocity(i).iter().map(|v| v * v).sum::<f64>().sqrt();
-    let mut peak = 0.0f64;
-    for m in rise + 1..last {
-        let (before, here, after) = (speed(m - 1), speed(m), speed(m + 1));
-        peak = peak.max(before);
-        if here <= before && here < after && here < config.approach_pause * peak {
-            if at(m) > 2.0 * noise {
-                // A pause, not the articulation turning back (its peak): no channel goes back
-                // the way it came within `hold` frames.
-                let turns_back = active.iter().any(|&c| {
-                    let (v0, vm) = (s.value(c, rise), s.value(c, m));
-                    let way = (vm - v0).signum();
-                    (m + 1..=(m + hold).min(seg.end)).any(|i| (s.value(c, i) - vm) * way < -tol)
-                });
-                if !turns_back && straight(m) {
-                    return Start {
-                        approach: Some(m),
-                        ..plain
-                    };
-                }
+    // The first slowing of the move from rest before `to`, if it slows to a pause (below
+    // `approach_pause` × its peak, away from rest).
+    let first_pause = |to: usize| -> Option<usize> {
+        let mut peak = 0.0f64;
+        for m in rise + 1..to {
+            let (before, here, after) = (speed(m - 1), speed(m), speed(m + 1));
+            peak = peak.max(before);
+            if here <= before && here < after {
+                return (here < config.approach_pause * peak && at(m) > 2.0 * noise).then_some(m);
             }
-            break;
+        }
+        None
+    };
+    // An approach into a hold is one movement: one that pauses on its way has ended before.
+    if let Some(start) = lead_hold.filter(|&h| h > rise && straight(h) && first_pause(h).is_none())
+    {
+        return Start {
+            approach: Some(start),
+            ..plain
+        };
+    }
+    // No lead posture: a fast move from rest whose first slowing is a pause (its speed falls
+    // below `approach_pause` × its peak, the motion going on the same way after) within
+    // `transition_max_s` is the approach.
+    let transition = (config.transition_max_s * rate).round() as usize;
+    let last = (rise + transition).min(seg.end.saturating_sub(2));
+    // Only the first slowing is read: an approach is one movement, so a pause after the speed
+    // has risen again ends a movement of the articulation's own.
+    if let Some(m) = first_pause(last) {
+        // A pause, not the articulation turning back (its peak): no channel goes back the way
+        // it came within `hold` frames.
+        let turns_back = active.iter().any(|&c| {
+            let (v0, vm) = (s.value(c, rise), s.value(c, m));
+            let way = (vm - v0).signum();
+            (m + 1..=(m + hold).min(seg.end)).any(|i| (s.value(c, i) - vm) * way < -tol)
+        });
+        if !turns_back && straight(m) {
+            return Start {
+                approach: Some(m),
+                ..plain
+            };
         }
     }
     // Nor a pause: an approach runs on a straight line from rest (every channel in step), so
@@ -1137,6 +1174,16 @@ fn cycle_start(
             ..plain
         },
         _ => plain,
+    }
+}
+
+/// How much earlier, in frames, the low-pass makes a movement's onset appear: a quarter
+/// period of its cut-off (`1 / (4 · lowpass_hz)`; 21 ms at 12 Hz), none without the filter.
+fn onset_spread(config: &BuildConfig) -> usize {
+    if config.lowpass_hz > 0.0 {
+        (config.sample_rate_hz / (4.0 * config.lowpass_hz)).round() as usize
+    } else {
+        0
     }
 }
 
