@@ -147,4 +147,5 @@ fn the_loop_runs_on_the_twin_and_refuses_what_does_not_belong_to_the_plan() {
         2,
     );
     assert!(stderr.contains("plan.json"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

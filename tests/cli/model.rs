@@ -27,6 +27,7 @@ fn design_rederives_the_committed_head14_byte_for_byte() {
         "models/head14.toml has drifted from its design: run `lipbench model design \
          models/head14.design.toml --out models/head14.toml` and commit it"
     );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -85,6 +86,7 @@ fn design_refuses_to_overwrite_its_inputs_and_names_a_bad_field() {
         assert!(stderr.contains(expected), "{stderr}");
         assert!(!out.exists());
     }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The published library (`../shared/reference/visemes-hust`) reaches further than ours: the
@@ -166,6 +168,7 @@ fn design_for_the_published_library_plays_s1_to_s4_without_a_clamp() {
         );
         assert_eq!(clamp, 0.0, "{name}: a command was clamped");
     }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -178,6 +181,7 @@ fn export_writes_the_mjcf_of_the_built_in_model() {
     let model = sim::model::HeadModel::embedded_default().unwrap();
     let expected = sim::mjcf::to_mjcf(&model, &sim::mjcf::MjcfOptions::default()).unwrap();
     assert_eq!(xml, expected);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -220,4 +224,5 @@ fn export_refuses_to_overwrite_its_model_and_names_an_unexpressible_field() {
     );
     assert!(stderr.contains("cables[11].pulley_radius_m"), "{stderr}");
     assert!(!dir.join("m.xml").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }
