@@ -166,7 +166,11 @@ mod tests {
         }
         // The tie found by the property test below.
         let tie = 216117.73711182812 * 10f64.powi(6);
-        assert_eq!(format!("{tie:.6}"), "216117737111.828125", "exactly halfway");
+        assert_eq!(
+            format!("{tie:.6}"),
+            "216117737111.828125",
+            "exactly halfway"
+        );
         assert_eq!(format!("{tie}"), "216117737111.82813");
         assert_eq!(shortest(tie), "216117737111.82812");
         assert_eq!(as_display(tie), Ok(()));
