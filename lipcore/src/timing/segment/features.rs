@@ -157,41 +157,14 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
     // side rather than in series so the filters' latencies overlap. The total energy is each
     // frame's variance: a DC offset is not speech (and a filter for it would ring into the
     // silence after the speech).
-    let mut low = Biquad::new(rate, config.low_band_hz, false);
-    let mut rumble = OnePole::new(rate, 60.0);
-    let mut high = Biquad::new(rate, config.high_band_hz, true);
+    let low = Biquad::new(rate, config.low_band_hz, false);
+    let rumble = OnePole::new(rate, 60.0);
+    let high = Biquad::new(rate, config.high_band_hz, true);
     // The low band, decimated by block means to about 2 kHz, for the F0 track.
     let factor = ((rate / VOICING_RATE_HZ).floor() as usize).max(1);
-    let mut decimated = Vec::with_capacity(audio.samples.len() / factor + 1);
-    let (mut acc, mut filled) = (0.0f64, 0usize);
-    let mut total_ms = Vec::with_capacity(n_frames);
-    let mut low_ms = Vec::with_capacity(n_frames);
-    let mut high_ms = Vec::with_capacity(n_frames);
-    for chunk in audio.samples.chunks(hop) {
-        let (mut t, mut sum, mut l, mut h) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-        for &s in chunk {
-            let x = f64::from(s);
-            let y = low.step(x) - rumble.step(x);
-            let z = high.step(x);
-            t += x * x;
-            sum += x;
-            l += y * y;
-            h += z * z;
-            acc += y;
-            filled += 1;
-            if filled == factor {
-                decimated.push(acc / factor as f64);
-                (acc, filled) = (0.0, 0);
-            }
-        }
-        low.flush();
-        rumble.flush();
-        high.flush();
-        let n = chunk.len() as f64;
-        total_ms.push((t / n - (sum / n) * (sum / n)).max(0.0));
-        low_ms.push(l / n);
-        high_ms.push(h / n);
-    }
+    let bands = band_pass(&audio.samples, hop, factor, Filters { low, rumble, high });
+    let (total_ms, low_ms, high_ms, mut decimated) =
+        (bands.total_ms, bands.low_ms, bands.high_ms, bands.decimated);
     let width = ((config.valley_window_s / hop_s).round() as usize).max(1) | 1;
     let total_db: Vec<f64> = total_ms.iter().map(|&v| to_db(v)).collect();
     let (floor_db, peak_db) = adaptive_levels(&total_ms, hop_s, config);
@@ -242,6 +215,154 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
         high_snr_db,
         peak_db,
     }
+}
+
+/// What the per-sample pass gives: per frame, the mean squares of the whole signal (its
+/// variance), the low band and the high band; and the low band decimated by block means.
+struct Bands {
+    total_ms: Vec<f64>,
+    low_ms: Vec<f64>,
+    high_ms: Vec<f64>,
+    decimated: Vec<f64>,
+}
+
+/// Samples per block of [`band_pass`]'s two inner loops.
+const BLOCK: usize = 256;
+
+/// The three filters of the per-sample pass.
+struct Filters {
+    low: Biquad,
+    rumble: OnePole,
+    high: Biquad,
+}
+
+/// The running sums of one frame, and the block mean being summed for the F0 track.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    /// Σ x².
+    squares: f64,
+    /// Σ x.
+    sum: f64,
+    /// Σ of the low band squared.
+    low: f64,
+    /// Σ of the high band squared.
+    high: f64,
+    /// Σ of the low band over the current block mean's samples so far …
+    mean_acc: f64,
+    /// … and how many those are.
+    mean_filled: usize,
+}
+
+/// The per-sample pass over `samples`: the low band (`filters.low` less the `rumble`
+/// one-pole), the high band, each frame's (`hop` samples) energies and the low band's block
+/// means over `factor` samples.
+///
+/// The arithmetic is that of one loop doing everything per sample — the same operations on
+/// the same values in the same order — split, over each block of up to [`BLOCK`] samples of a
+/// frame, into two loops in functions of their own: [`filter_block`], the three filters,
+/// whose recursions are the pass's critical path; and [`sum_block`], the sums and block means,
+/// chains independent of the filters. As one loop inside `analyze` the compiler kept the
+/// filters' states and the sums in memory, on the stack, which lengthened every recursion by
+/// a store and a load: the pass ran about twice as slowly. The states are flushed at the end
+/// of every frame, as before.
+fn band_pass(samples: &[f32], hop: usize, factor: usize, mut filters: Filters) -> Bands {
+    let n_frames = samples.len().div_ceil(hop);
+    let mut out = Bands {
+        total_ms: Vec::with_capacity(n_frames),
+        low_ms: Vec::with_capacity(n_frames),
+        high_ms: Vec::with_capacity(n_frames),
+        decimated: Vec::with_capacity(samples.len() / factor + 1),
+    };
+    let mut low_band = [0.0f64; BLOCK];
+    let mut high_band = [0.0f64; BLOCK];
+    let mut block_means = [0.0f64; BLOCK];
+    let mut sums = Sums::default();
+    for chunk in samples.chunks(hop) {
+        (sums.squares, sums.sum, sums.low, sums.high) = (0.0, 0.0, 0.0, 0.0);
+        for block in chunk.chunks(BLOCK) {
+            filter_block(block, &mut filters, &mut low_band, &mut high_band);
+            let means = sum_block(
+                block,
+                &low_band,
+                &high_band,
+                factor,
+                &mut sums,
+                &mut block_means,
+            );
+            out.decimated
+                .extend_from_slice(block_means.get(..means).unwrap_or_default());
+        }
+        filters.low.flush();
+        filters.rumble.flush();
+        filters.high.flush();
+        let n = chunk.len() as f64;
+        let (t, sum) = (sums.squares, sums.sum);
+        out.total_ms.push((t / n - (sum / n) * (sum / n)).max(0.0));
+        out.low_ms.push(sums.low / n);
+        out.high_ms.push(sums.high / n);
+    }
+    out
+}
+
+/// Runs the filters over `block`: the low band (less the rumble) into `low_band`, the high
+/// band into `high_band` (both at least as long as `block`).
+#[inline(never)]
+fn filter_block(block: &[f32], filters: &mut Filters, low_band: &mut [f64], high_band: &mut [f64]) {
+    let (mut low, mut rumble, mut high) = (filters.low, filters.rumble, filters.high);
+    for ((&s, y), z) in block.iter().zip(low_band).zip(high_band) {
+        let x = f64::from(s);
+        *y = low.step(x) - rumble.step(x);
+        *z = high.step(x);
+    }
+    (filters.low, filters.rumble, filters.high) = (low, rumble, high);
+}
+
+/// Adds `block` and its two bands to the frame's `sums`, and writes the block means of the low
+/// band (over `factor` samples) completed in it to `means`; returns how many.
+#[inline(never)]
+fn sum_block(
+    block: &[f32],
+    low_band: &[f64],
+    high_band: &[f64],
+    factor: usize,
+    sums: &mut Sums,
+    means: &mut [f64],
+) -> usize {
+    let Sums {
+        squares: mut t,
+        mut sum,
+        low: mut l,
+        high: mut h,
+        mean_acc: mut acc,
+        mean_filled: mut filled,
+    } = *sums;
+    let scale = factor as f64;
+    let mut done = 0;
+    for ((&s, &y), &z) in block.iter().zip(low_band).zip(high_band) {
+        let x = f64::from(s);
+        t += x * x;
+        sum += x;
+        l += y * y;
+        h += z * z;
+        acc += y;
+        filled += 1;
+        if filled == factor {
+            if let Some(m) = means.get_mut(done) {
+                *m = acc / scale;
+            }
+            done += 1;
+            (acc, filled) = (0.0, 0);
+        }
+    }
+    *sums = Sums {
+        squares: t,
+        sum,
+        low: l,
+        high: h,
+        mean_acc: acc,
+        mean_filled: filled,
+    };
+    done
 }
 
 /// The window of the long noise floor, seconds (see `adaptive_levels`).
@@ -298,6 +419,7 @@ fn voicing(track: &Decimated<'_>, audible: &[bool]) -> Vec<f64> {
     let min_lag = ((rate / F0_MAX_HZ).floor() as usize).max(1);
     let max_lag = ((rate / F0_MIN_HZ).ceil() as usize).max(min_lag + 1);
     let mut out = vec![0.0; n_frames];
+    let mut scratch = Scratch::new(window + max_lag);
     let mut k = 0;
     while k < n_frames {
         if !audible.get(k..k + 2).unwrap_or_default().contains(&true)
@@ -317,7 +439,7 @@ fn voicing(track: &Decimated<'_>, audible: &[bool]) -> Vec<f64> {
         };
         let value = x
             .get(from..from + window + max_lag)
-            .map_or(0.0, |seg| periodicity(seg, &lags));
+            .map_or(0.0, |seg| periodicity(seg, &lags, &mut scratch));
         for v in out.iter_mut().skip(k).take(2) {
             *v = value;
         }
@@ -345,7 +467,7 @@ struct Lags {
 /// not at least twice the floor (under 0 dB local SNR) nothing is subtracted: the floor is
 /// the minimum of the noise, an under-estimate, so the correction never more than doubles a
 /// noise-only frame's chance correlation, and noise stays unvoiced.
-fn periodicity(seg: &[f64], lags: &Lags) -> f64 {
+fn periodicity(seg: &[f64], lags: &Lags, scratch: &mut Scratch) -> f64 {
     let &Lags {
         window,
         min_lag,
@@ -353,15 +475,7 @@ fn periodicity(seg: &[f64], lags: &Lags) -> f64 {
         noise,
     } = lags;
     let mean = seg.iter().sum::<f64>() / seg.len().max(1) as f64;
-    let centred: Vec<f64> = seg.iter().map(|v| v - mean).collect();
-    // Energies of every window position from prefix sums of squares.
-    let mut prefix = Vec::with_capacity(centred.len() + 1);
-    let mut acc = 0.0;
-    prefix.push(0.0);
-    for v in &centred {
-        acc += v * v;
-        prefix.push(acc);
-    }
+    let (centred, prefix) = scratch.centre(seg, mean);
     let energy = |from: usize| match (prefix.get(from), prefix.get(from + window)) {
         (Some(a), Some(b)) => b - a,
         _ => 0.0,
@@ -375,21 +489,71 @@ fn periodicity(seg: &[f64], lags: &Lags) -> f64 {
     }
     let denoised = |e: f64| if e >= 2.0 * noise { e - noise } else { e };
     let e0 = denoised(e0);
+    let correlation = |lag: usize, dot: f64| dot / (e0 * denoised(energy(lag))).sqrt().max(1e-30);
     let mut best = 0.0f64;
     let mut past_zero = false;
-    for lag in 1..=max_lag {
-        let Some(tail) = centred.get(lag..lag + window) else {
-            break;
-        };
-        let r = dot(head, tail) / (e0 * denoised(energy(lag))).sqrt().max(1e-30);
+    let mut take = |lag: usize, r: f64| {
         if r < 0.0 {
             past_zero = true;
         }
         if past_zero && lag >= min_lag {
             best = best.max(r);
         }
+    };
+    // Two lags at a time (the same products and sums for each lag as one at a time, so the
+    // same correlations; the two dot products' chains overlap).
+    let last = max_lag.min(centred.len().saturating_sub(window));
+    let mut lag = 1;
+    while lag < last {
+        let (Some(a), Some(b)) = (
+            centred.get(lag..lag + window),
+            centred.get(lag + 1..lag + 1 + window),
+        ) else {
+            break;
+        };
+        let (da, db) = dot2(head, a, b);
+        take(lag, correlation(lag, da));
+        take(lag + 1, correlation(lag + 1, db));
+        lag += 2;
+    }
+    if lag == last
+        && let Some(tail) = centred.get(lag..lag + window)
+    {
+        take(lag, correlation(lag, dot(head, tail)));
     }
     best.min(1.0)
+}
+
+/// The buffers of [`periodicity`], allocated once per clip rather than once per frame.
+struct Scratch {
+    /// The segment less its mean.
+    centred: Vec<f64>,
+    /// Prefix sums of `centred`'s squares (one longer).
+    prefix: Vec<f64>,
+}
+
+impl Scratch {
+    fn new(len: usize) -> Scratch {
+        Scratch {
+            centred: Vec::with_capacity(len),
+            prefix: Vec::with_capacity(len + 1),
+        }
+    }
+
+    /// `seg` less `mean`, and the prefix sums of its squares (energies of every window
+    /// position).
+    fn centre(&mut self, seg: &[f64], mean: f64) -> (&[f64], &[f64]) {
+        self.centred.clear();
+        self.centred.extend(seg.iter().map(|v| v - mean));
+        self.prefix.clear();
+        self.prefix.resize(self.centred.len() + 1, 0.0);
+        let mut acc = 0.0;
+        for (p, v) in self.prefix.iter_mut().skip(1).zip(&self.centred) {
+            acc += v * v;
+            *p = acc;
+        }
+        (&self.centred, &self.prefix)
+    }
 }
 
 /// A frame is noise when its 20 ms energy is within this of the adaptive floor, dB.
@@ -466,6 +630,42 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
         }
     }
     lanes.iter().sum::<f64>() + tail
+}
+
+/// [`dot`] of `head` with `a` and with `b` at once: for each, the same products in the same
+/// lanes, summed in the same order, as `dot` does (so the same bits); the two chains of sums
+/// are independent and overlap.
+fn dot2(head: &[f64], a: &[f64], b: &[f64]) -> (f64, f64) {
+    let mut lanes_a = [0.0f64; 4];
+    let mut lanes_b = [0.0f64; 4];
+    let (ch, ca, cb) = (head.chunks_exact(4), a.chunks_exact(4), b.chunks_exact(4));
+    let tail_a: f64 = ch
+        .remainder()
+        .iter()
+        .zip(ca.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let tail_b: f64 = ch
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for ((h, x), y) in ch.zip(ca).zip(cb) {
+        for (((la, lb), p), (q, r)) in lanes_a
+            .iter_mut()
+            .zip(lanes_b.iter_mut())
+            .zip(h)
+            .zip(x.iter().zip(y))
+        {
+            *la += p * q;
+            *lb += p * r;
+        }
+    }
+    (
+        lanes_a.iter().sum::<f64>() + tail_a,
+        lanes_b.iter().sum::<f64>() + tail_b,
+    )
 }
 
 /// The noise floor at each frame, dBFS: the quietest 20 ms of the surrounding
