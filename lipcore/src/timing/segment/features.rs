@@ -226,7 +226,7 @@ struct Bands {
     decimated: Vec<f64>,
 }
 
-/// Samples per block of [`band_pass`]'s two inner loops.
+/// Samples per block of [`band_pass`] (the size of its buffer of block means).
 const BLOCK: usize = 256;
 
 /// The three filters of the per-sample pass.
@@ -257,14 +257,11 @@ struct Sums {
 /// one-pole), the high band, each frame's (`hop` samples) energies and the low band's block
 /// means over `factor` samples.
 ///
-/// The arithmetic is that of one loop doing everything per sample — the same operations on
-/// the same values in the same order — split, over each block of up to [`BLOCK`] samples of a
-/// frame, into two loops in functions of their own: [`filter_block`], the three filters,
-/// whose recursions are the pass's critical path; and [`sum_block`], the sums and block means,
-/// chains independent of the filters. As one loop inside `analyze` the compiler kept the
-/// filters' states and the sums in memory, on the stack, which lengthened every recursion by
-/// a store and a load: the pass ran about twice as slowly. The states are flushed at the end
-/// of every frame, as before.
+/// The per-sample work is [`block_pass`]'s, over each block of up to [`BLOCK`] samples of a
+/// frame: the same operations on the same values in the same order as when it was a loop
+/// inside `analyze`; there the compiler kept the filters' states and the sums on the stack,
+/// which lengthened every recursion by a store and a load, and the pass ran at about half the
+/// speed. The states are flushed at the end of every frame, as before.
 fn band_pass(samples: &[f32], hop: usize, factor: usize, mut filters: Filters) -> Bands {
     let n_frames = samples.len().div_ceil(hop);
     let mut out = Bands {
@@ -273,22 +270,12 @@ fn band_pass(samples: &[f32], hop: usize, factor: usize, mut filters: Filters) -
         high_ms: Vec::with_capacity(n_frames),
         decimated: Vec::with_capacity(samples.len() / factor + 1),
     };
-    let mut low_band = [0.0f64; BLOCK];
-    let mut high_band = [0.0f64; BLOCK];
     let mut block_means = [0.0f64; BLOCK];
     let mut sums = Sums::default();
     for chunk in samples.chunks(hop) {
         (sums.squares, sums.sum, sums.low, sums.high) = (0.0, 0.0, 0.0, 0.0);
         for block in chunk.chunks(BLOCK) {
-            filter_block(block, &mut filters, &mut low_band, &mut high_band);
-            let means = sum_block(
-                block,
-                &low_band,
-                &high_band,
-                factor,
-                &mut sums,
-                &mut block_means,
-            );
+            let means = block_pass(block, &mut filters, factor, &mut sums, &mut block_means);
             out.decimated
                 .extend_from_slice(block_means.get(..means).unwrap_or_default());
         }
@@ -304,30 +291,22 @@ fn band_pass(samples: &[f32], hop: usize, factor: usize, mut filters: Filters) -
     out
 }
 
-/// Runs the filters over `block`: the low band (less the rumble) into `low_band`, the high
-/// band into `high_band` (both at least as long as `block`).
+/// Runs the filters over `block`, adds it and its two bands to the frame's `sums` and writes
+/// the block means of the low band (over `factor` samples) completed in it to `means`;
+/// returns how many. Not inlined, so that the states and sums live in registers: the three
+/// filters' recursions (four dependent operations per sample for a biquad) are the whole
+/// pass's critical path, and the rest fits in their shadow. The block means go to `means`, a
+/// buffer on the stack, rather than straight into a vector: a possible reallocation in the
+/// loop would spill the sums to memory.
 #[inline(never)]
-fn filter_block(block: &[f32], filters: &mut Filters, low_band: &mut [f64], high_band: &mut [f64]) {
-    let (mut low, mut rumble, mut high) = (filters.low, filters.rumble, filters.high);
-    for ((&s, y), z) in block.iter().zip(low_band).zip(high_band) {
-        let x = f64::from(s);
-        *y = low.step(x) - rumble.step(x);
-        *z = high.step(x);
-    }
-    (filters.low, filters.rumble, filters.high) = (low, rumble, high);
-}
-
-/// Adds `block` and its two bands to the frame's `sums`, and writes the block means of the low
-/// band (over `factor` samples) completed in it to `means`; returns how many.
-#[inline(never)]
-fn sum_block(
+fn block_pass(
     block: &[f32],
-    low_band: &[f64],
-    high_band: &[f64],
+    filters: &mut Filters,
     factor: usize,
     sums: &mut Sums,
     means: &mut [f64],
 ) -> usize {
+    let (mut low, mut rumble, mut high) = (filters.low, filters.rumble, filters.high);
     let Sums {
         squares: mut t,
         mut sum,
@@ -338,8 +317,10 @@ fn sum_block(
     } = *sums;
     let scale = factor as f64;
     let mut done = 0;
-    for ((&s, &y), &z) in block.iter().zip(low_band).zip(high_band) {
+    for &s in block {
         let x = f64::from(s);
+        let y = low.step(x) - rumble.step(x);
+        let z = high.step(x);
         t += x * x;
         sum += x;
         l += y * y;
@@ -354,6 +335,7 @@ fn sum_block(
             (acc, filled) = (0.0, 0);
         }
     }
+    (filters.low, filters.rumble, filters.high) = (low, rumble, high);
     *sums = Sums {
         squares: t,
         sum,
