@@ -824,8 +824,9 @@ mod tests {
         // The voice's power is 0.67; noise of half that power: 3 dB local SNR.
         let noisy = voice_in_noise(len, 1.0, 0.335f64.sqrt());
         let floor = 0.335 * window as f64;
-        let raw = periodicity(&noisy, &lags(0.0));
-        let denoised = periodicity(&noisy, &lags(floor));
+        let mut scratch = Scratch::new(len);
+        let raw = periodicity(&noisy, &lags(0.0), &mut scratch);
+        let denoised = periodicity(&noisy, &lags(floor), &mut scratch);
         assert!(raw < 0.8, "noise pulls the correlation down: {raw}");
         assert!(
             denoised > 0.85,
@@ -833,7 +834,7 @@ mod tests {
         );
         // Noise alone, at its own floor: nothing is subtracted, it stays unvoiced.
         let noise = voice_in_noise(len, 0.0, 1.0);
-        let alone = periodicity(&noise, &lags(window as f64));
+        let alone = periodicity(&noise, &lags(window as f64), &mut scratch);
         assert!(alone < 0.6, "noise alone reads unvoiced: {alone}");
     }
 }
