@@ -309,6 +309,11 @@ impl Problem<'_> {
             .zip(kc_run)
             .zip(e_run);
         for (((((&prev, entry), bp), &kq), &kc), &e) in runs {
+            // An unreachable predecessor gives an infinite candidate, which never improves
+            // on an entry (nor does NaN): skip its arithmetic.
+            if prev == f64::INFINITY {
+                continue;
+            }
             let ln_d = match ln_table.get_mut(kq).and_then(|row| row.get_mut(kc)) {
                 Some(Some(v)) => *v,
                 Some(cell) => {
