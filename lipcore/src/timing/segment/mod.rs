@@ -682,7 +682,7 @@ pub(crate) fn timeline(
     if a.samples.is_empty() {
         return Err(audio_error("the audio holds no samples".to_string()));
     }
-    if let Some(k) = a.samples.iter().position(|s| !s.is_finite()) {
+    if let Some(k) = first_non_finite(&a.samples) {
         return Err(audio_error(format!("sample {k} is not a finite number")));
     }
     let (_, after) = super::pauses_after_syllables(transcript);
@@ -756,6 +756,23 @@ pub(crate) fn timeline(
     ))
 }
 
+/// The index of the first sample that is NaN or infinite. A block of samples is tested
+/// whole, without stopping at the first bad one, so that the test is a few vector
+/// instructions per block rather than a branch per sample (a search that stops early cost
+/// as much as a twentieth of the timing of clean audio); only a block that holds one is
+/// searched.
+fn first_non_finite(samples: &[f32]) -> Option<usize> {
+    const BLOCK: usize = 256;
+    samples
+        .chunks(BLOCK)
+        .enumerate()
+        .find(|(_, block)| block.iter().fold(false, |bad, s| bad | !s.is_finite()))
+        .and_then(|(b, block)| {
+            let k = block.iter().position(|s| !s.is_finite())?;
+            Some(b * BLOCK + k)
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -769,6 +786,18 @@ mod tests {
             obstruent_onset: false,
             pause_after,
         }
+    }
+
+    #[test]
+    fn the_first_non_finite_sample_is_found_in_any_block() {
+        let mut samples = vec![0.5f32; 1000];
+        assert_eq!(first_non_finite(&samples), None);
+        assert_eq!(first_non_finite(&[]), None);
+        samples[700] = f32::INFINITY;
+        samples[900] = f32::NAN;
+        assert_eq!(first_non_finite(&samples), Some(700));
+        samples[3] = f32::NAN;
+        assert_eq!(first_non_finite(&samples), Some(3));
     }
 
     #[test]
