@@ -482,26 +482,29 @@ fn periodicity(seg: &[f64], lags: &Lags, scratch: &mut Scratch) -> f64 {
             best = best.max(r);
         }
     };
-    // Two lags at a time (the same products and sums for each lag as one at a time, so the
-    // same correlations; the two dot products' chains overlap).
+    // Four lags at a time (the same products and sums for each lag as one at a time, so the
+    // same correlations; the four dot products' chains overlap), then the last few alone.
     let last = max_lag.min(centred.len().saturating_sub(window));
+    let tail_at = |lag: usize| centred.get(lag..lag + window);
     let mut lag = 1;
-    while lag < last {
-        let (Some(a), Some(b)) = (
-            centred.get(lag..lag + window),
-            centred.get(lag + 1..lag + 1 + window),
+    while lag + 3 <= last {
+        let (Some(a), Some(b), Some(c), Some(d)) = (
+            tail_at(lag),
+            tail_at(lag + 1),
+            tail_at(lag + 2),
+            tail_at(lag + 3),
         ) else {
             break;
         };
-        let (da, db) = dot2(head, a, b);
-        take(lag, correlation(lag, da));
-        take(lag + 1, correlation(lag + 1, db));
-        lag += 2;
+        for (k, dot) in dot4(head, [a, b, c, d]).into_iter().enumerate() {
+            take(lag + k, correlation(lag + k, dot));
+        }
+        lag += 4;
     }
-    if lag == last
-        && let Some(tail) = centred.get(lag..lag + window)
-    {
+    while lag <= last {
+        let Some(tail) = tail_at(lag) else { break };
         take(lag, correlation(lag, dot(head, tail)));
+        lag += 1;
     }
     best.min(1.0)
 }
@@ -614,40 +617,32 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     lanes.iter().sum::<f64>() + tail
 }
 
-/// [`dot`] of `head` with `a` and with `b` at once: for each, the same products in the same
-/// lanes, summed in the same order, as `dot` does (so the same bits); the two chains of sums
+/// [`dot`] of `head` with each of `tails` at once: for each, the same products in the same
+/// lanes, summed in the same order, as `dot` does (so the same bits); the four chains of sums
 /// are independent and overlap.
-fn dot2(head: &[f64], a: &[f64], b: &[f64]) -> (f64, f64) {
-    let mut lanes_a = [0.0f64; 4];
-    let mut lanes_b = [0.0f64; 4];
-    let (ch, ca, cb) = (head.chunks_exact(4), a.chunks_exact(4), b.chunks_exact(4));
-    let tail_a: f64 = ch
-        .remainder()
-        .iter()
-        .zip(ca.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    let tail_b: f64 = ch
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for ((h, x), y) in ch.zip(ca).zip(cb) {
-        for (((la, lb), p), (q, r)) in lanes_a
-            .iter_mut()
-            .zip(lanes_b.iter_mut())
-            .zip(h)
-            .zip(x.iter().zip(y))
-        {
-            *la += p * q;
-            *lb += p * r;
+fn dot4(head: &[f64], tails: [&[f64]; 4]) -> [f64; 4] {
+    let mut lanes = [[0.0f64; 4]; 4];
+    let chunks = tails.map(|t| t.chunks_exact(4));
+    let [c0, c1, c2, c3] = chunks.clone();
+    let heads = head.chunks_exact(4);
+    let head_tail = heads.remainder();
+    for ((((h, x0), x1), x2), x3) in heads.zip(c0).zip(c1).zip(c2).zip(c3) {
+        for (lane, x) in lanes.iter_mut().zip([x0, x1, x2, x3]) {
+            for ((l, p), q) in lane.iter_mut().zip(h).zip(x) {
+                *l += p * q;
+            }
         }
     }
-    (
-        lanes_a.iter().sum::<f64>() + tail_a,
-        lanes_b.iter().sum::<f64>() + tail_b,
-    )
+    let mut out = [0.0f64; 4];
+    for ((o, lane), c) in out.iter_mut().zip(&lanes).zip(chunks) {
+        let tail: f64 = head_tail
+            .iter()
+            .zip(c.remainder())
+            .map(|(x, y)| x * y)
+            .sum();
+        *o = lane.iter().sum::<f64>() + tail;
+    }
+    out
 }
 
 /// The noise floor at each frame, dBFS: the quietest 20 ms of the surrounding
