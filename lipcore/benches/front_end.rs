@@ -30,21 +30,21 @@
 //! segmentation's onset error against the clips' exact boundary files, so the figure is known
 //! to be for work that is right, not only fast.
 //!
-//! **Figures** (314.9 s of audio; a shared 2-core AMD EPYC at load 3.3–3.5; the two builds
-//! run back to back, `--save-baseline before` then `--baseline before`):
+//! **Figures** (314.9 s of audio; a shared 2-core AMD EPYC at load 1.9–3.5; the two builds
+//! run back to back, `--save-baseline before` then `--baseline before`, twice):
 //!
 //! | | d26f182 | after branch h18 |
 //! |---|---|---|
-//! | `decode+text+timing` | 188.6 ms (1,670× real time) | 104.9 ms (3,000×) |
-//! | `timing` | 187.7 ms | 104.2 ms |
+//! | `decode+text+timing` | 200–203 ms (1,550–1,570× real time) | 101–110 ms (2,860–3,130×) |
+//! | `timing` | 190–200 ms | 95–101 ms |
 //!
 //! h18 changed no bit of the results (`tests/front_end_bits.rs`): the per-sample band pass
 //! keeps its filter states in registers (`features::block_pass`), the F0 track allocates
-//! nothing per frame and takes two lags per dot product, the programme skips unreachable
-//! predecessors, and the check for non-finite samples is vectorised. The per-sample pass now
-//! takes about 4 ns a sample, near the latency of its biquad recursion (four dependent
-//! operations a sample) and under a third of `timing`; in a profile the F0 track is a fifth,
-//! the programme a sixth, the frame-rate passes the rest.
+//! nothing per frame and takes four lags per dot product, the programme skips unreachable
+//! predecessors, and the check for non-finite samples is vectorised. In a profile of
+//! `timing` after it, the per-sample pass (`block_pass`) is a third, about 4 ns a sample,
+//! near the latency of its biquad recursion (four dependent operations a sample); the rest
+//! of `analyze` (the F0 track, mostly) a quarter; the programme (`Problem::solve`) a sixth.
 //!
 //! Run: `cargo bench -p lipcore --bench front_end` (`LIPBENCH_BENCH_DETAIL=1` also prints every
 //! syllable's onset error in set-up).
