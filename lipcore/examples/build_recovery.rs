@@ -13,7 +13,7 @@
 //! against the truth of where the repetition lies), `-d` (a missed viseme's built cycle beside
 //! its source), `cfg={"lowpass_hz":15}` (configuration fields as JSON, the rest default).
 
-use lipcore::blendshape::Channel;
+use lipcore::blendshape::{Channel, Pose};
 use lipcore::library::build::{self, BuildConfig, Take};
 use lipcore::library::{LibraryOptions, VisemeLibrary};
 use lipcore::livelink::{self, ParseOptions};
@@ -111,14 +111,7 @@ fn main() {
                             // leave (a `g` mark: the bar is met at the source's amplitude).
                             let rest = library.rest();
                             let n = b.frames.len();
-                            let src: Vec<_> = (0..n)
-                                .map(|i| {
-                                    let x = i as f64 * (part.len() - 1) as f64 / (n - 1) as f64;
-                                    let k = (x.floor() as usize).min(part.len() - 1);
-                                    let nx = part.get(k + 1).unwrap_or(&part[k]);
-                                    part[k].lerp(nx, x - k as f64)
-                                })
-                                .collect();
+                            let src = resampled(&part, n);
                             let (mut sxy, mut sxx) = (0.0, 0.0);
                             for (p, q) in b.frames.iter().zip(&src) {
                                 for &c in &channels {
@@ -153,14 +146,7 @@ fn main() {
                         }
                         if dump && !ok {
                             let n = b.frames.len();
-                            let src: Vec<_> = (0..n)
-                                .map(|i| {
-                                    let x = i as f64 * (part.len() - 1) as f64 / (n - 1) as f64;
-                                    let k = (x.floor() as usize).min(part.len() - 1);
-                                    let nx = part.get(k + 1).unwrap_or(&part[k]);
-                                    part[k].lerp(nx, x - k as f64)
-                                })
-                                .collect();
+                            let src = resampled(&part, n);
                             println!(
                                 "  {id} built | source on {:?}",
                                 &channels[..5]
@@ -218,4 +204,17 @@ fn main() {
             names.join(", ")
         );
     }
+}
+
+/// `part` resampled linearly to `n` frames, end to end (the source viseme on the built one's
+/// frames).
+fn resampled(part: &[Pose], n: usize) -> Vec<Pose> {
+    (0..n)
+        .map(|i| {
+            let x = i as f64 * (part.len() - 1) as f64 / (n - 1) as f64;
+            let k = (x.floor() as usize).min(part.len() - 1);
+            let nx = part.get(k + 1).unwrap_or(&part[k]);
+            part[k].lerp(nx, x - k as f64)
+        })
+        .collect()
 }
