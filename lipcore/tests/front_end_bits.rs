@@ -316,16 +316,7 @@ fn digests() -> Vec<(String, u64, u64)> {
         }
     }
     if let Some(shared) = material::shared_dir("front_end_bits (chao1922)") {
-        let dir = shared.join("data/human-speech/chao1922");
-        let mut names: Vec<_> = std::fs::read_dir(&dir)
-            .unwrap()
-            .filter_map(|e| {
-                let p = e.unwrap().path();
-                (p.extension()? == "wav").then_some(p)
-            })
-            .collect();
-        names.sort();
-        for wav in names {
+        for wav in material::chao1922_wavs(&shared) {
             let name = wav.file_stem().unwrap().to_string_lossy().to_string();
             let audio = decode_wav(&name, &std::fs::read(&wav).unwrap()).unwrap();
             out.push((name, features_digest(&analyze(&audio, &config)), 0));

@@ -137,15 +137,7 @@ fn chao1922_onsets() {
     let Some(shared) = material::shared_dir("chao1922_onsets") else {
         return;
     };
-    let dir = shared.join("data/human-speech/chao1922");
-    let mut names: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .filter_map(|e| {
-            let p = e.unwrap().path();
-            (p.extension()? == "wav").then_some(p)
-        })
-        .collect();
-    names.sort();
+    let names = material::chao1922_wavs(&shared);
     let config = TimingConfig::default();
     let mut all = Vec::new();
     let mut by_kind: std::collections::BTreeMap<Boundary, Vec<f64>> = Default::default();

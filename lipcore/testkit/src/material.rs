@@ -151,6 +151,21 @@ pub fn shared_dir(test: &str) -> Option<std::path::PathBuf> {
     }
 }
 
+/// The WAV files of `../shared`'s real human recordings (`data/human-speech/chao1922`), sorted
+/// by name; each has its hand-placed `TextGrid` beside it.
+pub fn chao1922_wavs(shared: &std::path::Path) -> Vec<PathBuf> {
+    let dir = shared.join("data/human-speech/chao1922");
+    let mut wavs: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "wav").then_some(p)
+        })
+        .collect();
+    wavs.sort();
+    wavs
+}
+
 /// Reads every file of a directory as `(path, bytes)`, sorted by name.
 pub fn read_dir(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
     let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
