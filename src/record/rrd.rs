@@ -99,7 +99,7 @@ use rerun::{
 use super::colors::{self, Rgba};
 use super::{
     ActuatorSeries, CableInfo, MetricSet, MouthAnimation, MouthFrame, Point3, RecordError,
-    RoutingBody, RunRecord, frame_times,
+    RigidTransform, RoutingBody, RunRecord, frame_times,
 };
 use crate::io::FsError;
 
@@ -273,12 +273,17 @@ pub(crate) fn kept_rows(len: usize, same: impl Fn(usize, usize) -> bool) -> Vec<
         .collect()
 }
 
-/// The bits of points, for exact comparison (`0.0` ≠ `-0.0`, a NaN equals itself).
-fn point_bits<'a>(points: impl IntoIterator<Item = &'a Point3>) -> Vec<u32> {
-    points
-        .into_iter()
-        .flat_map(|p| p.map(f32::to_bits))
-        .collect()
+/// Whether two lists of points are the same bit for bit (`0.0` ≠ `-0.0`, a NaN equals itself).
+fn same_points(a: &[Point3], b: &[Point3]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(p, q)| p.map(f32::to_bits) == q.map(f32::to_bits))
+}
+
+/// [`same_points`] for lists of line strips.
+fn same_strips(a: &[Vec<Point3>], b: &[Vec<Point3>]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(p, q)| same_points(p, q))
 }
 
 /// The series of one source as one entity at `path`: instance `k` of every row is series `k`,
@@ -422,34 +427,44 @@ fn log_mouth(rec: &RecordingStream, mouth: &MouthAnimation) -> SdkResult {
     Ok(())
 }
 
-/// What each mouth entity showed last (the key of its last row), carried across chunks.
+/// What each mouth entity showed in its last row, carried across chunks.
 #[derive(Default)]
 struct Previous {
-    jaw: Option<Vec<u32>>,
-    lips: Option<Vec<u32>>,
-    four_bar: Option<Vec<u32>>,
-    anchors: Option<Vec<u32>>,
-    cables: [Option<(Vec<u32>, Vec<Rgba>)>; 2],
+    jaw: Option<RigidTransform>,
+    lips: Option<Vec<Vec<Point3>>>,
+    four_bar: Option<Vec<Vec<Point3>>>,
+    anchors: Option<Vec<Point3>>,
+    cables: [Option<(Vec<Point3>, Vec<Rgba>)>; 2],
 }
 
-/// The frames of `chunk` an entity keeps: the first of the run and each whose `key` differs
-/// from the frame before it (`previous`: the key of the last kept frame, across chunks). All a
-/// latest-at view (the 3D view) needs, since a dropped frame would show what the frame before
-/// it shows.
-pub(crate) fn changed<'f, K: PartialEq>(
+/// The frames of `chunk` an entity keeps, each with what it shows (`shown(frame)`): the first
+/// of the run and each that `same` tells apart from the kept frame before it (`previous`: what
+/// the last kept frame showed, across chunks). All a latest-at view (the 3D view) needs, since
+/// a dropped frame would show what the frame before it shows. What a frame shows is made once:
+/// the rows are sent from it.
+pub(crate) fn changed<'f, V: Clone>(
     chunk: &'f [Cow<'_, MouthFrame>],
-    previous: &mut Option<K>,
-    key: impl Fn(&MouthFrame) -> K,
-) -> Vec<&'f MouthFrame> {
-    let mut kept = Vec::new();
+    previous: &mut Option<V>,
+    shown: impl Fn(&MouthFrame) -> V,
+    same: impl Fn(&V, &V) -> bool,
+) -> Vec<(&'f MouthFrame, V)> {
+    let mut kept: Vec<(&'f MouthFrame, V)> = Vec::new();
     for frame in chunk {
-        let k = key(frame);
-        if previous.as_ref() != Some(&k) {
-            kept.push(frame.as_ref());
-            *previous = Some(k);
+        let v = shown(frame);
+        let last = kept.last().map(|(_, v)| v).or(previous.as_ref());
+        if !last.is_some_and(|l| same(l, &v)) {
+            kept.push((frame.as_ref(), v));
         }
     }
+    if let Some((_, v)) = kept.last() {
+        *previous = Some(v.clone());
+    }
     kept
+}
+
+/// The time column of the kept frames.
+fn times<V>(kept: &[(&MouthFrame, V)]) -> TimeColumn {
+    time_column(kept.iter().map(|(f, _)| f.time_s))
 }
 
 /// The mouth's entities and the recording they go to (see the module docs).
@@ -551,27 +566,28 @@ impl<'a> MouthLog<'a> {
 
     /// The rows of every entity from one chunk of frames.
     fn chunk(&self, chunk: &[Cow<'_, MouthFrame>], previous: &mut Previous) -> SdkResult {
-        let times = |kept: &[&MouthFrame]| time_column(kept.iter().map(|f| f.time_s));
         let mouth = self.mouth;
         if !mouth.jaw_outline_m.is_empty() {
             // The jaw is rigid: its pose places the static outline.
-            let kept = changed(chunk, &mut previous.jaw, |f| {
-                let pose = f.world_from_jaw;
-                point_bits([&pose.translation_m])
-                    .into_iter()
-                    .chain(pose.rotation_xyzw.map(f32::to_bits))
-                    .collect::<Vec<u32>>()
-            });
+            let kept = changed(
+                chunk,
+                &mut previous.jaw,
+                |f| f.world_from_jaw,
+                |a, b| {
+                    same_points(&[a.translation_m], &[b.translation_m])
+                        && a.rotation_xyzw.map(f32::to_bits) == b.rotation_xyzw.map(f32::to_bits)
+                },
+            );
             // A chunk where it holds still adds no row: its last row shows on.
             if !kept.is_empty() {
                 self.rec.send_columns(
                     "/mouth/jaw",
                     [times(&kept)],
                     Transform3D::update_fields()
-                        .with_many_translation(kept.iter().map(|f| f.world_from_jaw.translation_m))
+                        .with_many_translation(kept.iter().map(|(_, pose)| pose.translation_m))
                         .with_many_quaternion(
                             kept.iter()
-                                .map(|f| Quaternion::from_xyzw(f.world_from_jaw.rotation_xyzw)),
+                                .map(|(_, pose)| Quaternion::from_xyzw(pose.rotation_xyzw)),
                         )
                         .columns_of_unit_batches()?,
                 )?;
@@ -601,12 +617,14 @@ impl<'a> MouthLog<'a> {
                     .filter_map(|&i| f.anchors_m.get(i).copied())
                     .collect()
             };
-            let kept = changed(chunk, &mut previous.anchors, |f| point_bits(&points(f)));
+            let kept = changed(chunk, &mut previous.anchors, points, |a, b| {
+                same_points(a, b)
+            });
             if !kept.is_empty() {
                 self.rec.send_columns(
                     "/mouth/anchors",
                     [times(&kept)],
-                    Points3D::new(kept.iter().flat_map(|f| points(f)))
+                    Points3D::new(kept.iter().flat_map(|(_, p)| p.iter().copied()))
                         .columns(std::iter::repeat_n(self.loose_anchors.len(), kept.len()))?,
                 )?;
             }
@@ -624,19 +642,18 @@ impl<'a> MouthLog<'a> {
         &self,
         path: &str,
         chunk: &[Cow<'_, MouthFrame>],
-        previous: &mut Option<Vec<u32>>,
+        previous: &mut Option<Vec<Vec<Point3>>>,
         strips: &dyn Fn(&MouthFrame) -> Vec<Vec<Point3>>,
     ) -> SdkResult {
-        let kept = changed(chunk, previous, |f| point_bits(strips(f).iter().flatten()));
+        let kept = changed(chunk, previous, strips, |a, b| same_strips(a, b));
         if kept.is_empty() {
             return Ok(());
         }
-        let made: Vec<Vec<Vec<Point3>>> = kept.iter().map(|f| strips(f)).collect();
         self.rec.send_columns(
             path,
-            [time_column(kept.iter().map(|f| f.time_s))],
-            LineStrips3D::new(made.iter().flatten().map(|s| s.iter().copied()))
-                .columns(made.iter().map(Vec::len))?,
+            [times(&kept)],
+            LineStrips3D::new(kept.iter().flat_map(|(_, s)| s).map(|s| s.iter().copied()))
+                .columns(kept.iter().map(|(_, s)| s.len()))?,
         )?;
         Ok(())
     }
@@ -653,7 +670,7 @@ impl<'a> MouthLog<'a> {
         body: RoutingBody,
         cables: &[usize],
         chunk: &[Cow<'_, MouthFrame>],
-        previous: &mut Option<(Vec<u32>, Vec<Rgba>)>,
+        previous: &mut Option<(Vec<Point3>, Vec<Rgba>)>,
     ) -> SdkResult {
         let infos: Vec<(usize, &CableInfo)> = cables
             .iter()
@@ -682,18 +699,21 @@ impl<'a> MouthLog<'a> {
                 })
                 .collect()
         };
-        let kept = changed(chunk, previous, |f| {
-            (point_bits(&vectors(f)), cable_colors(f))
-        });
+        let kept = changed(
+            chunk,
+            previous,
+            |f| (vectors(f), cable_colors(f)),
+            |a, b| same_points(&a.0, &b.0) && a.1 == b.1,
+        );
         if kept.is_empty() {
             return Ok(());
         }
         self.rec.send_columns(
             path,
-            [time_column(kept.iter().map(|f| f.time_s))],
+            [times(&kept)],
             Arrows3D::update_fields()
-                .with_vectors(kept.iter().flat_map(|f| vectors(f)))
-                .with_colors(kept.iter().flat_map(|f| cable_colors(f)))
+                .with_vectors(kept.iter().flat_map(|(_, (v, _))| v.iter().copied()))
+                .with_colors(kept.iter().flat_map(|(_, (_, c))| c.iter().copied()))
                 .columns(std::iter::repeat_n(infos.len(), kept.len()))?,
         )?;
         Ok(())

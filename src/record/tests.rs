@@ -759,17 +759,18 @@ fn mouth_frames_left_out_across_chunks() {
         })
         .collect();
     let cows: Vec<Cow<'_, MouthFrame>> = frames.iter().map(Cow::Borrowed).collect();
-    let key = |f: &MouthFrame| f.anchors_m[0][0].to_bits();
+    let shown = |f: &MouthFrame| f.anchors_m[0][0];
+    let same = |a: &f32, b: &f32| a.to_bits() == b.to_bits();
     let mut previous = None;
     let mut kept = Vec::new();
     for chunk in cows.chunks(3) {
         kept.extend(
-            rrd::changed(chunk, &mut previous, key)
+            rrd::changed(chunk, &mut previous, shown, same)
                 .iter()
-                .map(|f| f.time_s),
+                .map(|(f, x)| (f.time_s, *x)),
         );
     }
-    assert_eq!(kept, [0.0, 2.0, 5.0]);
+    assert_eq!(kept, [(0.0, 0.0), (2.0, 1.0), (5.0, 2.0)]);
 }
 
 #[test]
