@@ -490,13 +490,13 @@ fn snr_sweep_and_degradations_table() {
         );
         // Asserted: issue 10's clean bar, and its 10 dB SNR bar (median ≤ 20 ms, p90 ≤ 50 ms)
         // for white and pink noise at 20 and 10 dB and babble at 20 dB. Guards at the figures
-        // reached (not issue 10's bar, which they miss): babble at 10 dB (median 7.3 ms, p90
-        // 92 ms) and rooms of RT60 0.3 and 0.5 s. Not asserted: 5 dB and RT60 0.8 s.
+        // reached (not issue 10's bar, which they miss): babble at 10 dB (median 6.3 ms, p90
+        // 71 ms) and rooms of RT60 0.3 and 0.5 s. Not asserted: 5 dB and RT60 0.8 s.
         let bar = match cond {
             Condition::Clean => Some((6.0, 12.0)),
             Condition::Noise(Noise::White | Noise::Pink, snr) if snr >= 10.0 => Some((20.0, 50.0)),
             Condition::Noise(Noise::Babble, snr) if snr >= 20.0 => Some((20.0, 50.0)),
-            Condition::Noise(Noise::Babble, snr) if snr >= 10.0 => Some((10.0, 110.0)),
+            Condition::Noise(Noise::Babble, snr) if snr >= 10.0 => Some((10.0, 80.0)),
             Condition::Room(rt60) if rt60 <= 0.3 => Some((25.0, 90.0)),
             Condition::Room(rt60) if rt60 <= 0.5 => Some((30.0, 115.0)),
             Condition::Telephone

@@ -53,7 +53,10 @@
 //!    within 13.5 dB of it: babble and a room's reverberant tail keep rising over the edge
 //!    before and after the speech, and other talkers reach near the speech's level only for
 //!    a moment; a stretch of babble without a strong frame, cut from the speech by a dip, is
-//!    left out whole); silent stretches inside it are *gaps*.
+//!    left out whole; so is a voiced stretch at either end, cut from the rest by a dip, that
+//!    is 8 dB under the speech within 0.4 s of it over 100 ms and never clearly voiced for
+//!    80 ms: other talkers, not the speaker's weak first or last syllable); silent stretches
+//!    inside it are *gaps*.
 //! 3. **Boundary candidates** (`candidates.rs`):
 //!    - every gap, read as a pause (the syllable before ends at its start, the next starts at
 //!      its end) and, when shorter than [`SegmentationConfig::pause_min_s`], also as a stop
@@ -104,8 +107,8 @@
 //!   the held-out set (4.4 / 9.4 ms together, 481 syllables).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
 //!   white noise at 20 / 10 / 5 dB SNR 2.5 / 17, 3.9 / 35, 34 / 153 ms; pink 2.7 / 16,
-//!   3.2 / 33, 5.0 / 57 ms; babble (four or five other clips of the set summed) 4.2 / 41,
-//!   7.3 / 92, 93 / 305 ms; a room of RT60 0.3 s 20 / 75 ms, 0.5 s 25 / 98 ms, 0.8 s
+//!   3.2 / 33, 5.0 / 57 ms; babble (four or five other clips of the set summed) 4.2 / 40,
+//!   6.3 / 71, 91 / 303 ms; a room of RT60 0.3 s 20 / 75 ms, 0.5 s 25 / 98 ms, 0.8 s
 //!   41 / 218 ms; telephone band at 8 kHz 5.0 / 18 ms; a breath or clicks before the first
 //!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
 //!   4.9 / 21 ms; 50 Hz hum with a DC offset 4.6 / 15 ms; −40 dBFS peak 4.0 / 11 ms; +12 dB
@@ -117,7 +120,11 @@
 //!   trusted (a clip cut to its speech looks the same), and babble before or after the
 //!   speech, voiced and within 13.5 dB of it over 100 ms, is taken as a syllable and shifts
 //!   the others (before the utterance's edges asked for 100 ms of sound that loud, a moment
-//!   within 15 dB sufficed: 15 / 290 ms); at 5 dB of white noise the weaker initials and the
+//!   within 15 dB sufficed: 15 / 290 ms). A stretch of babble cut from the speech by a dip is
+//!   now left out when it is 8 dB under the speech next to it and never clearly voiced
+//!   (92 → 71 ms p90, 13 → 8 syllables in the non-speech); what remains is babble joined to
+//!   the speech without a dip, where the local speech level, read from a window the clip's
+//!   edge cuts short, is the speaker's weaker first syllables; at 5 dB of white noise the weaker initials and the
 //!   utterance's edges vanish under the floor; reverberation of 0.3 s and more fills the closures and smears the falls into
 //!   them (the consonant after a vowel is placed a median 40 ms late at RT60 0.5 s: the
 //!   vowel's tail hides where it begins), and where a closure is filled a boundary is lost

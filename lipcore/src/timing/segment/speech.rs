@@ -199,15 +199,18 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
         before || after
     };
     let mut speech = Vec::with_capacity(merged.len());
+    let mut voiced_speech = Vec::with_capacity(merged.len());
     let mut rejected = Vec::new();
     for (i, &run) in merged.iter().enumerate() {
-        if is_voiced.get(i) == Some(&true) || near_voiced(i) {
+        let v = is_voiced.get(i) == Some(&true);
+        if v || near_voiced(i) {
             speech.push(run);
+            voiced_speech.push(v);
         } else {
             rejected.push(run);
         }
     }
-    let (start, end) = outer_edges(features, config, &speech)?;
+    let (start, end) = outer_edges(features, config, &speech, &voiced_speech)?;
     // Stretches wholly outside the utterance's edges are non-speech; one cut by an edge
     // begins or ends there.
     let speech: Vec<(usize, usize)> = speech
@@ -244,7 +247,9 @@ fn outer_edges(
     features: &Features,
     config: &SegmentationConfig,
     speech: &[(usize, usize)],
+    voiced: &[bool],
 ) -> Option<(usize, usize)> {
+    let speech = without_background_ends(features, speech, voiced);
     let (&first, &last) = speech.first().zip(speech.last())?;
     let slack = ((OUTER_SLACK_S / features.hop_s).round() as usize).max(1);
     // The energy over the nucleus window centred on frame `k` (shrinking at the clip's ends),
@@ -289,6 +294,97 @@ fn outer_edges(
         .map_or(last.1, |&(_, e)| e.min(to));
     Some((start, end.max(start + 1)))
 }
+
+/// The speech stretches without those at either end that are background: a voiced first
+/// (or last) stretch whose loudest [`OUTER_NUCLEUS_S`] lies more than
+/// [`OUTER_STRETCH_UNDER_DB`] under the loudest of the voiced speech within
+/// [`OUTER_REFERENCE_S`] after (before) it, and that never holds [`OUTER_CLEAR_VOICED_S`] of
+/// clear voicing ([`OUTER_CLEAR_VOICING`]), dropped one at a time while another remains.
+/// Other talkers before or after the speech (babble at 10 dB SNR) lie 9–16 dB under the
+/// speaker's first or last nucleus over a vowel's length, and a mixture of voices is clearly
+/// periodic only for a few tens of ms; the speaker's own first and last syllables, cut from
+/// the rest by a closure or a pause, lie within 6 dB of the syllables next to them on the
+/// espeak-ng set, clean, in noise, band-limited or under a level ramp (and a weak one that is
+/// clearly voiced for a vowel's length is kept). Compared with the speech next to it, not the
+/// clip's loudest moment, so that a level ramp or a drift does not count; voiceless stretches
+/// (an initial cut from its vowel) are never dropped.
+fn without_background_ends<'a>(
+    features: &Features,
+    speech: &'a [(usize, usize)],
+    voiced: &[bool],
+) -> &'a [(usize, usize)] {
+    let n = features.total_db.len();
+    let mut prefix = Vec::with_capacity(n + 1);
+    let mut acc = 0.0;
+    prefix.push(acc);
+    for &db in &features.total_db {
+        acc += 10f64.powf(db / 10.0);
+        prefix.push(acc);
+    }
+    let half = ((OUTER_NUCLEUS_S / features.hop_s).round() as usize).max(1) / 2;
+    let sustained = |k: usize| {
+        let lo = k.saturating_sub(half);
+        let hi = (k + half + 1).min(n);
+        match (prefix.get(lo), prefix.get(hi)) {
+            (Some(a), Some(b)) if hi > lo => to_db((b - a) / (hi - lo) as f64),
+            _ => super::features::FLOOR_DB,
+        }
+    };
+    let loudest = |from: usize, to: usize| {
+        (from..to.min(n))
+            .map(sustained)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let reach = ((OUTER_REFERENCE_S / features.hop_s).round() as usize).max(1);
+    let is_voiced = |i: usize| voiced.get(i) == Some(&true);
+    // Whether stretch `i` is background against the voiced speech within `reach` of it,
+    // after it (`after`) or before.
+    let background = |i: usize, others: std::ops::Range<usize>, after: bool| {
+        let Some(&(s, e)) = speech.get(i).filter(|_| is_voiced(i)) else {
+            return false;
+        };
+        let (from, to) = if after {
+            (e, e + reach)
+        } else {
+            (s.saturating_sub(reach), s)
+        };
+        let reference = others
+            .filter(|&j| is_voiced(j))
+            .filter_map(|j| speech.get(j))
+            .filter(|r| r.0 < to && r.1 > from)
+            .map(|r| loudest(r.0.max(from), r.1.min(to)))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let clear = ((OUTER_CLEAR_VOICED_S / features.hop_s).round() as usize).max(1);
+        let mut run = 0;
+        let clearly_voiced = features.voicing.get(s..e).is_some_and(|v| {
+            v.iter().any(|&x| {
+                run = if x >= OUTER_CLEAR_VOICING { run + 1 } else { 0 };
+                run >= clear
+            })
+        });
+        !clearly_voiced && loudest(s, e) < reference - OUTER_STRETCH_UNDER_DB
+    };
+    let (mut lo, mut hi) = (0, speech.len());
+    while lo + 1 < hi && background(lo, lo + 1..hi, true) {
+        lo += 1;
+    }
+    while lo + 1 < hi && background(hi - 1, lo..hi - 1, false) {
+        hi -= 1;
+    }
+    speech.get(lo..hi).unwrap_or(speech)
+}
+
+/// See `without_background_ends`: how far under the speech near it an end stretch is
+/// background, dB …
+const OUTER_STRETCH_UNDER_DB: f64 = 8.0;
+/// … and how far from it that speech may be, seconds. An end stretch holding
+/// [`OUTER_CLEAR_VOICED_S`] of voicing at [`OUTER_CLEAR_VOICING`] or more is the speaker's,
+/// however weak (a mixture of other voices is that periodic only for a few tens of ms) …
+const OUTER_REFERENCE_S: f64 = 0.4;
+/// … seconds …
+const OUTER_CLEAR_VOICED_S: f64 = 0.08;
+/// … periodicity (0–1).
+const OUTER_CLEAR_VOICING: f64 = 0.8;
 
 /// See `outer_edges`: the margin over the floor of a strong frame, as a multiple of the edge
 /// margin …
