@@ -8,8 +8,10 @@
 //!    stop closure or weak initial): forced aligners count those with the syllable, and so
 //!    does the segmenter. Asserted: every syllable inside its recording's speech, and a median
 //!    and p90 onset error that would catch a regression (the figures are printed, overall and
-//!    by where the syllable starts: first in a word, inside a word after a vowel, after a
-//!    nasal coda; see `Boundary` for why they differ).
+//!    by where the syllable starts: first in a word after an aspirated initial or any other,
+//!    inside a word after a vowel, after a nasal coda, see `Boundary` for why they differ;
+//!    and by half of the set, the even- and the odd-numbered words of each recording, so that
+//!    a change made looking at one half can be checked on the other).
 //! 2. `LIPBENCH_REAL_DIR=DIR` (optional, for development): every `DIR/ID.wav` with a
 //!    `DIR/ID.lab` of tone-numbered pinyin (THCHS-30 style, words separated by spaces).
 //!    No boundaries, so only what the text and the audio alone can tell: that the first
@@ -29,6 +31,7 @@ use lipcore_testkit::material;
 /// too (an aligner gives the coda to its own syllable).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 enum Boundary {
+    WordInitialAspirated,
     WordInitial,
     Internal,
     AfterNasal,
@@ -37,7 +40,8 @@ enum Boundary {
 impl Boundary {
     fn describe(self) -> &'static str {
         match self {
-            Boundary::WordInitial => "first syllable of a word (after `sil`)",
+            Boundary::WordInitialAspirated => "first in a word, aspirated (p t k q c ch)",
+            Boundary::WordInitial => "first in a word, any other initial",
             Boundary::Internal => "inside a word, after a vowel",
             Boundary::AfterNasal => "inside a word, after a nasal coda",
         }
@@ -141,6 +145,7 @@ fn chao1922_onsets() {
     let config = TimingConfig::default();
     let mut all = Vec::new();
     let mut by_kind: std::collections::BTreeMap<Boundary, Vec<f64>> = Default::default();
+    let mut by_half: [Vec<f64>; 2] = Default::default();
     for wav in names {
         let name = wav.file_name().unwrap().to_string_lossy().to_string();
         let grid = std::fs::read_to_string(wav.with_extension("TextGrid")).unwrap();
@@ -148,6 +153,9 @@ fn chao1922_onsets() {
         let mut words: Vec<Vec<String>> = vec![vec![]];
         let mut onsets = Vec::new();
         let mut kinds = Vec::new();
+        // Which half of the set each syllable is in: its word's index in the recording, even
+        // or odd.
+        let mut halves = Vec::new();
         for (k, iv) in ivs.iter().enumerate() {
             match iv.text.as_str() {
                 "sil" => {
@@ -158,7 +166,13 @@ fn chao1922_onsets() {
                 "" => {}
                 label => {
                     let before = words.last().unwrap().last();
+                    halves.push((words.len() - 1) % 2);
                     kinds.push(match before {
+                        None if ["p", "t", "k", "q", "c", "ch"]
+                            .contains(&syllable(label, 0).initial.as_str()) =>
+                        {
+                            Boundary::WordInitialAspirated
+                        }
                         None => Boundary::WordInitial,
                         Some(p)
                             if p.trim_end_matches(|c: char| c.is_ascii_digit())
@@ -213,6 +227,9 @@ fn chao1922_onsets() {
             for d in &u.diagnostics {
                 println!("  diagnostic: {}", d.message);
             }
+            for p in &u.pauses {
+                println!("  pause {:.3}–{:.3}", p.start_s, p.end_s);
+            }
         }
         let (median, p90) = material::median_p90(&errors);
         println!(
@@ -222,6 +239,11 @@ fn chao1922_onsets() {
         );
         for (kind, e) in kinds.iter().zip(&errors) {
             by_kind.entry(*kind).or_default().push(*e);
+        }
+        for (half, e) in halves.iter().zip(&errors) {
+            if let Some(h) = by_half.get_mut(*half) {
+                h.push(*e);
+            }
         }
         let first = u.syllables.first().unwrap();
         let last = u.syllables.last().unwrap();
@@ -239,6 +261,14 @@ fn chao1922_onsets() {
             e.len()
         );
     }
+    for (half, e) in ["even", "odd"].iter().zip(&by_half) {
+        let (m, p) = material::median_p90(e);
+        println!(
+            "  {:<44} {:>3} syl  median {m:5.1} ms  p90 {p:5.1} ms",
+            format!("{half}-numbered words of each recording"),
+            e.len()
+        );
+    }
     let (median, p90) = material::median_p90(&all);
     println!(
         "chao1922 overall {} syllables  median {median:.1} ms  p90 {p90:.1} ms",
@@ -246,7 +276,8 @@ fn chao1922_onsets() {
     );
     // Regression guards at the figures reached (median 23 ms, p90 86 ms on 171 syllables;
     // inside words after a syllable without a nasal coda, the boundaries labelled as a
-    // forced aligner places them, 14 / 56 ms): not yet issue 10's bar of 30 / 60 ms overall.
+    // forced aligner places them, 15 / 63 ms): not yet issue 10's bar of 30 / 60 ms overall,
+    // most of the p90 being the labels' conventions (see `Boundary`).
     assert!(
         median <= 26.0 && p90 <= 90.0,
         "median {median:.1} p90 {p90:.1}"

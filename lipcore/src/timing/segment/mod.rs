@@ -80,7 +80,8 @@
 //!    - evenly spaced fallbacks in stretches with none, so any syllable count can be placed.
 //! 4. **Dynamic programming** (`programme.rs`) chooses the `N − 1` boundaries in order,
 //!    minimising a log-normal duration prior around each syllable's expected length (the
-//!    speech's length shared by weight, neutral tones shorter), plus a penalty for each
+//!    speech's length shared by weight, neutral tones shorter, a syllable before a pause or at
+//!    the end [`SegmentationConfig::final_lengthening`] times longer), plus a penalty for each
 //!    candidate a syllable swallows (in proportion to a valley's depth; more for a gap; a
 //!    pause-length gap inside a syllable is effectively forbidden), plus a cost for a punctuation boundary that is not a pause and for a pause
 //!    where the text has none. Punctuation pauses thus land on silent stretches when there
@@ -106,13 +107,13 @@
 //!   README; `tests/segmentation.rs`): 4.3 / 9.8 ms on the development set, 4.5 / 9.0 ms on
 //!   the held-out set (4.4 / 9.4 ms together, 481 syllables).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 17, 3.9 / 35, 34 / 153 ms; pink 2.7 / 16,
-//!   3.2 / 33, 5.0 / 57 ms; babble (four or five other clips of the set summed) 4.2 / 40,
-//!   6.3 / 71, 91 / 303 ms; a room of RT60 0.3 s 20 / 75 ms, 0.5 s 25 / 98 ms, 0.8 s
-//!   41 / 218 ms; telephone band at 8 kHz 5.0 / 18 ms; a breath or clicks before the first
+//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 16, 3.9 / 37, 34 / 151 ms; pink 2.7 / 16,
+//!   3.0 / 26, 5.0 / 61 ms; babble (four or five other clips of the set summed) 4.1 / 28,
+//!   6.3 / 70, 77 / 289 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms, 0.8 s
+//!   25 / 101 ms; telephone band at 8 kHz 5.2 / 21 ms; a breath or clicks before the first
 //!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
-//!   4.9 / 21 ms; 50 Hz hum with a DC offset 4.6 / 15 ms; −40 dBFS peak 4.0 / 11 ms; +12 dB
-//!   clipping 4.6 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 11 ms. So: clean,
+//!   4.9 / 14 ms; 50 Hz hum with a DC offset 4.6 / 13 ms; −40 dBFS peak 4.0 / 11 ms; +12 dB
+//!   clipping 4.6 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 12 ms. So: clean,
 //!   level, format and lead-in degradations, white and pink noise down to 10 dB SNR and
 //!   babble at 20 dB are within issue 10's bars (10 dB: median ≤ 20 ms, p90 ≤ 50 ms); babble
 //!   at 10 dB meets the median but not the p90: where the talkers' own pauses leave the
@@ -120,24 +121,32 @@
 //!   trusted (a clip cut to its speech looks the same), and babble before or after the
 //!   speech, voiced and within 13.5 dB of it over 100 ms, is taken as a syllable and shifts
 //!   the others (before the utterance's edges asked for 100 ms of sound that loud, a moment
-//!   within 15 dB sufficed: 15 / 290 ms). A stretch of babble cut from the speech by a dip is
-//!   now left out when it is 8 dB under the speech next to it and never clearly voiced
-//!   (92 → 71 ms p90, 13 → 8 syllables in the non-speech); what remains is babble joined to
-//!   the speech without a dip, where the local speech level, read from a window the clip's
-//!   edge cuts short, is the speaker's weaker first syllables; at 5 dB of white noise the weaker initials and the
-//!   utterance's edges vanish under the floor; reverberation of 0.3 s and more fills the closures and smears the falls into
-//!   them (the consonant after a vowel is placed a median 40 ms late at RT60 0.5 s: the
-//!   vowel's tail hides where it begins), and where a closure is filled a boundary is lost
-//!   and the syllables after it shift.
+//!   within 15 dB sufficed: 15 / 290 ms). A stretch of babble cut from the speech by a dip
+//!   is left out when it is 8 dB under the speech next to it and never clearly voiced
+//!   (without that, 7.3 / 92 ms and 13 syllables in the non-speech; 8 now); what remains is
+//!   babble joined to the speech without a dip, at the clip's edge, where the local speech
+//!   level (read from a window the edge cuts short) is only the speaker's first syllables,
+//!   and voicing and level over 0.4 s do not tell the talkers apart. At 5 dB of white noise
+//!   the weaker initials and the utterance's edges vanish under the floor; reverberation of
+//!   0.3 s and more fills the closures and smears the falls into them (the vowel's tail
+//!   hides where the consonant begins), and where a closure is filled a boundary is lost
+//!   and the syllables after it shift (the lengthening of a phrase's last syllable in the
+//!   duration prior, [`SegmentationConfig::final_lengthening`], keeps that shift from
+//!   running to the phrase's end: RT60 0.5 s was 25 / 98 ms without it, 0.8 s 41 / 218 ms).
 //! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
 //!   closures counted with their syllable; `tests/timing_human.rs`): 23.2 / 86 ms on 171
-//!   syllables, every syllable inside the speech; 13.9 / 59 ms inside words after a vowel,
-//!   where the labels follow a forced aligner's convention (the consonant's start); 24 / 86 ms
-//!   for a word's first syllable, where the labeller's silence holds the aspiration of an
-//!   aspirated initial (we start at the release, as an aligner does: a median 56 ms before
-//!   the label there) and the murmur of a nasal one (`na3`: the label starts at the vowel);
-//!   50 / 103 ms after a nasal coda, where the unlabelled stretch read as
-//!   the next initial holds the coda too.
+//!   syllables, every syllable inside the speech (21.1 / 86 ms on the even-numbered words of
+//!   each recording, 25.3 / 77 ms on the odd ones); 15.2 / 63 ms inside words after a vowel,
+//!   where the labels follow a forced aligner's convention (the consonant's start); for a
+//!   word's first syllable 56 / 90 ms after an aspirated initial (p t k q c ch), where the
+//!   labeller's silence holds the aspiration and the frication (we start at the release, as
+//!   an aligner does: a median 56 ms before the label), and 19 / 64 ms after any other;
+//!   50 / 101 ms after a nasal coda, where the unlabelled stretch read as the next initial
+//!   holds the coda too (the label ends with the vowel; an aligner gives the coda to its own
+//!   syllable, as we do). The largest of the rest: a third tone's weak, creaky start 18 dB
+//!   and more under the speech, cut from its vowel by a dip, left out as background
+//!   (`li3`, 330 ms late), and 300 ms of weak voicing before a `b` taken as its start (`bai4`).
+//!   The final lengthening moved three syllables there (two nearer, one 100 ms further).
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
 //! energy marks the boundary, and boundaries that noise hides.
@@ -161,7 +170,7 @@ use crate::syllable::{Diagnostic, PauseKind, Syllable, Transcript};
 
 /// Tunables of audio segmentation. Tuned on the development half of `tests/data/speech` only.
 ///
-/// Its 38 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
+/// Its 39 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
 /// key of `[timing.segmentation]` (`--set timing.segmentation.KEY=…`), documented and tuned one
 /// by one, and the stages read them across groups (the noise floor with the voicing test, the
 /// candidates with the programme's costs); sub-structs would lengthen every key a user writes.
@@ -235,6 +244,11 @@ pub struct SegmentationConfig {
     pub nucleus_margin_db: f64,
     /// Weight of the squared log-ratio of a syllable's duration to its expected duration.
     pub duration_weight: f64,
+    /// A syllable before a pause (punctuation, or the end of the text) is expected this many
+    /// times longer than its weight alone says: speakers lengthen the last syllable of a
+    /// phrase (its rhyme, by half again or more), and the boundaries are placed with the
+    /// phrase's other syllables the shorter for it.
+    pub final_lengthening: f64,
     /// Penalty for a syllable containing a short gap.
     pub gap_penalty: f64,
     /// Penalty for a syllable containing a gap of [`Self::pause_min_s`] or more.
@@ -283,6 +297,11 @@ impl Default for SegmentationConfig {
     ///   (development and held-out together) and on `chao1922`.
     /// - Valleys of 2 dB between peaks within 20 dB of the median level catch sonorant onsets
     ///   (m, l, w) but not the aspiration after a closure.
+    /// - A syllable before a pause 1.4 times its weight's share: Mandarin speakers lengthen a
+    ///   phrase's last syllable by 30–60 % (and espeak-ng does too). Set from that and checked
+    ///   on the degraded clips of `tests/timing_robustness.rs` and on `chao1922`: at 1.0 the
+    ///   boundaries of reverberant and noisy clips drift toward the phrase's end (RT60 0.5 s
+    ///   p90 98 ms, babble at 20 dB 41 ms; 78 and 28 ms at 1.4); 1.2 and 1.7 are close.
     /// - The weights: a gap inside a syllable (6) costs about as much as a syllable twice its
     ///   expected length (4 · ln²2 ≈ 1.9) three times over; a valley 0.4 per dB; a missed comma
     ///   pause (4) more than an unpunctuated one (2).
@@ -319,6 +338,7 @@ impl Default for SegmentationConfig {
             rise_fraction: 0.5,
             nucleus_margin_db: 20.0,
             duration_weight: 4.0,
+            final_lengthening: 1.4,
             gap_penalty: 6.0,
             pause_penalty: 1000.0,
             valley_penalty_per_db: 0.4,
@@ -358,6 +378,7 @@ impl SegmentationConfig {
             ("low_band_hz", self.low_band_hz),
             ("high_band_hz", self.high_band_hz),
             ("duration_weight", self.duration_weight),
+            ("final_lengthening", self.final_lengthening),
             ("min_duration_fraction", self.min_duration_fraction),
             ("max_duration_factor", self.max_duration_factor),
             ("fallback_spacing_fraction", self.fallback_spacing_fraction),
@@ -538,10 +559,22 @@ pub fn segment(
     let mean_s = speech_s / n as f64;
     let cands = candidates(&features, &map, mean_s, config);
 
-    let total_weight: f64 = plan.iter().map(|p| p.weight).sum();
-    let expected_s: Vec<f64> = plan
+    // Each syllable's share of the speech: its weight, lengthened before a pause.
+    let weights: Vec<f64> = plan
         .iter()
-        .map(|p| (speech_s * p.weight / total_weight.max(f64::MIN_POSITIVE)).max(hop))
+        .enumerate()
+        .map(|(j, p)| {
+            if p.pause_after || j + 1 == n {
+                p.weight * config.final_lengthening
+            } else {
+                p.weight
+            }
+        })
+        .collect();
+    let total_weight: f64 = weights.iter().sum();
+    let expected_s: Vec<f64> = weights
+        .iter()
+        .map(|w| (speech_s * w / total_weight.max(f64::MIN_POSITIVE)).max(hop))
         .collect();
     let expected_ln: Vec<f64> = expected_s.iter().map(|e| e.ln()).collect();
     let problem = Problem {
