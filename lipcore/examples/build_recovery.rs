@@ -9,9 +9,9 @@
 //! Run: `LIPBENCH_SHARED=../shared cargo run --release -p lipcore --example build_recovery --
 //! 1-3:40 1-8:40 101-110:60 201-210:60` (each argument a seed range and the captures'
 //! seconds). Options: `--ours` (our embedded library instead of the published one),
-//! `--only=V13_V` (one viseme), `-v` (every viseme and the settings), `-c` (every cycle found,
+//! `--only=V13_V` (one viseme), `-v` (every viseme and the settings, the low-pass cut-off used, a miss's fitted gain), `-c` (every cycle found,
 //! against the truth of where the repetition lies), `-d` (a missed viseme's built cycle beside
-//! its source), `cfg={"lowpass_hz":15}` (configuration fields as JSON, the rest default).
+//! its source, and each aligned cycle's value at two thirds on its most active channel), `cfg={"lowpass_hz":15}` (configuration fields as JSON, the rest default).
 
 use lipcore::blendshape::{Channel, Pose};
 use lipcore::library::build::{self, BuildConfig, Take};
@@ -134,17 +134,35 @@ fn main() {
                                 .collect();
                             let (gp, gr) = synthetic::recovery(&scaled, &part, &channels);
                             let mark = if gp >= 0.95 && gr <= 0.03 { "g" } else { "" };
-                            line.push_str(&format!(" {id}({pcc:.3}/{rmse:.3}{mark})"));
+                            line.push_str(&format!(
+                                " {id}({pcc:.3}/{rmse:.3}{mark}{})",
+                                if verbose {
+                                    format!(" gain {g:.3}")
+                                } else {
+                                    String::new()
+                                }
+                            ));
                         }
                         if verbose {
                             println!(
-                                "seed {seed} {id:<7} PCC {pcc:.3} RMSE {rmse:.4} {} kept {}/{}",
+                                "seed {seed} {id:<7} PCC {pcc:.3} RMSE {rmse:.4} {} kept {}/{} low-pass {} Hz",
                                 if ok { "ok" } else { "MISS" },
                                 b.kept,
-                                b.cycles.len()
+                                b.cycles.len(),
+                                b.takes[0].lowpass_hz
                             );
                         }
                         if dump && !ok {
+                            let mid: Vec<String> = b
+                                .aligned_cycles
+                                .iter()
+                                .map(|w| format!("{:.2}", w[w.len() * 2 / 3].get(channels[0])))
+                                .collect();
+                            println!(
+                                "  aligned cycles at 2/3 on {}: {}",
+                                channels[0].arkit_name(),
+                                mid.join(" ")
+                            );
                             let n = b.frames.len();
                             let src = resampled(&part, n);
                             println!(

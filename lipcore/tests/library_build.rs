@@ -115,10 +115,12 @@ struct Bars<'a> {
 /// of `lipcore::library::build`): the visemes in `bars.at_bar` must meet it in every set; for
 /// the others the test guards what is reached (every moving viseme builds, the count at the
 /// bar and the mean PCC per set), so that a regression fails. Published library, seeds 1–3:
-/// 12, 11 and 11 of 13 at the bar, mean PCC 0.992, 0.988, 0.984 (before only the first
-/// slowing of a move from rest was read as its pause and the foot of a rise corrected for the
-/// low-pass's spread: 11, 10, 9; before the cycle starts were read from what precedes the
-/// rise: 7, 5, 5 and 0.962, 0.919, 0.925).
+/// 13, 11 and 12 of 13 at the bar, mean PCC 0.993, 0.989, 0.991 (before the 20 Hz low-pass,
+/// the continuous reading of approaches and the mean without clamped values: 12, 11, 11 and
+/// 0.992, 0.988, 0.984; before only the first slowing of a move from rest was read as its
+/// pause and the foot of a rise corrected for the low-pass's spread: 11, 10, 9; before the
+/// cycle starts were read from what precedes the rise: 7, 5, 5 and 0.962, 0.919, 0.925).
+/// Ours: 12, 11 and 9 of 14, mean PCC 0.956, 0.952, 0.927.
 fn check_recovery(
     library: &VisemeLibrary,
     label: &str,
@@ -176,9 +178,11 @@ fn recovers_the_published_visemes_from_synthetic_captures() {
     let Some(library) = published() else { return };
     use VisemeId::*;
     let bars = Bars {
-        at_bar: &[V1Bpm, V3D, V5Jqx, V6Zcs, V7Zh, V8A, V9O, V11I, V14Ai],
+        at_bar: &[
+            V1Bpm, V3D, V4Gkh, V5Jqx, V6Zcs, V7Zh, V8A, V9O, V11I, V13V, V14Ai,
+        ],
         min_at_bar: 11,
-        min_mean_pcc: 0.97,
+        min_mean_pcc: 0.985,
     };
     check_recovery(&library, "published", 1..4, 40.0, &bars);
 }
@@ -215,7 +219,7 @@ fn recovers_our_visemes_from_synthetic_captures() {
     let library = VisemeLibrary::embedded().unwrap();
     let bars = Bars {
         at_bar: &[],
-        min_at_bar: 7,
+        min_at_bar: 9,
         min_mean_pcc: 0.92,
     };
     check_recovery(&library, "ours", 1..4, 40.0, &bars);

@@ -9,8 +9,12 @@
 //! 1. **Resampling.** Each take (a capture, or a time range of one) is resampled uniformly at
 //!    `sample_rate_hz` from its timecodes, so 30 Hz and 60 Hz exports read alike. Tracking gaps
 //!    are bridged as [`crate::livelink`] documents; frames inside held (long) gaps are marked.
-//! 2. **Low-pass filter.** A second-order Butterworth low-pass at `lowpass_hz`, run forwards
-//!    and backwards (zero phase, so cycles are not shifted in time) with reflected ends.
+//! 2. **Low-pass filter.** A second-order Butterworth low-pass at `lowpass_hz` (20 Hz), run
+//!    forwards and backwards (zero phase, so cycles are not shifted in time) with reflected
+//!    ends; for a capture recorded at a lower rate than that supports, at `lowpass_nyquist` ×
+//!    its own Nyquist frequency (13.5 Hz for a 30 Hz export), as above it the resampling adds
+//!    only noise. A lower cut-off (12 Hz before 2026-12-24) blunts the fast rises and pauses
+//!    the cycle starts are read from.
 //! 3. **Active channels.** The viseme's `active_channels` channels with the largest robust
 //!    range (2nd to 98th percentile) over its takes. A viseme whose largest robust range is
 //!    below `min_motion` has no motion: it is built as its rest pose held, with a warning.
@@ -66,10 +70,16 @@
 //!      viseme's takes, the durations of the moves read so correlate with those of their
 //!      cycles (Pearson r ≥ `approach_scaling`, 8 or more of them): a speaker's approach takes
 //!      its own time, what belongs to the articulation lasts in proportion to it, so such
-//!      moves are kept;
+//!      moves are kept. With `approach_regression` (the default) that reading is continuous
+//!      instead: over the viseme's takes (5 or more such moves), the least-squares slope β ≥ 0
+//!      of the moves' durations on the durations of the rest of their cycles; each such cycle
+//!      starts β × the rest of it before the move's end (never before the move's start). An
+//!      approach takes its own time (β ≈ 0: the cycle starts where it ends); a move that is
+//!      the first τ of the articulation lasts in proportion to it (β ≈ τ / (1 − τ): the cycle
+//!      starts at the move's start);
 //!    - else the cycle starts at the foot of the rise; for a cycle that ends on a held target,
-//!      a quarter period of the low-pass's cut-off after it (`1 / (4 · lowpass_hz)`, one frame
-//!      at 12 Hz): such a cycle leaves rest at once, and the zero-phase filter spreads that
+//!      a quarter period of the low-pass's cut-off after it (`1 / (4 · cut-off)`, one frame
+//!      at 12 to 20 Hz): such a cycle leaves rest at once, and the zero-phase filter spreads that
 //!      onset earlier by about as much (a cycle that returns to rest by itself eases out of
 //!      rest, and its foot at the noise floor is already past its start).
 //!
@@ -84,7 +94,11 @@
 //!    to a reference by dynamic time warping (squared distance over the active channels,
 //!    Sakoe–Chiba band of `dtw_band` × the length); the reference starts as the cycle closest
 //!    to the plain mean and becomes the mean of the aligned cycles (DTW barycentric averaging,
-//!    `dtw_iterations` rounds).
+//!    `dtw_iterations` rounds). The final mean leaves out the values the tracker clamped at 1
+//!    (at or above `saturated_above`: a repetition louder than the channel's range, which a
+//!    plain mean pulls down): each cycle's gain about the rest pose is fitted against the mean
+//!    on its unclamped values, the mean is taken of the unclamped values scaled to unit gain
+//!    and multiplied by the mean gain (twice).
 //! 10. **Duration normalisation** of the fused cycle to `frames` frames (60: one second at
 //!     60 FPS, like the published library), values clamped to `[0, 1]`.
 //!
@@ -97,35 +111,36 @@
 //! (`Settings::random`: 30 or 60 Hz, repetitions of 0.5–1.9 × the cycle's second, amplitudes
 //! ±5–30 % about rest, rest gaps of 0.1–1.6 s, approaches from rest of 0–0.2 s, tracking noise
 //! and tremor up to 0.015, lost-tracking bursts), against the source cycle on its nine most
-//! active channels, with the default configuration (2026-12-22, measured by
-//! `lipcore/examples/build_recovery.rs`; in brackets, before only the first slowing of a move
-//! from rest was read as its pause (into a hold too) and the foot corrected for the filter's
-//! spread, then before the cycle starts, the rest and the quiet speed were read as described
-//! here):
-//! - seeds 1–3, 40 s (the recovery test's): 12, 11 and 11 of 13 builds meet the bar
-//!   (mean PCC ≥ 0.95 and RMSE ≤ 0.03) (11, 10, 9);
-//! - seeds 1–8, 40 s captures (developed on): 88 of 104 (78; 47), mean PCC 0.989 (0.987;
+//! active channels, with the default configuration (2026-12-24, measured by
+//! `lipcore/examples/build_recovery.rs`; in brackets, the build before that day's changes —
+//! the 20 Hz low-pass capped by the capture's rate, the continuous reading of approaches, the
+//! mean without clamped values — then before 2026-12-22's cycle-start work):
+//! - seeds 1–3, 40 s (the recovery test's): 13, 11 and 12 of 13 builds meet the bar
+//!   (mean PCC ≥ 0.95 and RMSE ≤ 0.03) (12, 11, 11; 7, 5, 5);
+//! - seeds 1–8, 40 s captures (developed on): 94 of 104 (88; 47), mean PCC 0.992 (0.989;
 //!   0.930);
-//! - seeds 101–110, 60 s (developed on): 102 of 130 (93; 48), mean PCC 0.986 (0.985; 0.925);
-//! - seeds 201–210, 60 s, never tuned on: 112 of 130 (111; 60), mean PCC 0.989 (0.989; 0.913).
+//! - seeds 101–110, 60 s (developed on): 107 of 130 (102; 48), mean PCC 0.987 (0.986; 0.925);
+//! - seeds 201–210, 60 s, never tuned on: 115 of 130 (112; 60), mean PCC 0.988 (0.989; 0.913);
+//! - seeds 301–320, 60 s, never looked at before the measurement: 225 of 260 (213), mean
+//!   PCC 0.988 (0.976).
 //!
-//! Over those 28 sets, `V1_BPM` meets the bar in 28, `V3_D` 28, `V9_O` 28, `V7_ZH` 27,
-//! `V6_ZCS` 26, `V14_AI` 26, `V8_A` 25, `V11_I` 23, `V5_JQX` 22, `V10_E` 20, `V12_U` 19,
-//! `V4_GKH` 18, `V13_V` 12. What is left is where a cycle starts when the capture cannot say:
-//! `V13_V` opens with a fast rise from near rest that slows at a tenth of the cycle, and when
-//! the approach from rest is a jump that slowing is read as the approach's pause (or, with a
-//! slow approach, the approach is kept); `V10_E` opens with a tenth of a cycle drifting within
-//! 0.05 of rest, too short for a lead posture and, under tracking noise and an approach of
-//! the same size, not to be told from rest; `V12_U` (mean PCC 0.92–0.95) needs its start to
-//! the frame, and the bend that ends its approach is found only to ±3 frames; `V4_GKH`'s first
-//! fast rise into a hold is read as an approach into a hold when the approach is a jump. Moves
-//! from rest that last a few frames are too short for their durations to show whether they
-//! scale with the repetition (`approach_scaling`). The RMSE bar is also bounded by the
-//! captures themselves: the fused amplitude is the mean of the repetitions' random
-//! amplitudes, so with ±30 % amplitudes and 20–30 repetitions it is off by a few per cent
-//! (about a quarter of the builds that miss the bar meet it with the source's amplitude).
+//! Over the 48 sets of 1–8, 101–110, 201–210 and 301–320, `V1_BPM` meets the bar in 48,
+//! `V9_O` 47, `V3_D` 46, `V7_ZH` 46, `V6_ZCS` 43, `V8_A` 42, `V11_I` 42, `V14_AI` 40,
+//! `V4_GKH` 40, `V5_JQX` 39, `V10_E` 38, `V13_V` 35, `V12_U` 35. What is left is where a
+//! cycle starts when the capture cannot say: a short fast move from rest at the start of
+//! the articulation (`V4_GKH`'s rise into its first hold, `V13_V`'s first rise that slows at
+//! a tenth of the cycle) reads like an approach, and a few frames are too short for their
+//! durations to show whether they scale with the repetition, so some of a viseme's cycles
+//! lose them and the fused start is a blend; `V10_E` opens with a tenth of a cycle drifting
+//! within 0.05 of rest, not to be told from rest under tracking noise; `V12_U` needs its
+//! start to the frame. The RMSE bar is also bounded by the captures themselves: the fused
+//! amplitude is the mean of the repetitions' random amplitudes, so with ±30 % amplitudes and
+//! 20–30 repetitions it is off by a few per cent (a fair share of the builds that miss the bar
+//! meet it with the source's amplitude). Refining each cycle's ends against the fused cycle
+//! (the ends moved to where the resampled cycle is closest to it) was tried and left out: it
+//! converges on the majority's start, right or wrong, and measured no better.
 //! The round trip (S1–S4 generated with a library built from such captures and with its
-//! source) keeps jawOpen PCC ≥ 0.998 for the published library and ≥ 0.962 for ours
+//! source) keeps jawOpen PCC ≥ 0.998 for the published library and ≥ 0.975 for ours
 //! (`lipcore/tests/library_build.rs`).
 
 use serde::{Deserialize, Serialize};
@@ -148,7 +163,7 @@ pub enum Ends {
 
 /// Every parameter of a library build (the `[library]` configuration section).
 ///
-/// Its 25 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
+/// Its 28 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
 /// key of `[library]` (`library.dtw_iterations` in `--set` and in errors), and a user tunes them
 /// one at a time; nesting them would lengthen every key without grouping anything a user
 /// changes together.
@@ -162,6 +177,9 @@ pub struct BuildConfig {
     /// Cut-off of the zero-phase Butterworth low-pass, Hz (default 12: above the articulation,
     /// below ARKit's frame-to-frame jitter; 0 turns the filter off).
     pub lowpass_hz: f64,
+    /// The cut-off is at most this fraction of the capture's own Nyquist frequency (half its
+    /// frame rate: 13.5 Hz for a 30 Hz export at the default 0.9).
+    pub lowpass_nyquist: f64,
     /// How many of the viseme's most active channels drive segmentation and alignment
     /// (default 9).
     pub active_channels: usize,
@@ -212,8 +230,18 @@ pub struct BuildConfig {
     pub dtw_band: f64,
     /// Rounds of DTW barycentric averaging (default 2).
     pub dtw_iterations: usize,
+    /// Where a cycle whose move from rest was read as an approach starts: found by the
+    /// regression of the moves' durations on the durations of the rest of their cycles
+    /// (default true; false: at the move's end when `approach_scaling` says the moves are
+    /// apart, else at its start).
+    pub approach_regression: bool,
     /// Fewest kept cycles a viseme needs (default 3).
     pub min_cycles: usize,
+    /// Aligned values at or above this are taken as clamped at 1 by the tracker (a
+    /// repetition louder than the channel's range) and left out of the fused mean, the others
+    /// scaled to their cycle's gain about rest (default 0.97; 1 turns this off: the plain
+    /// mean).
+    pub saturated_above: f64,
 }
 
 impl Default for BuildConfig {
@@ -221,7 +249,8 @@ impl Default for BuildConfig {
         BuildConfig {
             frames: 60,
             sample_rate_hz: 60.0,
-            lowpass_hz: 12.0,
+            lowpass_hz: 20.0,
+            lowpass_nyquist: 0.9,
             active_channels: 9,
             min_motion: 0.05,
             min_period_s: 0.3,
@@ -235,7 +264,7 @@ impl Default for BuildConfig {
             hold_min_s: 0.1,
             transition_max_s: 0.25,
             lead_contrast: 1.5,
-            approach_pause: 0.5,
+            approach_pause: 0.4,
             approach_scaling: 0.6,
             min_duration_ratio: 0.5,
             max_duration_ratio: 2.0,
@@ -243,7 +272,9 @@ impl Default for BuildConfig {
             min_similarity: 0.8,
             dtw_band: 0.2,
             dtw_iterations: 2,
+            approach_regression: true,
             min_cycles: 3,
+            saturated_above: 0.97,
         }
     }
 }
@@ -271,6 +302,12 @@ impl BuildConfig {
                 self.lowpass_hz,
                 "0 (off) or a positive frequency",
             );
+        }
+        if !(self.lowpass_nyquist.is_finite()
+            && self.lowpass_nyquist > 0.0
+            && self.lowpass_nyquist <= 1.0)
+        {
+            return bad("lowpass_nyquist", self.lowpass_nyquist, "in (0, 1]");
         }
         if !(1..=CHANNEL_COUNT).contains(&self.active_channels) {
             return bad("active_channels", self.active_channels as f64, "1 to 27");
@@ -330,6 +367,13 @@ impl BuildConfig {
         }
         if !(self.max_duration_ratio.is_finite() && self.max_duration_ratio > 1.0) {
             return bad("max_duration_ratio", self.max_duration_ratio, "above 1");
+        }
+        if !(self.saturated_above.is_finite() && self.saturated_above > 0.5) {
+            return bad(
+                "saturated_above",
+                self.saturated_above,
+                "above 0.5 (1 or more: off)",
+            );
         }
         if self.dtw_iterations > 20 {
             return bad("dtw_iterations", self.dtw_iterations as f64, "0 to 20");
@@ -407,6 +451,8 @@ pub struct TakeReport {
     pub rest_from: String,
     /// The activity's noise floor at rest (see the module documentation, step 6).
     pub noise_floor: f64,
+    /// The low-pass cut-off it was filtered with, Hz (step 2).
+    pub lowpass_hz: f64,
     /// Cycles found in it.
     pub cycles_found: usize,
     /// True when the take has no motion (left out).
@@ -561,6 +607,8 @@ struct Signal {
     mask: Vec<bool>,
     /// Seconds of frame 0 on the take's capture timeline.
     offset_s: f64,
+    /// The low-pass cut-off used, Hz (step 2).
+    cutoff_hz: f64,
 }
 
 impl Signal {
@@ -600,14 +648,33 @@ fn signal(take: &Take<'_>, config: &BuildConfig) -> Signal {
     };
     let frames = trajectory.frames.get(lo..hi).unwrap_or_default();
     let mask = mask.get(lo..hi).map(<[bool]>::to_vec).unwrap_or_default();
+    // A capture holds nothing above its own Nyquist frequency (half its frame rate): the
+    // cut-off stays below `lowpass_nyquist` × it, as its resampling adds only noise there.
+    let mut steps: Vec<f64> = take
+        .capture
+        .times_s
+        .windows(2)
+        .filter_map(|w| match w {
+            [a, b] if b > a => Some(b - a),
+            _ => None,
+        })
+        .collect();
+    steps.sort_by(f64::total_cmp);
+    let native_hz = steps
+        .get(steps.len() / 2)
+        .map_or(rate, |dt| (1.0 / dt).min(rate));
+    let cutoff_hz = config
+        .lowpass_hz
+        .min(config.lowpass_nyquist * native_hz / 2.0);
     let filtered = Channel::ALL.map(|c| {
         let column: Vec<f64> = frames.iter().map(|p| p.get(c)).collect();
-        lowpass(&column, config.lowpass_hz, rate)
+        lowpass(&column, cutoff_hz, rate)
     });
     Signal {
         filtered,
         mask,
         offset_s: lo as f64 / rate,
+        cutoff_hz,
     }
 }
 
@@ -1092,7 +1159,7 @@ fn cycle_start(
     // one that returns to rest by itself eases out of rest, and its foot at the noise floor is
     // already past its start.
     let spread = if config.ends == Ends::Articulation && held_end && at(rise) <= noise {
-        onset_spread(config)
+        onset_spread(config, s.cutoff_hz)
     } else {
         0
     };
@@ -1178,10 +1245,11 @@ fn cycle_start(
 }
 
 /// How much earlier, in frames, the low-pass makes a movement's onset appear: a quarter
-/// period of its cut-off (`1 / (4 · lowpass_hz)`; 21 ms at 12 Hz), none without the filter.
-fn onset_spread(config: &BuildConfig) -> usize {
-    if config.lowpass_hz > 0.0 {
-        (config.sample_rate_hz / (4.0 * config.lowpass_hz)).round() as usize
+/// period of its cut-off `cutoff_hz` (`1 / (4 · cutoff_hz)`; 21 ms at 12 Hz, 13 ms at 20 Hz),
+/// none without the filter.
+fn onset_spread(config: &BuildConfig, cutoff_hz: f64) -> usize {
+    if cutoff_hz > 0.0 {
+        (config.sample_rate_hz / (4.0 * cutoff_hz)).round() as usize
     } else {
         0
     }
@@ -1235,6 +1303,7 @@ struct Start {
 
 /// A cycle found in a take: its frames (starting at [`Start::plain`]) and where its approach
 /// from rest ends, if it has one.
+#[derive(Clone, Copy)]
 struct Candidate {
     seg: Segment,
     approach: Option<usize>,
@@ -1259,6 +1328,36 @@ fn approaches_are_apart<'a>(
         return true;
     }
     crate::metrics::pearson(&moves, &rests).is_none_or(|r| r < config.approach_scaling)
+}
+
+/// Step 7 over every take of a viseme, the moves read as approaches from rest: the
+/// least-squares slope of their durations on the durations of the rest of their cycles
+/// (from the move's end to the cycle's end), at least 0. An approach takes its own time
+/// (slope 0: the cycle starts where it ends); a move that belongs to the articulation lasts
+/// in proportion to it (slope τ / (1 − τ) when it is the first τ of the cycle: the cycle
+/// starts that much of the rest before the move's end). `None` with fewer than 5 moves or
+/// no spread in the durations.
+fn approach_slope<'a>(cycles: impl Iterator<Item = &'a Candidate>) -> Option<f64> {
+    let (moves, rests): (Vec<f64>, Vec<f64>) = cycles
+        .filter_map(|c| {
+            let m = c.approach?;
+            Some((
+                m.saturating_sub(c.seg.start) as f64,
+                c.seg.end.saturating_sub(m) as f64,
+            ))
+        })
+        .unzip();
+    if moves.len() < 5 {
+        return None;
+    }
+    let n = moves.len() as f64;
+    let (mx, my) = (rests.iter().sum::<f64>() / n, moves.iter().sum::<f64>() / n);
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (x, y) in rests.iter().zip(&moves) {
+        sxy += (x - mx) * (y - my);
+        sxx += (x - mx) * (x - mx);
+    }
+    (sxx > 0.0).then(|| (sxy / sxx).max(0.0))
 }
 
 /// The report and poses of the cycle `seg` of take number `ti` (signal `s`); a cycle touching
@@ -1588,21 +1687,21 @@ pub fn build_viseme(
     if takes.is_empty() {
         return Err(BuildError::NoTakes { viseme });
     }
-    let rate = config.sample_rate_hz;
     let signals: Vec<Signal> = takes.iter().map(|t| signal(t, config)).collect();
     let ranges: Vec<[f64; CHANNEL_COUNT]> = signals.iter().map(robust_ranges).collect();
     let builder = Builder {
         viseme,
         active: active_channels(&ranges, config.active_channels),
         neutral,
+        rest: Pose::ZERO,
         config,
     };
 
     // Steps 4 to 8 take by take: rest, activity, period, cycles, tracking gaps.
     let Takes {
         reports: take_reports,
-        mut cycles,
-        cycle_poses,
+        found,
+        trim,
         rests,
         mut warnings,
     } = builder.cut_takes(takes, &signals, &ranges);
@@ -1622,7 +1721,7 @@ pub fn build_viseme(
             active_channels: builder.active,
             rest: rest_values,
             takes: take_reports,
-            cycles,
+            cycles: Vec::new(),
             kept: 0,
             spread: Channel::ALL
                 .into_iter()
@@ -1636,20 +1735,15 @@ pub fn build_viseme(
         });
     }
 
-    // Steps 8 and 9: duration and amplitude outliers, alignment and fusion, shape outliers.
-    reject_outliers(&mut cycles, config);
-    let kept_durations: Vec<f64> = cycles
-        .iter()
-        .filter(|c| c.kept)
-        .map(CycleReport::duration_s)
-        .collect();
-    let length = ((percentile(&kept_durations, 0.5) * rate).round() as usize + 1)
-        .clamp(16, (8.0 * rate) as usize);
-    let normalised: Vec<Vec<Pose>> = cycle_poses
-        .iter()
-        .map(|p| resample_poses(p, length))
-        .collect();
-    let Fusion { fused, aligned } = builder.align_and_fuse(&mut cycles, &normalised, length);
+    // Steps 7 (the starts) to 9: duration and amplitude outliers, alignment and fusion,
+    // shape outliers.
+    let builder = Builder { rest, ..builder };
+    let Fused {
+        cycles,
+        length,
+        fusion,
+    } = builder.read_and_fuse(&found, &signals, trim);
+    let Fusion { fused, aligned } = fusion;
     let kept_aligned: Vec<&Vec<Pose>> = cycles
         .iter()
         .zip(&aligned)
@@ -1719,6 +1813,8 @@ struct Builder<'a> {
     active: Vec<Channel>,
     /// The rest pose of a neutral capture, if any.
     neutral: Option<Pose>,
+    /// The viseme's rest pose (the median of its takes'), once they are read.
+    rest: Pose,
     config: &'a BuildConfig,
 }
 
@@ -1733,6 +1829,14 @@ struct Cut {
     warning: Option<String>,
 }
 
+/// The cycles of a viseme, fused.
+struct Fused {
+    cycles: Vec<CycleReport>,
+    /// The length the cycles were fused at.
+    length: usize,
+    fusion: Fusion,
+}
+
 /// The fused cycle and, per cycle, its alignment to it (`None` for a cycle never aligned).
 struct Fusion {
     fused: Vec<Pose>,
@@ -1742,9 +1846,11 @@ struct Fusion {
 /// Every take of a viseme cut into cycles, in take order.
 struct Takes {
     reports: Vec<TakeReport>,
-    cycles: Vec<CycleReport>,
-    /// The poses of each of `cycles`.
-    cycle_poses: Vec<Vec<Pose>>,
+    /// The cycles found, with the number of their take.
+    found: Vec<(usize, Candidate)>,
+    /// Whether the moves read as approaches from rest are left out, by their durations
+    /// ([`approaches_are_apart`]).
+    trim: bool,
     /// Each take's rest pose.
     rests: Vec<Pose>,
     warnings: Vec<String>,
@@ -1760,31 +1866,60 @@ impl Builder<'_> {
     ) -> Takes {
         let mut out = Takes {
             reports: Vec::new(),
-            cycles: Vec::new(),
-            cycle_poses: Vec::new(),
+            found: Vec::new(),
+            trim: true,
             rests: Vec::new(),
             warnings: Vec::new(),
         };
-        let mut found: Vec<(usize, Candidate)> = Vec::new();
         for (ti, ((take, s), range)) in takes.iter().zip(signals).zip(ranges).enumerate() {
             let cut = self.cut_take(take, s, range);
             out.warnings.extend(cut.warning);
             out.rests.push(cut.rest);
-            found.extend(cut.cycles.into_iter().map(|c| (ti, c)));
+            out.found.extend(cut.cycles.into_iter().map(|c| (ti, c)));
             out.reports.push(cut.report);
         }
-        let trim = approaches_are_apart(found.iter().map(|(_, c)| c), self.config);
-        for (ti, c) in found {
+        out.trim = approaches_are_apart(out.found.iter().map(|(_, c)| c), self.config);
+        out
+    }
+
+    /// The end of step 7 and steps 8 and 9 for the cycles `found` (with the number of their
+    /// take): where each starts (its approach from rest left out as `approach_regression`
+    /// says, or when `trim`), duration and amplitude outliers, alignment and fusion, shape
+    /// outliers.
+    fn read_and_fuse(&self, found: &[(usize, Candidate)], signals: &[Signal], trim: bool) -> Fused {
+        let config = self.config;
+        let rate = config.sample_rate_hz;
+        let mut cycles = Vec::with_capacity(found.len());
+        let mut poses = Vec::with_capacity(found.len());
+        let scaling = if config.approach_regression {
+            approach_slope(found.iter().map(|(_, c)| c))
+        } else {
+            None
+        };
+        for &(ti, c) in found {
             let Some(s) = signals.get(ti) else { continue };
-            let seg = match c.approach {
-                Some(start) if trim => Segment { start, ..c.seg },
+            let seg = match (c.approach, scaling) {
+                (Some(m), Some(beta)) => {
+                    let back = (beta * (c.seg.end.saturating_sub(m)) as f64).round() as usize;
+                    Segment {
+                        start: m.saturating_sub(back).max(c.seg.start),
+                        ..c.seg
+                    }
+                }
+                (Some(start), None) if trim => Segment { start, ..c.seg },
                 _ => c.seg,
             };
-            let (cycle, poses) = cycle_of(ti, s, seg, self.config.sample_rate_hz);
-            out.cycles.push(cycle);
-            out.cycle_poses.push(poses);
+            let (cycle, p) = cycle_of(ti, s, seg, rate);
+            cycles.push(cycle);
+            poses.push(p);
         }
-        out
+        reject_outliers(&mut cycles, config);
+        let (length, fusion) = self.fuse(&mut cycles, &poses);
+        Fused {
+            cycles,
+            length,
+            fusion,
+        }
     }
 
     /// Steps 4 to 7 for one take, `s` its signal and `range` its robust ranges: the rest and
@@ -1814,6 +1949,7 @@ impl Builder<'_> {
             gap_s: s.mask.iter().filter(|m| **m).count() as f64 / rate,
             rest_from: rest_from.to_string(),
             noise_floor: 0.0,
+            lowpass_hz: s.cutoff_hz,
             cycles_found: 0,
             still,
         };
@@ -1876,6 +2012,21 @@ impl Builder<'_> {
             cycles,
             warning: None,
         }
+    }
+
+    /// Step 9 on the kept cycles' `poses`: their median length, and their fusion at it.
+    fn fuse(&self, cycles: &mut [CycleReport], poses: &[Vec<Pose>]) -> (usize, Fusion) {
+        let rate = self.config.sample_rate_hz;
+        let kept_durations: Vec<f64> = cycles
+            .iter()
+            .filter(|c| c.kept)
+            .map(CycleReport::duration_s)
+            .collect();
+        let length = ((percentile(&kept_durations, 0.5) * rate).round() as usize + 1)
+            .clamp(16, (8.0 * rate) as usize);
+        let normalised: Vec<Vec<Pose>> = poses.iter().map(|p| resample_poses(p, length)).collect();
+        let fusion = self.align_and_fuse(cycles, &normalised, length);
+        (length, fusion)
     }
 
     /// Step 9 with the shape outliers of step 8: the kept cycles (`normalised` to `length`)
@@ -1959,7 +2110,72 @@ impl Builder<'_> {
             let refs: Vec<&Vec<Pose>> = warped.iter().collect();
             reference = mean_of(&refs, length);
         }
+        if config.saturated_above < 1.0 {
+            reference = self.unclamped_mean(&warped, reference);
+        }
         (reference, warped)
+    }
+
+    /// The mean of the aligned cycles `warped` without the tracker's clamping at 1 (step 9):
+    /// each cycle's gain about the rest pose against `mean` (least squares over the active
+    /// channels, values at or above `saturated_above` left out), then per frame and channel
+    /// the mean of the unclamped values scaled to unit gain, times the mean gain; where every
+    /// cycle is clamped, the plain mean. Twice, the second time against the first's result.
+    fn unclamped_mean(&self, warped: &[Vec<Pose>], mut mean: Vec<Pose>) -> Vec<Pose> {
+        let (active, rest) = (&self.active[..], &self.rest);
+        let level = self.config.saturated_above;
+        if warped.is_empty() {
+            return mean;
+        }
+        for _ in 0..2 {
+            let gains: Vec<f64> = warped
+                .iter()
+                .map(|w| {
+                    let (mut xy, mut yy) = (0.0, 0.0);
+                    for (p, m) in w.iter().zip(&mean) {
+                        for &c in active {
+                            let v = p.get(c);
+                            if v < level {
+                                let (x, y) = (v - rest.get(c), m.get(c) - rest.get(c));
+                                xy += x * y;
+                                yy += y * y;
+                            }
+                        }
+                    }
+                    if yy > 0.0 {
+                        (xy / yy).clamp(0.3, 3.0)
+                    } else {
+                        1.0
+                    }
+                })
+                .collect();
+            let mean_gain = gains.iter().sum::<f64>() / gains.len() as f64;
+            let mut next = mean.clone();
+            for (i, out) in next.iter_mut().enumerate() {
+                for c in Channel::ALL {
+                    let r = rest.get(c);
+                    let (mut sum, mut count, mut plain) = (0.0, 0usize, 0.0);
+                    for (w, g) in warped.iter().zip(&gains) {
+                        let v = w.get(i).map_or(r, |p| p.get(c));
+                        plain += v;
+                        if v < level {
+                            sum += (v - r) / g;
+                            count += 1;
+                        }
+                    }
+                    out.set(
+                        c,
+                        if count > 0 {
+                            r + mean_gain * sum / count as f64
+                        } else {
+                            plain / warped.len() as f64
+                        },
+                    );
+                }
+            }
+            mean = next;
+        }
+        mean
     }
 }
 
