@@ -22,7 +22,7 @@
 //! movement), back to back with the build before them: 146–151 ms against 144–152 ms at a
 //! load of 3.6–3.9 (parse + build 256–276 ms), 197–217 ms against 170–214 ms at 5–6: no
 //! difference beyond the load's noise. 2026-12-24 (the 20 Hz low-pass capped by the capture's
-//! rate, approaches read by regression, the mean without clamped values), back to back with
+//! rate, the mean without clamped values; `approach_regression` on), back to back with
 //! the build before them at a load of 5.7–7.4: 211–227 ms against 192 ms (parse + build
 //! 359–459 ms against 379 ms): about a tenth slower (the clamp-free mean's two passes over
 //! every channel of every aligned cycle), well within the target.

@@ -115,8 +115,8 @@ struct Bars<'a> {
 /// of `lipcore::library::build`): the visemes in `bars.at_bar` must meet it in every set; for
 /// the others the test guards what is reached (every moving viseme builds, the count at the
 /// bar and the mean PCC per set), so that a regression fails. Published library, seeds 1–3:
-/// 13, 11 and 12 of 13 at the bar, mean PCC 0.993, 0.989, 0.991 (before the 20 Hz low-pass,
-/// the continuous reading of approaches and the mean without clamped values: 12, 11, 11 and
+/// 13, 11 and 12 of 13 at the bar, mean PCC 0.994, 0.989, 0.991 (before the 20 Hz low-pass
+/// and the mean without clamped values: 12, 11, 11 and
 /// 0.992, 0.988, 0.984; before only the first slowing of a move from rest was read as its
 /// pause and the foot of a rise corrected for the low-pass's spread: 11, 10, 9; before the
 /// cycle starts were read from what precedes the rise: 7, 5, 5 and 0.962, 0.919, 0.925).

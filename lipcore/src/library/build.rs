@@ -70,13 +70,15 @@
 //!      viseme's takes, the durations of the moves read so correlate with those of their
 //!      cycles (Pearson r ≥ `approach_scaling`, 8 or more of them): a speaker's approach takes
 //!      its own time, what belongs to the articulation lasts in proportion to it, so such
-//!      moves are kept. With `approach_regression` (the default) that reading is continuous
-//!      instead: over the viseme's takes (5 or more such moves), the least-squares slope β ≥ 0
+//!      moves are kept. With `approach_regression` (off by default) that reading is
+//!      continuous instead: over the viseme's takes (5 or more such moves), the least-squares slope β ≥ 0
 //!      of the moves' durations on the durations of the rest of their cycles; each such cycle
 //!      starts β × the rest of it before the move's end (never before the move's start). An
 //!      approach takes its own time (β ≈ 0: the cycle starts where it ends); a move that is
 //!      the first τ of the articulation lasts in proportion to it (β ≈ τ / (1 − τ): the cycle
-//!      starts at the move's start);
+//!      starts at the move's start). It measured no better overall (544 against 541 of 624
+//!      builds at the bar over the seed sets of the accuracy section; `V13_V` 35 of 48 against
+//!      27, `V14_AI` 40 against 46);
 //!    - else the cycle starts at the foot of the rise; for a cycle that ends on a held target,
 //!      a quarter period of the low-pass's cut-off after it (`1 / (4 · cut-off)`, one frame
 //!      at 12 to 20 Hz): such a cycle leaves rest at once, and the zero-phase filter spreads that
@@ -113,20 +115,20 @@
 //! and tremor up to 0.015, lost-tracking bursts), against the source cycle on its nine most
 //! active channels, with the default configuration (2026-12-24, measured by
 //! `lipcore/examples/build_recovery.rs`; in brackets, the build before that day's changes —
-//! the 20 Hz low-pass capped by the capture's rate, the continuous reading of approaches, the
-//! mean without clamped values — then before 2026-12-22's cycle-start work):
+//! the 20 Hz low-pass capped by the capture's rate, the mean without clamped values,
+//! `approach_pause` 0.4 — then before 2026-12-22's cycle-start work):
 //! - seeds 1–3, 40 s (the recovery test's): 13, 11 and 12 of 13 builds meet the bar
 //!   (mean PCC ≥ 0.95 and RMSE ≤ 0.03) (12, 11, 11; 7, 5, 5);
 //! - seeds 1–8, 40 s captures (developed on): 94 of 104 (88; 47), mean PCC 0.992 (0.989;
 //!   0.930);
-//! - seeds 101–110, 60 s (developed on): 107 of 130 (102; 48), mean PCC 0.987 (0.986; 0.925);
-//! - seeds 201–210, 60 s, never tuned on: 115 of 130 (112; 60), mean PCC 0.988 (0.989; 0.913);
+//! - seeds 101–110, 60 s (developed on): 108 of 130 (102; 48), mean PCC 0.989 (0.986; 0.925);
+//! - seeds 201–210, 60 s, never tuned on: 117 of 130 (112; 60), mean PCC 0.990 (0.989; 0.913);
 //! - seeds 301–320, 60 s, never looked at before the measurement: 225 of 260 (213), mean
-//!   PCC 0.988 (0.976).
+//!   PCC 0.989 (0.976).
 //!
 //! Over the 48 sets of 1–8, 101–110, 201–210 and 301–320, `V1_BPM` meets the bar in 48,
-//! `V9_O` 47, `V3_D` 46, `V7_ZH` 46, `V6_ZCS` 43, `V8_A` 42, `V11_I` 42, `V14_AI` 40,
-//! `V4_GKH` 40, `V5_JQX` 39, `V10_E` 38, `V13_V` 35, `V12_U` 35. What is left is where a
+//! `V9_O` 48, `V3_D` 47, `V7_ZH` 46, `V14_AI` 46, `V11_I` 44, `V6_ZCS` 43, `V8_A` 41,
+//! `V4_GKH` 40, `V5_JQX` 39, `V10_E` 38, `V12_U` 37, `V13_V` 27. What is left is where a
 //! cycle starts when the capture cannot say: a short fast move from rest at the start of
 //! the articulation (`V4_GKH`'s rise into its first hold, `V13_V`'s first rise that slows at
 //! a tenth of the cycle) reads like an approach, and a few frames are too short for their
@@ -140,7 +142,7 @@
 //! (the ends moved to where the resampled cycle is closest to it) was tried and left out: it
 //! converges on the majority's start, right or wrong, and measured no better.
 //! The round trip (S1–S4 generated with a library built from such captures and with its
-//! source) keeps jawOpen PCC ≥ 0.998 for the published library and ≥ 0.975 for ours
+//! source) keeps jawOpen PCC ≥ 0.998 for the published library and ≥ 0.973 for ours
 //! (`lipcore/tests/library_build.rs`).
 
 use serde::{Deserialize, Serialize};
@@ -231,9 +233,9 @@ pub struct BuildConfig {
     /// Rounds of DTW barycentric averaging (default 2).
     pub dtw_iterations: usize,
     /// Where a cycle whose move from rest was read as an approach starts: found by the
-    /// regression of the moves' durations on the durations of the rest of their cycles
-    /// (default true; false: at the move's end when `approach_scaling` says the moves are
-    /// apart, else at its start).
+    /// regression of the moves' durations on the durations of the rest of their cycles (true),
+    /// or at the move's end when `approach_scaling` says the moves are apart, else at its
+    /// start (false, the default: the regression measured no better overall).
     pub approach_regression: bool,
     /// Fewest kept cycles a viseme needs (default 3).
     pub min_cycles: usize,
@@ -272,7 +274,7 @@ impl Default for BuildConfig {
             min_similarity: 0.8,
             dtw_band: 0.2,
             dtw_iterations: 2,
-            approach_regression: true,
+            approach_regression: false,
             min_cycles: 3,
             saturated_above: 0.97,
         }
