@@ -43,10 +43,15 @@ pub const ACTIVE_CHANNEL_COUNT: usize = 9;
 /// The fewest overlapping frames a comparison accepts (MAJ needs 4).
 pub const MIN_OVERLAP_FRAMES: usize = 4;
 
-/// A series whose variance is below this (a standard deviation under 10⁻⁹, far below the
-/// precision of any capture) counts as constant: its PCC is undefined. Computed variances of a
+/// A series whose variance is below this (a standard deviation under 10⁻⁴: 0.01 % of an
+/// activation's range, finer than face tracking resolves) counts as constant: its PCC is
+/// undefined. Such a series does not move; its correlation with anything is the correlation
+/// of its round-off. The twin's virtual capture holds a channel its mouth cannot make at 0
+/// except for a solver blip of 5·10⁻⁴ in one frame (standard deviation 5·10⁻⁵ over 100
+/// frames); with 10⁻¹⁸ (a standard deviation of 10⁻⁹) that blip's PCC of −0.06 entered a
+/// mean over the active channels and moved it from 0.96 to 0.84. Computed variances of a
 /// constant series are not exactly 0 (the mean is rounded), so 0 would not do.
-pub const MIN_VARIANCE: f64 = 1e-18;
+pub const MIN_VARIANCE: f64 = 1e-8;
 
 /// Converts a jerk in 1/s³ to the paper's unit, 10³/s³.
 pub fn per_s3_to_1e3(value_per_s3: f64) -> f64 {

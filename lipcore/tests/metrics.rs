@@ -30,10 +30,28 @@ fn trajectory(n: usize, fps: f64, start_s: f64, delay_s: f64, phase: f64) -> Tra
     }
 }
 
+/// Series whose standard deviation is at least 0.01: after the tests' smallest scaling (0.1)
+/// still far above `MIN_VARIANCE`'s.
 fn non_constant() -> impl Strategy<Value = Vec<f64>> {
     proptest::collection::vec(-10.0f64..10.0, 2..200).prop_filter("not constant", |x| {
-        x.iter().any(|v| (v - x[0]).abs() > 1e-3)
+        let n = x.len() as f64;
+        let m = x.iter().sum::<f64>() / n;
+        x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / n >= 1e-4
     })
+}
+
+/// Regression: a channel that does not move but for one solver blip (the twin's virtual
+/// capture of a press it cannot make: 0 everywhere, 5·10⁻⁴ in one frame) has no PCC, so it
+/// does not drag the mean over the active channels down with the correlation of its noise.
+#[test]
+fn a_single_blip_on_a_still_channel_has_no_pcc() {
+    let moving: Vec<f64> = (0..100).map(|i| (f64::from(i) * 0.3).sin()).collect();
+    let mut still = vec![0.0; 100];
+    still[65] = 4.76e-4;
+    assert_eq!(pearson(&moving, &still), None);
+    // A real, small movement still has one: a 0.01 swing.
+    let small: Vec<f64> = moving.iter().map(|v| 0.005 * v).collect();
+    assert!((pearson(&moving, &small).unwrap() - 1.0).abs() < 1e-12);
 }
 
 proptest! {
