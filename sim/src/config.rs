@@ -29,8 +29,8 @@ pub struct SimConfig {
     /// cross-check's 60 s random-command run one sweep carried half their tension (1.4 N where
     /// MuJoCo carries 2.8 N), let them stretch 3 mm past their free length, put the pucker
     /// servo 4 % of its travel off MuJoCo's and showed 31 slack episodes MuJoCo did not; 8
-    /// sweeps carry 2.4–2.6 N (MuJoCo 2.7–2.8) and keep every servo within 1 % of travel of
-    /// MuJoCo's, at 1.15× the cost of one (each sweep ≈ 2.5 % of a step: 15 ms of CPU per
+    /// sweeps carry 2.4–2.6 N (MuJoCo 2.7–2.8) and keep every servo within 1.1 % of travel
+    /// (RMS) of MuJoCo's, at 1.15× the cost of one (each sweep ≈ 2.5 % of a step: 15 ms of CPU per
     /// simulated second against 13, where MuJoCo's `mj_step` alone takes 17–22). 16 sweeps
     /// gain another 0.4 % of travel for 1.35× and would tie MuJoCo's speed.
     /// `tools/mujoco-check/README.md` has the convergence study.

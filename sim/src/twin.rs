@@ -4,7 +4,13 @@
 //!
 //! # What is in rapier, and why so
 //! Every choice below was measured on rapier 0.36.1; `tests/rapier_probe.rs` keeps the probes.
-//! - **Skull**: a fixed body (the world frame).
+//! - **Skull**: a fixed body (the world frame), and a second fixed body at the same frame for
+//!   the sheath exits on the skull. The skull is the root of the hinges' multibody, and rapier
+//!   solves every joint that touches a multibody link in its generic (multibody) path; the
+//!   cables from a fixed body outside the multibody take its plain one-body path, the same rows
+//!   solved faster (a bare step of head14 12.1 → 11.4 µs: medians of 8 interleaved runs of
+//!   `benches/twin.rs` `twin_step_x1000` of both builds). Only the rod and the cables routed on
+//!   the jaw remain generic.
 //! - **Jaw**: a dynamic body on a revolute hinge at the TMJ, with the model's mass, centre of
 //!   mass and inertia (plus half the rod's mass at the rod end).
 //! - **Jaw servo horn**: a dynamic body on a revolute joint to the skull carrying the horn's own
@@ -471,9 +477,15 @@ impl Twin {
             &mut impulse_joints,
         );
         let (anchor_bodies, skin) = build_skin(model, gravity_m_s2, &mut bodies);
+        // The sheath exits on the skull are fixed to a second fixed body at the skull frame. The
+        // skull is the root of the hinges' multibody, and rapier solves every joint touching a
+        // multibody link in its generic (multibody) path; the cables between a body outside it
+        // and an anchor take the plain two-body path instead (the same rows, solved ≈ N× faster
+        // when N cables share the skull). Physically one rigid skull.
+        let sheaths = bodies.insert(RigidBodyBuilder::fixed());
         let (links, cables) = build_cables(
             model,
-            [skull, linkage.jaw],
+            [sheaths, linkage.jaw],
             &anchor_bodies,
             &mut impulse_joints,
         );
