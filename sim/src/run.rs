@@ -212,9 +212,79 @@ fn execute(
     owned_commands: CommandTrajectory,
     config: &SimConfig,
 ) -> Result<SimRun, SimError> {
+    check_commands(model, &owned_commands)?;
+    // The camera's reference settles (three seconds of twin time, independent of the run) run on
+    // a second core while the run steps; the outputs do not depend on which finishes first.
+    let (camera, stepped) = std::thread::scope(|scope| {
+        let camera = scope.spawn(|| VirtualCapture::of(model));
+        let stepped = step_run(model, &owned_commands, config);
+        let camera = camera.join().unwrap_or_else(|_| {
+            Err(SimError::Capture(
+                "the thread measuring the camera's reference poses panicked".into(),
+            ))
+        });
+        (camera, stepped)
+    });
+    let camera = camera?;
+    let Stepped {
+        mut act_stats,
+        cable_stats,
+        mut frames,
+        jaw,
+        grid,
+        signal,
+    } = stepped?;
     let commands = &owned_commands;
-    check_commands(model, commands)?;
-    let camera = VirtualCapture::of(model)?;
+    set_frame_flags(&mut frames, &mut act_stats, &cable_stats, commands);
+    let actuators = actuator_reports(model, config, &grid, &signal, act_stats);
+    let cables = cable_reports(model, &grid, cable_stats);
+    let achieved = captured_blendshapes(&camera, &frames, &grid);
+    let report = SimReport {
+        version: REPORT_VERSION,
+        model: model.name().to_string(),
+        step_hz: config.step_hz,
+        frame_rate_hz: grid.fps,
+        start_s: grid.start_s,
+        duration_s: grid.duration_s,
+        frames: grid.frame_count,
+        steps: grid.total_steps,
+        config: config.clone(),
+        jaw,
+        actuators,
+        cables,
+    };
+    Ok(SimRun {
+        report,
+        frames,
+        commands: owned_commands,
+        achieved,
+        static_geometry: StaticGeometry::of(model),
+        command_ranges_rad: model
+            .actuators()
+            .iter()
+            .map(|a| [a.command_min_rad, a.command_max_rad])
+            .collect(),
+        retargeting: model.retargeting().clone(),
+    })
+}
+
+/// What stepping a run leaves: the statistics, the frame records and the timeline.
+struct Stepped {
+    act_stats: Vec<ActuatorStats>,
+    cable_stats: Vec<CableStats>,
+    frames: Vec<FrameRecord>,
+    jaw: JawReport,
+    grid: StepGrid,
+    signal: HostSignal,
+}
+
+/// Settles the twin on the first frame, then steps through the run, recording every step into
+/// the statistics and the state at each frame's step into a frame record.
+fn step_run(
+    model: &HeadModel,
+    commands: &CommandTrajectory,
+    config: &SimConfig,
+) -> Result<Stepped, SimError> {
     let mut twin = Twin::new(model, config)?;
     let signal = HostSignal::new(model, commands, config.interpolate_frames);
     let grid = StepGrid::new(commands, config);
@@ -258,42 +328,19 @@ fn execute(
         }
     }
     let Recorder {
-        mut act_stats,
+        act_stats,
         cable_stats,
-        mut frames,
+        frames,
         jaw,
         ..
     } = recorder;
-    set_frame_flags(&mut frames, &mut act_stats, &cable_stats, commands);
-    let actuators = actuator_reports(model, config, &grid, &signal, act_stats);
-    let cables = cable_reports(model, &grid, cable_stats);
-    let achieved = captured_blendshapes(&camera, &frames, &grid);
-    let report = SimReport {
-        version: REPORT_VERSION,
-        model: model.name().to_string(),
-        step_hz: config.step_hz,
-        frame_rate_hz: grid.fps,
-        start_s: grid.start_s,
-        duration_s: grid.duration_s,
-        frames: grid.frame_count,
-        steps: grid.total_steps,
-        config: config.clone(),
-        jaw,
-        actuators,
-        cables,
-    };
-    Ok(SimRun {
-        report,
+    Ok(Stepped {
+        act_stats,
+        cable_stats,
         frames,
-        commands: owned_commands,
-        achieved,
-        static_geometry: StaticGeometry::of(model),
-        command_ranges_rad: model
-            .actuators()
-            .iter()
-            .map(|a| [a.command_min_rad, a.command_max_rad])
-            .collect(),
-        retargeting: model.retargeting().clone(),
+        jaw,
+        grid,
+        signal,
     })
 }
 
