@@ -140,6 +140,11 @@ pub struct Written {
 
 /// Writes a run's files into `out`, each atomically: `blendshapes.csv` and `.json`; with a
 /// simulation the twin's files; and the recordings.
+///
+/// The recordings (their three files on threads of their own) are written beside the rest, on
+/// a scoped thread: neither reads what the other writes. The manifest lists the files in the
+/// same order whichever finishes first, and an error of the other files is reported before one
+/// of the recordings.
 pub fn write_outputs(
     out: &RunDir,
     name: &str,
@@ -147,6 +152,41 @@ pub fn write_outputs(
     set: OutputSet,
 ) -> anyhow::Result<Written> {
     let dir = out.path();
+    let (files, recordings) = std::thread::scope(|scope| {
+        let recordings = set.recordings.then(|| {
+            scope.spawn(|| {
+                let t = Instant::now();
+                let mut manifest = Manifest::default();
+                run_dir::write_recordings(dir, Sources::of_job(result, name), &mut manifest)
+                    .map(|()| (manifest, seconds(t)))
+            })
+        });
+        let files = write_run_files(dir, result);
+        let recordings = recordings.map(|thread| {
+            thread.join().unwrap_or_else(|_| {
+                Err(anyhow::anyhow!(
+                    "cannot write the recordings in {}: their writer panicked",
+                    dir.display()
+                ))
+            })
+        });
+        (files, recordings)
+    });
+    let mut manifest = files?;
+    let mut recordings_s = 0.0;
+    if let Some(recordings) = recordings {
+        let (written, seconds) = recordings?;
+        manifest.extend(&written);
+        recordings_s = seconds;
+    }
+    Ok(Written {
+        manifest,
+        recordings_s,
+    })
+}
+
+/// `blendshapes.csv` and `.json`, and with a simulation the twin's files.
+fn write_run_files(dir: &Path, result: &JobResult) -> anyhow::Result<Manifest> {
     let mut manifest = Manifest::default();
     run_dir::write_blendshapes(
         dir,
@@ -157,16 +197,7 @@ pub fn write_outputs(
     if let Some(run) = &result.sim {
         run_dir::write_sim(dir, run, &mut manifest)?;
     }
-    let mut recordings_s = 0.0;
-    if set.recordings {
-        let t = Instant::now();
-        run_dir::write_recordings(dir, Sources::of_job(result, name), &mut manifest)?;
-        recordings_s = seconds(t);
-    }
-    Ok(Written {
-        manifest,
-        recordings_s,
-    })
+    Ok(manifest)
 }
 
 /// A scenario run: the pipeline's result, the checks, the verdict, what was written.
