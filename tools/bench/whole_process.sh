@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Whole-process timings of issue 15's rows, for one or more lipbench binaries side by side in one
 # run: each row runs every binary in turn, RUNS times (interleaved, so load drifts hit them
-# alike), and prints the median wall time of each (milliseconds) and its × real time.
+# alike; every other round in reverse order), and prints the median wall time of each
+# (milliseconds) and its × real time.
 #
 #   tools/bench/whole_process.sh [-n RUNS] BIN [BIN…]
 #
@@ -33,8 +34,16 @@ row() {
     local name=$1; shift
     local -a times_files=()
     for i in "${!bins[@]}"; do : > "$scratch/t$i"; done
+    local -a order
     for ((r = 0; r < runs; r++)); do
-        for i in "${!bins[@]}"; do
+        # Every other round runs the binaries in reverse, so none always runs first (the first
+        # of a pair met colder caches and another share of the VM's drift).
+        order=("${!bins[@]}")
+        if ((r % 2 == 1)); then
+            order=()
+            for ((j = ${#bins[@]} - 1; j >= 0; j--)); do order+=("$j"); done
+        fi
+        for i in "${order[@]}"; do
             rm -rf "$scratch/out$i"
             local start end
             start=$(date +%s%N)
