@@ -141,10 +141,13 @@ pub struct Written {
 /// Writes a run's files into `out`, each atomically: `blendshapes.csv` and `.json`; with a
 /// simulation the twin's files; and the recordings.
 ///
-/// The recordings (their three files on threads of their own) are written beside the rest, on
-/// a scoped thread: neither reads what the other writes. The manifest lists the files in the
-/// same order whichever finishes first, and an error of the other files is reported before one
-/// of the recordings.
+/// With recordings, the other files are written beside them on a scoped thread: neither reads
+/// what the other writes. The manifest lists the files in the same order whichever finishes
+/// first, and an error of the other files is reported before one of the recordings. The
+/// recordings stay on this thread: they build their data in memory, and here they reuse what
+/// the twin's step traces freed; the other files stream row by row and allocate little. With
+/// the roles the other way round, the recordings' allocations went to a new thread's malloc
+/// arena and 20 minutes of speech peaked at 469 instead of 401 MB.
 pub fn write_outputs(
     out: &RunDir,
     name: &str,
@@ -152,33 +155,30 @@ pub fn write_outputs(
     set: OutputSet,
 ) -> anyhow::Result<Written> {
     let dir = out.path();
-    let (files, recordings) = std::thread::scope(|scope| {
-        let recordings = set.recordings.then(|| {
-            scope.spawn(|| {
-                let t = Instant::now();
-                let mut manifest = Manifest::default();
-                run_dir::write_recordings(dir, Sources::of_job(result, name), &mut manifest)
-                    .map(|()| (manifest, seconds(t)))
-            })
+    if !set.recordings {
+        return Ok(Written {
+            manifest: write_run_files(dir, result)?,
+            recordings_s: 0.0,
         });
-        let files = write_run_files(dir, result);
-        let recordings = recordings.map(|thread| {
-            thread.join().unwrap_or_else(|_| {
-                Err(anyhow::anyhow!(
-                    "cannot write the recordings in {}: their writer panicked",
-                    dir.display()
-                ))
-            })
+    }
+    let (files, recordings) = std::thread::scope(|scope| {
+        let files = scope.spawn(|| write_run_files(dir, result));
+        let t = Instant::now();
+        let mut written = Manifest::default();
+        let recordings =
+            run_dir::write_recordings(dir, Sources::of_job(result, name), &mut written)
+                .map(|()| (written, seconds(t)));
+        let files = files.join().unwrap_or_else(|_| {
+            Err(anyhow::anyhow!(
+                "cannot write the run's files in {}: their writer panicked",
+                dir.display()
+            ))
         });
         (files, recordings)
     });
     let mut manifest = files?;
-    let mut recordings_s = 0.0;
-    if let Some(recordings) = recordings {
-        let (written, seconds) = recordings?;
-        manifest.extend(&written);
-        recordings_s = seconds;
-    }
+    let (written, recordings_s) = recordings?;
+    manifest.extend(&written);
     Ok(Written {
         manifest,
         recordings_s,
