@@ -480,8 +480,8 @@ impl Twin {
         // The sheath exits on the skull are fixed to a second fixed body at the skull frame. The
         // skull is the root of the hinges' multibody, and rapier solves every joint touching a
         // multibody link in its generic (multibody) path; the cables between a body outside it
-        // and an anchor take the plain two-body path instead (the same rows, solved ≈ N× faster
-        // when N cables share the skull). Physically one rigid skull.
+        // and an anchor take the plain path instead (the same rows; see the module
+        // documentation for what it saves). Physically one rigid skull.
         let sheaths = bodies.insert(RigidBodyBuilder::fixed());
         let (links, cables) = build_cables(
             model,
