@@ -176,8 +176,9 @@ pub struct BuildConfig {
     pub frames: usize,
     /// Rate the takes are resampled to before processing, Hz (default 60).
     pub sample_rate_hz: f64,
-    /// Cut-off of the zero-phase Butterworth low-pass, Hz (default 12: above the articulation,
-    /// below ARKit's frame-to-frame jitter; 0 turns the filter off).
+    /// Cut-off of the zero-phase Butterworth low-pass, Hz (default 20: above the articulation's
+    /// fast rises and pauses, below ARKit's frame-to-frame jitter; at most `lowpass_nyquist` ×
+    /// a slower capture's Nyquist frequency; 0 turns the filter off).
     pub lowpass_hz: f64,
     /// The cut-off is at most this fraction of the capture's own Nyquist frequency (half its
     /// frame rate: 13.5 Hz for a 30 Hz export at the default 0.9).

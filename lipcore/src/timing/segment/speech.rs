@@ -252,16 +252,6 @@ fn outer_edges(
     let speech = without_background_ends(features, speech, voiced);
     let (&first, &last) = speech.first().zip(speech.last())?;
     let slack = ((OUTER_SLACK_S / features.hop_s).round() as usize).max(1);
-    // The energy over the nucleus window centred on frame `k` (shrinking at the clip's ends),
-    // dBFS: only for the few frames the search below tests past the first condition.
-    let half = ((OUTER_NUCLEUS_S / features.hop_s).round() as usize).max(1) / 2;
-    let sustained = |k: usize| {
-        let lo = k.saturating_sub(half);
-        let hi = (k + half + 1).min(features.total_db.len());
-        let window = features.total_db.get(lo..hi).unwrap_or_default();
-        let sum: f64 = window.iter().map(|&db| 10f64.powf(db / 10.0)).sum();
-        to_db(sum / window.len().max(1) as f64)
-    };
     let strong = |k: usize| match (
         features.total_db.get(k),
         features.floor_db.get(k),
@@ -269,7 +259,8 @@ fn outer_edges(
     ) {
         (Some(e), Some(f), Some(p)) => {
             *e > (f + OUTER_MARGIN_FACTOR * config.edge_margin_db).max(p - OUTER_UNDER_PEAK_DB)
-                && sustained(k) > p - OUTER_SUSTAINED_UNDER_PEAK_DB
+                // Only for the few frames that pass the first condition.
+                && sustained_db(features, k) > p - OUTER_SUSTAINED_UNDER_PEAK_DB
         }
         _ => false,
     };
@@ -295,6 +286,17 @@ fn outer_edges(
     Some((start, end.max(start + 1)))
 }
 
+/// The energy over the nucleus window ([`OUTER_NUCLEUS_S`]) centred on frame `k`, shrinking
+/// at the clip's ends, dBFS: how loud the sound is over a vowel's length.
+fn sustained_db(features: &Features, k: usize) -> f64 {
+    let half = ((OUTER_NUCLEUS_S / features.hop_s).round() as usize).max(1) / 2;
+    let lo = k.saturating_sub(half);
+    let hi = (k + half + 1).min(features.total_db.len());
+    let window = features.total_db.get(lo..hi).unwrap_or_default();
+    let sum: f64 = window.iter().map(|&db| 10f64.powf(db / 10.0)).sum();
+    to_db(sum / window.len().max(1) as f64)
+}
+
 /// The speech stretches without those at either end that are background: a voiced first
 /// (or last) stretch whose loudest [`OUTER_NUCLEUS_S`] lies more than
 /// [`OUTER_STRETCH_UNDER_DB`] under the loudest of the voiced speech within
@@ -314,25 +316,9 @@ fn without_background_ends<'a>(
     voiced: &[bool],
 ) -> &'a [(usize, usize)] {
     let n = features.total_db.len();
-    let mut prefix = Vec::with_capacity(n + 1);
-    let mut acc = 0.0;
-    prefix.push(acc);
-    for &db in &features.total_db {
-        acc += 10f64.powf(db / 10.0);
-        prefix.push(acc);
-    }
-    let half = ((OUTER_NUCLEUS_S / features.hop_s).round() as usize).max(1) / 2;
-    let sustained = |k: usize| {
-        let lo = k.saturating_sub(half);
-        let hi = (k + half + 1).min(n);
-        match (prefix.get(lo), prefix.get(hi)) {
-            (Some(a), Some(b)) if hi > lo => to_db((b - a) / (hi - lo) as f64),
-            _ => super::features::FLOOR_DB,
-        }
-    };
     let loudest = |from: usize, to: usize| {
         (from..to.min(n))
-            .map(sustained)
+            .map(|k| sustained_db(features, k))
             .fold(f64::NEG_INFINITY, f64::max)
     };
     let reach = ((OUTER_REFERENCE_S / features.hop_s).round() as usize).max(1);
