@@ -52,6 +52,7 @@ mod colors;
 pub mod mcap_json;
 pub mod ros2;
 pub mod rrd;
+mod rrd_sink;
 mod schemas;
 
 #[doc(hidden)] // test and benchmark data, not part of the API

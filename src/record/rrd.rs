@@ -64,9 +64,10 @@
 //! row's share of the bookkeeping); what the layout saves is the bookkeeping every row of an
 //! entity carries — a row id (16 bytes, 4 after LZ4), a time (8, about 7) and a list offset
 //! (4, about 3.5) — which a source's channels now share, and the anchors' positions, which
-//! were written three times. The SDK's file sink always compresses with LZ4
-//! (`EncodingOptions::PROTOBUF_COMPRESSED`), and chunks from `send_columns` pass its batcher
-//! unchanged. Velocity and torque limit stay in the MCAP only ([`ACTUATOR_FIELDS`]).
+//! were written three times. The file is written through `record::rrd_sink` with the SDK's
+//! encoder and its file sink's options (`EncodingOptions::PROTOBUF_COMPRESSED`: LZ4), and
+//! chunks from `send_columns` pass its batcher unchanged. Velocity and torque limit stay in the
+//! MCAP only ([`ACTUATOR_FIELDS`]).
 //!
 //! # Blueprint
 //! The layout travels in the same file, as a blueprint store plus the command that makes it the
@@ -89,7 +90,8 @@ use rerun::blueprint::{
     Blueprint, ContainerLike, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView,
     TimeSeriesView, Vertical,
 };
-use rerun::external::re_log_encoding::{Decodable as _, StreamFooter};
+use rerun::external::re_log_encoding::{Decodable as _, EncodeError, StreamFooter};
+use rerun::sink::LogSink;
 use rerun::{
     Arrows3D, LineStrips3D, MediaType, Points3D, Quaternion, RecordingStream,
     RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TextLog, TextLogLevel, TimeColumn,
@@ -97,6 +99,7 @@ use rerun::{
 };
 
 use super::colors::{self, Rgba};
+use super::rrd_sink::rrd_sink;
 use super::{
     ActuatorSeries, CableInfo, MetricSet, MouthAnimation, MouthFrame, Point3, RecordError,
     RigidTransform, RoutingBody, RunRecord, frame_times,
@@ -130,27 +133,48 @@ pub fn write(path: &Path, run: &RunRecord<'_>) -> Result<(), RecordError> {
 
 /// [`write`] without validation, for callers that validated already.
 pub(crate) fn write_unchecked(path: &Path, run: &RunRecord<'_>) -> Result<(), RecordError> {
+    crate::io::replace(path, |tmp| {
+        let file = fs::File::create(tmp).map_err(FsError::on(path, "create"))?;
+        encode(path, file, run)?;
+        check_footer(tmp)
+    })
+}
+
+/// Encodes `run` as an `.rrd` stream into `writer` (for the output `path`, which errors name)
+/// and returns the writer, flushed. An error of `writer` is [`RecordError::Io`], as any other
+/// output's.
+pub(crate) fn encode<W: std::io::Write + Send + 'static>(
+    path: &Path,
+    writer: W,
+    run: &RunRecord<'_>,
+) -> Result<W, RecordError> {
     let rerun_error = |message: String| RecordError::Rerun {
         path: path.to_path_buf(),
         message,
     };
-    crate::io::replace(path, |tmp| {
-        let rec = RecordingStreamBuilder::new(APPLICATION_ID)
-            .recording_name(run.name)
-            // The caller asked for a file: the `RERUN` environment variable must not turn it off.
-            .enabled(true)
-            .with_blueprint(blueprint(run))
-            .save(tmp)
-            .map_err(|e| rerun_error(e.to_string()))?;
-        log_run(&rec, run).map_err(|e| rerun_error(e.to_string()))?;
-        // The file sink writes on its own thread and only logs its I/O errors; a blocking flush
-        // is where they surface.
-        rec.flush_blocking()
-            .map_err(|e| rerun_error(format!("flush: {e}")))?;
-        // The last handle: joins the batcher and file-writer threads, which write the footer.
-        drop(rec);
-        check_footer(tmp)
-    })
+    let encode_error = |e: EncodeError| match e {
+        EncodeError::Write(reason) => RecordError::from(FsError::on(path, "write")(reason)),
+        other => rerun_error(other.to_string()),
+    };
+    let (sink, output) = rrd_sink(writer).map_err(encode_error)?;
+    let rec = RecordingStreamBuilder::new(APPLICATION_ID)
+        .recording_name(run.name)
+        // The caller asked for a file: the `RERUN` environment variable must not turn it off.
+        .enabled(true)
+        .with_blueprint(blueprint(run))
+        .set_sinks(vec![Box::new(sink) as Box<dyn LogSink>])
+        .map_err(|e| rerun_error(e.to_string()))?;
+    let logged = log_run(&rec, run).map_err(|e| rerun_error(e.to_string()));
+    let flushed = rec
+        .flush_blocking()
+        .map_err(|e| rerun_error(format!("flush: {e}")));
+    // The last handle: joins the SDK's threads, so every message has reached the sink.
+    drop(rec);
+    // The sink's own error first: it is the I/O error a failed flush only reports as text.
+    let writer = output.finish().map_err(encode_error)?;
+    logged?;
+    flushed?;
+    Ok(writer)
 }
 
 /// Checks that the file ends with a complete Rerun stream footer whose checksum matches: the

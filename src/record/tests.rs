@@ -840,6 +840,35 @@ fn a_truncated_rrd_is_caught_by_the_footer_check() {
     rrd::check_footer(&path).unwrap();
 }
 
+/// Regression: with rerun's own file sink a write error left a flush unanswered, and
+/// `lipbench run` into a full disk hung for ever.
+#[test]
+fn a_full_disk_fails_the_rrd_with_its_io_error_at_once() {
+    let (done, result) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let run = synthetic::run(20.0);
+        let disk = super::rrd_sink::FullDisk {
+            written: Vec::new(),
+            room: 100_000,
+        };
+        done.send(
+            rrd::encode(Path::new("out/recording.rrd"), disk, &run.record()).map(|d| d.written),
+        )
+        .unwrap();
+    });
+    let result = result
+        .recv_timeout(std::time::Duration::from_secs(120))
+        .expect("the .rrd writer did not return in 120 s");
+    let err = result.expect_err("encoded into a full disk");
+    assert!(matches!(err, RecordError::Io(_)), "{err:?}");
+    let message = err.to_string();
+    assert!(
+        message.starts_with("out/recording.rrd: cannot write: "),
+        "{message}"
+    );
+    assert!(message.contains("no storage space"), "{message}");
+}
+
 // --- MCAP ---------------------------------------------------------------------------------
 
 /// A channel as read back: schema name, schema encoding, schema data, message encoding,

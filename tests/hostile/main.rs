@@ -53,12 +53,20 @@ struct Outcome {
     stderr: String,
 }
 
-/// Runs `lipbench args` in `dir` under an address-space limit of `memory_mb`, with `env`.
+/// Runs `lipbench args` in `dir` under an address-space limit of `memory_mb` (0: none), with
+/// `env`.
 fn lipbench_in(dir: &Path, args: &[&str], memory_mb: u64, env: &[(&str, &str)]) -> Outcome {
-    let mut script = format!("ulimit -v {} && exec \"$0\" \"$@\"", memory_mb * 1024);
-    if memory_mb == 0 {
-        script = "exec \"$0\" \"$@\"".to_string();
-    }
+    let limit = match memory_mb {
+        0 => String::new(),
+        mb => format!("ulimit -v {} && ", mb * 1024),
+    };
+    lipbench_under(dir, &format!("{limit}exec"), args, env)
+}
+
+/// Runs `lipbench args` in `dir` through the shell text `shell` (which ends in `exec`, and may
+/// set limits and a runner before it), with `env`.
+fn lipbench_under(dir: &Path, shell: &str, args: &[&str], env: &[(&str, &str)]) -> Outcome {
+    let script = format!("{shell} \"$0\" \"$@\"");
     let out = Command::new("bash")
         .arg("-c")
         .arg(script)
@@ -79,8 +87,20 @@ fn lipbench_in(dir: &Path, args: &[&str], memory_mb: u64, env: &[(&str, &str)]) 
 /// Runs a case in `dir`: expects exit `code`, every key word of `words` in stderr, no panic,
 /// and nothing in `dir` changed but under `out` (a path relative to `dir`).
 fn case(dir: &Path, args: &[&str], code: i32, words: &[&str], out: Option<&str>) -> Outcome {
+    case_under(dir, "ulimit -v 4194304 && exec", args, code, words, out)
+}
+
+/// [`case`], run through the shell text `shell` (see [`lipbench_under`]).
+fn case_under(
+    dir: &Path,
+    shell: &str,
+    args: &[&str],
+    code: i32,
+    words: &[&str],
+    out: Option<&str>,
+) -> Outcome {
     let before = snapshot(dir);
-    let result = lipbench_in(dir, args, 4096, &[]);
+    let result = lipbench_under(dir, shell, args, &[]);
     let shown = format!(
         "lipbench {args:?}\nexit {:?}\nstdout:\n{}\nstderr:\n{}",
         result.code, result.stdout, result.stderr
@@ -432,6 +452,73 @@ fn special_files_as_outputs_are_refused_not_replaced() {
         "{}",
         blocked_run.stdout
     );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Regression: a run into a full disk hung (the `.rrd` writer waited for ever once a write had
+/// failed), or, when it did end, said the temporary was "incomplete" and exited 2. A file-size
+/// limit stands in for the full disk (no root needed to mount a small file system): with
+/// `SIGXFSZ` ignored, a write past the limit fails with `EFBIG` as it fails with `ENOSPC` on
+/// a full disk. `timeout` ends a hang.
+#[test]
+fn a_full_disk_ends_the_run_at_once_with_an_io_error_and_no_temporaries() {
+    let dir = scratch("full-disk");
+    let limited = |kib: u32| format!("trap '' XFSZ; ulimit -f {kib} && exec timeout -s KILL 300");
+    let temporaries = |out: &Path| -> Vec<String> {
+        std::fs::read_dir(out)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|name| name.ends_with(".tmp"))
+            .collect()
+    };
+    // `generate` of S1: the recording (about 80 kB) is the one output over 64 KiB.
+    let wav = repo("scenarios/audio/s1.wav");
+    let generate = [
+        "generate",
+        "--text",
+        "一个大西瓜",
+        "--wav",
+        s(&wav),
+        "--out",
+        "g",
+    ];
+    let g = case_under(
+        &dir,
+        &limited(64),
+        &generate,
+        3,
+        &["g/recording.rrd: cannot write: File too large"],
+        Some("g"),
+    );
+    assert!(!g.stderr.contains(".tmp"), "{}", g.stderr);
+    assert!(!dir.join("g/recording.rrd").exists());
+    for file in ["blendshapes.csv", "blendshapes.json", "run.mcap"] {
+        assert!(dir.join("g").join(file).is_file(), "{file}: {}", g.stderr);
+    }
+    assert_eq!(temporaries(&dir.join("g")), Vec::<String>::new());
+    // `run` of S1, where it hung: the recording (290 kB), `run.mcap` (240 kB) and
+    // `actuators.csv` (300 kB) are over 200 KiB; the first failure is reported.
+    let s1 = repo("scenarios/s1.toml");
+    let r = case_under(
+        &dir,
+        &limited(200),
+        &["run", s(&s1), "--out", "o"],
+        3,
+        &[
+            "cannot write: File too large",
+            "could not write their outputs",
+        ],
+        Some("o"),
+    );
+    for file in ["recording.rrd", "run.mcap", "actuators.csv"] {
+        assert!(
+            !dir.join("o/S1").join(file).exists(),
+            "{file}: {}",
+            r.stderr
+        );
+    }
+    assert_eq!(temporaries(&dir.join("o/S1")), Vec::<String>::new());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
