@@ -29,7 +29,9 @@ use lipcore_testkit::material;
 /// `(clip, features digest, timing digest)`, computed by the code at `d26f182` (main before
 /// the front-end speed work of branch h18); the timing digests recomputed on branch h20,
 /// whose duration prior lengthens a syllable before a pause (a deliberate change of the
-/// timing; the features are as they were), with
+/// timing; the features are as they were), and again on branch h22, whose utterance edges
+/// reach over a weak first or last syllable past the strong frames (`dev11` and `fast`
+/// changed; the features are as they were), with
 /// `LIPBENCH_PRINT_DIGESTS=1 cargo test -p lipcore --test front_end_bits -- --nocapture`.
 /// A timing digest of 0 means the clip is not timed (the `chao1922` recordings: features only).
 const GOLDEN: &[(&str, u64, u64)] = &[
@@ -55,7 +57,7 @@ const GOLDEN: &[(&str, u64, u64)] = &[
     ("dev09+quiet", 0x668b50113c62f813, 0xbf9fbbbf42eedfd2),
     ("dev09+hum", 0xa7504c58200d00fd, 0xbbd00845cf2fc803),
     ("dev10", 0x7c978359a6822d65, 0xa2a9b49ebbd62719),
-    ("dev11", 0x39b3d3f395fbbc29, 0x83f71611c26fe53e),
+    ("dev11", 0x39b3d3f395fbbc29, 0xecffabac1ba5af6f),
     ("dev12", 0x97ca792a807b44a2, 0xad0a5cf83e0e9565),
     ("dev13", 0x04280843339caf17, 0xd3b4cc4a58a3f075),
     ("dev14", 0x1012dc16e8511084, 0x1b2b63d38a9737a6),
@@ -116,7 +118,7 @@ const GOLDEN: &[(&str, u64, u64)] = &[
     ("passage+noise", 0x6373a7b5792c2552, 0x540c48661621cb56),
     ("passage+quiet", 0xd1e003e09b53fd20, 0x54cc306b07cefccf),
     ("passage+hum", 0x2944d11d61454237, 0x4e4437c34f8b3da1),
-    ("fast", 0x30f8e5b89148a2c1, 0x1c3c27b5c296e954),
+    ("fast", 0x30f8e5b89148a2c1, 0x1c488ae5624c211d),
     ("quiet", 0x69c90c1eed1dbfa2, 0xb2ab237015731393),
     ("long_pauses", 0xd06b2194f2421fe9, 0x983849aa450fd941),
     ("slow", 0x5400167310fa71e1, 0xa8a5504ea1183a84),

@@ -19,9 +19,10 @@
 //!    confidences and the run's diagnostics).
 
 use lipcore::audio::decode_wav;
-use lipcore::syllable::{PauseKind, Syllable, Transcript, TranscriptItem};
+use lipcore::syllable::{PauseKind, Transcript, TranscriptItem};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
 use lipcore_testkit::material;
+use lipcore_testkit::onsets::{print_detail, syllable};
 
 /// Where a syllable of `chao1922` starts, for the breakdown of the errors: the labels follow
 /// a forced aligner's convention (the consonant's start) only inside words after a syllable
@@ -77,28 +78,6 @@ fn intervals(textgrid: &str) -> Vec<Interval> {
         }
     }
     out
-}
-
-const INITIALS: [&str; 21] = [
-    "zh", "ch", "sh", "b", "p", "m", "f", "d", "t", "n", "l", "g", "k", "h", "j", "q", "x", "r",
-    "z", "c", "s",
-];
-
-fn syllable(pinyin: &str, position: usize) -> Syllable {
-    let initial = INITIALS
-        .into_iter()
-        .find(|i| pinyin.starts_with(i))
-        .unwrap_or("");
-    let toneless = pinyin.trim_end_matches(|c: char| c.is_ascii_digit());
-    Syllable {
-        text: pinyin.to_string(),
-        position,
-        pinyin: pinyin.to_string(),
-        initial: initial.to_string(),
-        final_: toneless.get(initial.len()..).unwrap_or("").to_string(),
-        visemes: vec![lipcore::viseme::VisemeId::V8A],
-        lang: Default::default(),
-    }
 }
 
 /// A transcript of words, each a list of pinyin syllables, separated by commas.
@@ -218,18 +197,8 @@ fn chao1922_onsets() {
             .map(|(s, t)| (s.start_s - t).abs() * 1000.0)
             .collect();
         if std::env::var_os("LIPBENCH_SEG_DETAIL").is_some() {
-            for ((s, t), e) in u.syllables.iter().zip(&onsets).zip(&errors) {
-                println!(
-                    "  {:<8} true {t:7.3}  got {:7.3}–{:7.3}  error {e:6.0} ms  confidence {:.2}",
-                    s.syllable.pinyin, s.start_s, s.end_s, s.confidence
-                );
-            }
-            for d in &u.diagnostics {
-                println!("  diagnostic: {}", d.message);
-            }
-            for p in &u.pauses {
-                println!("  pause {:.3}–{:.3}", p.start_s, p.end_s);
-            }
+            let truth: Vec<Option<f64>> = onsets.iter().copied().map(Some).collect();
+            print_detail(&u, &truth);
         }
         let (median, p90) = material::median_p90(&errors);
         println!(

@@ -5,6 +5,8 @@
 //!
 //! - [`material`]: the paper's four sentences as timed utterances, the espeak-ng speech test
 //!   set and its manifest, transcripts from it, the `../shared` reference directory.
+//! - [`onsets`]: scoring audio-only syllable timing against reference boundaries (the
+//!   chao1922 test and the real-speech development evaluation).
 //! - [`synthetic`]: synthetic Live Link Face captures of repeated pronunciations, made from a
 //!   viseme library, for the library builder.
 //! - [`authoring`]: the authoring model of our viseme library (`visemes/authoring.toml` → the
@@ -15,4 +17,5 @@
 
 pub mod authoring;
 pub mod material;
+pub mod onsets;
 pub mod synthetic;

@@ -269,6 +269,8 @@ fn outer_edges(
         return Some((first.0, last.1.max(first.0 + 1)));
     };
     let last_strong = frames().rev().find(|&k| strong(k)).unwrap_or(first_strong);
+    let (first_strong, last_strong) =
+        with_weak_nuclei(features, config, speech, first_strong, last_strong);
     // The utterance starts with the speech stretch that reaches into the slack before its
     // first strong frame (at the slack's start, or at the stretch's own start when later);
     // it ends likewise.
@@ -284,6 +286,72 @@ fn outer_edges(
         .find(|&&(s, _)| s < to)
         .map_or(last.1, |&(_, e)| e.min(to));
     Some((start, end.max(start + 1)))
+}
+
+/// The first and last strong frames (see `outer_edges`) moved out over weak syllables beyond
+/// them. A frame is a weak nucleus when it is voiced, at least
+/// [`SegmentationConfig::weak_nucleus_over_floor_db`] over the noise floor, no more than
+/// [`SegmentationConfig::weak_nucleus_under_peak_db`] under the local speech level, inside the
+/// speech, and rises [`SegmentationConfig::weak_nucleus_rise_db`] or more out of the dip
+/// between it and the frames already taken (a new nucleus after its consonant: the decay of
+/// the last vowel and a room's reverberant tail only fall); the voiced frames right after it
+/// (before it, at the start) go with it, and each must lie within [`OUTER_REFERENCE_S`] of the
+/// last taken. A speaker's last syllable is often far weaker than the phrase's strong ones (a
+/// low, creaky third tone 13–15 dB under the speech level, the phrase's declination), and
+/// the strong frames, made to keep out other talkers and a noise's fluctuation, cut it off;
+/// in a quiet recording it still lies 40 dB and more over the floor, where babble, which is
+/// what sets the floor under it, does not reach.
+fn with_weak_nuclei(
+    features: &Features,
+    config: &SegmentationConfig,
+    speech: &[(usize, usize)],
+    first_strong: usize,
+    last_strong: usize,
+) -> (usize, usize) {
+    let reach = ((OUTER_REFERENCE_S / features.hop_s).round() as usize).max(1);
+    let in_speech = |k: usize| speech.iter().any(|&(s, e)| s <= k && k < e);
+    let weak = |k: usize| match (
+        features.total_db.get(k),
+        features.floor_db.get(k),
+        features.voicing.get(k),
+        features.peak_db.get(k),
+    ) {
+        (Some(e), Some(f), Some(v), Some(p)) => {
+            *v >= config.voicing_threshold
+                && *e >= f + config.weak_nucleus_over_floor_db
+                && *e >= p - config.weak_nucleus_under_peak_db
+                && in_speech(k)
+        }
+        _ => false,
+    };
+    let db = |k: usize| {
+        features
+            .total_db
+            .get(k)
+            .copied()
+            .unwrap_or(f64::NEG_INFINITY)
+    };
+    let extend = |from: usize, frames: &mut dyn Iterator<Item = usize>| {
+        let (mut taken, mut dip, mut previous) = (from, f64::INFINITY, from);
+        for k in frames {
+            if k.abs_diff(taken) > reach {
+                break;
+            }
+            let continuing = previous == taken && previous != from;
+            if weak(k) && (continuing || db(k) >= dip + config.weak_nucleus_rise_db) {
+                taken = k;
+                dip = f64::INFINITY;
+            } else {
+                dip = dip.min(db(k));
+            }
+            previous = k;
+        }
+        taken
+    };
+    let n = features.total_db.len();
+    let last = extend(last_strong, &mut (last_strong + 1..n));
+    let first = extend(first_strong, &mut (0..first_strong).rev());
+    (first, last)
 }
 
 /// The energy over the nucleus window ([`OUTER_NUCLEUS_S`]) centred on frame `k`, shrinking

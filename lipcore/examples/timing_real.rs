@@ -1,0 +1,260 @@
+//! Development evaluation of audio-only syllable timing on real continuous human speech
+//! against reference boundaries (issue 10). Not the held-out evaluation: the clips are the
+//! few public ones found for development, kept outside the repository (their licences do not
+//! let us commit them).
+//!
+//! ```text
+//! cargo run -p lipcore --release --example timing_real -- DIR
+//! LIPBENCH_REAL_SPEECH_DIR=DIR cargo run -p lipcore --release --example timing_real
+//! ```
+//!
+//! Every `ID.wav` in `DIR` and in its immediate subdirectories with an `ID.TextGrid` beside
+//! it is one clip; without a directory, or an empty one, it prints why and exits. Two kinds
+//! of reference are read:
+//! - **Phones**: a tier named `phones` (a forced aligner's initials and finals). They are
+//!   grouped into syllables (`lipcore_testkit::onsets::syllables_from_phones`) and every
+//!   syllable's onset is scored. The text is `ID.txt` if present, else the `words` tier's
+//!   labels.
+//! - **Phrases** (inter-pausal units, as SPPAS writes them): the first tier, its labels the
+//!   Hanzi of each unit and `#` the silences between. Only each unit's first syllable has a
+//!   reference onset (the unit's start) and its last a reference end. The units are joined
+//!   with `，` for the transcript: the text a user has marks its pauses.
+//!
+//! The transcript comes from the text front end (`lipcore::text::read`), as in use. Printed
+//! per clip and overall: the syllable count against the reference's, the median and p90
+//! onset error, and how many syllables lie in the reference's non-speech.
+//! `LIPBENCH_SEG_DETAIL=1` prints every syllable.
+
+use std::path::{Path, PathBuf};
+
+use lipcore::audio::decode_wav;
+use lipcore::syllable::Utterance;
+use lipcore::text::{TextConfig, read};
+use lipcore::timing::{SourceAudio, TimingConfig, TimingEntry, TimingFile, TimingSource, time};
+use lipcore_testkit::material::median_p90;
+use lipcore_testkit::onsets::{Score, is_non_speech, print_detail, syllables_from_phones};
+
+type Error = Box<dyn std::error::Error>;
+
+/// One clip's figures.
+#[derive(Default)]
+struct Clip {
+    /// Onset errors of the syllables with a reference onset, ms.
+    onset_ms: Vec<f64>,
+    /// End errors of the phrases' last syllables (phrase references only), ms.
+    end_ms: Vec<f64>,
+    /// Syllables in the transcript, and in the reference (`None` for phrase references,
+    /// which do not count them).
+    count: (usize, Option<usize>),
+    /// Syllables placed in the reference's non-speech.
+    in_non_speech: usize,
+}
+
+fn clips(dir: &Path) -> Vec<PathBuf> {
+    let mut dirs = vec![dir.to_path_buf()];
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        dirs.extend(
+            entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_dir()),
+        );
+    }
+    let mut wavs: Vec<PathBuf> = dirs
+        .iter()
+        .filter_map(|d| std::fs::read_dir(d).ok())
+        .flatten()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension().is_some_and(|x| x == "wav") && p.with_extension("TextGrid").is_file()
+        })
+        .collect();
+    wavs.sort();
+    wavs
+}
+
+fn timed(name: &str, wav: &Path, text: &str) -> Result<Utterance, Error> {
+    let transcript = read(text, &TextConfig::default())?;
+    let audio = decode_wav(name, &std::fs::read(wav)?)?;
+    Ok(time(
+        &transcript,
+        TimingSource::Audio(SourceAudio {
+            source_name: name,
+            audio: &audio,
+        }),
+        &TimingConfig::default(),
+    )?)
+}
+
+fn speech_text(entries: &[TimingEntry], separator: &str) -> String {
+    entries
+        .iter()
+        .filter(|e| !is_non_speech(e))
+        .map(|e| e.text.trim().trim_start_matches('\u{feff}'))
+        .collect::<Vec<_>>()
+        .join(separator)
+}
+
+fn phone_clip(name: &str, wav: &Path, grid: &[u8], phones: &TimingFile) -> Result<Clip, Error> {
+    let text = match std::fs::read_to_string(wav.with_extension("txt")) {
+        Ok(t) => t,
+        Err(_) => speech_text(&TimingFile::from_textgrid(name, grid, None)?.entries, ""),
+    };
+    let reference = syllables_from_phones(&phones.entries);
+    let u = timed(name, wav, &text)?;
+    let mut clip = Clip {
+        count: (u.syllables.len(), Some(reference.len())),
+        ..Clip::default()
+    };
+    if u.syllables.len() != reference.len() {
+        return Ok(clip);
+    }
+    let onsets: Vec<f64> = reference.iter().map(|r| r.0).collect();
+    let score = Score::new(&u, &onsets, &phones.entries);
+    if std::env::var_os("LIPBENCH_SEG_DETAIL").is_some() {
+        print_detail(&u, &onsets.iter().copied().map(Some).collect::<Vec<_>>());
+    }
+    clip.onset_ms = score.errors_ms;
+    clip.in_non_speech = score.in_non_speech;
+    Ok(clip)
+}
+
+fn phrase_clip(name: &str, wav: &Path, phrases: &TimingFile) -> Result<Clip, Error> {
+    let units: Vec<&TimingEntry> = phrases
+        .entries
+        .iter()
+        .filter(|e| !is_non_speech(e))
+        .collect();
+    let text = speech_text(&phrases.entries, "，");
+    let u = timed(name, wav, &text)?;
+    // Each unit's syllable count, from the front end on the unit alone.
+    let mut counts = Vec::new();
+    for unit in &units {
+        let t = read(
+            unit.text.trim().trim_start_matches('\u{feff}'),
+            &TextConfig::default(),
+        )?;
+        counts.push(t.syllables().count());
+    }
+    let mut clip = Clip {
+        count: (u.syllables.len(), None),
+        ..Clip::default()
+    };
+    if counts.iter().sum::<usize>() != u.syllables.len() {
+        println!(
+            "{name}: the units' syllables ({}) are not the whole text's ({})",
+            counts.iter().sum::<usize>(),
+            u.syllables.len()
+        );
+        return Ok(clip);
+    }
+    let mut truth: Vec<Option<f64>> = vec![None; u.syllables.len()];
+    let mut first = 0;
+    for (unit, n) in units.iter().zip(&counts) {
+        if *n == 0 {
+            continue;
+        }
+        truth[first] = Some(unit.start_s);
+        clip.onset_ms
+            .push((u.syllables[first].start_s - unit.start_s).abs() * 1000.0);
+        clip.end_ms
+            .push((u.syllables[first + n - 1].end_s - unit.end_s).abs() * 1000.0);
+        first += n;
+    }
+    clip.in_non_speech = u
+        .syllables
+        .iter()
+        .filter(|s| {
+            lipcore_testkit::onsets::in_non_speech(0.5 * (s.start_s + s.end_s), &phrases.entries)
+        })
+        .count();
+    if std::env::var_os("LIPBENCH_SEG_DETAIL").is_some() {
+        print_detail(&u, &truth);
+    }
+    Ok(clip)
+}
+
+fn main() -> Result<(), Error> {
+    let Some(dir) = std::env::args_os()
+        .nth(1)
+        .or_else(|| std::env::var_os("LIPBENCH_REAL_SPEECH_DIR"))
+        .map(PathBuf::from)
+    else {
+        println!("skipping timing_real: give a directory (or LIPBENCH_REAL_SPEECH_DIR)");
+        return Ok(());
+    };
+    let wavs = clips(&dir);
+    if wavs.is_empty() {
+        println!(
+            "skipping timing_real: no ID.wav with an ID.TextGrid in {}",
+            dir.display()
+        );
+        return Ok(());
+    }
+    let (mut syllable_onsets, mut phrase_onsets, mut phrase_ends) = (vec![], vec![], vec![]);
+    let (mut counts_right, mut counted, mut placed_in_non_speech, mut syllables) = (0, 0, 0, 0);
+    for wav in &wavs {
+        let name = wav
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let grid = std::fs::read(wav.with_extension("TextGrid"))?;
+        let (kind, clip) = match TimingFile::from_textgrid(&name, &grid, Some("phones")) {
+            Ok(phones) => ("phones", phone_clip(&name, wav, &grid, &phones)?),
+            Err(_) => (
+                "phrases",
+                phrase_clip(&name, wav, &TimingFile::from_textgrid(&name, &grid, None)?)?,
+            ),
+        };
+        syllables += clip.count.0;
+        if let Some(n) = clip.count.1 {
+            counted += 1;
+            counts_right += usize::from(n == clip.count.0);
+        }
+        placed_in_non_speech += clip.in_non_speech;
+        let (m, p) = if clip.onset_ms.is_empty() {
+            (f64::NAN, f64::NAN)
+        } else {
+            median_p90(&clip.onset_ms)
+        };
+        let count = match clip.count.1 {
+            Some(n) => format!("{:>3}/{n:<3}", clip.count.0),
+            None => format!("{:>3}    ", clip.count.0),
+        };
+        let ends = if clip.end_ms.is_empty() {
+            String::new()
+        } else {
+            let (em, ep) = median_p90(&clip.end_ms);
+            format!("  phrase ends median {em:5.1} p90 {ep:5.1} ms")
+        };
+        println!(
+            "{name:<24} {kind:<7} syl {count} onsets ({:>2}) median {m:6.1} p90 {p:6.1} ms  in non-speech {}{ends}",
+            clip.onset_ms.len(),
+            clip.in_non_speech
+        );
+        match kind {
+            "phones" => syllable_onsets.extend(clip.onset_ms),
+            _ => {
+                phrase_onsets.extend(clip.onset_ms);
+                phrase_ends.extend(clip.end_ms);
+            }
+        }
+    }
+    for (what, v) in [
+        ("syllable onsets (phone references)", &syllable_onsets),
+        ("phrase onsets (phrase references)", &phrase_onsets),
+        ("phrase ends (phrase references)", &phrase_ends),
+    ] {
+        if !v.is_empty() {
+            let (m, p) = median_p90(v);
+            println!(
+                "{what:<38} n {:>3}  median {m:6.1} ms  p90 {p:6.1} ms",
+                v.len()
+            );
+        }
+    }
+    println!(
+        "clips {}  syllables {syllables}  counts right {counts_right}/{counted}  syllables in non-speech {placed_in_non_speech}",
+        wavs.len()
+    );
+    Ok(())
+}
