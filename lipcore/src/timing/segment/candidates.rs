@@ -16,6 +16,11 @@ pub(super) enum Evidence {
     },
     /// A valley of the low-band energy.
     Valley,
+    /// A sharp fall of the high band against the low band inside voiced speech: the oral
+    /// tract closing for a nasal or narrowing for a liquid (m n l r) between vowels. Only a
+    /// boundary before such an onset may use it (see `programme.rs`), and swallowing it
+    /// costs nothing: elsewhere the same fall is a vowel's formant moving.
+    SonorantFall,
     /// No evidence: a fallback position.
     Fallback,
 }
@@ -137,7 +142,103 @@ pub(super) fn candidates(
     out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
     let fallbacks = fallbacks(&out, time(map.start), time(map.end), mean_s, hop, config);
     out.extend(fallbacks);
+    let sonorant = sonorant_falls(features, map, &out, config);
+    out.extend(sonorant);
     out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    out
+}
+
+/// Where a nasal or liquid onset (m n l r) may begin between two vowels without a valley of
+/// the low band: the murmur of m n keeps the low band as loud as the vowel (louder, often)
+/// and l r keep most of it, but closing or narrowing the oral tract takes the upper formants
+/// (F2–F3 and up, the high band) away. So the high band falls fast against the low band
+/// while the low band holds and the voice goes on: the steepest point of that fall, at least
+/// [`SegmentationConfig::sonorant_fall_db`] over [`SegmentationConfig::sonorant_fall_s`],
+/// is a candidate, unless a gap, valley or voicing break already ends near it (within
+/// [`SegmentationConfig::voicing_merge_s`]). The fallbacks are placed before these are
+/// added, so nothing else changes.
+fn sonorant_falls(
+    features: &Features,
+    map: &SpeechMap,
+    existing: &[Candidate],
+    config: &SegmentationConfig,
+) -> Vec<Candidate> {
+    let hop = features.hop_s;
+    let low = &features.low_db;
+    let high = &features.high_db;
+    let half = ((0.5 * config.sonorant_fall_s / hop).round() as usize).max(1);
+    let ratio = |k: usize| match (high.get(k), low.get(k)) {
+        (Some(h), Some(l)) => h - l,
+        _ => f64::NAN,
+    };
+    let nucleus_db =
+        percentile(low.get(map.start..map.end).unwrap_or_default(), 0.5) - config.nucleus_margin_db;
+    let voiced = |k: usize| {
+        features
+            .voicing
+            .get(k)
+            .is_some_and(|&v| v >= config.voicing_threshold)
+    };
+    // The fall of the ratio over the window centred on k, where the cue holds; else 0.
+    let fall = |k: usize| -> f64 {
+        let (Some(a), b) = (k.checked_sub(half), k + half) else {
+            return 0.0;
+        };
+        if a < map.start || b >= map.end {
+            return 0.0;
+        }
+        let drop = ratio(a) - ratio(b);
+        let (Some(&la), Some(&lb), Some(&lk)) = (low.get(a), low.get(b), low.get(k)) else {
+            return 0.0;
+        };
+        let holds = la - lb <= config.sonorant_low_drop_db
+            && lk >= nucleus_db
+            && lb >= nucleus_db
+            && voiced(a)
+            && voiced(k)
+            && voiced(b);
+        if holds && drop.is_finite() { drop } else { 0.0 }
+    };
+    let falls: Vec<f64> = (map.start..map.end).map(fall).collect();
+    let at = |k: usize| {
+        k.checked_sub(map.start)
+            .and_then(|i| falls.get(i))
+            .copied()
+            .unwrap_or(0.0)
+    };
+    let mut ends: Vec<f64> = existing
+        .iter()
+        .filter(|c| c.evidence != Evidence::Fallback)
+        .map(|c| c.end_s)
+        .collect();
+    ends.sort_by(f64::total_cmp);
+    let near = |t: f64| {
+        let i = ends.partition_point(|&e| e < t - config.voicing_merge_s);
+        ends.get(i)
+            .is_some_and(|&e| e <= t + config.voicing_merge_s)
+    };
+    let mut out = Vec::new();
+    for k in map.start..map.end {
+        let v = at(k);
+        if v < config.sonorant_fall_db {
+            continue;
+        }
+        // The steepest point within the window on either side (the first of equal ones).
+        let lo = k.saturating_sub(half).max(map.start);
+        let hi = (k + half).min(map.end.saturating_sub(1));
+        let peak = (lo..=hi).all(|j| at(j) < v || (at(j) == v && j >= k));
+        if !peak {
+            continue;
+        }
+        let t = k as f64 * hop;
+        if near(t) {
+            continue;
+        }
+        out.push(Candidate {
+            strength: (v / super::assess::CLEAR_VALLEY_DB).clamp(0.3, 1.0),
+            ..Candidate::at(t, Evidence::SonorantFall, 0.0)
+        });
+    }
     out
 }
 

@@ -77,7 +77,16 @@
 //!      coda and the onset share the valley);
 //!    - every voiceless break between two voiced nuclei (a voiceless initial), placed where
 //!      the voicing stops, where no gap or valley already marks it;
-//!    - evenly spaced fallbacks in stretches with none, so any syllable count can be placed.
+//!    - evenly spaced fallbacks in stretches with none, so any syllable count can be placed;
+//!    - for a nasal or liquid onset (m n l r) between vowels, which in fast speech often
+//!      leaves no valley of the low band (a nasal murmur is as loud there as the vowel), the
+//!      steepest point of a fall of the high band against the low band
+//!      ([`SegmentationConfig::sonorant_fall_db`] over
+//!      [`SegmentationConfig::sonorant_fall_s`]) while the low band holds and the voice goes
+//!      on: the oral tract closing or narrowing takes the upper formants away. Offered where
+//!      no gap, valley or voicing break is near, after the fallbacks are placed, and usable
+//!      only by a boundary before such an onset (elsewhere the same fall is a vowel's
+//!      formants moving, and swallowing it costs nothing), so other initials are unaffected.
 //! 4. **Dynamic programming** (`programme.rs`) chooses the `N − 1` boundaries in order,
 //!    minimising a log-normal duration prior around each syllable's expected length (the
 //!    speech's length shared by weight, neutral tones shorter, a syllable before a pause or at
@@ -107,9 +116,9 @@
 //!   README; `tests/segmentation.rs`): 4.3 / 9.8 ms on the development set, 4.5 / 9.0 ms on
 //!   the held-out set (4.4 / 9.4 ms together, 481 syllables).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 16, 3.9 / 37, 34 / 151 ms; pink 2.7 / 16,
+//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 16, 3.9 / 37, 34 / 153 ms; pink 2.7 / 16,
 //!   3.0 / 26, 5.0 / 61 ms; babble (four or five other clips of the set summed) 4.2 / 28,
-//!   6.3 / 70, 77 / 289 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms, 0.8 s
+//!   6.3 / 70, 73 / 289 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms, 0.8 s
 //!   25 / 101 ms; telephone band at 8 kHz 5.2 / 21 ms; a breath or clicks before the first
 //!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
 //!   4.7 / 12 ms; 50 Hz hum with a DC offset 4.6 / 13 ms; −40 dBFS peak 4.0 / 11 ms; +12 dB
@@ -158,7 +167,13 @@
 //!   ([`SegmentationConfig::weak_nucleus_over_floor_db`]). Four read passages (SPPAS's
 //!   Mandarin samples, 345 syllables, 16–25 s each) with phrase-level references only (the
 //!   start and end of each stretch between pauses, from an energy-based search): phrase
-//!   starts 10 / 100 ms, ends 29 / 111 ms.
+//!   starts 7.9 / 75 ms, ends 26 / 96 ms (10 / 100 and 29 / 111 ms before the sonorant-fall
+//!   candidates: in `f2_P7`'s fast 阻断了那里的交通, 170 ms a syllable, na4 and li3 had no
+//!   candidate and two syllables were pushed across the next pause; that clip's phrase
+//!   starts 130 / 605 → 75 / 130 ms, ends 55 / 1170 → 40 / 85 ms). On the espeak-ng sets
+//!   and `chao1922` (isolated words) they change nothing but three rows of the degraded
+//!   sweep, each by a little: white noise at 5 dB p90 151 → 153 ms, babble at 5 dB median
+//!   77 → 73 ms, pink at 20 dB p90 16.0 → 15.8 ms (the figures above are with them).
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
 //! energy marks the boundary, and boundaries that noise hides.
@@ -182,7 +197,7 @@ use crate::syllable::{Diagnostic, PauseKind, Syllable, Transcript};
 
 /// Tunables of audio segmentation. Tuned on the development half of `tests/data/speech` only.
 ///
-/// Its 42 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
+/// Its 45 fields are flat on purpose, as rapier keeps its `IntegrationParameters`: each is one
 /// key of `[timing.segmentation]` (`--set timing.segmentation.KEY=…`), documented and tuned one
 /// by one, and the stages read them across groups (the noise floor with the voicing test, the
 /// candidates with the programme's costs); sub-structs would lengthen every key a user writes.
@@ -220,6 +235,15 @@ pub struct SegmentationConfig {
     pub voicing_merge_s: f64,
     /// Penalty for a syllable containing a voiceless break.
     pub voicing_break_penalty: f64,
+    /// A nasal or liquid onset (m n l r) without a low-band valley: the high band falling at
+    /// least this much against the low band over [`Self::sonorant_fall_s`] is a candidate
+    /// for a boundary before such an onset, dB.
+    pub sonorant_fall_db: f64,
+    /// … over this window, seconds …
+    pub sonorant_fall_s: f64,
+    /// … while the low band falls no more than this over it (a vowel falling into a closure
+    /// loses both bands), dB.
+    pub sonorant_low_drop_db: f64,
     /// Speech reaches at least within this of the clip's speech peak level somewhere in
     /// every stretch, dB (quieter voiced sound is background: other talkers, a television).
     pub background_db: f64,
@@ -329,6 +353,13 @@ impl Default for SegmentationConfig {
     ///   of ±25 % of the syllables, at least 12 and at most 40, around the mean-rate position
     ///   (a 1,000-syllable espeak-ng passage needs ±20; 40 leaves room for a human speaker's
     ///   drift in rate and bounds the work on long passages).
+    /// - A sonorant-fall candidate where the high band falls 8 dB against the low band over
+    ///   30 ms (a vowel's formant transitions move it less in that time; the fall into m n l
+    ///   in `f2_P7` of `examples/timing_real.rs` is 11–15 dB) and the low band falls no more
+    ///   than 3 dB (a vowel falling into a closure loses both bands; valleys already mark
+    ///   those). Set on that clip; 6 and 11 dB give the same dev figures. Checked on the
+    ///   espeak-ng sets, their degraded copies and `chao1922`: only three rows of the sweep
+    ///   move, by a little (see the accuracy note).
     /// - A weak syllable past the utterance's strong edges: a voiced frame 30 dB over the
     ///   floor, within 18 dB of the speech level, rising 10 dB out of the dip before it. Set
     ///   on a real continuous clip (FlexAligner's `SP01_001`, see `examples/timing_real.rs`),
@@ -347,6 +378,9 @@ impl Default for SegmentationConfig {
             min_voicing_break_s: 0.02,
             voicing_merge_s: 0.04,
             voicing_break_penalty: 2.0,
+            sonorant_fall_db: 8.0,
+            sonorant_fall_s: 0.03,
+            sonorant_low_drop_db: 3.0,
             background_db: 18.0,
             floor_window_s: 2.0,
             level_window_s: 2.0,
@@ -417,6 +451,7 @@ impl SegmentationConfig {
             ("band_min_syllables", self.band_min_syllables),
             ("band_max_syllables", self.band_max_syllables),
             ("floor_window_s", self.floor_window_s),
+            ("sonorant_fall_s", self.sonorant_fall_s),
             ("level_window_s", self.level_window_s),
         ];
         for (field, value) in positive {
@@ -443,6 +478,8 @@ impl SegmentationConfig {
             ("min_voicing_break_s", self.min_voicing_break_s),
             ("voicing_merge_s", self.voicing_merge_s),
             ("voicing_break_penalty", self.voicing_break_penalty),
+            ("sonorant_fall_db", self.sonorant_fall_db),
+            ("sonorant_low_drop_db", self.sonorant_low_drop_db),
             ("background_db", self.background_db),
             (
                 "weak_nucleus_over_floor_db",

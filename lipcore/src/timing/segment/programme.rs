@@ -173,6 +173,7 @@ impl Problem<'_> {
                 usize::from(coda)
                     | (usize::from(p.is_some_and(|p| p.pause_after)) << 1)
                     | (usize::from(bit2) << 2)
+                    | (usize::from(next.is_some_and(|q| q.sonorant_consonant_onset)) << 3)
             })
             .collect()
     }
@@ -247,7 +248,11 @@ impl Problem<'_> {
         if lo != 0 || hi == 0 {
             return;
         }
-        let place = pick(pc, kinds.first().copied().unwrap_or(0));
+        let kind = kinds.first().copied().unwrap_or(0);
+        if !usable(self.cands.get(ci), kind) {
+            return;
+        }
+        let place = pick(pc, kind);
         let ln_d = self.ln_duration(place.end_s - self.start_s);
         if !ln_d.is_nan()
             && let Some(k) = states.slot(ci, 0)
@@ -277,6 +282,19 @@ impl Problem<'_> {
         let j_from = lo.max(qlo + 1).max(1);
         let j_to = hi.min(qhi + 1);
         if j_from >= j_to {
+            return;
+        }
+        let sonorant_only = self
+            .cands
+            .get(ci)
+            .is_some_and(|c| c.evidence == Evidence::SonorantFall);
+        if sonorant_only
+            && !kinds
+                .get(j_from..j_to)
+                .unwrap_or_default()
+                .iter()
+                .any(|&k| k & NASAL_OR_LIQUID_NEXT != 0)
+        {
             return;
         }
         let sw = swallowed.between(Some(qi), Some(ci));
@@ -311,10 +329,13 @@ impl Problem<'_> {
         for (((((&prev, entry), bp), &kq), &kc), &e) in runs {
             // An unreachable predecessor gives an infinite candidate, which never improves
             // on an entry (nor does NaN): skip its arithmetic.
-            if prev == f64::INFINITY {
+            if prev == f64::INFINITY || (sonorant_only && kc & NASAL_OR_LIQUID_NEXT == 0) {
                 continue;
             }
-            let ln_d = match ln_table.get_mut(kq).and_then(|row| row.get_mut(kc)) {
+            let ln_d = match ln_table
+                .get_mut(kq % KINDS)
+                .and_then(|row| row.get_mut(kc % KINDS))
+            {
                 Some(Some(v)) => *v,
                 Some(cell) => {
                     let v = self.ln_duration(pick(pc, kc).end_s - pick(pq, kq).next_start_s);
@@ -389,8 +410,19 @@ struct Step {
 
 /// The placement kinds of a boundary: bit 0, a nasal coda before a sonorant onset; bit 1,
 /// punctuation after the syllable; bit 2, the next syllable starts with an obstruent (bit 0
-/// clear) or with a nasal or a liquid (bit 0 set).
+/// clear) or with a nasal or a liquid (bit 0 set). A boundary's kind may also carry
+/// [`NASAL_OR_LIQUID_NEXT`], which says who may use it, not how it is placed.
 const KINDS: usize = 8;
+
+/// Bit 3 of a boundary's kind: the next syllable starts with a nasal or a liquid (m n l r),
+/// so the boundary may use an [`Evidence::SonorantFall`] candidate.
+const NASAL_OR_LIQUID_NEXT: usize = 8;
+
+/// Whether a boundary of `kind` may use candidate `c`: a sonorant fall only before a nasal or
+/// a liquid.
+fn usable(c: Option<&Candidate>, kind: usize) -> bool {
+    c.is_some_and(|c| c.evidence != Evidence::SonorantFall || kind & NASAL_OR_LIQUID_NEXT != 0)
+}
 
 /// Element `k` (taken modulo [`KINDS`]) of a placement-kind table.
 fn pick<T: Copy>(table: &[T; KINDS], k: usize) -> T {
