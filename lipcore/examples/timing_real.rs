@@ -24,6 +24,15 @@
 //! per clip and overall: the syllable count against the reference's, the median and p90
 //! onset error, and how many syllables lie in the reference's non-speech.
 //! `LIPBENCH_SEG_DETAIL=1` prints every syllable.
+//!
+//! The development clips (not redistributed; fetch them from their repositories):
+//! - `USTCPhonetics/FlexAligner` at `f514f5bc5db3bb967fbc3560a6eb25e6236b660f` (MIT):
+//!   `assets/examples/SP01_001.wav` with `tests/testfiles/zh/SP01_001.{TextGrid,txt}`, one
+//!   read sentence of 18 syllables with the aligner's `words` and `phones` tiers.
+//! - `mirfan899/sppas` (a copy of Brigitte Bigi's SPPAS 2.x) at
+//!   `c0e5932cc1e16bfcafc48f70f71db75d670a5de2`, `samples/samples-cmn/`: `f1_P8`, `f2_P7`,
+//!   `f5_P9`, `p8` (`.wav` + `.TextGrid`), four read passages of 16–25 s, inter-pausal units
+//!   only; the samples are CC BY-NC-SA 4.0.
 
 use std::path::{Path, PathBuf};
 
