@@ -173,12 +173,7 @@ fn sonorant_falls(
     };
     let nucleus_db =
         percentile(low.get(map.start..map.end).unwrap_or_default(), 0.5) - config.nucleus_margin_db;
-    let voiced = |k: usize| {
-        features
-            .voicing
-            .get(k)
-            .is_some_and(|&v| v >= config.voicing_threshold)
-    };
+    let voiced = |k: usize| voiced_at(features, config, k);
     // The fall of the ratio over the window centred on k, where the cue holds; else 0.
     let fall = |k: usize| -> f64 {
         let (Some(a), b) = (k.checked_sub(half), k + half) else {
@@ -240,6 +235,15 @@ fn sonorant_falls(
         });
     }
     out
+}
+
+/// Whether frame `k` is voiced ([`SegmentationConfig::voicing_threshold`]); a frame past the
+/// end is not.
+fn voiced_at(features: &Features, config: &SegmentationConfig, k: usize) -> bool {
+    features
+        .voicing
+        .get(k)
+        .is_some_and(|&v| v >= config.voicing_threshold)
 }
 
 /// Every gap, as a pause and (when it may be one) as a closure.
@@ -377,12 +381,7 @@ fn voicing_breaks(
     config: &SegmentationConfig,
 ) -> Vec<Candidate> {
     let hop = features.hop_s;
-    let voiced = |k: usize| {
-        features
-            .voicing
-            .get(k)
-            .is_some_and(|&v| v >= config.voicing_threshold)
-    };
+    let voiced = |k: usize| voiced_at(features, config, k);
     let min_run = ((config.min_voiced_s / hop).round() as usize).max(1);
     let min_break = ((config.min_voicing_break_s / hop).round() as usize).max(1);
     let near = |t: f64| {
