@@ -140,9 +140,11 @@ pub(super) fn candidates(
     let voicing = voicing_breaks(features, map, &out, config);
     out.extend(voicing);
     out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    // Both from the evidence so far: the fallbacks do not see the sonorant falls, nor these
+    // the fallbacks.
+    let sonorant = sonorant_falls(features, map, &out, config);
     let fallbacks = fallbacks(&out, time(map.start), time(map.end), mean_s, hop, config);
     out.extend(fallbacks);
-    let sonorant = sonorant_falls(features, map, &out, config);
     out.extend(sonorant);
     out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
     out
@@ -155,8 +157,8 @@ pub(super) fn candidates(
 /// while the low band holds and the voice goes on: the steepest point of that fall, at least
 /// [`SegmentationConfig::sonorant_fall_db`] over [`SegmentationConfig::sonorant_fall_s`],
 /// is a candidate, unless a gap, valley or voicing break already ends near it (within
-/// [`SegmentationConfig::voicing_merge_s`]). The fallbacks are placed before these are
-/// added, so nothing else changes.
+/// [`SegmentationConfig::voicing_merge_s`]). The fallbacks are placed without these, so
+/// nothing else changes.
 fn sonorant_falls(
     features: &Features,
     map: &SpeechMap,
@@ -201,17 +203,7 @@ fn sonorant_falls(
             .copied()
             .unwrap_or(0.0)
     };
-    let mut ends: Vec<f64> = existing
-        .iter()
-        .filter(|c| c.evidence != Evidence::Fallback)
-        .map(|c| c.end_s)
-        .collect();
-    ends.sort_by(f64::total_cmp);
-    let near = |t: f64| {
-        let i = ends.partition_point(|&e| e < t - config.voicing_merge_s);
-        ends.get(i)
-            .is_some_and(|&e| e <= t + config.voicing_merge_s)
-    };
+    let ends = Ends::of(existing);
     let mut out = Vec::new();
     for k in map.start..map.end {
         let v = at(k);
@@ -226,7 +218,7 @@ fn sonorant_falls(
             continue;
         }
         let t = k as f64 * hop;
-        if near(t) {
+        if ends.near(t, config.voicing_merge_s) {
             continue;
         }
         out.push(Candidate {
@@ -235,6 +227,30 @@ fn sonorant_falls(
         });
     }
     out
+}
+
+/// Where candidates end, in order: what a new candidate near one would only repeat.
+struct Ends(Vec<f64>);
+
+impl Ends {
+    fn of(candidates: &[Candidate]) -> Ends {
+        let mut ends: Vec<f64> = candidates.iter().map(|c| c.end_s).collect();
+        ends.sort_by(f64::total_cmp);
+        Ends(ends)
+    }
+
+    /// Whether a candidate ends within `within_s` of `t` (`|end − t| ≤ within_s`).
+    fn near(&self, t: f64, within_s: f64) -> bool {
+        // From the first end that can be near (twice the distance, so rounding cannot skip
+        // one), the exact test.
+        let from = self.0.partition_point(|&e| e < t - 2.0 * within_s);
+        self.0
+            .get(from..)
+            .unwrap_or_default()
+            .iter()
+            .take_while(|&&e| e <= t + 2.0 * within_s)
+            .any(|&e| (e - t).abs() <= within_s)
+    }
 }
 
 /// Whether frame `k` is voiced ([`SegmentationConfig::voicing_threshold`]); a frame past the
@@ -384,11 +400,7 @@ fn voicing_breaks(
     let voiced = |k: usize| voiced_at(features, config, k);
     let min_run = ((config.min_voiced_s / hop).round() as usize).max(1);
     let min_break = ((config.min_voicing_break_s / hop).round() as usize).max(1);
-    let near = |t: f64| {
-        existing
-            .iter()
-            .any(|c| (c.end_s - t).abs() <= config.voicing_merge_s)
-    };
+    let ends = Ends::of(existing);
     let mut out = Vec::new();
     // Voiced runs of at least `min_run` frames, in order.
     let mut runs: Vec<(usize, usize)> = Vec::new();
@@ -410,7 +422,7 @@ fn voicing_breaks(
             continue;
         }
         let end_s = offset as f64 * hop;
-        if near(end_s) {
+        if ends.near(end_s, config.voicing_merge_s) {
             continue;
         }
         out.push(Candidate {
