@@ -56,11 +56,16 @@ struct Outcome {
 /// Runs `lipbench args` in `dir` under an address-space limit of `memory_mb` (0: none), with
 /// `env`.
 fn lipbench_in(dir: &Path, args: &[&str], memory_mb: u64, env: &[(&str, &str)]) -> Outcome {
-    let limit = match memory_mb {
-        0 => String::new(),
-        mb => format!("ulimit -v {} && ", mb * 1024),
-    };
-    lipbench_under(dir, &format!("{limit}exec"), args, env)
+    lipbench_under(dir, &memory_limited(memory_mb), args, env)
+}
+
+/// The shell text for [`lipbench_under`] that runs under an address-space limit of
+/// `memory_mb` (0: none).
+fn memory_limited(memory_mb: u64) -> String {
+    match memory_mb {
+        0 => "exec".to_string(),
+        mb => format!("ulimit -v {} && exec", mb * 1024),
+    }
 }
 
 /// Runs `lipbench args` in `dir` through the shell text `shell` (which ends in `exec`, and may
@@ -87,7 +92,7 @@ fn lipbench_under(dir: &Path, shell: &str, args: &[&str], env: &[(&str, &str)]) 
 /// Runs a case in `dir`: expects exit `code`, every key word of `words` in stderr, no panic,
 /// and nothing in `dir` changed but under `out` (a path relative to `dir`).
 fn case(dir: &Path, args: &[&str], code: i32, words: &[&str], out: Option<&str>) -> Outcome {
-    case_under(dir, "ulimit -v 4194304 && exec", args, code, words, out)
+    case_under(dir, &memory_limited(4096), args, code, words, out)
 }
 
 /// [`case`], run through the shell text `shell` (see [`lipbench_under`]).
