@@ -33,6 +33,13 @@
 //!   `c0e5932cc1e16bfcafc48f70f71db75d670a5de2`, `samples/samples-cmn/`: `f1_P8`, `f2_P7`,
 //!   `f5_P9`, `p8` (`.wav` + `.TextGrid`), four read passages of 16–25 s, inter-pausal units
 //!   only; the samples are CC BY-NC-SA 4.0.
+//! - `soskuthy/mandarin_forced_alignment` at `27ca5e1f4d14c1e0ea2c9b4bef74506903ebed84`
+//!   (no licence stated; the audio looks like excerpts of CALLHOME Mandarin, LDC96S34):
+//!   `raw_data/manual_suyuan/ma_NNNN/`, twelve one-minute excerpts of one side of a phone
+//!   call (8 kHz, spontaneous, 2,940 syllables), phone tiers hand-corrected from a forced
+//!   aligner. Their UTF-16 TextGrids split the codas off (`x ia4 n`) and name the tiers
+//!   `word` and `phone`: converted to `words` and `phones` with each coda joined to its
+//!   final, 儿 joined where the front end reads erhua, and non-Hanzi words as `spn`.
 
 use std::path::{Path, PathBuf};
 

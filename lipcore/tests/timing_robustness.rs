@@ -21,10 +21,10 @@
 //! error, worst error, and how many syllables start in the leading or end in the trailing
 //! non-speech) and asserts: issue 10's clean bar (median ≤ 6 ms, p90 ≤ 12 ms), also with a
 //! breath or clicks before the speech (and no syllable placed in them); its 10 dB SNR
-//! bar (median ≤ 20 ms, p90 ≤ 50 ms) for white and pink noise at 20 and 10 dB and babble at
-//! 20 dB; median ≤ 8 ms and p90 ≤ 30 ms for the telephone band, the level ramp, −40 dBFS,
-//! clipping and the clip cut to its speech; and guards at the figures reached for babble at
-//! 10 dB and rooms of RT60 0.3 and 0.5 s, which miss the bar (see the accuracy note in
+//! bar (median ≤ 20 ms, p90 ≤ 50 ms) for white, pink and babble noise at 20 and 10 dB;
+//! median ≤ 8 ms and p90 ≤ 30 ms for the telephone band, the level ramp, −40 dBFS,
+//! clipping and the clip cut to its speech; and guards at the figures reached for rooms of
+//! RT60 0.3 and 0.5 s, which miss the bar (see the accuracy note in
 //! `lipcore/src/timing/segment/mod.rs`).
 //! Not asserted: 5 dB SNR and RT60 0.8 s.
 
@@ -489,14 +489,12 @@ fn snr_sweep_and_degradations_table() {
             outside
         );
         // Asserted: issue 10's clean bar, and its 10 dB SNR bar (median ≤ 20 ms, p90 ≤ 50 ms)
-        // for white and pink noise at 20 and 10 dB and babble at 20 dB. Guards at the figures
-        // reached (not issue 10's bar, which they miss): babble at 10 dB (median 6.3 ms, p90
-        // 70 ms) and rooms of RT60 0.3 s (19 / 62 ms) and 0.5 s (23 / 78 ms). Not asserted: 5 dB and RT60 0.8 s.
+        // for white, pink and babble noise at 20 and 10 dB. Guards at the figures reached
+        // (not issue 10's bar, which they miss): rooms of RT60 0.3 s (19 / 62 ms) and 0.5 s
+        // (23 / 78 ms). Not asserted: 5 dB and RT60 0.8 s.
         let bar = match cond {
             Condition::Clean => Some((6.0, 12.0)),
-            Condition::Noise(Noise::White | Noise::Pink, snr) if snr >= 10.0 => Some((20.0, 50.0)),
-            Condition::Noise(Noise::Babble, snr) if snr >= 20.0 => Some((20.0, 50.0)),
-            Condition::Noise(Noise::Babble, snr) if snr >= 10.0 => Some((10.0, 80.0)),
+            Condition::Noise(_, snr) if snr >= 10.0 => Some((20.0, 50.0)),
             Condition::Room(rt60) if rt60 <= 0.3 => Some((25.0, 70.0)),
             Condition::Room(rt60) if rt60 <= 0.5 => Some((30.0, 90.0)),
             Condition::Telephone

@@ -25,7 +25,8 @@ pub struct Features {
     /// weak fricative).
     pub high_snr_db: Vec<f64>,
     /// The local speech level: the loudest 20 ms within
-    /// [`SegmentationConfig::level_window_s`], dBFS.
+    /// [`SegmentationConfig::level_window_s`] (centred, or wholly inside the clip near its
+    /// start and end), dBFS.
     pub peak_db: Vec<f64>,
 }
 
@@ -730,10 +731,27 @@ fn adaptive_levels(
         .collect();
     let negated: Vec<f64> = smoothed.iter().map(|v| -v).collect();
     let peak_half = ((config.level_window_s / 2.0 / hop_s).round() as usize).max(1);
-    let peak = sliding_min(&negated, peak_half)
+    let mut peak: Vec<f64> = sliding_min(&negated, peak_half)
         .into_iter()
         .map(|v| -v)
         .collect();
+    // Within half a window of the clip's start or end the centred window is cut short: it
+    // holds half as much of the speech, and there the speaker's first (last) syllables alone
+    // would set the level, so other talkers before (after) the speech would look as loud as
+    // it. There the level is the full window's at the edge ([0, 2·half], and at the end
+    // likewise); in a clip shorter than the window, the whole clip's.
+    let n = peak.len();
+    let first = peak.get(peak_half.min(n.saturating_sub(1))).copied();
+    let last = peak.get(n.saturating_sub(1 + peak_half)).copied();
+    if let (Some(first), Some(last)) = (first, last) {
+        let head = peak_half.min(n);
+        for v in peak.iter_mut().take(head) {
+            *v = first;
+        }
+        for v in peak.iter_mut().skip(n.saturating_sub(peak_half)) {
+            *v = last;
+        }
+    }
     (floor, peak)
 }
 

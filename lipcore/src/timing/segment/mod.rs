@@ -27,7 +27,8 @@
 //!    tail; under white or pink noise it is the minimum, near enough, and left out; in a clip
 //!    cut to its speech it is speech, far over the silence of its closures, and left out);
 //!    and the local speech level (the loudest 20 ms within
-//!    [`SegmentationConfig::level_window_s`]). A band's own floor (the
+//!    [`SegmentationConfig::level_window_s`], which the clip's start and end do not cut
+//!    short: there the window lies wholly inside the clip). A band's own floor (the
 //!    pitch band's, the high band's) is its mean over the frames within 3 dB of that floor:
 //!    a band's own minimum would read several dB under its typical level. The **high band's
 //!    SNR** over 15 ms against its floor shows frication that noise under 2.5 kHz hides from
@@ -50,7 +51,7 @@
 //!    utterance (before and after is leading and trailing non-speech), but no further than
 //!    100 ms out from the first and last *strong* frames of the whole speech (8 dB over the
 //!    floor and within 15 dB of the local speech level, inside 100 ms — a vowel's length —
-//!    within 13.5 dB of it: babble and a room's reverberant tail keep rising over the edge
+//!    within 13 dB of it: babble and a room's reverberant tail keep rising over the edge
 //!    before and after the speech, and other talkers reach near the speech's level only for
 //!    a moment; a stretch of babble without a strong frame, cut from the speech by a dip, is
 //!    left out whole; so is a voiced stretch at either end, cut from the rest by a dip, that
@@ -117,30 +118,31 @@
 //!   the held-out set (4.4 / 9.4 ms together, 481 syllables).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
 //!   white noise at 20 / 10 / 5 dB SNR 2.5 / 16, 3.9 / 37, 34 / 153 ms; pink 2.7 / 16,
-//!   3.0 / 26, 5.0 / 61 ms; babble (four or five other clips of the set summed) 4.2 / 28,
-//!   6.3 / 70, 73 / 289 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms, 0.8 s
-//!   25 / 101 ms; telephone band at 8 kHz 5.2 / 21 ms; a breath or clicks before the first
+//!   3.1 / 26, 5.0 / 61 ms; babble (four or five other clips of the set summed) 4.2 / 29,
+//!   6.0 / 46, 73 / 288 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms, 0.8 s
+//!   25 / 101 ms; telephone band at 8 kHz 5.2 / 23 ms; a breath or clicks before the first
 //!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
 //!   4.7 / 12 ms; 50 Hz hum with a DC offset 4.6 / 13 ms; −40 dBFS peak 4.0 / 11 ms; +12 dB
 //!   clipping 4.6 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 12 ms. So: clean,
-//!   level, format and lead-in degradations, white and pink noise down to 10 dB SNR and
-//!   babble at 20 dB are within issue 10's bars (10 dB: median ≤ 20 ms, p90 ≤ 50 ms); babble
-//!   at 10 dB meets the median but not the p90: where the talkers' own pauses leave the
-//!   babble's quietest tenth more than 12 dB over its deepest dip, the background is not
-//!   trusted (a clip cut to its speech looks the same), and babble before or after the
-//!   speech, voiced and within 13.5 dB of it over 100 ms, is taken as a syllable and shifts
-//!   the others (before the utterance's edges asked for 100 ms of sound that loud, a moment
-//!   within 15 dB sufficed: 15 / 290 ms). A stretch of babble cut from the speech by a dip
-//!   is left out when it is 8 dB under the speech next to it and never clearly voiced
-//!   (without that, 7.3 / 92 ms and 13 syllables in the non-speech; 8 now); what remains is
-//!   babble joined to the speech without a dip, at the clip's edge, where the local speech
-//!   level (read from a window the edge cuts short) is only the speaker's first syllables,
-//!   and voicing and level over 0.4 s do not tell the talkers apart. At 5 dB of white noise
-//!   the weaker initials and the utterance's edges vanish under the floor; reverberation of
-//!   0.3 s and more fills the closures and smears the falls into them (the vowel's tail
-//!   hides where the consonant begins), and where a closure is filled a boundary is lost
-//!   and the syllables after it shift (the lengthening of a phrase's last syllable in the
-//!   duration prior, [`SegmentationConfig::final_lengthening`], keeps that shift from
+//!   level, format and lead-in degradations, white, pink and babble noise down to 10 dB SNR
+//!   are within issue 10's bars (10 dB: median ≤ 20 ms, p90 ≤ 50 ms). Babble before or
+//!   after the speech is what sets babble's figures: voiced, within 13 dB of the speech over
+//!   100 ms, it is taken as a syllable and shifts the others (before the utterance's edges
+//!   asked for 100 ms of sound that loud, a moment within 15 dB sufficed: 15 / 290 ms at
+//!   10 dB). A stretch of babble cut from the speech by a dip is left out when it is 8 dB
+//!   under the speech next to it and never clearly voiced (without that, 7.3 / 92 ms and 13
+//!   syllables in the non-speech). Babble joined to the speech without a dip, at the clip's
+//!   edge, was compared with a local speech level read from a window the edge cut short,
+//!   which held only the speaker's first (last) syllables (6.3 / 70 ms, 8 syllables in the
+//!   non-speech, worst 712 ms); read from the full window at the edges, 6.0 / 46 ms, 2
+//!   syllables in the non-speech, worst 425 ms (the telephone band's p90 21 → 23 ms, the
+//!   level ramp's 11.5 → 12.3 ms with it). What remains there: babble within a few dB of the
+//!   threshold where voicing and level over 0.4 s do not tell the talkers apart. At 5 dB of
+//!   white noise the weaker initials and the utterance's edges vanish under the floor;
+//!   reverberation of 0.3 s and more fills the closures and smears the falls into them (the
+//!   vowel's tail hides where the consonant begins), and where a closure is filled a boundary
+//!   is lost and the syllables after it shift (the lengthening of a phrase's last syllable in
+//!   the duration prior, [`SegmentationConfig::final_lengthening`], keeps that shift from
 //!   running to the phrase's end: RT60 0.5 s was 25 / 98 ms without it, 0.8 s 41 / 218 ms).
 //! - Real human speech, `chao1922` (1922 phonograph, isolated words, hand labels; stop
 //!   closures counted with their syllable; `tests/timing_human.rs`): 23.2 / 86 ms on 171
@@ -174,6 +176,18 @@
 //!   and `chao1922` (isolated words) they change nothing but three rows of the degraded
 //!   sweep, each by a little: white noise at 5 dB p90 151 → 153 ms, babble at 5 dB median
 //!   77 → 73 ms, pink at 20 dB p90 16.0 → 15.8 ms (the figures above are with them).
+//! - **Spontaneous telephone conversation is far off.** Twelve one-minute excerpts of one
+//!   side of Mandarin phone calls (8 kHz; 2,940 syllables; phone boundaries hand-corrected
+//!   from a forced aligner, from a study of aligning regional Mandarin; development only,
+//!   not committed, see `examples/timing_real.rs`): every syllable count right, but the
+//!   onsets 1.0 s off at the median (0.4–4.4 s by clip) and 4.2 s at the p90, the error
+//!   growing along each clip. The causes seen: heavily reduced syllables (是不是也 in 85 ms, syllables of
+//!   20–30 ms in the reference) that leave no nucleus to find, so the duration prior
+//!   spreads the text too evenly; voiced sounds in the speaker's pauses (the other caller,
+//!   breaths, laughter) taken as syllables; and no punctuation in the transcripts to anchor
+//!   the pauses. Silencing the reference pauses brings the median only to 0.6 s: the
+//!   reduced syllables dominate. Not changed by the duration prior's weight (1–4). The read
+//!   speech the figures above are on has little of any of these.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
 //! energy marks the boundary, and boundaries that noise hides.

@@ -454,7 +454,11 @@ const OUTER_NUCLEUS_S: f64 = 0.1;
 /// under its loudest 20 ms over a vowel's length, and reach within 15 dB of it only for a
 /// moment; the speaker's own first and last nuclei lie a few dB under it over 100 ms. Set
 /// from that, then checked on the degraded espeak-ng clips (`tests/timing_robustness.rs`):
-/// babble at 10 dB SNR wants it low (at 14 dB its p90 is 211 ms, at 13.5 dB 92 ms), the
-/// −18 → 0 dB level ramp high (at 13 dB one clip's first four syllables, 5 dB under the
-/// ramp's level a second later, are cut: p90 45 ms, 21 ms at 13.5 dB).
-const OUTER_SUSTAINED_UNDER_PEAK_DB: f64 = 13.5;
+/// babble at 10 dB SNR wants it low, the −18 → 0 dB level ramp high. While the local speech
+/// level near the clip's edges came from a window the edge cut short, 13.5 dB was the only
+/// value both would take (when it was set: babble p90 211 ms at 14 dB, 92 at 13.5; at 13 dB
+/// the ramp lost one clip's first four syllables: p90 45 ms). With the full window there
+/// (`adaptive_levels`), 12.5–13 dB give the same figures (babble at 10 dB 6.0 / 46 ms, the
+/// ramp 4.7 / 12 ms), 13.25 and 13.5 dB let babble in again (p90 60 ms), 12 dB cuts the ramp
+/// (14 ms): 13 dB.
+const OUTER_SUSTAINED_UNDER_PEAK_DB: f64 = 13.0;
