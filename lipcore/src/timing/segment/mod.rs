@@ -178,16 +178,21 @@
 //!   77 → 73 ms, pink at 20 dB p90 16.0 → 15.8 ms (the figures above are with them).
 //! - **Spontaneous telephone conversation is far off.** Twelve one-minute excerpts of one
 //!   side of Mandarin phone calls (8 kHz; 2,940 syllables; phone boundaries hand-corrected
-//!   from a forced aligner, from a study of aligning regional Mandarin; development only,
-//!   not committed, see `examples/timing_real.rs`): every syllable count right, but the
-//!   onsets 1.0 s off at the median (0.4–4.4 s by clip) and 4.2 s at the p90, the error
-//!   growing along each clip. The causes seen: heavily reduced syllables (是不是也 in 85 ms, syllables of
-//!   20–30 ms in the reference) that leave no nucleus to find, so the duration prior
-//!   spreads the text too evenly; voiced sounds in the speaker's pauses (the other caller,
-//!   breaths, laughter) taken as syllables; and no punctuation in the transcripts to anchor
-//!   the pauses. Silencing the reference pauses brings the median only to 0.6 s: the
-//!   reduced syllables dominate. Not changed by the duration prior's weight (1–4). The read
-//!   speech the figures above are on has little of any of these.
+//!   from a forced aligner, from a study of aligning regional Mandarin; development only, not
+//!   committed, see `examples/timing_real.rs`): every syllable count right, but the onsets
+//!   1.0 s off at the median (0.4–4.4 s by clip) and 4.2 s at the p90, the error growing
+//!   along each clip. The causes seen: heavily reduced syllables (是不是也 in 85 ms, syllables of
+//!   20–30 ms in the reference) that leave no nucleus to find, so the duration prior spreads
+//!   the text too evenly; voiced sounds in the speaker's pauses (the other caller, breaths,
+//!   laughter) taken as syllables; and no punctuation in the transcripts to anchor the
+//!   pauses. Silencing the reference pauses brings the median only to 0.6 s: the reduced
+//!   syllables dominate. Not changed by the duration prior's weight (1–4). Cut into their 133
+//!   stretches between the reference's pauses of 0.4 s or more (4 syllables or more, 0.3 s of
+//!   the pause kept at each end: utterances like a read sentence's), the first syllable is
+//!   found (6 / 95 ms) but all together lie 136 / 406 ms off: the voice runs on through most
+//!   consonants (85–92 % of the speech frames voiced), the valleys between syllables are
+//!   shallow, and one reduced syllable the programme gives a normal length shifts those after
+//!   it by a syllable. The read speech the figures above are on has little of any of these.
 //!
 //! The hard cases are a nasal coda before a nasal onset (`zen3 me5`), where nothing in the
 //! energy marks the boundary, and boundaries that noise hides.
