@@ -4,9 +4,15 @@
 //! let us commit them).
 //!
 //! ```text
-//! cargo run -p lipcore --release --example timing_real -- DIR
+//! cargo run -p lipcore --release --example timing_real -- DIR [--noise KIND:SNR]…
 //! LIPBENCH_REAL_SPEECH_DIR=DIR cargo run -p lipcore --release --example timing_real
 //! ```
+//!
+//! `--noise white:15` (or `pink:10`; repeatable) runs the clips again with seeded white or
+//! pink noise added at that SNR, the speech's power measured over the reference's speech
+//! (first onset to last end), as `tests/timing_robustness.rs` does for the espeak-ng set
+//! (`lipcore_testkit::noise`): the held-out recordings of issue 10 have a noise floor 10–15 dB
+//! under the speech, and these clips are quiet. One table per condition, clean first.
 //!
 //! Every `ID.wav` in `DIR` and in its immediate subdirectories with an `ID.TextGrid` beside
 //! it is one clip; without a directory, or an empty one, it prints why and exits. Two kinds
@@ -43,11 +49,12 @@
 
 use std::path::{Path, PathBuf};
 
-use lipcore::audio::decode_wav;
+use lipcore::audio::{Audio, decode_wav};
 use lipcore::syllable::Utterance;
 use lipcore::text::{TextConfig, read};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingEntry, TimingFile, TimingSource, time};
 use lipcore_testkit::material::median_p90;
+use lipcore_testkit::noise::{self, Rng};
 use lipcore_testkit::onsets::{Score, is_non_speech, print_detail, syllables_from_phones};
 
 type Error = Box<dyn std::error::Error>;
@@ -88,9 +95,71 @@ fn clips(dir: &Path) -> Vec<PathBuf> {
     wavs
 }
 
-fn timed(name: &str, wav: &Path, text: &str) -> Result<Utterance, Error> {
+/// Added noise: its kind and SNR, dB.
+#[derive(Debug, Clone, Copy)]
+enum Condition {
+    Clean,
+    White(f64),
+    Pink(f64),
+}
+
+impl Condition {
+    fn parse(spec: &str) -> Result<Condition, Error> {
+        let (kind, snr) = spec
+            .split_once(':')
+            .ok_or_else(|| format!("--noise {spec}: expected KIND:SNR, e.g. white:15"))?;
+        let snr: f64 = snr
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .ok_or_else(|| format!("--noise {spec}: the SNR is not a number of dB"))?;
+        match kind {
+            "white" => Ok(Condition::White(snr)),
+            "pink" => Ok(Condition::Pink(snr)),
+            _ => Err(format!("--noise {spec}: the kind is white or pink").into()),
+        }
+    }
+
+    fn name(self) -> String {
+        match self {
+            Condition::Clean => "clean".to_string(),
+            Condition::White(snr) => format!("white noise at {snr} dB SNR"),
+            Condition::Pink(snr) => format!("pink noise at {snr} dB SNR"),
+        }
+    }
+
+    /// The clip's audio with the noise added, the speech's power taken over
+    /// `speech_s` (seconds); a seed of the clip's name, so every run adds the same noise.
+    fn apply(self, name: &str, mut audio: Audio, speech_s: (f64, f64)) -> Audio {
+        let (kind, snr) = match self {
+            Condition::Clean => return audio,
+            Condition::White(snr) => (noise::white as fn(usize, &mut Rng) -> Vec<f64>, snr),
+            Condition::Pink(snr) => (noise::pink as fn(usize, &mut Rng) -> Vec<f64>, snr),
+        };
+        let seed = name.bytes().fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x100_0000_01B3)
+        });
+        let mut x: Vec<f64> = audio.samples.iter().map(|&v| f64::from(v)).collect();
+        let rate = f64::from(audio.sample_rate_hz);
+        let a = ((speech_s.0 * rate) as usize).min(x.len());
+        let b = ((speech_s.1 * rate) as usize).clamp(a, x.len());
+        let power = noise::mean_square(&x[a..b]);
+        let nz = kind(x.len(), &mut Rng(seed));
+        noise::add_at_snr(&mut x, &nz, power, snr);
+        audio.samples = x.iter().map(|&v| v as f32).collect();
+        audio
+    }
+}
+
+fn timed(
+    name: &str,
+    wav: &Path,
+    text: &str,
+    condition: Condition,
+    speech_s: (f64, f64),
+) -> Result<Utterance, Error> {
     let transcript = read(text, &TextConfig::default())?;
-    let audio = decode_wav(name, &std::fs::read(wav)?)?;
+    let audio = condition.apply(name, decode_wav(name, &std::fs::read(wav)?)?, speech_s);
     Ok(time(
         &transcript,
         TimingSource::Audio(SourceAudio {
@@ -110,13 +179,23 @@ fn speech_text(entries: &[TimingEntry], separator: &str) -> String {
         .join(separator)
 }
 
-fn phone_clip(name: &str, wav: &Path, grid: &[u8], phones: &TimingFile) -> Result<Clip, Error> {
+fn phone_clip(
+    name: &str,
+    wav: &Path,
+    grid: &[u8],
+    phones: &TimingFile,
+    condition: Condition,
+) -> Result<Clip, Error> {
     let text = match std::fs::read_to_string(wav.with_extension("txt")) {
         Ok(t) => t,
         Err(_) => speech_text(&TimingFile::from_textgrid(name, grid, None)?.entries, ""),
     };
     let reference = syllables_from_phones(&phones.entries);
-    let u = timed(name, wav, &text)?;
+    let span = (
+        reference.first().map_or(0.0, |r| r.0),
+        reference.last().map_or(0.0, |r| r.1),
+    );
+    let u = timed(name, wav, &text, condition, span)?;
     let mut clip = Clip {
         count: (u.syllables.len(), Some(reference.len())),
         ..Clip::default()
@@ -134,14 +213,23 @@ fn phone_clip(name: &str, wav: &Path, grid: &[u8], phones: &TimingFile) -> Resul
     Ok(clip)
 }
 
-fn phrase_clip(name: &str, wav: &Path, phrases: &TimingFile) -> Result<Clip, Error> {
+fn phrase_clip(
+    name: &str,
+    wav: &Path,
+    phrases: &TimingFile,
+    condition: Condition,
+) -> Result<Clip, Error> {
     let units: Vec<&TimingEntry> = phrases
         .entries
         .iter()
         .filter(|e| !is_non_speech(e))
         .collect();
     let text = speech_text(&phrases.entries, "，");
-    let u = timed(name, wav, &text)?;
+    let span = (
+        units.first().map_or(0.0, |e| e.start_s),
+        units.last().map_or(0.0, |e| e.end_s),
+    );
+    let u = timed(name, wav, &text, condition, span)?;
     // Each unit's syllable count, from the front end on the unit alone.
     let mut counts = Vec::new();
     for unit in &units {
@@ -190,10 +278,20 @@ fn phrase_clip(name: &str, wav: &Path, phrases: &TimingFile) -> Result<Clip, Err
 }
 
 fn main() -> Result<(), Error> {
-    let Some(dir) = std::env::args_os()
-        .nth(1)
-        .or_else(|| std::env::var_os("LIPBENCH_REAL_SPEECH_DIR"))
-        .map(PathBuf::from)
+    let mut args = std::env::args_os().skip(1);
+    let mut dir = None;
+    let mut conditions = vec![Condition::Clean];
+    while let Some(arg) = args.next() {
+        if arg == "--noise" {
+            let spec = args.next().ok_or("--noise needs KIND:SNR, e.g. white:15")?;
+            conditions.push(Condition::parse(&spec.to_string_lossy())?);
+        } else if dir.is_none() {
+            dir = Some(PathBuf::from(arg));
+        } else {
+            return Err(format!("unexpected argument {}", arg.to_string_lossy()).into());
+        }
+    }
+    let Some(dir) = dir.or_else(|| std::env::var_os("LIPBENCH_REAL_SPEECH_DIR").map(PathBuf::from))
     else {
         println!("skipping timing_real: give a directory (or LIPBENCH_REAL_SPEECH_DIR)");
         return Ok(());
@@ -206,20 +304,31 @@ fn main() -> Result<(), Error> {
         );
         return Ok(());
     }
+    for (k, &condition) in conditions.iter().enumerate() {
+        if conditions.len() > 1 {
+            println!("{}== {}", if k > 0 { "\n" } else { "" }, condition.name());
+        }
+        evaluate(&wavs, condition)?;
+    }
+    Ok(())
+}
+
+/// Scores every clip under `condition` and prints the table.
+fn evaluate(wavs: &[PathBuf], condition: Condition) -> Result<(), Error> {
     let (mut syllable_onsets, mut phrase_onsets, mut phrase_ends) = (vec![], vec![], vec![]);
     let (mut counts_right, mut counted, mut placed_in_non_speech, mut syllables) = (0, 0, 0, 0);
-    for wav in &wavs {
+    for wav in wavs {
         let name = wav
             .file_name()
             .map(|n| n.to_string_lossy().to_string())
             .unwrap_or_default();
         let grid = std::fs::read(wav.with_extension("TextGrid"))?;
         let (kind, clip) = match TimingFile::from_textgrid(&name, &grid, Some("phones")) {
-            Ok(phones) => ("phones", phone_clip(&name, wav, &grid, &phones)?),
-            Err(_) => (
-                "phrases",
-                phrase_clip(&name, wav, &TimingFile::from_textgrid(&name, &grid, None)?)?,
-            ),
+            Ok(phones) => ("phones", phone_clip(&name, wav, &grid, &phones, condition)?),
+            Err(_) => {
+                let phrases = TimingFile::from_textgrid(&name, &grid, None)?;
+                ("phrases", phrase_clip(&name, wav, &phrases, condition)?)
+            }
         };
         syllables += clip.count.0;
         if let Some(n) = clip.count.1 {

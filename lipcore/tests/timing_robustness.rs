@@ -31,30 +31,7 @@
 use lipcore::audio::{Audio, decode_wav};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
 use lipcore_testkit::material;
-
-/// SplitMix64: a small, seedable, portable PRNG.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Standard normal (Box–Muller).
-    fn gauss(&mut self) -> f64 {
-        // (the second variate is discarded: simplicity over speed)
-        let u = self.uniform().max(1e-300);
-        let v = self.uniform();
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
-}
+use lipcore_testkit::noise::{self, Rng, mean_square};
 
 /// A clip of the set, decoded, with its truth.
 struct Clip {
@@ -84,10 +61,6 @@ fn load() -> Vec<Clip> {
             }
         })
         .collect()
-}
-
-fn mean_square(x: &[f64]) -> f64 {
-    x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64
 }
 
 /// Speech power: mean square over the syllables' span.
@@ -156,27 +129,10 @@ enum Noise {
     Babble,
 }
 
-fn noise(kind: Noise, n: usize, rate: f64, rng: &mut Rng, others: &[&Clip]) -> Vec<f64> {
+fn make_noise(kind: Noise, n: usize, rate: f64, rng: &mut Rng, others: &[&Clip]) -> Vec<f64> {
     match kind {
-        Noise::White => (0..n).map(|_| rng.gauss()).collect(),
-        Noise::Pink => {
-            // Paul Kellet's refined pink filter.
-            let mut b = [0.0f64; 7];
-            (0..n)
-                .map(|_| {
-                    let w = rng.gauss();
-                    b[0] = 0.99886 * b[0] + w * 0.0555179;
-                    b[1] = 0.99332 * b[1] + w * 0.0750759;
-                    b[2] = 0.96900 * b[2] + w * 0.1538520;
-                    b[3] = 0.86650 * b[3] + w * 0.3104856;
-                    b[4] = 0.55000 * b[4] + w * 0.5329522;
-                    b[5] = -0.7616 * b[5] - w * 0.0168980;
-                    let y = b.iter().sum::<f64>() + w * 0.5362;
-                    b[6] = w * 0.115926;
-                    y
-                })
-                .collect()
-        }
+        Noise::White => noise::white(n, rng),
+        Noise::Pink => noise::pink(n, rng),
         Noise::Babble => {
             let mut out = vec![0.0; n];
             for other in others {
@@ -200,12 +156,8 @@ fn add_noise(clip: &Clip, x: &mut [f64], kind: Noise, snr_db: f64, rng: &mut Rng
         .map(|k| &all[(rng.next_u64() as usize + k) % all.len()])
         .filter(|c| c.id != clip.id)
         .collect();
-    let nz = noise(kind, x.len(), rate, rng, &others);
-    let gain =
-        (speech_power(clip, x) / mean_square(&nz).max(1e-30) / 10f64.powf(snr_db / 10.0)).sqrt();
-    for (v, n) in x.iter_mut().zip(&nz) {
-        *v += gain * n;
-    }
+    let nz = make_noise(kind, x.len(), rate, rng, &others);
+    noise::add_at_snr(x, &nz, speech_power(clip, x), snr_db);
 }
 
 /// Convolves with a synthetic room impulse response of the given RT60: the direct path and a

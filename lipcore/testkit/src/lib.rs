@@ -5,6 +5,8 @@
 //!
 //! - [`material`]: the paper's four sentences as timed utterances, the espeak-ng speech test
 //!   set and its manifest, transcripts from it, the `../shared` reference directory.
+//! - [`noise`]: seeded white and pink noise and mixing at a given SNR, for degrading test
+//!   audio (the degraded-speech sweep and the real-speech development evaluation).
 //! - [`onsets`]: scoring audio-only syllable timing against reference boundaries (the
 //!   chao1922 test and the real-speech development evaluation).
 //! - [`synthetic`]: synthetic Live Link Face captures of repeated pronunciations, made from a
@@ -17,5 +19,6 @@
 
 pub mod authoring;
 pub mod material;
+pub mod noise;
 pub mod onsets;
 pub mod synthetic;
