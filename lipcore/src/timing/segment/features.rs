@@ -28,6 +28,12 @@ pub struct Features {
     /// [`SegmentationConfig::level_window_s`] (centred, or wholly inside the clip near its
     /// start and end), dBFS.
     pub peak_db: Vec<f64>,
+    /// Whether the recording's noise is steady: its typical level (the quietest tenth of its
+    /// 100 ms stretches) within 3 dB of its quietest 20 ms, and audible (not
+    /// digital silence). Hiss, hum, a fan, white or pink noise are steady; babble, other
+    /// talkers and an old record's crackle are not, and neither is a quiet room, where the
+    /// quietest tenth holds breaths and the room's own sounds.
+    pub steady_noise: bool,
 }
 
 /// The energy floor of the dB features (digital silence), dBFS.
@@ -168,7 +174,7 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
         (bands.total_ms, bands.low_ms, bands.high_ms, bands.decimated);
     let width = ((config.valley_window_s / hop_s).round() as usize).max(1) | 1;
     let total_db: Vec<f64> = total_ms.iter().map(|&v| to_db(v)).collect();
-    let (floor_db, peak_db) = adaptive_levels(&total_ms, hop_s, config);
+    let (floor_db, peak_db, steady_noise) = adaptive_levels(&total_ms, hop_s, config);
     // Voicing only matters where there is sound above the floor, judged over the F0 track's
     // window: in a low voice the frames between two glottal pulses are quiet.
     let pitch_width = ((VOICING_WINDOW_S / hop_s).round() as usize).max(1) | 1;
@@ -215,6 +221,7 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
         floor_db,
         high_snr_db,
         peak_db,
+        steady_noise,
     }
 }
 
@@ -368,6 +375,13 @@ const LONG_FLOOR_CAP_DB: f64 = 4.0;
 /// pink noise by that dB or so loses the weakest initials at 5 dB SNR (as
 /// [`BACKGROUND_GATE_DB`] says of the background).
 const LONG_FLOOR_GATE_DB: f64 = 2.0;
+
+/// A recording's noise is steady when its typical level lies within this of its quietest
+/// 20 ms ([`Features::steady_noise`]), dB. The typical level minus the quietest 20 ms, over
+/// the clips of `tests/timing_robustness.rs`: white noise 0.4–1.4 dB, pink 1.0–2.6, hum
+/// 0–1 (one clip 7.6); babble 3.1–35 (11 at the median); the `chao1922` phonograph
+/// recordings 4.1–4.6; quiet real recordings 6–14 (breaths and the room's own sounds).
+const STEADY_NOISE_DB: f64 = 3.0;
 
 /// Frames this quiet are digital silence, dBFS (16-bit dither is about −100 dBFS).
 const DIGITAL_SILENCE_DB: f64 = -110.0;
@@ -657,7 +671,7 @@ fn adaptive_levels(
     mean_square: &[f64],
     hop_s: f64,
     config: &SegmentationConfig,
-) -> (Vec<f64>, Vec<f64>) {
+) -> (Vec<f64>, Vec<f64>, bool) {
     let width = ((0.02 / hop_s).round() as usize).max(1) | 1;
     let smoothed: Vec<f64> = smooth(mean_square, width).into_iter().map(to_db).collect();
     let half = ((config.floor_window_s / 2.0 / hop_s).round() as usize).max(1);
@@ -702,6 +716,14 @@ fn adaptive_levels(
         .map(|&v| if v.is_finite() { v } else { FLOOR_DB })
         .collect();
     let background = percentile(&all_long, BACKGROUND_QUANTILE);
+    let quietest = audible
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    let steady = background > DIGITAL_SILENCE_DB
+        && quietest.is_finite()
+        && background - quietest <= STEADY_NOISE_DB;
     let floor = sliding_min(&audible, half)
         .into_iter()
         .zip(sliding_min(&long, 2 * half))
@@ -752,7 +774,7 @@ fn adaptive_levels(
             *v = last;
         }
     }
-    (floor, peak)
+    (floor, peak, steady)
 }
 
 /// The minimum of `values[k − half ..= k + half]` for every `k` (a monotonic deque: linear).

@@ -176,6 +176,18 @@
 //!   and `chao1922` (isolated words) they change nothing but three rows of the degraded
 //!   sweep, each by a little: white noise at 5 dB p90 151 → 153 ms, babble at 5 dB median
 //!   77 → 73 ms, pink at 20 dB p90 16.0 → 15.8 ms (the figures above are with them).
+//! - **The same real clips in noise** (`timing_real --noise`, seeded white or pink noise at a
+//!   given SNR over the reference's speech): the held-out recordings have a noise floor
+//!   10–15 dB under the speech, these are quiet. `SP01_001` in pink noise at 15 and 10 dB
+//!   SNR: 18.5 / 59 and 18.5 / 47 ms; in white noise 114 / 219 and 97 / 197 ms (a closure
+//!   and a weak affricate inside a word, under the noise, read as a pause, and the syllables
+//!   before it shifted). The SPPAS passages' phrase starts: p90 495–1145 ms (whole phrases
+//!   moved across a pause). Before steady noise was told from babble
+//!   ([`Features::steady_noise`]), the weak last syllables were cut under every noise (pink
+//!   96 / 192 and 142 / 262 ms, white 124 / 377 and 147 / 262 ms): the rules that keep other
+//!   talkers out of the utterance's ends took them for babble. The espeak-ng set under the
+//!   same noise is far easier (white at 10 dB 3.9 / 37 ms): real speech has weak, creaky
+//!   ends and soft consonants that synthetic speech lacks.
 //! - **Spontaneous telephone conversation is far off.** Twelve one-minute excerpts of one
 //!   side of Mandarin phone calls (8 kHz; 2,940 syllables; phone boundaries hand-corrected
 //!   from a forced aligner, from a study of aligning regional Mandarin; development only, not

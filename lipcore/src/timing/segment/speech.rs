@@ -300,7 +300,11 @@ fn outer_edges(
 /// low, creaky third tone 13–15 dB under the speech level, the phrase's declination), and
 /// the strong frames, made to keep out other talkers and a noise's fluctuation, cut it off;
 /// in a quiet recording it still lies 40 dB and more over the floor, where babble, which is
-/// what sets the floor under it, does not reach.
+/// what sets the floor under it, does not reach. Where the noise is steady
+/// ([`Features::steady_noise`]: hiss, hum, a fan; no other voices) a weak nucleus need only
+/// stand as far over the floor as a strong frame must: under noise 10–15 dB under the
+/// speech, nothing is 30 dB over the floor, and the weak last syllables were cut (FlexAligner's
+/// `SP01_001` in pink noise at 15 dB SNR: 96 / 192 ms → 18 / 58 ms with the next rule too).
 fn with_weak_nuclei(
     features: &Features,
     config: &SegmentationConfig,
@@ -310,6 +314,11 @@ fn with_weak_nuclei(
 ) -> (usize, usize) {
     let reach = ((OUTER_REFERENCE_S / features.hop_s).round() as usize).max(1);
     let in_speech = |k: usize| speech.iter().any(|&(s, e)| s <= k && k < e);
+    let over_floor = if features.steady_noise {
+        OUTER_MARGIN_FACTOR * config.edge_margin_db
+    } else {
+        config.weak_nucleus_over_floor_db
+    };
     let weak = |k: usize| match (
         features.total_db.get(k),
         features.floor_db.get(k),
@@ -318,7 +327,7 @@ fn with_weak_nuclei(
     ) {
         (Some(e), Some(f), Some(v), Some(p)) => {
             *v >= config.voicing_threshold
-                && *e >= f + config.weak_nucleus_over_floor_db
+                && *e >= f + over_floor
                 && *e >= p - config.weak_nucleus_under_peak_db
                 && in_speech(k)
         }
@@ -377,7 +386,10 @@ fn sustained_db(features: &Features, k: usize) -> f64 {
 /// espeak-ng set, clean, in noise, band-limited or under a level ramp (and a weak one that is
 /// clearly voiced for a vowel's length is kept). Compared with the speech next to it, not the
 /// clip's loudest moment, so that a level ramp or a drift does not count; voiceless stretches
-/// (an initial cut from its vowel) are never dropped.
+/// (an initial cut from its vowel) are never dropped. Nothing is dropped where the noise is
+/// steady ([`Features::steady_noise`]): there is no other talker, and a weak last syllable
+/// under noise lies as far under the speech next to it (10–12 dB) as babble does, and is no
+/// more clearly voiced than babble's loudest moments.
 fn without_background_ends<'a>(
     features: &Features,
     speech: &'a [(usize, usize)],
@@ -418,6 +430,9 @@ fn without_background_ends<'a>(
         });
         !clearly_voiced && loudest(s, e) < reference - OUTER_STRETCH_UNDER_DB
     };
+    if features.steady_noise {
+        return speech;
+    }
     let (mut lo, mut hi) = (0, speech.len());
     while lo + 1 < hi && background(lo, lo + 1..hi, true) {
         lo += 1;
