@@ -182,7 +182,11 @@
 //!   SNR: 18.5 / 59 and 18.5 / 47 ms; in white noise 114 / 219 and 97 / 197 ms (a closure
 //!   and a weak affricate inside a word, under the noise, read as a pause, and the syllables
 //!   before it shifted). The SPPAS passages' phrase starts: p90 495–1145 ms (whole phrases
-//!   moved across a pause). Before steady noise was told from babble
+//!   moved across a pause: under noise every dip to the floor is a gap, a comma is read at
+//!   any of them at no cost, and the real pause after the phrase's weak last syllable costs
+//!   only [`SegmentationConfig::unexpected_pause_cost`]; a cost growing with an unexpected
+//!   pause's length, or one for a comma at a gap shorter than a pause, moved some phrases
+//!   back and others away, and was not kept). Before steady noise was told from babble
 //!   ([`Features::steady_noise`]), the weak last syllables were cut under every noise (pink
 //!   96 / 192 and 142 / 262 ms, white 124 / 377 and 147 / 262 ms): the rules that keep other
 //!   talkers out of the utterance's ends took them for babble. The espeak-ng set under the
