@@ -54,8 +54,9 @@ use lipcore::syllable::Utterance;
 use lipcore::text::{TextConfig, read};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingEntry, TimingFile, TimingSource, time};
 use lipcore_testkit::material::median_p90;
-use lipcore_testkit::noise::{self, Rng};
+use lipcore_testkit::noise;
 use lipcore_testkit::onsets::{Score, is_non_speech, print_detail, syllables_from_phones};
+use lipcore_testkit::rng::Rng;
 
 type Error = Box<dyn std::error::Error>;
 

@@ -31,7 +31,8 @@
 use lipcore::audio::{Audio, decode_wav};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingSource, time};
 use lipcore_testkit::material;
-use lipcore_testkit::noise::{self, Rng, mean_square};
+use lipcore_testkit::noise::{self, mean_square};
+use lipcore_testkit::rng::Rng;
 
 /// A clip of the set, decoded, with its truth.
 struct Clip {
@@ -139,7 +140,7 @@ fn make_noise(kind: Noise, n: usize, rate: f64, rng: &mut Rng, others: &[&Clip])
                 let x: Vec<f64> = other.audio.samples.iter().map(|&s| f64::from(s)).collect();
                 let x = resample(&x, f64::from(other.audio.sample_rate_hz), rate);
                 let p = mean_square(&x).max(1e-12).sqrt();
-                let shift = (rng.uniform() * x.len() as f64) as usize;
+                let shift = (rng.unit() * x.len() as f64) as usize;
                 for (k, o) in out.iter_mut().enumerate() {
                     *o += x[(k + shift) % x.len()] / p;
                 }
@@ -167,9 +168,9 @@ fn reverberate(x: &[f64], rate: f64, rt60_s: f64, rng: &mut Rng) -> Vec<f64> {
     let step = (0.0005 * rate).max(1.0) as usize;
     let taps: Vec<(usize, f64)> = (1..)
         .map(|k| {
-            let d = k * step + (rng.uniform() * step as f64) as usize;
+            let d = k * step + (rng.unit() * step as f64) as usize;
             let t = d as f64 / rate;
-            (d, rng.gauss() * 10f64.powf(-3.0 * t / rt60_s))
+            (d, rng.normal() * 10f64.powf(-3.0 * t / rt60_s))
         })
         .take_while(|&(d, _)| (d as f64) < rt60_s * rate)
         .collect();
@@ -267,7 +268,7 @@ fn degrade(clip: &Clip, cond: Condition, all: &[Clip], seed: u64) -> Degraded {
                 // before the clip's own start.
                 let len = (0.35 * rate) as usize;
                 let at = lead.saturating_sub(len + (0.15 * rate) as usize);
-                let mut b: Vec<f64> = (0..len).map(|_| rng.gauss()).collect();
+                let mut b: Vec<f64> = (0..len).map(|_| rng.normal()).collect();
                 Biquad::new(rate, 1200.0, 0.7, 2).run(&mut b);
                 let rms = mean_square(&b).sqrt().max(1e-30);
                 let g = speech_rms * 10f64.powf(-12.0 / 20.0) / rms;
@@ -278,7 +279,7 @@ fn degrade(clip: &Clip, cond: Condition, all: &[Clip], seed: u64) -> Degraded {
             } else {
                 for c in 0..3 {
                     let at = ((0.1 + 0.15 * c as f64) * rate) as usize;
-                    let f = 1500.0 + 1000.0 * rng.uniform();
+                    let f = 1500.0 + 1000.0 * rng.unit();
                     for k in 0..(0.003 * rate) as usize {
                         let t = k as f64 / rate;
                         y[at + k] +=
@@ -494,7 +495,9 @@ fn bad_input_gets_a_diagnostic_not_a_panic() {
     let silence = to_audio(rate, &vec![0.0; rate as usize]);
     let err = run(&silence, &clip.transcript).unwrap_err().to_string();
     assert!(err.contains("bad.wav") && err.contains("silent"), "{err}");
-    let noise: Vec<f64> = (0..rate as usize * 2).map(|_| 0.05 * rng.gauss()).collect();
+    let noise: Vec<f64> = (0..rate as usize * 2)
+        .map(|_| 0.05 * rng.normal())
+        .collect();
     let err = run(&to_audio(rate, &noise), &clip.transcript)
         .unwrap_err()
         .to_string();

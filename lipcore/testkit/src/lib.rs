@@ -9,6 +9,7 @@
 //!   audio (the degraded-speech sweep and the real-speech development evaluation).
 //! - [`onsets`]: scoring audio-only syllable timing against reference boundaries (the
 //!   chao1922 test and the real-speech development evaluation).
+//! - [`rng`]: the seeded random generator they all draw from.
 //! - [`synthetic`]: synthetic Live Link Face captures of repeated pronunciations, made from a
 //!   viseme library, for the library builder.
 //! - [`authoring`]: the authoring model of our viseme library (`visemes/authoring.toml` → the
@@ -21,4 +22,5 @@ pub mod authoring;
 pub mod material;
 pub mod noise;
 pub mod onsets;
+pub mod rng;
 pub mod synthetic;

@@ -4,32 +4,7 @@
 //! real-speech development evaluation (`lipcore/examples/timing_real.rs --noise`), so that
 //! "white noise at 10 dB SNR" means the same thing in both.
 
-/// SplitMix64: a small, seedable, portable PRNG.
-pub struct Rng(pub u64);
-
-impl Rng {
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Standard normal (Box–Muller).
-    pub fn gauss(&mut self) -> f64 {
-        // (the second variate is discarded: simplicity over speed)
-        let u = self.uniform().max(1e-300);
-        let v = self.uniform();
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
-}
+use crate::rng::Rng;
 
 /// The mean square of `x` (0 when empty).
 pub fn mean_square(x: &[f64]) -> f64 {
@@ -38,7 +13,7 @@ pub fn mean_square(x: &[f64]) -> f64 {
 
 /// `n` samples of unit-variance white Gaussian noise.
 pub fn white(n: usize, rng: &mut Rng) -> Vec<f64> {
-    (0..n).map(|_| rng.gauss()).collect()
+    (0..n).map(|_| rng.normal()).collect()
 }
 
 /// `n` samples of pink (1/f) noise: Paul Kellet's refined filter over white noise.
@@ -46,7 +21,7 @@ pub fn pink(n: usize, rng: &mut Rng) -> Vec<f64> {
     let mut b = [0.0f64; 7];
     (0..n)
         .map(|_| {
-            let w = rng.gauss();
+            let w = rng.normal();
             b[0] = 0.99886 * b[0] + w * 0.0555179;
             b[1] = 0.99332 * b[1] + w * 0.0750759;
             b[2] = 0.96900 * b[2] + w * 0.1538520;
