@@ -34,7 +34,8 @@ use lipcore_testkit::material;
 /// changed; the features are as they were), and again on `main` after the local speech
 /// level near a clip's start and end came from a full window (every features digest changed
 /// with `peak_db`; of the timings only `dev26`'s), and again when `Features::steady_noise`
-/// joined the features (every features digest; `dev26`'s timing back to what it was), with
+/// joined the features (every features digest; `dev26`'s timing back to what it was), and
+/// when a comma read at a gap shorter than a pause began to cost (`dev34` and `fast`), with
 /// `LIPBENCH_PRINT_DIGESTS=1 cargo test -p lipcore --test front_end_bits -- --nocapture`.
 /// A timing digest of 0 means the clip is not timed (the `chao1922` recordings: features only).
 const GOLDEN: &[(&str, u64, u64)] = &[
@@ -99,7 +100,7 @@ const GOLDEN: &[(&str, u64, u64)] = &[
     ("dev32+quiet", 0x10823b9907f5a06e, 0x4be164f8d4187a14),
     ("dev32+hum", 0x6d3d94de7a58d601, 0xc469d5597073bc9a),
     ("dev33", 0x9e5086ae75579800, 0x6bab40f794cd41ff),
-    ("dev34", 0xd6b740f5512ba61d, 0xb096a323cf81b2b2),
+    ("dev34", 0xd6b740f5512ba61d, 0xe44d2ab2d091924f),
     ("held01", 0xc450f1ace7b74165, 0xacfe883aecab7c1e),
     ("held02", 0xb95899dab64dc763, 0x3690945f7926afbd),
     ("held03", 0xb9ec2b0234ec07c9, 0xe06dae86240e8bb8),
@@ -121,7 +122,7 @@ const GOLDEN: &[(&str, u64, u64)] = &[
     ("passage+noise", 0x838d45ae2771b5e2, 0x540c48661621cb56),
     ("passage+quiet", 0x5f844cbb26c4ac0c, 0x54cc306b07cefccf),
     ("passage+hum", 0xa032a1b3fcc12355, 0x4e4437c34f8b3da1),
-    ("fast", 0x842709134960e651, 0x1c488ae5624c211d),
+    ("fast", 0x842709134960e651, 0x22a0a46e90c45314),
     ("quiet", 0x8f8c14921946ac60, 0xb2ab237015731393),
     ("long_pauses", 0x3359d3e1e75a996b, 0x983849aa450fd941),
     ("slow", 0x29a4b1e9b042b801, 0xa8a5504ea1183a84),

@@ -119,8 +119,8 @@
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
 //!   white noise at 20 / 10 / 5 dB SNR 2.5 / 16, 3.9 / 37, 34 / 153 ms; pink 2.7 / 16,
 //!   3.1 / 26, 5.0 / 61 ms; babble (four or five other clips of the set summed) 4.2 / 29,
-//!   6.0 / 46, 73 / 288 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms, 0.8 s
-//!   25 / 101 ms; telephone band at 8 kHz 5.2 / 23 ms; a breath or clicks before the first
+//!   6.0 / 46, 69 / 286 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms, 0.8 s
+//!   25 / 101 ms; telephone band at 8 kHz 5.1 / 17 ms; a breath or clicks before the first
 //!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
 //!   4.7 / 12 ms; 50 Hz hum with a DC offset 4.6 / 13 ms; −40 dBFS peak 4.0 / 11 ms; +12 dB
 //!   clipping 4.6 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 12 ms. So: clean,
@@ -181,12 +181,15 @@
 //!   10–15 dB under the speech, these are quiet. `SP01_001` in pink noise at 15 and 10 dB
 //!   SNR: 18.5 / 59 and 18.5 / 47 ms; in white noise 114 / 219 and 97 / 197 ms (a closure
 //!   and a weak affricate inside a word, under the noise, read as a pause, and the syllables
-//!   before it shifted). The SPPAS passages' phrase starts: p90 495–1145 ms (whole phrases
-//!   moved across a pause: under noise every dip to the floor is a gap, a comma is read at
-//!   any of them at no cost, and the real pause after the phrase's weak last syllable costs
-//!   only [`SegmentationConfig::unexpected_pause_cost`]; a cost growing with an unexpected
-//!   pause's length, or one for a comma at a gap shorter than a pause, moved some phrases
-//!   back and others away, and was not kept). Before steady noise was told from babble
+//!   before it shifted). The SPPAS passages' phrase starts: p90 111 ms (pink, 15 dB) to
+//!   1020 ms (white, 15 dB), 4–8 of 33 more than 100 ms off: whole phrases moved across a
+//!   pause. Under noise every dip to the floor is a gap; a comma was read at any of them at
+//!   no cost, and the real pause after the phrase's weak last syllable, unpunctuated, cost
+//!   only [`SegmentationConfig::unexpected_pause_cost`]. A comma at a gap shorter than a
+//!   pause now costs part of [`SegmentationConfig::missing_pause_cost`] (before: p90
+//!   495–1145 ms, 6–9 of 33 off). Making the unexpected pause's cost grow with its length
+//!   instead fixed some phrases and moved others, at real pauses the text does not mark,
+//!   and was not kept. Before steady noise was told from babble
 //!   ([`Features::steady_noise`]), the weak last syllables were cut under every noise (pink
 //!   96 / 192 and 142 / 262 ms, white 124 / 377 and 147 / 262 ms): the rules that keep other
 //!   talkers out of the utterance's ends took them for babble. The espeak-ng set under the
@@ -326,7 +329,14 @@ pub struct SegmentationConfig {
     pub pause_penalty: f64,
     /// Penalty per dB of valley depth for a syllable containing a valley.
     pub valley_penalty_per_db: f64,
-    /// Cost of a punctuation boundary that is not on a gap.
+    /// Cost of a punctuation boundary that is not on a gap. At a gap shorter than
+    /// [`Self::pause_min_s`] it costs the part of this by which the gap falls short of a
+    /// pause (a 30 ms gap 80 % of it, a pause nothing): under noise every dip to the floor is
+    /// a gap, and a comma read at no cost at a short one a syllable before the real pause
+    /// moved whole phrases (the SPPAS passages with noise added, `examples/timing_real.rs
+    /// --noise`: phrase starts more than 100 ms off, of 33, at white / pink noise of 15 and
+    /// 10 dB SNR, 6, 6, 9, 6 → 5, 4, 8, 5; p90 1145, 495, 890, 1020 → 1020, 111, 635, 625
+    /// ms; clean 1 either way).
     pub missing_pause_cost: f64,
     /// Cost of a pause where the text has no punctuation.
     pub unexpected_pause_cost: f64,
@@ -627,7 +637,11 @@ fn placement(
     };
     let long_gap = c.gap_end_s - c.end_s >= config.pause_min_s;
     let (pause, cost) = match (c.evidence, p.pause_after) {
-        (Evidence::Gap { as_pause: true }, true) => (true, 0.0),
+        (Evidence::Gap { as_pause: true }, true) => {
+            // A gap shorter than a pause is only partly one.
+            let short = 1.0 - (c.gap_end_s - c.end_s) / config.pause_min_s.max(f64::MIN_POSITIVE);
+            (true, config.missing_pause_cost * short.max(0.0))
+        }
         (Evidence::Gap { as_pause: true }, false) => (true, config.unexpected_pause_cost),
         (Evidence::Gap { as_pause: false }, pause_after)
             if long_gap && (pause_after || !next.obstruent) =>
