@@ -1014,4 +1014,111 @@ mod tests {
                 .is_finite()
         );
     }
+
+    /// A comma read at a gap costs the part of the missing-pause cost by which the gap falls
+    /// short of a pause: under noise every dip to the floor is a gap, and a free comma at a
+    /// short one moved whole phrases across the real pause (SPPAS passages in noise).
+    #[test]
+    fn a_comma_at_a_gap_shorter_than_a_pause_costs_the_part_it_falls_short() {
+        let config = SegmentationConfig::default();
+        let gap = |length_s: f64| Candidate {
+            at_s: 1.0 + length_s / 2.0,
+            end_s: 1.0,
+            coda_end_s: 1.0,
+            shared_end_s: 1.0,
+            gap_end_s: 1.0 + length_s,
+            swallow_penalty: config.gap_penalty,
+            strength: 1.0,
+            evidence: Evidence::Gap { as_pause: true },
+        };
+        let next = NextOnset::default();
+        let cost = |length_s: f64| placement(&gap(length_s), &plan(true), next, &config).cost;
+        let short = 0.2 * config.pause_min_s;
+        assert!((cost(short) - 0.8 * config.missing_pause_cost).abs() < 1e-9);
+        assert!(cost(0.5 * config.pause_min_s) < cost(short));
+        assert!(cost(config.pause_min_s).abs() < 1e-9);
+        assert_eq!(cost(1.0), 0.0);
+        // A comma with no gap at all still costs the whole of it.
+        let valley = Candidate {
+            evidence: Evidence::Valley,
+            gap_end_s: 1.0,
+            ..gap(0.0)
+        };
+        assert_eq!(
+            placement(&valley, &plan(true), next, &config).cost,
+            config.missing_pause_cost
+        );
+        // Without punctuation a gap read as a pause costs the unexpected-pause cost.
+        assert_eq!(
+            placement(&gap(short), &plan(false), next, &config).cost,
+            config.unexpected_pause_cost
+        );
+    }
+
+    /// Three voiced syllables at 16 kHz (a 125 Hz voice, ten harmonics), the last 15 dB
+    /// weaker, 60 ms apart, in 0.5 s of lead-in and tail; plus white noise 27 dB under the
+    /// loud syllables whose level is scaled over time by `noise_gain` (a small LCG, so the
+    /// test is deterministic). Returns the audio and the weak syllable's `(start, end)`.
+    fn weak_last_syllable_in_noise(noise_gain: impl Fn(f64) -> f64) -> (Audio, (f64, f64)) {
+        let rate = 16_000.0;
+        let syllables = [(0.5, 0.7, 0.0), (0.76, 0.96, 0.0), (1.02, 1.22, -15.0)];
+        let n = (1.72 * rate) as usize;
+        let mut state: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let voice_rms = 0.1;
+        let noise_rms = voice_rms * 10f64.powf(-27.0 / 20.0);
+        let samples = (0..n)
+            .map(|k| {
+                let t = k as f64 / rate;
+                let mut v = 0.0;
+                for &(a, b, db) in &syllables {
+                    if t >= a && t < b {
+                        let ramp = ((t - a).min(b - t) / 0.01).min(1.0);
+                        let w = 2.0 * std::f64::consts::PI * 125.0 * t;
+                        let voice: f64 = (1..=10).map(|h| (h as f64 * w).sin() / h as f64).sum();
+                        v += ramp * 10f64.powf(db / 20.0) * voice_rms * voice / 0.9;
+                    }
+                }
+                // A sum of 12 uniforms: close enough to a unit normal for a test.
+                let g: f64 = (0..12).map(|_| uniform()).sum();
+                (v + noise_gain(t) * noise_rms * g) as f32
+            })
+            .collect();
+        let audio = Audio {
+            sample_rate_hz: 16_000,
+            samples,
+        };
+        (audio, (syllables[2].0, syllables[2].1))
+    }
+
+    /// A weak last syllable in steady noise (15 dB under the utterance's loud syllables, 12 dB
+    /// over the noise: nothing in it is 30 dB over the floor) is the speaker's: the steady
+    /// noise holds no other talker, so the rules that keep babble out of the utterance's ends
+    /// do not cut it (real read speech in noise lost its weak, creaky last syllables so).
+    #[test]
+    fn a_weak_last_syllable_in_steady_noise_stays_in_the_utterance() {
+        let config = SegmentationConfig::default();
+        let (audio, weak) = weak_last_syllable_in_noise(|_| 1.0);
+        let features = analyze(&audio, &config);
+        assert!(features.steady_noise);
+        let seg = segment(&audio, &vec![plan(false); 3], &config).unwrap();
+        // It ends where the weak syllable ends, and starts at the silence before it (the
+        // closure goes with the syllable after it) or at the syllable itself.
+        let last = seg.spans[2];
+        assert!(
+            (last.1 - weak.1).abs() < 0.03 && last.0 > weak.0 - 0.07 && last.0 < weak.0 + 0.03,
+            "the weak syllable at {weak:?}, the last span {last:?}"
+        );
+        // Noise whose level swings at a syllabic rate with brief deep dips (as a mixture of
+        // voices does) is not steady.
+        let (fluctuating, _) = weak_last_syllable_in_noise(|t| {
+            0.15 + (2.0 * std::f64::consts::PI * 3.0 * t).sin().abs()
+        });
+        assert!(!analyze(&fluctuating, &config).steady_noise);
+    }
 }
