@@ -208,7 +208,7 @@
 //!   syllables dominate. Not changed by the duration prior's weight (1–4). Cut into their 133
 //!   stretches between the reference's pauses of 0.4 s or more (4 syllables or more, 0.3 s of
 //!   the pause kept at each end: utterances like a read sentence's), the first syllable is
-//!   found (6 / 95 ms) but all together lie 136 / 406 ms off: the voice runs on through most
+//!   found (6 / 95 ms) but all together lie 136 / 402 ms off: the voice runs on through most
 //!   consonants (85–92 % of the speech frames voiced), the valleys between syllables are
 //!   shallow, and one reduced syllable the programme gives a normal length shifts those after
 //!   it by a syllable. The read speech the figures above are on has little of any of these.
