@@ -134,15 +134,22 @@ pub(super) fn candidates(
 ) -> Vec<Candidate> {
     let hop = features.hop_s;
     let time = |frame: usize| frame as f64 * hop;
+    // A vowel-like peak (between which a valley lies, or where a sonorant's fall holds)
+    // stands within `nucleus_margin_db` of the speech's median low-band level: the frication
+    // or aspiration after a closure is not one.
+    let nucleus_db = percentile(
+        features.low_db.get(map.start..map.end).unwrap_or_default(),
+        0.5,
+    ) - config.nucleus_margin_db;
     let mut out = gaps(features, map, config);
-    out.extend(valleys(features, map, config));
+    out.extend(valleys(features, map, nucleus_db, config));
     out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
     let voicing = voicing_breaks(features, map, &out, config);
     out.extend(voicing);
     out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
     // Both from the evidence so far: the fallbacks do not see the sonorant falls, nor these
     // the fallbacks.
-    let sonorant = sonorant_falls(features, map, &out, config);
+    let sonorant = sonorant_falls(features, map, &out, nucleus_db, config);
     let fallbacks = fallbacks(&out, time(map.start), time(map.end), mean_s, hop, config);
     out.extend(fallbacks);
     out.extend(sonorant);
@@ -163,6 +170,7 @@ fn sonorant_falls(
     features: &Features,
     map: &SpeechMap,
     existing: &[Candidate],
+    nucleus_db: f64,
     config: &SegmentationConfig,
 ) -> Vec<Candidate> {
     let hop = features.hop_s;
@@ -173,8 +181,6 @@ fn sonorant_falls(
         (Some(h), Some(l)) => h - l,
         _ => f64::NAN,
     };
-    let nucleus_db =
-        percentile(low.get(map.start..map.end).unwrap_or_default(), 0.5) - config.nucleus_margin_db;
     let voiced = |k: usize| voiced_at(features, config, k);
     // The fall of the ratio over the window centred on k, where the cue holds; else 0.
     let fall = |k: usize| -> f64 {
@@ -300,7 +306,12 @@ fn gaps(features: &Features, map: &SpeechMap, config: &SegmentationConfig) -> Ve
 }
 
 /// Valleys of the low band inside each stretch of speech between gaps.
-fn valleys(features: &Features, map: &SpeechMap, config: &SegmentationConfig) -> Vec<Candidate> {
+fn valleys(
+    features: &Features,
+    map: &SpeechMap,
+    nucleus_db: f64,
+    config: &SegmentationConfig,
+) -> Vec<Candidate> {
     let hop = features.hop_s;
     let time = |frame: usize| frame as f64 * hop;
     let mut out: Vec<Candidate> = Vec::new();
@@ -325,10 +336,7 @@ fn valleys(features: &Features, map: &SpeechMap, config: &SegmentationConfig) ->
         from = ge;
     }
     stretches.push((from, map.end));
-    // A valley lies between two vowel-like peaks, within `nucleus_margin_db` of the speech's
-    // median low-band level: the frication or aspiration after a closure is not one.
-    let nucleus_db =
-        percentile(low.get(map.start..map.end).unwrap_or_default(), 0.5) - config.nucleus_margin_db;
+    // A valley lies between two vowel-like peaks (at `nucleus_db` or more).
     for (from, to) in stretches {
         let peaks: Vec<usize> = extrema(low, from, to, config.valley_min_db)
             .into_iter()

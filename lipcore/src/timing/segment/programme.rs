@@ -284,16 +284,12 @@ impl Problem<'_> {
         if j_from >= j_to {
             return;
         }
-        let sonorant_only = self
-            .cands
-            .get(ci)
-            .is_some_and(|c| c.evidence == Evidence::SonorantFall);
-        if sonorant_only
-            && !kinds
-                .get(j_from..j_to)
-                .unwrap_or_default()
-                .iter()
-                .any(|&k| k & NASAL_OR_LIQUID_NEXT != 0)
+        let sonorant_fall = self.cands.get(ci).is_some_and(is_sonorant_fall);
+        if !kinds
+            .get(j_from..j_to)
+            .unwrap_or_default()
+            .iter()
+            .any(|&k| serves(sonorant_fall, k))
         {
             return;
         }
@@ -329,7 +325,7 @@ impl Problem<'_> {
         for (((((&prev, entry), bp), &kq), &kc), &e) in runs {
             // An unreachable predecessor gives an infinite candidate, which never improves
             // on an entry (nor does NaN): skip its arithmetic.
-            if prev == f64::INFINITY || (sonorant_only && kc & NASAL_OR_LIQUID_NEXT == 0) {
+            if prev == f64::INFINITY || !serves(sonorant_fall, kc) {
                 continue;
             }
             let ln_d = match ln_table
@@ -421,7 +417,17 @@ const NASAL_OR_LIQUID_NEXT: usize = 8;
 /// Whether a boundary of `kind` may use candidate `c`: a sonorant fall only before a nasal or
 /// a liquid.
 fn usable(c: Option<&Candidate>, kind: usize) -> bool {
-    c.is_some_and(|c| c.evidence != Evidence::SonorantFall || kind & NASAL_OR_LIQUID_NEXT != 0)
+    c.is_some_and(|c| serves(is_sonorant_fall(c), kind))
+}
+
+fn is_sonorant_fall(c: &Candidate) -> bool {
+    c.evidence == Evidence::SonorantFall
+}
+
+/// Whether a boundary of `kind` may use a candidate that is (or is not) a sonorant fall: the
+/// one rule [`usable`] and the forward pass's inner loop (which knows the candidate) share.
+fn serves(sonorant_fall: bool, kind: usize) -> bool {
+    !sonorant_fall || kind & NASAL_OR_LIQUID_NEXT != 0
 }
 
 /// Element `k` (taken modulo [`KINDS`]) of a placement-kind table.
