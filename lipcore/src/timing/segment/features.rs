@@ -821,6 +821,34 @@ pub(super) fn percentile(values: &[f64], q: f64) -> f64 {
     *value
 }
 
+/// Deterministic noise for the segmentation's unit tests (a small LCG; `lipcore` cannot use
+/// `lipcore-testkit`, which depends on it).
+#[cfg(test)]
+pub(super) struct TestNoise(u64);
+
+#[cfg(test)]
+impl Default for TestNoise {
+    fn default() -> TestNoise {
+        TestNoise(0x2545_F491_4F6C_DD1D)
+    }
+}
+
+#[cfg(test)]
+impl TestNoise {
+    /// Sum of 12 uniforms − 6: close enough to a unit normal for a test.
+    pub(super) fn normal(&mut self) -> f64 {
+        let mut g = -6.0;
+        for _ in 0..12 {
+            self.0 = self
+                .0
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            g += (self.0 >> 11) as f64 / (1u64 << 53) as f64;
+        }
+        g
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -828,19 +856,12 @@ mod tests {
     /// A 2 kHz pitch-band signal: a 125 Hz voice (three harmonics) plus seeded white noise of
     /// `noise_rms` (a small LCG, so the test is deterministic).
     fn voice_in_noise(n: usize, voice: f64, noise_rms: f64) -> Vec<f64> {
-        let mut state: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut noise = TestNoise::default();
         (0..n)
             .map(|k| {
                 let t = k as f64 / 2000.0;
                 let w = 2.0 * std::f64::consts::PI * 125.0 * t;
-                // Sum of 12 uniforms − 6: close enough to a unit normal for a test.
-                let mut g = -6.0;
-                for _ in 0..12 {
-                    state = state
-                        .wrapping_mul(6_364_136_223_846_793_005)
-                        .wrapping_add(1_442_695_040_888_963_407);
-                    g += (state >> 11) as f64 / (1u64 << 53) as f64;
-                }
+                let g = noise.normal();
                 voice * (w.sin() + 0.5 * (2.0 * w).sin() + 0.3 * (3.0 * w).sin()) + noise_rms * g
             })
             .collect()

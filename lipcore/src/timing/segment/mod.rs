@@ -1057,19 +1057,13 @@ mod tests {
 
     /// Three voiced syllables at 16 kHz (a 125 Hz voice, ten harmonics), the last 15 dB
     /// weaker, 60 ms apart, in 0.5 s of lead-in and tail; plus white noise 27 dB under the
-    /// loud syllables whose level is scaled over time by `noise_gain` (a small LCG, so the
-    /// test is deterministic). Returns the audio and the weak syllable's `(start, end)`.
+    /// loud syllables whose level is scaled over time by `noise_gain` (deterministic).
+    /// Returns the audio and the weak syllable's `(start, end)`.
     fn weak_last_syllable_in_noise(noise_gain: impl Fn(f64) -> f64) -> (Audio, (f64, f64)) {
         let rate = 16_000.0;
         let syllables = [(0.5, 0.7, 0.0), (0.76, 0.96, 0.0), (1.02, 1.22, -15.0)];
         let n = (1.72 * rate) as usize;
-        let mut state: u64 = 0x2545_F491_4F6C_DD1D;
-        let mut uniform = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut noise = features::TestNoise::default();
         let voice_rms = 0.1;
         let noise_rms = voice_rms * 10f64.powf(-27.0 / 20.0);
         let samples = (0..n)
@@ -1084,9 +1078,7 @@ mod tests {
                         v += ramp * 10f64.powf(db / 20.0) * voice_rms * voice / 0.9;
                     }
                 }
-                // A sum of 12 uniforms: close enough to a unit normal for a test.
-                let g: f64 = (0..12).map(|_| uniform()).sum();
-                (v + noise_gain(t) * noise_rms * g) as f32
+                (v + noise_gain(t) * noise_rms * noise.normal()) as f32
             })
             .collect();
         let audio = Audio {
