@@ -55,7 +55,9 @@ use lipcore::text::{TextConfig, read};
 use lipcore::timing::{SourceAudio, TimingConfig, TimingEntry, TimingFile, TimingSource, time};
 use lipcore_testkit::material::median_p90;
 use lipcore_testkit::noise;
-use lipcore_testkit::onsets::{Score, is_non_speech, print_detail, syllables_from_phones};
+use lipcore_testkit::onsets::{
+    Score, count_in_non_speech, is_non_speech, print_detail, syllables_from_phones,
+};
 use lipcore_testkit::rng::Rng;
 
 type Error = Box<dyn std::error::Error>;
@@ -132,10 +134,9 @@ impl Condition {
     /// The clip's audio with the noise added, the speech's power taken over
     /// `speech_s` (seconds); a seed of the clip's name, so every run adds the same noise.
     fn apply(self, name: &str, mut audio: Audio, speech_s: (f64, f64)) -> Audio {
-        let (kind, snr) = match self {
+        let snr = match self {
             Condition::Clean => return audio,
-            Condition::White(snr) => (noise::white as fn(usize, &mut Rng) -> Vec<f64>, snr),
-            Condition::Pink(snr) => (noise::pink as fn(usize, &mut Rng) -> Vec<f64>, snr),
+            Condition::White(snr) | Condition::Pink(snr) => snr,
         };
         let seed = name.bytes().fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
             (h ^ u64::from(b)).wrapping_mul(0x100_0000_01B3)
@@ -145,7 +146,11 @@ impl Condition {
         let a = ((speech_s.0 * rate) as usize).min(x.len());
         let b = ((speech_s.1 * rate) as usize).clamp(a, x.len());
         let power = noise::mean_square(&x[a..b]);
-        let nz = kind(x.len(), &mut Rng(seed));
+        let mut rng = Rng(seed);
+        let nz = match self {
+            Condition::Pink(_) => noise::pink(x.len(), &mut rng),
+            _ => noise::white(x.len(), &mut rng),
+        };
         noise::add_at_snr(&mut x, &nz, power, snr);
         audio.samples = x.iter().map(|&v| v as f32).collect();
         audio
@@ -265,13 +270,7 @@ fn phrase_clip(
             .push((u.syllables[first + n - 1].end_s - unit.end_s).abs() * 1000.0);
         first += n;
     }
-    clip.in_non_speech = u
-        .syllables
-        .iter()
-        .filter(|s| {
-            lipcore_testkit::onsets::in_non_speech(0.5 * (s.start_s + s.end_s), &phrases.entries)
-        })
-        .count();
+    clip.in_non_speech = count_in_non_speech(&u, &phrases.entries);
     if std::env::var_os("LIPBENCH_SEG_DETAIL").is_some() {
         print_detail(&u, &truth);
     }

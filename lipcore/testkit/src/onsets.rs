@@ -99,13 +99,18 @@ impl Score {
             .collect();
         Score {
             errors_ms,
-            in_non_speech: u
-                .syllables
-                .iter()
-                .filter(|s| in_non_speech(0.5 * (s.start_s + s.end_s), reference))
-                .count(),
+            in_non_speech: count_in_non_speech(u, reference),
         }
     }
+}
+
+/// How many of `u`'s syllables have their middle in the reference's non-speech (see
+/// [`Score::in_non_speech`]).
+pub fn count_in_non_speech(u: &Utterance, reference: &[TimingEntry]) -> usize {
+    u.syllables
+        .iter()
+        .filter(|s| in_non_speech(0.5 * (s.start_s + s.end_s), reference))
+        .count()
 }
 
 /// Whether time `t` lies in the reference's non-speech (see [`Score::in_non_speech`]).
