@@ -12,7 +12,13 @@ pub struct Features {
     pub total_db: Vec<f64>,
     /// Low-band energy, smoothed over [`SegmentationConfig::valley_window_s`], dBFS.
     pub low_db: Vec<f64>,
-    /// High-band energy, smoothed like `low_db`, dBFS.
+    /// High-band energy, smoothed like `low_db`, dBFS. Under steady noise
+    /// ([`Features::steady_noise`]) the band's own noise power is subtracted from it,
+    /// floored at [`HIGH_SUBTRACTION_FLOOR`] of that power: white and pink noise fill the high
+    /// band of a vowel at the SNRs of real recordings (15 dB over the whole band leaves 0 dB or
+    /// less above 2.5 kHz), and the upper formants' fall into a nasal or liquid
+    /// ([`super::candidates`]'s sonorant falls) and a nasal coda's rise out of its valley
+    /// would drown in it.
     pub high_db: Vec<f64>,
     /// Periodicity (0–1) of the low band: near 1 in voiced speech, low in noise, breaths,
     /// clicks and voiceless consonants.
@@ -38,6 +44,16 @@ pub struct Features {
 
 /// The energy floor of the dB features (digital silence), dBFS.
 pub(super) const FLOOR_DB: f64 = -120.0;
+
+/// What is left of the high band at least, as a fraction of its noise power, where that power
+/// is subtracted ([`Features::high_db`]): 10 dB under the noise, the usual floor of power
+/// subtraction (a 25 ms window of the band holds a few hundred degrees of freedom, so its
+/// noise power is known to about 10 %). Measured with noise added to the real read passages
+/// (SPPAS, phrase starts more than 100 ms off, white and pink noise at 15 and 10 dB SNR):
+/// 22 of 132 without the subtraction, 13 with it at 0.1 and at 0.03, 16 at 0.3 (too high a
+/// floor). Only the high band: the low band subtracted too gave 15, and the espeak-ng sweep's
+/// pink noise at 10 dB worse (p90 25.9 → 30.6 ms).
+const HIGH_SUBTRACTION_FLOOR: f64 = 0.1;
 
 /// A second-order section (RBJ cookbook, Butterworth Q), in transposed direct form II, `f64`.
 #[derive(Debug, Clone, Copy)]
@@ -201,10 +217,11 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
     };
     let voicing = voicing(&track, &audible);
     let high_short = smooth(&high_ms, 3);
-    let high_snr_db = band_noise(&high_short, &quiet, hop_s, config)
-        .into_iter()
+    let high_noise = band_noise(&high_short, &quiet, hop_s, config);
+    let high_snr_db = high_noise
+        .iter()
         .zip(&high_short)
-        .map(|(noise, e)| {
+        .map(|(&noise, e)| {
             if noise > 0.0 {
                 to_db(*e) - to_db(noise)
             } else {
@@ -212,11 +229,22 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
             }
         })
         .collect();
+    let high_db = smooth(&high_ms, width)
+        .into_iter()
+        .zip(&high_noise)
+        .map(|(e, &noise)| {
+            if steady_noise && noise > 0.0 {
+                to_db((e - noise).max(HIGH_SUBTRACTION_FLOOR * noise))
+            } else {
+                to_db(e)
+            }
+        })
+        .collect();
     Features {
         hop_s,
         total_db,
         low_db: smooth(&low_ms, width).into_iter().map(to_db).collect(),
-        high_db: smooth(&high_ms, width).into_iter().map(to_db).collect(),
+        high_db,
         voicing,
         floor_db,
         high_snr_db,
@@ -892,5 +920,52 @@ mod tests {
         let noise = voice_in_noise(len, 0.0, 1.0);
         let alone = periodicity(&noise, &lags(window as f64), &mut scratch);
         assert!(alone < 0.6, "noise alone reads unvoiced: {alone}");
+    }
+
+    /// A vowel whose upper formant (3 kHz) is as strong as the white noise above 2.5 kHz
+    /// turns into a nasal (its low harmonic alone, as loud in the low band): the high band
+    /// against the low band must fall by a sonorant fall's depth, as it does in quiet. The
+    /// noise alone holds the high band within 3 dB of the vowel's.
+    #[test]
+    fn under_steady_noise_the_high_band_falls_out_of_a_vowel_as_in_quiet() {
+        let rate = 16_000.0;
+        let (vowel, nasal) = ((1.0, 1.3), (1.3, 1.5));
+        let noise_rms: f64 = 0.01;
+        // White noise's power above 2.5 kHz, of 8 kHz: 0.69 of it; a sine of amplitude A has
+        // power A²/2.
+        let formant = (2.0 * 0.69 * noise_rms * noise_rms).sqrt();
+        let mut noise = TestNoise::default();
+        let samples: Vec<f32> = (0..(2.5 * rate) as usize)
+            .map(|k| {
+                let t = k as f64 / rate;
+                let w = 2.0 * std::f64::consts::PI * t;
+                let speech = if t >= vowel.0 && t < vowel.1 {
+                    0.2 * (250.0 * w).sin() + formant * (3000.0 * w).sin()
+                } else if t >= nasal.0 && t < nasal.1 {
+                    0.2 * (250.0 * w).sin()
+                } else {
+                    0.0
+                };
+                (speech + noise_rms * noise.normal()) as f32
+            })
+            .collect();
+        let config = SegmentationConfig::default();
+        let features = analyze(
+            &Audio {
+                sample_rate_hz: rate as u32,
+                samples,
+            },
+            &config,
+        );
+        assert!(features.steady_noise, "white noise is steady");
+        let ratio = |t: f64| {
+            let k = (t / features.hop_s) as usize;
+            features.high_db[k] - features.low_db[k]
+        };
+        let fall = ratio(0.5 * (vowel.0 + vowel.1)) - ratio(0.5 * (nasal.0 + nasal.1));
+        assert!(
+            fall >= config.sonorant_fall_db,
+            "the high band falls {fall:.1} dB against the low band"
+        );
     }
 }

@@ -117,10 +117,10 @@
 //!   README; `tests/segmentation.rs`): 4.3 / 9.8 ms on the development set, 4.5 / 9.0 ms on
 //!   the held-out set (4.4 / 9.4 ms together, 481 syllables).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 16, 3.9 / 37, 34 / 153 ms; pink 2.7 / 16,
-//!   3.1 / 26, 5.0 / 61 ms; babble (four or five other clips of the set summed) 4.2 / 29,
+//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 16, 4.0 / 37, 33 / 151 ms; pink 2.7 / 15,
+//!   3.0 / 26, 5.0 / 61 ms; babble (four or five other clips of the set summed) 4.2 / 29,
 //!   6.0 / 46, 69 / 286 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms, 0.8 s
-//!   25 / 101 ms; telephone band at 8 kHz 5.1 / 17 ms; a breath or clicks before the first
+//!   27 / 112 ms; telephone band at 8 kHz 5.0 / 16 ms; a breath or clicks before the first
 //!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
 //!   4.7 / 12 ms; 50 Hz hum with a DC offset 4.6 / 13 ms; −40 dBFS peak 4.0 / 11 ms; +12 dB
 //!   clipping 4.6 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 12 ms. So: clean,
@@ -181,9 +181,16 @@
 //!   10–15 dB under the speech, these are quiet. `SP01_001` in pink noise at 15 and 10 dB
 //!   SNR: 18.5 / 59 and 18.5 / 47 ms; in white noise 114 / 219 and 97 / 197 ms (a closure
 //!   and a weak affricate inside a word, under the noise, read as a pause, and the syllables
-//!   before it shifted). The SPPAS passages' phrase starts: p90 111 ms (pink, 15 dB) to
-//!   1020 ms (white, 15 dB), 4–8 of 33 more than 100 ms off: whole phrases moved across a
-//!   pause. Under noise every dip to the floor is a gap; a comma was read at any of them at
+//!   before it shifted; pink at 10 dB 16.5 / 47 ms with the subtraction below). The SPPAS
+//!   passages' phrase starts (white and pink noise at 15 and 10 dB): 5.0 / 36, 5.0 / 35,
+//!   25 / 635 and 5.0 / 35 ms, 2, 2, 7 and 2 of 33 more than 100 ms off; ends 15 / 184,
+//!   15 / 61, 30 / 315, 15 / 239 ms. Before the high band's noise power was subtracted under
+//!   steady noise ([`Features::high_db`]), white and pink noise filled the high band of the
+//!   vowels, the sonorant falls into m n l r and the nasal codas' rises drowned, and whole
+//!   phrases moved across a pause: phrase starts p90 1020, 111, 635 and 625 ms, 5, 4, 8 and 5
+//!   of 33 off. (On the espeak-ng sweep the subtraction moves telephone p90 17.3 → 15.8 ms,
+//!   pink at 20 dB 15.8 → 15.0, RT60 0.8 s 101 → 112 ms; nothing else beyond 0.5 ms.) Under
+//!   noise every dip to the floor is a gap; a comma was read at any of them at
 //!   no cost, and the real pause after the phrase's weak last syllable, unpunctuated, cost
 //!   only [`SegmentationConfig::unexpected_pause_cost`]. A comma at a gap shorter than a
 //!   pause now costs part of [`SegmentationConfig::missing_pause_cost`] (before: p90
