@@ -37,7 +37,11 @@ use lipcore_testkit::material;
 /// joined the features (every features digest; `dev26`'s timing back to what it was), and
 /// when a comma read at a gap shorter than a pause began to cost (`dev34` and `fast`), and
 /// when the high band's noise power was subtracted under steady noise (the features of every
-/// clip with steady noise; the timings of `dev06+noise`, `dev24` and `dev34`), with
+/// clip with steady noise; the timings of `dev06+noise`, `dev24` and `dev34`), and when the
+/// speech map began to read the low band's SNR where steady noise lies within 30 dB of the
+/// speech (`Features::level_db`, formerly `total_db`: the features and timings of the noisy
+/// and humming copies of `dev06`, `dev09`, `dev14` and `dev32`, of `dev29+hum`, `dev26` and
+/// `dev34`), with
 /// `LIPBENCH_PRINT_DIGESTS=1 cargo test -p lipcore --test front_end_bits -- --nocapture`.
 /// A timing digest of 0 means the clip is not timed (the `chao1922` recordings: features only).
 const GOLDEN: &[(&str, u64, u64)] = &[
@@ -52,25 +56,25 @@ const GOLDEN: &[(&str, u64, u64)] = &[
     ("dev05", 0x3f5616d5213f251a, 0x49f6f6bfef1fc0e2),
     ("dev06", 0x7332c3c1223b0d18, 0x3bcbec2a30ba6743),
     ("dev06+silence", 0x2cd8e4191ef1cc81, 0x60d61c171e66836e),
-    ("dev06+noise", 0x632e63a9cc9a9bb5, 0x52a674727f5ce9a9),
+    ("dev06+noise", 0xd3a36670ca39f8ca, 0x6094f6a1d4e99073),
     ("dev06+quiet", 0x3da22687080c37b2, 0x3c22f05a90318e90),
-    ("dev06+hum", 0xc3d0e0084640a8e4, 0xeb4c824a2c356b66),
+    ("dev06+hum", 0x736bba5898612566, 0xda83fbdb7970a6d4),
     ("dev07", 0xae92a7a0533fe9f8, 0x11f9e03ceff6fd7f),
     ("dev08", 0x2b27ca609b520007, 0x1abb97fb72a97df9),
     ("dev09", 0xf3645316ec3b80fd, 0xb24526dca29cbb2e),
     ("dev09+silence", 0xf4e7af5fc8675a2e, 0xb5b6fe548efe6ce7),
-    ("dev09+noise", 0x28b78168cbb5ec89, 0xbf9fbbbf42eedfd2),
+    ("dev09+noise", 0x881de0e777cbbd26, 0x28b6482af5f9ce0c),
     ("dev09+quiet", 0xeafcc5fc90d225eb, 0xbf9fbbbf42eedfd2),
-    ("dev09+hum", 0x2aec3e41998c557a, 0xbbd00845cf2fc803),
+    ("dev09+hum", 0xd87947c4f3719894, 0x6a68d64a2d5ca520),
     ("dev10", 0x0afd9205a59b3ab1, 0xa2a9b49ebbd62719),
     ("dev11", 0xc5c26071cf87068d, 0xecffabac1ba5af6f),
     ("dev12", 0x5d6f74e63421e8c7, 0xad0a5cf83e0e9565),
     ("dev13", 0xa6dce97c98bc7668, 0xd3b4cc4a58a3f075),
     ("dev14", 0xc1570ee98594e195, 0x1b2b63d38a9737a6),
     ("dev14+silence", 0xc89a87d76a0a8236, 0x0a1a55b380f49a8c),
-    ("dev14+noise", 0x51eca9dde15aa27e, 0x40a449d85faa8829),
+    ("dev14+noise", 0x0d97bb3bcbf782b4, 0x4b2b7f5065b0c3fc),
     ("dev14+quiet", 0xe60d74413b6b91c1, 0x623687f82425bdd8),
-    ("dev14+hum", 0x6824a56416d31783, 0x1f7d300c3d580a0e),
+    ("dev14+hum", 0xf59661fee0210a64, 0x06a75e6a7a6b847d),
     ("dev15", 0x1e42a3857296b9a5, 0x00e51b9b4d17ffe0),
     ("dev16", 0x758c2091356aaf01, 0x5f6082fbda48e7dd),
     ("dev17", 0x78b1bb3aa68c0ea2, 0xac638b1a7552ca45),
@@ -82,7 +86,7 @@ const GOLDEN: &[(&str, u64, u64)] = &[
     ("dev23", 0x45c2c56c4e1130fd, 0xc15b84be8c7a3386),
     ("dev24", 0x49b605482a2073e5, 0x81e9bcbf20553119),
     ("dev25", 0x5a9496ad6e6eb38e, 0x83ba10111ca7f7dd),
-    ("dev26", 0x96c5a70503748dba, 0x27da63f293ef3aca),
+    ("dev26", 0x9a7bf29d1e37338d, 0x9721cb42f7f8f626),
     ("dev27", 0x89695ca67b80d6ba, 0xfa712582d11e8331),
     ("dev28", 0xdf1d56dbde072636, 0x8d07e2fdaafd0b4c),
     ("dev28+silence", 0x78ad6d7d7e9131a0, 0x50a200a081161163),
@@ -93,16 +97,16 @@ const GOLDEN: &[(&str, u64, u64)] = &[
     ("dev29+silence", 0xdc68bd19fa994fa0, 0x9411906405ee3340),
     ("dev29+noise", 0x8ba7745d1de8dc12, 0x9e70477185f8f9fc),
     ("dev29+quiet", 0x79fb92c7dc2aa032, 0x9e70477185f8f9fc),
-    ("dev29+hum", 0x186d8cc9629d7c52, 0x528d7ed5680573a4),
+    ("dev29+hum", 0x7a27e758e0ac1c9a, 0xd4a855c45c4407f9),
     ("dev30", 0x1d4d69040f5f9ebb, 0xfaaa2c31ac732308),
     ("dev31", 0x4c0c921ff53b93de, 0x392fc3c6ad4153a0),
     ("dev32", 0xd70896eae1e24d34, 0x4be164f8d4187a14),
     ("dev32+silence", 0x6bafa04ea3e39ceb, 0x346a399d04d9fa62),
-    ("dev32+noise", 0x5edfbb9362b1be86, 0xf8e932a6b48e8e55),
+    ("dev32+noise", 0x7c074f5bfeba9daf, 0xe4067cd72b254d70),
     ("dev32+quiet", 0x957567420ee888a5, 0x4be164f8d4187a14),
-    ("dev32+hum", 0x35ebe50e3b86614c, 0xc469d5597073bc9a),
+    ("dev32+hum", 0x9e3743bbdc170566, 0xc57ecd1e93a11ab6),
     ("dev33", 0x9e5086ae75579800, 0x6bab40f794cd41ff),
-    ("dev34", 0xd9999acd9da6bffb, 0x46d7358b056ce993),
+    ("dev34", 0xbdc8500e7ed53fe4, 0x383b063f4a56b3b5),
     ("held01", 0xc450f1ace7b74165, 0xacfe883aecab7c1e),
     ("held02", 0xb95899dab64dc763, 0x3690945f7926afbd),
     ("held03", 0x8f40a9dfc878df89, 0xe06dae86240e8bb8),
@@ -184,7 +188,7 @@ fn features_digest(f: &Features) -> u64 {
     let mut d = Digest::new();
     d.f64(f.hop_s);
     for v in [
-        &f.total_db,
+        &f.level_db,
         &f.low_db,
         &f.high_db,
         &f.voicing,

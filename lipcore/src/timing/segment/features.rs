@@ -8,22 +8,29 @@ use crate::audio::Audio;
 pub struct Features {
     /// Hop between frames, seconds; frame `k` covers `[k·hop_s, (k+1)·hop_s)`.
     pub hop_s: f64,
-    /// Mean-square energy of each frame, dBFS.
-    pub total_db: Vec<f64>,
+    /// The level of each frame that the speech map reads, dBFS: its mean-square energy; or,
+    /// where the noise is steady ([`Features::steady_noise`]) and the local speech level
+    /// ([`Features::peak_db`]) lies within 30 dB (`BAND_LEVEL_RANGE_DB`) of the floor, the
+    /// floor plus the low band's SNR over its own noise when that is more. Noise over the
+    /// whole band hides what the low band still shows clearly: white noise puts 7/8 of its
+    /// power above 1 kHz, where a vowel has little, so at 10 dB SNR a weak vowel lies 2–8 dB
+    /// over the whole signal's floor and 10–15 dB over the low band's.
+    pub level_db: Vec<f64>,
     /// Low-band energy, smoothed over [`SegmentationConfig::valley_window_s`], dBFS.
     pub low_db: Vec<f64>,
     /// High-band energy, smoothed like `low_db`, dBFS. Under steady noise
     /// ([`Features::steady_noise`]) the band's own noise power is subtracted from it,
-    /// floored at [`HIGH_SUBTRACTION_FLOOR`] of that power: white and pink noise fill the high
-    /// band of a vowel at the SNRs of real recordings (15 dB over the whole band leaves 0 dB or
-    /// less above 2.5 kHz), and the upper formants' fall into a nasal or liquid
-    /// ([`super::candidates`]'s sonorant falls) and a nasal coda's rise out of its valley
-    /// would drown in it.
+    /// floored at a tenth of that power (`HIGH_SUBTRACTION_FLOOR`): white and pink noise fill
+    /// the high band of a vowel at the SNRs of real recordings (15 dB over the whole band
+    /// leaves 0 dB or less above 2.5 kHz), and the upper formants' fall into a nasal or liquid
+    /// (the sonorant-fall candidates) and a nasal coda's rise out of its valley would drown in
+    /// it.
     pub high_db: Vec<f64>,
     /// Periodicity (0–1) of the low band: near 1 in voiced speech, low in noise, breaths,
     /// clicks and voiceless consonants.
     pub voicing: Vec<f64>,
-    /// The local noise floor of `total_db`, dBFS.
+    /// The local noise floor of the whole signal's energy (the quietest 20 ms within
+    /// [`SegmentationConfig::floor_window_s`]), dBFS.
     pub floor_db: Vec<f64>,
     /// The high band's energy over 15 ms against its own noise floor (its mean over the
     /// frames at the floor of the whole signal, see `band_noise`), dB: frication shows there
@@ -189,7 +196,6 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
     let (total_ms, low_ms, high_ms, mut decimated) =
         (bands.total_ms, bands.low_ms, bands.high_ms, bands.decimated);
     let width = ((config.valley_window_s / hop_s).round() as usize).max(1) | 1;
-    let total_db: Vec<f64> = total_ms.iter().map(|&v| to_db(v)).collect();
     let (floor_db, peak_db, steady_noise) = adaptive_levels(&total_ms, hop_s, config);
     // Voicing only matters where there is sound above the floor, judged over the F0 track's
     // window: in a low voice the frames between two glottal pulses are quiet.
@@ -240,9 +246,21 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
             }
         })
         .collect();
+    let level_db = band_level(
+        &total_ms,
+        &low_ms,
+        Levels {
+            floor_db: &floor_db,
+            peak_db: &peak_db,
+            quiet: &quiet,
+            steady_noise,
+        },
+        hop_s,
+        config,
+    );
     Features {
         hop_s,
-        total_db,
+        level_db,
         low_db: smooth(&low_ms, width).into_iter().map(to_db).collect(),
         high_db,
         voicing,
@@ -251,6 +269,54 @@ pub fn analyze(audio: &Audio, config: &SegmentationConfig) -> Features {
         peak_db,
         steady_noise,
     }
+}
+
+/// Where the noise floor lies at most this far under the local speech level, the low band's
+/// SNR can stand for the frame's level ([`Features::level_db`]), dB: the regime where noise
+/// masks sound. Further under, the whole signal's energy shows every sound already, and the
+/// low band's SNR only reaches further into the decay of each vowel (the espeak-ng sweep,
+/// median onset error without this limit and with it: clean 5.0 and 4.5 ms, 4.4 before;
+/// pink noise at 20 dB SNR 5.2 and 3.0, 2.7 before; the telephone band 6.9 and 5.0, 5.0
+/// before). At 25 dB the real read passages at 15 dB SNR, whose speech lies 25–30 dB over
+/// the floor, lost most of the gain (SPPAS phrase starts more than 100 ms off, white and
+/// pink noise: 2, 2 → 3, 4 of 33); 30 and 35 dB give them alike.
+const BAND_LEVEL_RANGE_DB: f64 = 30.0;
+
+/// The frame levels around which [`band_level`] works.
+struct Levels<'a> {
+    floor_db: &'a [f64],
+    peak_db: &'a [f64],
+    quiet: &'a [bool],
+    steady_noise: bool,
+}
+
+/// [`Features::level_db`] from the frames' mean squares of the whole signal and of the low
+/// band. The low band's SNR is over 15 ms (as `high_snr_db`) against its noise
+/// (`band_noise`).
+fn band_level(
+    total_ms: &[f64],
+    low_ms: &[f64],
+    levels: Levels<'_>,
+    hop_s: f64,
+    config: &SegmentationConfig,
+) -> Vec<f64> {
+    let total_db = total_ms.iter().map(|&v| to_db(v));
+    if !levels.steady_noise {
+        return total_db.collect();
+    }
+    let low_short = smooth(low_ms, 3);
+    let low_noise = band_noise(&low_short, levels.quiet, hop_s, config);
+    total_db
+        .zip(levels.floor_db.iter().zip(levels.peak_db))
+        .zip(low_short.iter().zip(&low_noise))
+        .map(|((e, (&f, &p)), (&low, &noise))| {
+            if noise > 0.0 && p - f < BAND_LEVEL_RANGE_DB {
+                e.max(f + to_db(low) - to_db(noise))
+            } else {
+                e
+            }
+        })
+        .collect()
 }
 
 /// What the per-sample pass gives: per frame, the mean squares of the whole signal (its

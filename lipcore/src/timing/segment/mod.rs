@@ -114,16 +114,23 @@
 //!
 //! **Accuracy** (absolute syllable-onset error, median / p90):
 //! - espeak-ng Mandarin (`tests/data/speech`, exact boundaries from the synthesizer; see its
-//!   README; `tests/segmentation.rs`): 4.3 / 9.8 ms on the development set, 4.5 / 9.0 ms on
-//!   the held-out set (4.4 / 9.4 ms together, 481 syllables).
+//!   README; `tests/segmentation.rs`): 4.5 / 9.8 ms on the development set, 4.5 / 9.0 ms on
+//!   the held-out set (4.5 / 9.5 ms together, 481 syllables; 4.3 / 9.8 and 4.4 / 9.4 before
+//!   the speech map read the low band's SNR, [`Features::level_db`]: a few of the set's clips
+//!   carry a steady noise floor within 30 dB of the speech).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 2.5 / 16, 4.0 / 37, 33 / 151 ms; pink 2.7 / 15,
-//!   3.0 / 26, 5.0 / 61 ms; babble (four or five other clips of the set summed) 4.2 / 29,
+//!   white noise at 20 / 10 / 5 dB SNR 5.5 / 19, 3.9 / 24, 4.1 / 78 ms; pink 3.0 / 15,
+//!   3.6 / 20, 4.0 / 45 ms; babble (four or five other clips of the set summed) 4.2 / 29,
 //!   6.0 / 46, 69 / 286 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms, 0.8 s
 //!   27 / 112 ms; telephone band at 8 kHz 5.0 / 16 ms; a breath or clicks before the first
-//!   syllable 4.3 / 9.3 ms (no syllable placed in them); a −18 → 0 dB level ramp
-//!   4.7 / 12 ms; 50 Hz hum with a DC offset 4.6 / 13 ms; −40 dBFS peak 4.0 / 11 ms; +12 dB
-//!   clipping 4.6 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 12 ms. So: clean,
+//!   syllable 4.5 / 9.3 and 4.4 / 9.4 ms (no syllable placed in them); a −18 → 0 dB level
+//!   ramp 4.7 / 12 ms; 50 Hz hum with a DC offset 4.7 / 13 ms; −40 dBFS peak 4.1 / 11 ms;
+//!   +12 dB clipping 4.7 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 11 ms.
+//!   White and pink noise at 10 and 5 dB were 4.0 / 37, 33 / 151, 3.0 / 26 and 5.0 / 61 ms
+//!   before the speech map read the low band's SNR ([`Features::level_db`]: the weaker
+//!   initials' vowels and the utterance's edges had vanished under the whole band's floor);
+//!   white noise at 20 dB was 2.5 / 16 ms (the low band reaches further into each vowel's
+//!   decay, so a closure read as the next syllable's start begins later). So: clean,
 //!   level, format and lead-in degradations, white, pink and babble noise down to 10 dB SNR
 //!   are within issue 10's bars (10 dB: median ≤ 20 ms, p90 ≤ 50 ms). Babble before or
 //!   after the speech is what sets babble's figures: voiced, within 13 dB of the speech over
@@ -138,7 +145,7 @@
 //!   syllables in the non-speech, worst 425 ms (the telephone band's p90 21 → 23 ms, the
 //!   level ramp's 11.5 → 12.3 ms with it). What remains there: babble within a few dB of the
 //!   threshold where voicing and level over 0.4 s do not tell the talkers apart. At 5 dB of
-//!   white noise the weaker initials and the utterance's edges vanish under the floor;
+//!   white noise some weaker initials still vanish under the floor;
 //!   reverberation of 0.3 s and more fills the closures and smears the falls into them (the
 //!   vowel's tail hides where the consonant begins), and where a closure is filled a boundary
 //!   is lost and the syllables after it shift (the lengthening of a phrase's last syllable in
@@ -178,19 +185,29 @@
 //!   77 → 73 ms, pink at 20 dB p90 16.0 → 15.8 ms (the figures above are with them).
 //! - **The same real clips in noise** (`timing_real --noise`, seeded white or pink noise at a
 //!   given SNR over the reference's speech): the held-out recordings have a noise floor
-//!   10–15 dB under the speech, these are quiet. `SP01_001` in pink noise at 15 and 10 dB
-//!   SNR: 18.5 / 59 and 18.5 / 47 ms; in white noise 114 / 219 and 97 / 197 ms (a closure
-//!   and a weak affricate inside a word, under the noise, read as a pause, and the syllables
-//!   before it shifted; pink at 10 dB 16.5 / 47 ms with the subtraction below). The SPPAS
-//!   passages' phrase starts (white and pink noise at 15 and 10 dB): 5.0 / 36, 5.0 / 35,
-//!   25 / 635 and 5.0 / 35 ms, 2, 2, 7 and 2 of 33 more than 100 ms off; ends 15 / 184,
-//!   15 / 61, 30 / 315, 15 / 239 ms. Before the high band's noise power was subtracted under
-//!   steady noise ([`Features::high_db`]), white and pink noise filled the high band of the
-//!   vowels, the sonorant falls into m n l r and the nasal codas' rises drowned, and whole
-//!   phrases moved across a pause: phrase starts p90 1020, 111, 635 and 625 ms, 5, 4, 8 and 5
-//!   of 33 off. (On the espeak-ng sweep the subtraction moves telephone p90 17.3 → 15.8 ms,
-//!   pink at 20 dB 15.8 → 15.0, RT60 0.8 s 101 → 112 ms; nothing else beyond 0.5 ms.) Under
-//!   noise every dip to the floor is a gap; a comma was read at any of them at
+//!   10–15 dB under the speech, these are quiet. `SP01_001` (every syllable scored) in white
+//!   noise at 15 and 10 dB SNR: 18.5 / 37 and 11.5 / 34 ms; in pink noise 18.5 / 59 and
+//!   18.5 / 47 ms. The SPPAS passages' phrase starts (white and pink noise at 15 dB, then at
+//!   10 dB): 5.8 / 25, 5.0 / 43, 10 / 890 and 5.0 / 30 ms, 2, 2, 6 and 1 of 33 more than
+//!   100 ms off; ends 9.6 / 78, 10 / 63, 23 / 312 and 12 / 46 ms. Two changes made these:
+//!   - The speech map reads the low band's SNR where steady noise lies within 30 dB of the
+//!     speech ([`Features::level_db`]). Before, white noise hid weak vowels from the whole
+//!     band's energy: `SP01_001`'s creaky last syllable at 10 dB stood 2–8 dB over the
+//!     floor and 10 dB over the low band's noise, and was lost with its neighbours' closures
+//!     (white 114 / 219 and 97 / 197 ms, a closure and a weak affricate inside a word read
+//!     as a pause and the syllables before it shifted; SPPAS phrase starts 5.0 / 36,
+//!     5.0 / 35, 25 / 635 and 5.0 / 35 ms, 2, 2, 7 and 2 of 33 off). Taking the low band's
+//!     SNR only in voiced frames did less (`SP01_001` white at 15 dB 129 / 229 ms). A cost
+//!     for a syllable without a voiced nucleus, tried after it, changed almost nothing.
+//!   - Before it, the high band's noise power was subtracted under steady noise
+//!     ([`Features::high_db`]): white and pink noise filled the high band of the vowels, the
+//!     sonorant falls into m n l r and the nasal codas' rises drowned, and whole phrases
+//!     moved across a pause (SPPAS phrase starts p90 1020, 111, 635 and 625 ms, 5, 4, 8 and
+//!     5 of 33 off). On the espeak-ng sweep the subtraction moved the telephone p90
+//!     17.3 → 15.8 ms, pink at 20 dB 15.8 → 15.0, RT60 0.8 s 101 → 112 ms, nothing else
+//!     beyond 0.5 ms.
+//!
+//!   Under noise every dip to the floor is a gap; a comma was read at any of them at
 //!   no cost, and the real pause after the phrase's weak last syllable, unpunctuated, cost
 //!   only [`SegmentationConfig::unexpected_pause_cost`]. A comma at a gap shorter than a
 //!   pause now costs part of [`SegmentationConfig::missing_pause_cost`] (before: p90
@@ -199,9 +216,10 @@
 //!   and was not kept. Before steady noise was told from babble
 //!   ([`Features::steady_noise`]), the weak last syllables were cut under every noise (pink
 //!   96 / 192 and 142 / 262 ms, white 124 / 377 and 147 / 262 ms): the rules that keep other
-//!   talkers out of the utterance's ends took them for babble. The espeak-ng set under the
-//!   same noise is far easier (white at 10 dB 3.9 / 37 ms): real speech has weak, creaky
-//!   ends and soft consonants that synthetic speech lacks.
+//!   talkers out of the utterance's ends took them for babble. Before these changes the
+//!   espeak-ng set under the same noise was far easier (white at 10 dB 4.0 / 37 ms, against
+//!   `SP01_001`'s 97 / 197 ms): real speech has weak, creaky ends and soft consonants that
+//!   synthetic speech lacks.
 //! - **Spontaneous telephone conversation is far off.** Twelve one-minute excerpts of one
 //!   side of Mandarin phone calls (8 kHz; 2,940 syllables; phone boundaries hand-corrected
 //!   from a forced aligner, from a study of aligning regional Mandarin; development only, not
@@ -1067,12 +1085,24 @@ mod tests {
     /// loud syllables whose level is scaled over time by `noise_gain` (deterministic).
     /// Returns the audio and the weak syllable's `(start, end)`.
     fn weak_last_syllable_in_noise(noise_gain: impl Fn(f64) -> f64) -> (Audio, (f64, f64)) {
+        syllables_in_noise(-15.0, 10, -27.0, noise_gain)
+    }
+
+    /// Two syllables and a weaker last one (`weak_db` under them), 125 Hz voices of
+    /// `harmonics` harmonics falling as 1/h, in white noise `noise_db` under the loud ones
+    /// (times `noise_gain(t)`), 0.5 s of noise around: the audio and the weak syllable's span.
+    fn syllables_in_noise(
+        weak_db: f64,
+        harmonics: usize,
+        noise_db: f64,
+        noise_gain: impl Fn(f64) -> f64,
+    ) -> (Audio, (f64, f64)) {
         let rate = 16_000.0;
-        let syllables = [(0.5, 0.7, 0.0), (0.76, 0.96, 0.0), (1.02, 1.22, -15.0)];
+        let syllables = [(0.5, 0.7, 0.0), (0.76, 0.96, 0.0), (1.02, 1.22, weak_db)];
         let n = (1.72 * rate) as usize;
         let mut noise = features::TestNoise::default();
         let voice_rms = 0.1;
-        let noise_rms = voice_rms * 10f64.powf(-27.0 / 20.0);
+        let noise_rms = voice_rms * 10f64.powf(noise_db / 20.0);
         let samples = (0..n)
             .map(|k| {
                 let t = k as f64 / rate;
@@ -1081,7 +1111,9 @@ mod tests {
                     if t >= a && t < b {
                         let ramp = ((t - a).min(b - t) / 0.01).min(1.0);
                         let w = 2.0 * std::f64::consts::PI * 125.0 * t;
-                        let voice: f64 = (1..=10).map(|h| (h as f64 * w).sin() / h as f64).sum();
+                        let voice: f64 = (1..=harmonics)
+                            .map(|h| (h as f64 * w).sin() / h as f64)
+                            .sum();
                         v += ramp * 10f64.powf(db / 20.0) * voice_rms * voice / 0.9;
                     }
                 }
@@ -1093,6 +1125,28 @@ mod tests {
             samples,
         };
         (audio, (syllables[2].0, syllables[2].1))
+    }
+
+    /// A weak last vowel that white noise hides from the whole band but not from the low band
+    /// ([`Features::level_db`]) is in the utterance, and the last syllable is placed on it.
+    #[test]
+    fn a_weak_vowel_that_white_noise_hides_from_the_whole_band_stays_in_the_utterance() {
+        // The last syllable 15 dB under the others, all of it under 1 kHz; white noise 18 dB
+        // under the loud ones: the weak one stands 4 dB over the whole signal's floor (less
+        // than a weak nucleus needs; the speech map ended before it) and 11 dB over the low
+        // band's noise.
+        let config = SegmentationConfig::default();
+        let (audio, weak) = syllables_in_noise(-15.0, 6, -18.0, |_| 1.0);
+        let features = analyze(&audio, &config);
+        assert!(features.steady_noise);
+        let k = (0.5 * (weak.0 + weak.1) / features.hop_s) as usize;
+        assert!(features.level_db[k] - features.floor_db[k] > 8.0);
+        let seg = segment(&audio, &vec![plan(false); 3], &config).unwrap();
+        let last = seg.spans[2];
+        assert!(
+            (last.1 - weak.1).abs() < 0.03 && last.0 > weak.0 - 0.07 && last.0 < weak.0 + 0.03,
+            "the weak syllable at {weak:?}, the last span {last:?}"
+        );
     }
 
     /// A weak last syllable in steady noise (15 dB under the utterance's loud syllables, 12 dB

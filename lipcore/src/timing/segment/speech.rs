@@ -19,7 +19,7 @@ pub(super) struct SpeechMap {
 /// pitch-period ripple and noise flicker do not cut them), tightened to their own frames
 /// above it, kept when somewhere above the core threshold.
 fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize, usize)> {
-    let energy = &features.total_db;
+    let energy = &features.level_db;
     let peak = percentile(energy, config.peak_percentile);
     let floor = |k: usize| features.floor_db.get(k).copied().unwrap_or(peak);
     let edge = |k: usize| floor(k) + config.edge_margin_db;
@@ -253,7 +253,7 @@ fn outer_edges(
     let (&first, &last) = speech.first().zip(speech.last())?;
     let slack = ((OUTER_SLACK_S / features.hop_s).round() as usize).max(1);
     let strong = |k: usize| match (
-        features.total_db.get(k),
+        features.level_db.get(k),
         features.floor_db.get(k),
         features.peak_db.get(k),
     ) {
@@ -321,7 +321,7 @@ fn with_weak_nuclei(
         config.weak_nucleus_over_floor_db
     };
     let weak = |k: usize| match (
-        features.total_db.get(k),
+        features.level_db.get(k),
         features.floor_db.get(k),
         features.voicing.get(k),
         features.peak_db.get(k),
@@ -336,7 +336,7 @@ fn with_weak_nuclei(
     };
     let db = |k: usize| {
         features
-            .total_db
+            .level_db
             .get(k)
             .copied()
             .unwrap_or(f64::NEG_INFINITY)
@@ -357,7 +357,7 @@ fn with_weak_nuclei(
         }
         taken
     };
-    let n = features.total_db.len();
+    let n = features.level_db.len();
     let last = extend(last_strong, &mut (last_strong + 1..n));
     let first = extend(first_strong, &mut (0..first_strong).rev());
     (first, last)
@@ -377,8 +377,8 @@ const WEAK_FLICKER_S: f64 = 0.01;
 fn sustained_db(features: &Features, k: usize) -> f64 {
     let half = ((OUTER_NUCLEUS_S / features.hop_s).round() as usize).max(1) / 2;
     let lo = k.saturating_sub(half);
-    let hi = (k + half + 1).min(features.total_db.len());
-    let window = features.total_db.get(lo..hi).unwrap_or_default();
+    let hi = (k + half + 1).min(features.level_db.len());
+    let window = features.level_db.get(lo..hi).unwrap_or_default();
     let sum: f64 = window.iter().map(|&db| 10f64.powf(db / 10.0)).sum();
     to_db(sum / window.len().max(1) as f64)
 }
@@ -404,7 +404,7 @@ fn without_background_ends<'a>(
     speech: &'a [(usize, usize)],
     voiced: &[bool],
 ) -> &'a [(usize, usize)] {
-    let n = features.total_db.len();
+    let n = features.level_db.len();
     let loudest = |from: usize, to: usize| {
         (from..to.min(n))
             .map(|k| sustained_db(features, k))
