@@ -121,8 +121,9 @@
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
 //!   white noise at 20 / 10 / 5 dB SNR 5.5 / 19, 3.9 / 24, 4.1 / 78 ms; pink 3.0 / 15,
 //!   3.6 / 20, 4.0 / 45 ms; babble (four or five other clips of the set summed) 4.2 / 29,
-//!   6.0 / 46, 69 / 286 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms, 0.8 s
-//!   27 / 112 ms; telephone band at 8 kHz 5.0 / 16 ms; a breath or clicks before the first
+//!   6.0 / 46, 69 / 286 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 77 ms, 0.8 s
+//!   27 / 105 ms (23 / 78 and 27 / 112 ms before a quiet tail after the speech was cut,
+//!   `speech::without_quiet_tails`); telephone band at 8 kHz 5.0 / 16 ms; a breath or clicks before the first
 //!   syllable 4.5 / 9.3 and 4.4 / 9.4 ms (no syllable placed in them); a −18 → 0 dB level
 //!   ramp 4.7 / 12 ms; 50 Hz hum with a DC offset 4.7 / 13 ms; −40 dBFS peak 4.1 / 11 ms;
 //!   +12 dB clipping 4.7 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 11 ms.
@@ -220,6 +221,27 @@
 //!   espeak-ng set under the same noise was far easier (white at 10 dB 4.0 / 37 ms, against
 //!   `SP01_001`'s 97 / 197 ms): real speech has weak, creaky ends and soft consonants that
 //!   synthetic speech lacks.
+//! - **The same real clips in the telephone band** (`sox` to 8 kHz, `sinc 300-3400`,
+//!   outside the repository): `SP01_001` 18.5 / 54 ms, every syllable inside the speech; the
+//!   SPPAS passages' phrase starts 9.5 / 85 ms, ends 50 / 111 ms, 3 syllables in the
+//!   non-speech. The band takes the room's low rumble off, so the floor falls 10–15 dB and
+//!   what a quiet room holds between phrases stands over it. Two rules made these figures
+//!   (before: starts 9.5 / 105 ms, `p8`'s p90 955 ms, ends 61 / 285 ms, 5 syllables in the
+//!   non-speech); on the wide-band clips, the espeak-ng sets and `chao1922` they change
+//!   nothing but the rooms' rows above:
+//!   - a breath after a phrase joined the last vowel's decay, 10–20 dB over the floor and
+//!     40–45 dB under the speech, and the phrase's last syllable ran on through it: a
+//!     stretch's tail 35 dB and more under the local speech level is cut when it lasts
+//!     100 ms or more (`speech::without_quiet_tails`);
+//!   - an unstressed syllable between two stop closures (咔哒's `ka`, 19 dB under the
+//!     speech level) failed the strong-frame test that keeps babble out, the two closures
+//!     read as one pause, and the comma's pause moved there, shifting the phrase between by
+//!     a syllable: a clearly voiced stretch between two strong ones with gaps shorter than
+//!     a pause on both sides is speech (`speech::inside_phrases`).
+//!
+//!   In noise they are still far off: `SP01_001` in white noise at 15 and 10 dB SNR
+//!   31.5 / 209 and 46.5 / 244 ms, pink 23.5 / 219 and 41.5 / 244 ms (the SPPAS phrase
+//!   starts 10 / 56, 10 / 56, 20 / 95 and 10 / 61 ms).
 //! - **Spontaneous telephone conversation is far off.** Twelve one-minute excerpts of one
 //!   side of Mandarin phone calls (8 kHz; 2,940 syllables; phone boundaries hand-corrected
 //!   from a forced aligner, from a study of aligning regional Mandarin; development only, not
@@ -1173,5 +1195,95 @@ mod tests {
             0.15 + (2.0 * std::f64::consts::PI * 3.0 * t).sin().abs()
         });
         assert!(!analyze(&fluctuating, &config).steady_noise);
+    }
+
+    /// A quiet recording at 16 kHz: voiced syllables `(start, end, dB)` (a 125 Hz voice, ten
+    /// harmonics falling as 1/h, dB against the loud ones), unvoiced noise bursts (a breath:
+    /// white noise, same convention) and a steady noise floor `floor_db` under the loud
+    /// syllables, over `duration_s`.
+    fn quiet_recording(
+        syllables: &[(f64, f64, f64)],
+        breaths: &[(f64, f64, f64)],
+        floor_db: f64,
+        duration_s: f64,
+    ) -> Audio {
+        let rate = 16_000.0;
+        let mut noise = features::TestNoise::default();
+        let voice_rms = 0.1;
+        let gain = |db: f64| 10f64.powf(db / 20.0);
+        let ramp = |t: f64, a: f64, b: f64| ((t - a).min(b - t) / 0.01).clamp(0.0, 1.0);
+        let samples = (0..(duration_s * rate) as usize)
+            .map(|k| {
+                let t = k as f64 / rate;
+                let w = 2.0 * std::f64::consts::PI * 125.0 * t;
+                let mut v = gain(floor_db) * voice_rms * noise.normal();
+                for &(a, b, db) in syllables.iter().filter(|s| t >= s.0 && t < s.1) {
+                    let voice: f64 = (1..=10).map(|h| (h as f64 * w).sin() / h as f64).sum();
+                    v += ramp(t, a, b) * gain(db) * voice_rms * voice / 0.9;
+                }
+                for &(a, b, db) in breaths.iter().filter(|s| t >= s.0 && t < s.1) {
+                    v += ramp(t, a, b) * gain(db) * voice_rms * noise.normal();
+                }
+                v as f32
+            })
+            .collect();
+        Audio {
+            sample_rate_hz: 16_000,
+            samples,
+        }
+    }
+
+    /// The speech map's gaps, in seconds.
+    fn gaps_s(audio: &Audio, config: &SegmentationConfig) -> Vec<(f64, f64)> {
+        let features = analyze(audio, config);
+        let map = speech_map(&features, config).unwrap();
+        let s = |k: usize| k as f64 * features.hop_s;
+        map.gaps.iter().map(|&(a, b)| (s(a), s(b))).collect()
+    }
+
+    /// A weak syllable between two stop closures (22 dB under the loud ones, more than the
+    /// strong test allows) stays in the speech map: left out, the two closures read as one
+    /// gap of pause length, and a comma's pause moved there from where the speaker paused.
+    #[test]
+    fn a_weak_syllable_between_two_closures_keeps_the_closures_apart() {
+        let config = SegmentationConfig::default();
+        let audio = quiet_recording(
+            &[(0.5, 0.75, 0.0), (0.86, 0.98, -22.0), (1.045, 1.3, 0.0)],
+            &[],
+            -75.0,
+            1.8,
+        );
+        let gaps = gaps_s(&audio, &config);
+        assert_eq!(gaps.len(), 2, "{gaps:?}");
+        for (gap, (from, to)) in gaps.iter().zip([(0.75, 0.86), (0.98, 1.045)]) {
+            assert!(
+                (gap.0 - from).abs() < 0.02 && (gap.1 - to).abs() < 0.02,
+                "{gaps:?}"
+            );
+        }
+    }
+
+    /// A breath right after a phrase's last vowel, well over the floor of a quiet recording,
+    /// is not part of the phrase: the gap after the phrase starts where the vowel ends.
+    #[test]
+    fn a_breath_after_a_phrase_in_a_quiet_recording_is_not_speech() {
+        let config = SegmentationConfig::default();
+        let audio = quiet_recording(
+            &[
+                (0.5, 0.75, 0.0),
+                (0.8, 1.0, 0.0),
+                (1.7, 1.95, 0.0),
+                (2.0, 2.2, 0.0),
+            ],
+            &[(1.01, 1.45, -45.0)],
+            -80.0,
+            2.7,
+        );
+        let gaps = gaps_s(&audio, &config);
+        let pause = gaps.iter().find(|g| g.1 - g.0 > 0.3);
+        assert!(
+            pause.is_some_and(|g| (g.0 - 1.0).abs() < 0.02 && (g.1 - 1.7).abs() < 0.02),
+            "{gaps:?}"
+        );
     }
 }

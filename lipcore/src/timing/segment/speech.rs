@@ -59,16 +59,79 @@ fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize,
         }
     }
     let above = |k: usize, level: f64| energy.get(k).is_some_and(|&v| v > level);
+    let strong: Vec<bool> = joined
+        .iter()
+        .map(|&(s, e)| (s..e).any(|k| above(k, core(k))))
+        .collect();
+    // A voiced stretch clearly out of the noise: its nucleus within `INSIDE_UNDER_PEAK_DB` of
+    // the local speech level and `weak_nucleus_over_floor_db` over the floor (babble and
+    // breaths, which the strong test keeps out, do not reach that far over it).
+    let min_voiced = ((config.min_voiced_s / features.hop_s).round() as usize).max(1);
+    let nucleus = |k: usize| {
+        let p = features.peak_db.get(k).copied().unwrap_or(peak);
+        above(
+            k,
+            (p - INSIDE_UNDER_PEAK_DB).max(floor(k) + config.weak_nucleus_over_floor_db),
+        )
+    };
+    let clear_voiced = |s: usize, e: usize| {
+        let v = features.voicing.get(s..e).unwrap_or_default();
+        v.iter().filter(|&&x| x >= config.voicing_threshold).count() >= min_voiced
+            && (s..e).any(nucleus)
+    };
+    let pause = ((config.pause_min_s / features.hop_s).round() as usize).max(1);
+    let keep = inside_phrases(&joined, &strong, clear_voiced, pause);
     let tight = joined
         .into_iter()
-        .filter(|&(s, e)| (s..e).any(|k| above(k, core(k))))
-        .filter_map(|(s, e)| {
+        .zip(keep)
+        .filter(|&(_, keep)| keep)
+        .filter_map(|((s, e), _)| {
             let first = (s..e).find(|&k| above(k, edge(k)))?;
             let last = (s..e).rev().find(|&k| above(k, edge(k)))?;
             Some((first, last + 1))
         })
         .collect::<Vec<_>>();
     with_frication(tight, features, config)
+}
+
+/// How far under the local speech level a weak stretch inside a phrase may peak and still be
+/// kept as speech ([`inside_phrases`]), dB: 咔哒's `ka` (see there) peaks 19 dB under it, a
+/// breath between two phrases 40–45 dB; 20, 30 and 40 dB gave the same figures on the
+/// development clips but for 40, which let breaths of the telephone-band SPPAS passages in.
+const INSIDE_UNDER_PEAK_DB: f64 = 30.0;
+
+/// Which stretches are kept: the `strong` ones, and a `clear_voiced` one between two strong
+/// ones with gaps shorter than a pause (`pause` frames) on both sides. Such a stretch lies
+/// inside a phrase, between two stop closures, and leaving it out would join the gaps around
+/// it into one that reads as a pause: an unstressed syllable between two closures (咔哒's
+/// `ka` in the SPPAS passage `p8`, telephone band, 19 dB under the speech level where the
+/// strong test asks for 18) moved the comma's pause, and every syllable between, by a
+/// phrase.
+fn inside_phrases(
+    regions: &[(usize, usize)],
+    strong: &[bool],
+    clear_voiced: impl Fn(usize, usize) -> bool,
+    pause: usize,
+) -> Vec<bool> {
+    let strong_at = |i: usize| strong.get(i) == Some(&true);
+    let tied = |i: usize| {
+        let before = i
+            .checked_sub(1)
+            .and_then(|j| regions.get(j).map(|r| (j, r)));
+        match (before, regions.get(i), regions.get(i + 1)) {
+            (Some((j, a)), Some(r), Some(b)) => {
+                strong_at(j)
+                    && strong_at(i + 1)
+                    && r.0.saturating_sub(a.1) < pause
+                    && b.0.saturating_sub(r.1) < pause
+                    && clear_voiced(r.0, r.1)
+            }
+            _ => false,
+        }
+    };
+    (0..regions.len())
+        .map(|i| strong_at(i) || tied(i))
+        .collect()
 }
 
 /// Extends each stretch, before and after, over the frames where the high band stands above
@@ -125,6 +188,36 @@ fn sustained_frication(features: &Features, config: &SegmentationConfig) -> Vec<
     sustained
 }
 
+/// A stretch's tail this far under the local speech level is not speech, dB (see
+/// [`without_quiet_tails`]): 30 and 40 dB gave the same figures as 35 on the development
+/// clips but for phrase ends 10 ms earlier at 30.
+const QUIET_TAIL_UNDER_PEAK_DB: f64 = 35.0;
+/// The shortest tail [`without_quiet_tails`] cuts, seconds: at 50 ms it cut into the quiet
+/// ends of the SPPAS passages' vowels (phrase starts p90 75 → 88 ms), at 200 ms it cut as
+/// much as at 100.
+const QUIET_TAIL_MIN_S: f64 = 0.1;
+
+/// Cuts each stretch after its last frame within [`QUIET_TAIL_UNDER_PEAK_DB`] of the local
+/// speech level when what follows lasts `min_tail` frames or more. In a quiet recording a
+/// breath taken after a phrase stands 10–20 dB over the floor and joins the vowel's decay
+/// into one stretch, and the phrase's last syllable ran on through it (the SPPAS passages,
+/// telephone band, phrase ends p90 285 → 110 ms); so does a room's reverberant tail (RT60
+/// 0.8 s, onsets p90 112 → 105 ms). A vowel's own decay falls that far in under 100 ms.
+/// Under noise within 35 dB of the speech nothing is cut.
+fn without_quiet_tails(stretches: &mut [(usize, usize)], features: &Features, min_tail: usize) {
+    let loud = |k: usize| match (features.level_db.get(k), features.peak_db.get(k)) {
+        (Some(e), Some(p)) => *e > p - QUIET_TAIL_UNDER_PEAK_DB,
+        _ => false,
+    };
+    for stretch in stretches.iter_mut() {
+        if let Some(last) = (stretch.0..stretch.1).rev().find(|&k| loud(k))
+            && stretch.1 - (last + 1) >= min_tail
+        {
+            stretch.1 = last + 1;
+        }
+    }
+}
+
 /// A voiced run holds above this fraction of [`SegmentationConfig::voicing_threshold`].
 const HOLD: f64 = 0.75;
 
@@ -152,6 +245,7 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
         }
     }
     merged.retain(|&(s, e)| e - s >= min_speech);
+    without_quiet_tails(&mut merged, features, frames(QUIET_TAIL_MIN_S));
     // Speech holds voicing: a Mandarin syllable's nucleus is voiced. A stretch without is
     // speech only next to one with (a voiceless initial cut off by a closure, a devoiced
     // syllable); otherwise it is a breath, a click or noise.
