@@ -119,8 +119,9 @@
 //!   the speech map read the low band's SNR, [`Features::level_db`]: a few of the set's clips
 //!   carry a steady noise floor within 30 dB of the speech).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 5.5 / 19, 3.9 / 24, 4.1 / 78 ms; pink 3.0 / 15,
-//!   3.6 / 20, 4.0 / 45 ms; babble (four or five other clips of the set summed) 4.2 / 29,
+//!   white noise at 20 / 10 / 5 dB SNR 5.5 / 19, 3.9 / 24, 4.1 / 65 ms; pink 3.0 / 15,
+//!   3.6 / 20, 4.0 / 45 ms (white at 5 dB 4.1 / 78 ms before a weak syllable between two
+//!   closures was kept under steady noise, `speech::inside_phrases`); babble (four or five other clips of the set summed) 4.2 / 29,
 //!   6.0 / 46, 69 / 286 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 77 ms, 0.8 s
 //!   27 / 105 ms (23 / 78 and 27 / 112 ms before a quiet tail after the speech was cut,
 //!   `speech::without_quiet_tails`); telephone band at 8 kHz 5.0 / 16 ms; a breath or clicks before the first
@@ -239,9 +240,18 @@
 //!     a syllable: a clearly voiced stretch between two strong ones with gaps shorter than
 //!     a pause on both sides is speech (`speech::inside_phrases`).
 //!
-//!   In noise they are still far off: `SP01_001` in white noise at 15 and 10 dB SNR
-//!   31.5 / 209 and 46.5 / 244 ms, pink 23.5 / 219 and 41.5 / 244 ms (the SPPAS phrase
-//!   starts 10 / 56, 10 / 56, 20 / 95 and 10 / 61 ms).
+//!
+//!   In noise: the band takes most of `SP01_001`'s weak `yi` and `li` (an `i` keeps little
+//!   under 300 Hz but its F0), and noise at 15 dB SNR hid them from the strong test, 7 dB
+//!   over the floor: two pauses took their place. Under steady noise the stretch between two
+//!   closures need only stand 6 dB over the floor (`speech::inside_phrases`). Noise added
+//!   before the band, as a phone hears it (`sox` after the noise): white at 15 dB
+//!   23.5 / 224 → 11.5 / 39 ms, pink at 15 dB 26.5 / 219 → 13.5 / 49 ms; white at 10 dB
+//!   41.5 / 239 ms, unchanged (`yi` under the floor). Noise added after the band
+//!   (`timing_real --noise` on the band-limited clips): white at 15 and 10 dB
+//!   31.5 / 209 → 43.5 / 187 and 46.5 / 244 ms, pink 23.5 / 219 → 11.5 / 42 and
+//!   41.5 / 244 ms. The SPPAS phrase starts stay at 10 / 53–56 ms with the noise before
+//!   the band, and 10 / 56, 10 / 56, 20 / 95 and 10 / 61 ms with it after.
 //! - **Spontaneous telephone conversation is far off.** Twelve one-minute excerpts of one
 //!   side of Mandarin phone calls (8 kHz; 2,940 syllables; phone boundaries hand-corrected
 //!   from a forced aligner, from a study of aligning regional Mandarin; development only, not
@@ -1285,5 +1295,53 @@ mod tests {
             pause.is_some_and(|g| (g.0 - 1.0).abs() < 0.02 && (g.1 - 1.7).abs() < 0.02),
             "{gaps:?}"
         );
+    }
+
+    /// Under steady noise, a weak voiced syllable between two closures that stands only 7 dB
+    /// over the floor (and 24 dB under the speech level) stays in the speech map and keeps
+    /// the closures apart; where the noise is not steady (babble) it must stand as far over
+    /// the floor as a weak nucleus. Features made by hand: what the speech map reads of a
+    /// telephone-band sentence in noise, whose weak `yi` and `li` had vanished and two pauses
+    /// had taken their place.
+    #[test]
+    fn in_steady_noise_a_weak_syllable_between_two_closures_keeps_them_apart() {
+        let config = SegmentationConfig::default();
+        let hop_s = 0.005;
+        let n = (1.8 / hop_s) as usize;
+        let syllables = [(0.5, 0.75, -15.0), (0.86, 0.98, -39.0), (1.045, 1.3, -15.0)];
+        let at = |k: usize| {
+            let t = k as f64 * hop_s;
+            syllables.iter().find(|s| t >= s.0 && t < s.1).map(|s| s.2)
+        };
+        let features = |steady_noise: bool| Features {
+            hop_s,
+            level_db: (0..n).map(|k| at(k).unwrap_or(-46.0)).collect(),
+            low_db: vec![-60.0; n],
+            high_db: vec![-60.0; n],
+            voicing: (0..n)
+                .map(|k| if at(k).is_some() { 0.95 } else { 0.0 })
+                .collect(),
+            floor_db: vec![-46.0; n],
+            high_snr_db: vec![0.0; n],
+            peak_db: vec![-15.0; n],
+            steady_noise,
+        };
+        let gaps = |steady: bool| {
+            let map = speech_map(&features(steady), &config).unwrap();
+            map.gaps
+                .iter()
+                .map(|&(a, b)| (a as f64 * hop_s, b as f64 * hop_s))
+                .collect::<Vec<_>>()
+        };
+        let steady = gaps(true);
+        assert_eq!(steady.len(), 2, "{steady:?}");
+        for (gap, (from, to)) in steady.iter().zip([(0.75, 0.86), (0.98, 1.045)]) {
+            assert!(
+                (gap.0 - from).abs() < 0.01 && (gap.1 - to).abs() < 0.01,
+                "{steady:?}"
+            );
+        }
+        let fluctuating = gaps(false);
+        assert_eq!(fluctuating.len(), 1, "{fluctuating:?}");
     }
 }

@@ -65,14 +65,17 @@ fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize,
         .collect();
     // A voiced stretch clearly out of the noise: its nucleus within `INSIDE_UNDER_PEAK_DB` of
     // the local speech level and `weak_nucleus_over_floor_db` over the floor (babble and
-    // breaths, which the strong test keeps out, do not reach that far over it).
+    // breaths, which the strong test keeps out, do not reach that far over it); under steady
+    // noise, which holds no other voice, `INSIDE_OVER_STEADY_FLOOR_DB` over it.
     let min_voiced = ((config.min_voiced_s / features.hop_s).round() as usize).max(1);
+    let over_floor = if features.steady_noise {
+        INSIDE_OVER_STEADY_FLOOR_DB
+    } else {
+        config.weak_nucleus_over_floor_db
+    };
     let nucleus = |k: usize| {
         let p = features.peak_db.get(k).copied().unwrap_or(peak);
-        above(
-            k,
-            (p - INSIDE_UNDER_PEAK_DB).max(floor(k) + config.weak_nucleus_over_floor_db),
-        )
+        above(k, (p - INSIDE_UNDER_PEAK_DB).max(floor(k) + over_floor))
     };
     let clear_voiced = |s: usize, e: usize| {
         let v = features.voicing.get(s..e).unwrap_or_default();
@@ -99,6 +102,12 @@ fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize,
 /// breath between two phrases 40–45 dB; 20, 30 and 40 dB gave the same figures on the
 /// development clips but for 40, which let breaths of the telephone-band SPPAS passages in.
 const INSIDE_UNDER_PEAK_DB: f64 = 30.0;
+/// Under steady noise, how far over the floor such a stretch must peak, dB: a telephone-band
+/// sentence with noise at 15 dB SNR (FlexAligner's `SP01_001`, the noise added before the
+/// band) lost its weak `yi` and `li`, 7 dB over the floor and 24 dB under the speech, and
+/// two pauses took their place (white 23.5 / 224 → 11.5 / 39 ms, pink 26.5 / 219 →
+/// 13.5 / 49 ms); 4 dB (the edge margin) gave the same, 8 dB kept the white noise's loss.
+const INSIDE_OVER_STEADY_FLOOR_DB: f64 = 6.0;
 
 /// Which stretches are kept: the `strong` ones, and a `clear_voiced` one between two strong
 /// ones with gaps shorter than a pause (`pause` frames) on both sides. Such a stretch lies
