@@ -4,7 +4,7 @@
 //! let us commit them).
 //!
 //! ```text
-//! cargo run -p lipcore --release --example timing_real -- DIR [--noise KIND:SNR]…
+//! cargo run -p lipcore --release --example timing_real -- DIR [--noise KIND:SNR]… [--no-punctuation]
 //! LIPBENCH_REAL_SPEECH_DIR=DIR cargo run -p lipcore --release --example timing_real
 //! ```
 //!
@@ -24,7 +24,8 @@
 //! - **Phrases** (inter-pausal units, as SPPAS writes them): the first tier, its labels the
 //!   Hanzi of each unit and `#` the silences between. Only each unit's first syllable has a
 //!   reference onset (the unit's start) and its last a reference end. The units are joined
-//!   with `，` for the transcript: the text a user has marks its pauses.
+//!   with `，` for the transcript: the text a user has marks its pauses. With
+//!   `--no-punctuation` they are joined with nothing, as ASR corpora give transcripts.
 //!
 //! The transcript comes from the text front end (`lipcore::text::read`), as in use. Printed
 //! per clip and overall: the syllable count against the reference's, the median and p90
@@ -224,13 +225,14 @@ fn phrase_clip(
     wav: &Path,
     phrases: &TimingFile,
     condition: Condition,
+    separator: &str,
 ) -> Result<Clip, Error> {
     let units: Vec<&TimingEntry> = phrases
         .entries
         .iter()
         .filter(|e| !is_non_speech(e))
         .collect();
-    let text = speech_text(&phrases.entries, "，");
+    let text = speech_text(&phrases.entries, separator);
     let span = (
         units.first().map_or(0.0, |e| e.start_s),
         units.last().map_or(0.0, |e| e.end_s),
@@ -281,8 +283,11 @@ fn main() -> Result<(), Error> {
     let mut args = std::env::args_os().skip(1);
     let mut dir = None;
     let mut conditions = vec![Condition::Clean];
+    let mut separator = "，";
     while let Some(arg) = args.next() {
-        if arg == "--noise" {
+        if arg == "--no-punctuation" {
+            separator = "";
+        } else if arg == "--noise" {
             let spec = args.next().ok_or("--noise needs KIND:SNR, e.g. white:15")?;
             conditions.push(Condition::parse(&spec.to_string_lossy())?);
         } else if dir.is_none() {
@@ -308,13 +313,14 @@ fn main() -> Result<(), Error> {
         if conditions.len() > 1 {
             println!("{}== {}", if k > 0 { "\n" } else { "" }, condition.name());
         }
-        evaluate(&wavs, condition)?;
+        evaluate(&wavs, condition, separator)?;
     }
     Ok(())
 }
 
-/// Scores every clip under `condition` and prints the table.
-fn evaluate(wavs: &[PathBuf], condition: Condition) -> Result<(), Error> {
+/// Scores every clip under `condition` and prints the table; `separator` joins the phrase
+/// references' units into the transcript.
+fn evaluate(wavs: &[PathBuf], condition: Condition, separator: &str) -> Result<(), Error> {
     let (mut syllable_onsets, mut phrase_onsets, mut phrase_ends) = (vec![], vec![], vec![]);
     let (mut counts_right, mut counted, mut placed_in_non_speech, mut syllables) = (0, 0, 0, 0);
     for wav in wavs {
@@ -327,7 +333,10 @@ fn evaluate(wavs: &[PathBuf], condition: Condition) -> Result<(), Error> {
             Ok(phones) => ("phones", phone_clip(&name, wav, &grid, &phones, condition)?),
             Err(_) => {
                 let phrases = TimingFile::from_textgrid(&name, &grid, None)?;
-                ("phrases", phrase_clip(&name, wav, &phrases, condition)?)
+                (
+                    "phrases",
+                    phrase_clip(&name, wav, &phrases, condition, separator)?,
+                )
             }
         };
         syllables += clip.count.0;

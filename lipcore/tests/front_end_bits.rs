@@ -41,7 +41,8 @@ use lipcore_testkit::material;
 /// speech map began to read the low band's SNR where steady noise lies within 30 dB of the
 /// speech (`Features::level_db`, formerly `total_db`: the features and timings of the noisy
 /// and humming copies of `dev06`, `dev09`, `dev14` and `dev32`, of `dev29+hum`, `dev26` and
-/// `dev34`), with
+/// `dev34`), and when a pause inside a word began to cost more
+/// (`SegmentationConfig::within_word_pause_cost`: the timing of `dev06+silence`), with
 /// `LIPBENCH_PRINT_DIGESTS=1 cargo test -p lipcore --test front_end_bits -- --nocapture`.
 /// A timing digest of 0 means the clip is not timed (the `chao1922` recordings: features only).
 const GOLDEN: &[(&str, u64, u64)] = &[
@@ -55,7 +56,7 @@ const GOLDEN: &[(&str, u64, u64)] = &[
     ("dev04", 0xb5644242ed59c883, 0xa1f590ec74094c37),
     ("dev05", 0x3f5616d5213f251a, 0x49f6f6bfef1fc0e2),
     ("dev06", 0x7332c3c1223b0d18, 0x3bcbec2a30ba6743),
-    ("dev06+silence", 0x2cd8e4191ef1cc81, 0x60d61c171e66836e),
+    ("dev06+silence", 0x2cd8e4191ef1cc81, 0xce5c050f27f8e8b3),
     ("dev06+noise", 0xd3a36670ca39f8ca, 0x6094f6a1d4e99073),
     ("dev06+quiet", 0x3da22687080c37b2, 0x3c22f05a90318e90),
     ("dev06+hum", 0x736bba5898612566, 0xda83fbdb7970a6d4),

@@ -76,6 +76,7 @@
 //! hold (V不了, 找着了, 数一数, 教 + person, 种 as verb or classifier) and stay, although on the
 //! corpus of `tests/polyphones.rs` the new lexicon now reads some of their cases by itself.
 
+use crate::syllable::Syllable;
 use std::borrow::Cow;
 use std::sync::OnceLock;
 
@@ -530,6 +531,50 @@ pub(crate) fn segment(text: &str, byte_at: &[usize]) -> Segmentation {
     Segmentation { words, segments }
 }
 
+/// For each syllable, whether the next one continues its word: both read from adjacent Han
+/// characters of one run (one character each) that the unigram model ([`segment`]) puts in
+/// one word. A syllable of pinyin, digits or Latin text, or before punctuation, ends its word.
+pub(crate) fn word_continues(syllables: &[&Syllable]) -> Vec<bool> {
+    let mut out = vec![false; syllables.len()];
+    let han = |s: &Syllable| {
+        let mut chars = s.text.chars();
+        matches!((chars.next(), chars.next()), (Some(c), None) if super::hanzi::is_han(c))
+    };
+    let mut from = 0;
+    while from < syllables.len() {
+        // The run of adjacent one-character Han syllables from `from`.
+        let mut to = from;
+        while syllables.get(to).is_some_and(|s| han(s))
+            && (to == from
+                || syllables
+                    .get(to - 1)
+                    .zip(syllables.get(to))
+                    .is_some_and(|(a, b)| b.position == a.position + 1))
+        {
+            to += 1;
+        }
+        if to - from >= 2 {
+            let text: String = syllables
+                .get(from..to)
+                .unwrap_or_default()
+                .iter()
+                .map(|s| s.text.as_str())
+                .collect();
+            let mut byte_at: Vec<usize> = text.char_indices().map(|(b, _)| b).collect();
+            byte_at.push(text.len());
+            for word in segment(&text, &byte_at).words {
+                for k in word.start..(word.start + word.len).saturating_sub(1) {
+                    if let Some(flag) = out.get_mut(from + k) {
+                        *flag = true;
+                    }
+                }
+            }
+        }
+        from = to.max(from + 1);
+    }
+    out
+}
+
 /// The characters `start..start + len` of `text`.
 fn word_at<'t>(text: &'t str, byte_at: &[usize], start: usize, len: usize) -> Option<&'t str> {
     text.get(*byte_at.get(start)?..*byte_at.get(start + len)?)
@@ -913,6 +958,32 @@ impl<'a> Neighbourhood<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The word structure of `text` as [`word_continues`] reads it: the syllables' texts,
+    /// `|` where a word ends.
+    fn words(text: &str) -> String {
+        let transcript = crate::text::read(text, &crate::text::TextConfig::default()).unwrap();
+        let syllables: Vec<&Syllable> = transcript.syllables().collect();
+        let continues = word_continues(&syllables);
+        assert_eq!(continues.len(), syllables.len());
+        syllables
+            .iter()
+            .zip(&continues)
+            .map(|(s, &c)| format!("{}{}", s.text, if c { "" } else { "|" }))
+            .collect()
+    }
+
+    #[test]
+    fn word_ends_follow_the_segmentation_and_stop_at_punctuation_and_pinyin() {
+        assert_eq!(
+            words("打开前门的时候看到夜色"),
+            "打开|前门|的|时候|看到|夜色|"
+        );
+        // Punctuation ends a word, and so does text that is not one Han character.
+        assert_eq!(words("时候，看到"), "时候|看到|");
+        assert_eq!(words("ni3 hao3"), "ni3|hao3|");
+        assert_eq!(words("看到8月"), "看到|8|月|");
+    }
 
     #[test]
     fn dictionary_parses_completely() {

@@ -119,13 +119,15 @@
 //!   the speech map read the low band's SNR, [`Features::level_db`]: a few of the set's clips
 //!   carry a steady noise floor within 30 dB of the speech).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 5.5 / 19, 3.9 / 24, 4.1 / 65 ms; pink 3.0 / 15,
+//!   white noise at 20 / 10 / 5 dB SNR 5.5 / 19, 3.9 / 24, 4.1 / 73 ms; pink 3.0 / 15,
 //!   3.6 / 20, 4.0 / 45 ms (white at 5 dB 4.1 / 78 ms before a weak syllable between two
-//!   closures was kept under steady noise, `speech::inside_phrases`); babble (four or five other clips of the set summed) 4.2 / 29,
-//!   6.0 / 46, 69 / 286 ms; a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 77 ms, 0.8 s
+//!   closures was kept under steady noise, `speech::inside_phrases`, 65 ms before a pause
+//!   inside a word cost more, [`SegmentationConfig::within_word_pause_cost`]); babble
+//!   (four or five other clips of the set summed) 4.2 / 29, 6.0 / 46, 64 / 288 ms (69 / 286
+//!   before that cost); a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 77 ms, 0.8 s
 //!   27 / 105 ms (23 / 78 and 27 / 112 ms before a quiet tail after the speech was cut,
-//!   `speech::without_quiet_tails`); telephone band at 8 kHz 5.0 / 16 ms; a breath or clicks before the first
-//!   syllable 4.5 / 9.3 and 4.4 / 9.4 ms (no syllable placed in them); a −18 → 0 dB level
+//!   `speech::without_quiet_tails`); telephone band at 8 kHz 5.0 / 16 ms; a breath or
+//!   clicks before the first syllable 4.5 / 9.3 and 4.4 / 9.4 ms (no syllable placed in them); a −18 → 0 dB level
 //!   ramp 4.7 / 12 ms; 50 Hz hum with a DC offset 4.7 / 13 ms; −40 dBFS peak 4.1 / 11 ms;
 //!   +12 dB clipping 4.7 / 9.6 ms; the clip cut to 20 ms around its speech 4.4 / 11 ms.
 //!   White and pink noise at 10 and 5 dB were 4.0 / 37, 33 / 151, 3.0 / 26 and 5.0 / 61 ms
@@ -252,6 +254,17 @@
 //!   31.5 / 209 → 43.5 / 187 and 46.5 / 244 ms, pink 23.5 / 219 → 11.5 / 42 and
 //!   41.5 / 244 ms. The SPPAS phrase starts stay at 10 / 53–56 ms with the noise before
 //!   the band, and 10 / 56, 10 / 56, 20 / 95 and 10 / 61 ms with it after.
+//! - **The same passages without their commas** (`timing_real --no-punctuation`, as ASR
+//!   corpora give transcripts): the pauses are found where they are, but which syllable
+//!   ends each phrase is the duration prior's and the candidates' to decide, and both are
+//!   weak there: a phrase's long last syllable read as two, a slow phrase given too few
+//!   syllables, and the shift ran on. Phrase starts 25 / 750 ms, ends 42 / 815 ms (250 / 1103
+//!   and 205 / 815 ms before a pause inside a word cost more,
+//!   [`SegmentationConfig::within_word_pause_cost`]); telephone band 55 / 610 ms, and with
+//!   white or pink noise at 15 dB 40 / 1135 and 40 / 1160 ms. With the commas: 7.9 / 75 ms.
+//!   What is left is a global speaking rate against phrases that differ by a quarter (in
+//!   `f2_P7` 237 against 190 ms a syllable): a rate of its own for each stretch between
+//!   pauses is the next step.
 //! - **Spontaneous telephone conversation is far off.** Twelve one-minute excerpts of one
 //!   side of Mandarin phone calls (8 kHz; 2,940 syllables; phone boundaries hand-corrected
 //!   from a forced aligner, from a study of aligning regional Mandarin; development only, not
@@ -397,6 +410,17 @@ pub struct SegmentationConfig {
     pub missing_pause_cost: f64,
     /// Cost of a pause where the text has no punctuation.
     pub unexpected_pause_cost: f64,
+    /// Further cost of a pause inside a word ([`SyllablePlan::within_word`]): speakers pause
+    /// between words. Without it a text without punctuation (a transcript as ASR corpora
+    /// give them) let each phrase take a syllable of the next, or give one, wherever the
+    /// phrase's long last syllable or a dip read better so, and the shift ran on: the SPPAS
+    /// passages with their commas left out (`examples/timing_real.rs --no-punctuation`),
+    /// phrase starts 250 / 1103 → 25 / 750 ms, ends 205 / 815 → 42 / 815 ms; the same in
+    /// the telephone band with white or pink noise at 15 dB SNR 850 / 1415 → 40 / 1135 and
+    /// 728 / 1275 → 40 / 1160 ms. With the commas, where noise makes gaps the text does not
+    /// mark: white noise at 15 dB p90 25 → 11 ms, at 10 dB median 10 → 5 ms. 10 gave about
+    /// the same as 4.
+    pub within_word_pause_cost: f64,
     /// Shortest syllable, as a fraction of the mean syllable duration.
     pub min_duration_fraction: f64,
     /// Longest syllable, as a multiple of the mean syllable duration.
@@ -508,6 +532,7 @@ impl Default for SegmentationConfig {
             valley_penalty_per_db: 0.4,
             missing_pause_cost: 4.0,
             unexpected_pause_cost: 2.0,
+            within_word_pause_cost: 4.0,
             min_duration_fraction: 0.2,
             max_duration_factor: 3.5,
             fallback_spacing_fraction: 0.75,
@@ -574,6 +599,7 @@ impl SegmentationConfig {
             ("valley_penalty_per_db", self.valley_penalty_per_db),
             ("missing_pause_cost", self.missing_pause_cost),
             ("unexpected_pause_cost", self.unexpected_pause_cost),
+            ("within_word_pause_cost", self.within_word_pause_cost),
             ("min_voiced_s", self.min_voiced_s),
             ("attach_s", self.attach_s),
             ("floor_bias_db", self.floor_bias_db),
@@ -652,6 +678,10 @@ pub struct SyllablePlan {
     pub obstruent_onset: bool,
     /// The text has punctuation after this syllable.
     pub pause_after: bool,
+    /// The next syllable continues this one's word (the text front end's segmentation): a
+    /// speaker does not pause there, and a pause placed there costs
+    /// [`SegmentationConfig::within_word_pause_cost`] more.
+    pub within_word: bool,
 }
 
 /// What a boundary's placement needs to know of the syllable after it.
@@ -910,6 +940,7 @@ pub(crate) fn timeline(
     }
     let (_, after) = super::pauses_after_syllables(transcript);
     let last = syllables.len().saturating_sub(1);
+    let within_word = crate::text::polyphone::word_continues(syllables);
     let plan: Vec<SyllablePlan> = syllables
         .iter()
         .enumerate()
@@ -925,6 +956,7 @@ pub(crate) fn timeline(
             obstruent_onset: !matches!(s.initial.as_str(), "" | "m" | "n" | "l" | "r")
                 && !s.pinyin.starts_with(['y', 'w']),
             pause_after: i < last && after.get(i).is_some_and(Option::is_some),
+            within_word: i < last && within_word.get(i) == Some(&true),
         })
         .collect();
     let Some(seg) = segment(a, &plan, &config.segmentation) else {
@@ -1002,6 +1034,7 @@ mod tests {
 
     fn plan(pause_after: bool) -> SyllablePlan {
         SyllablePlan {
+            within_word: false,
             weight: 1.0,
             nasal_coda: false,
             sonorant_onset: false,

@@ -171,6 +171,11 @@ impl Problem<'_> {
                     next.is_some_and(|q| q.obstruent_onset)
                 };
                 usize::from(coda)
+                    | if p.is_some_and(|p| p.within_word) {
+                        WITHIN_WORD
+                    } else {
+                        0
+                    }
                     | (usize::from(p.is_some_and(|p| p.pause_after)) << 1)
                     | (usize::from(bit2) << 2)
                     | (usize::from(next.is_some_and(|q| q.sonorant_consonant_onset)) << 3)
@@ -187,6 +192,7 @@ impl Problem<'_> {
             sonorant_consonant_onset: false,
             obstruent_onset: false,
             pause_after: k & 2 != 0,
+            within_word: false,
         };
         let next = |k: usize| NextOnset {
             sonorant: k & 1 != 0,
@@ -220,6 +226,16 @@ impl Problem<'_> {
             d.ln()
         } else {
             f64::NAN
+        }
+    }
+
+    /// The cost of a boundary of `kind` placed as `place`: its own, and a pause inside a word
+    /// costs [`SegmentationConfig::within_word_pause_cost`] more.
+    fn boundary_cost(&self, place: Placement, kind: usize) -> f64 {
+        if place.pause && kind & WITHIN_WORD != 0 {
+            place.cost + self.config.within_word_pause_cost
+        } else {
+            place.cost
         }
     }
 
@@ -258,7 +274,9 @@ impl Problem<'_> {
             && let Some(k) = states.slot(ci, 0)
             && let Some(entry) = tables.cost.get_mut(k)
         {
-            *entry = self.duration_cost(0, ln_d) + swallowed.between(None, Some(ci)) + place.cost;
+            *entry = self.duration_cost(0, ln_d)
+                + swallowed.between(None, Some(ci))
+                + self.boundary_cost(place, kind);
         }
     }
 
@@ -342,7 +360,7 @@ impl Problem<'_> {
             };
             // NaN (duration out of range) and infinite predecessors fail the test.
             let r = ln_d - e;
-            let candidate = prev + weight * r * r + sw + pick(pc, kc).cost;
+            let candidate = prev + weight * r * r + sw + self.boundary_cost(pick(pc, kc), kc);
             if candidate < *entry {
                 *entry = candidate;
                 *bp = qi;
@@ -410,6 +428,10 @@ struct Step {
 /// [`NASAL_OR_LIQUID_NEXT`], which says who may use it, not how it is placed.
 const KINDS: usize = 8;
 
+/// Bit 4 of a boundary's kind: the boundary lies inside a word ([`SyllablePlan::within_word`]);
+/// like [`NASAL_OR_LIQUID_NEXT`], it says what a placement costs, not how it is placed.
+const WITHIN_WORD: usize = 16;
+
 /// Bit 3 of a boundary's kind: the next syllable starts with a nasal or a liquid (m n l r),
 /// so the boundary may use an [`Evidence::SonorantFall`] candidate.
 const NASAL_OR_LIQUID_NEXT: usize = 8;
@@ -434,4 +456,59 @@ fn serves(sonorant_fall: bool, kind: usize) -> bool {
 fn pick<T: Copy>(table: &[T; KINDS], k: usize) -> T {
     let [first, ..] = *table;
     table.get(k % KINDS).copied().unwrap_or(first)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(within_word: bool) -> SyllablePlan {
+        SyllablePlan {
+            weight: 1.0,
+            nasal_coda: false,
+            sonorant_onset: false,
+            sonorant_consonant_onset: false,
+            obstruent_onset: false,
+            pause_after: false,
+            within_word,
+        }
+    }
+
+    /// A pause inside a word costs the within-word cost on top of its own; a boundary placed
+    /// without a pause costs the same inside a word as between words.
+    #[test]
+    fn a_pause_inside_a_word_costs_more() {
+        let config = SegmentationConfig::default();
+        let plan = [plan(true), plan(false), plan(false)];
+        let problem = Problem {
+            cands: &[],
+            plan: &plan,
+            expected_ln: &[],
+            start_s: 0.0,
+            end_s: 1.0,
+            mean_s: 0.3,
+            config: &config,
+        };
+        let kinds = problem.kinds(2);
+        assert_ne!(kinds[0] & WITHIN_WORD, 0);
+        assert_eq!(kinds[1] & WITHIN_WORD, 0);
+        let at = |pause: bool| Placement {
+            end_s: 0.3,
+            next_start_s: 0.5,
+            pause,
+            cost: 1.5,
+        };
+        assert_eq!(
+            problem.boundary_cost(at(true), kinds[0]),
+            1.5 + config.within_word_pause_cost
+        );
+        assert_eq!(problem.boundary_cost(at(true), kinds[1]), 1.5);
+        assert_eq!(problem.boundary_cost(at(false), kinds[0]), 1.5);
+        // The bit says what a placement costs, not how it is placed.
+        let places = [at(true); KINDS];
+        assert_eq!(
+            pick(&places, kinds[0]),
+            pick(&places, kinds[0] & !WITHIN_WORD)
+        );
+    }
 }
