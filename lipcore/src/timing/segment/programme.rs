@@ -425,7 +425,8 @@ struct Step {
 /// The placement kinds of a boundary: bit 0, a nasal coda before a sonorant onset; bit 1,
 /// punctuation after the syllable; bit 2, the next syllable starts with an obstruent (bit 0
 /// clear) or with a nasal or a liquid (bit 0 set). A boundary's kind may also carry
-/// [`NASAL_OR_LIQUID_NEXT`], which says who may use it, not how it is placed.
+/// [`NASAL_OR_LIQUID_NEXT`], which says who may use it, and [`WITHIN_WORD`], which says what
+/// a pause there costs; neither says how it is placed.
 const KINDS: usize = 8;
 
 /// Bit 4 of a boundary's kind: the boundary lies inside a word ([`SyllablePlan::within_word`]);
