@@ -72,12 +72,24 @@ fn seconds(since: Instant) -> f64 {
 
 /// Runs the pipeline.
 pub fn execute(job: &Job<'_>) -> anyhow::Result<JobResult> {
-    let config = job.config;
-    let mut times = StageTimes::default();
-
     let t = Instant::now();
-    let mut front = pipeline::front_end(job.inputs, config)?;
-    times.front_end_s = seconds(t);
+    let front = pipeline::front_end(job.inputs, job.config)?;
+    execute_from(job, front, seconds(t))
+}
+
+/// Runs the pipeline on from `front`, the result of its front end on `job.inputs` (which took
+/// `front_end_s` seconds): for a caller that ran the front end beside other work, as
+/// `lipbench generate` does beside loading the viseme library.
+pub fn execute_from(
+    job: &Job<'_>,
+    mut front: pipeline::FrontEnd,
+    front_end_s: f64,
+) -> anyhow::Result<JobResult> {
+    let config = job.config;
+    let mut times = StageTimes {
+        front_end_s,
+        ..StageTimes::default()
+    };
 
     let t = Instant::now();
     // The samples are needed for the energy alone: dropped here, before the twin runs (an

@@ -341,9 +341,39 @@ pub fn write_blendshapes(
     utterance: &Utterance,
     manifest: &mut Manifest,
 ) -> anyhow::Result<()> {
-    write_text(dir, OutputFile::BlendshapesCsv, manifest, |out| {
-        livelink::write_to(&generated.trajectory, out)
-    })?;
+    // The two files are written side by side (neither reads the other), listed in this order
+    // whichever finishes first; the CSV's error is reported before the JSON's.
+    let (csv, json) = std::thread::scope(|scope| {
+        let json = scope.spawn(|| {
+            let mut listed = Manifest::default();
+            write_blendshapes_json(dir, generated, utterance, &mut listed).map(|()| listed)
+        });
+        let mut listed = Manifest::default();
+        let csv = write_text(dir, OutputFile::BlendshapesCsv, &mut listed, |out| {
+            livelink::write_to(&generated.trajectory, out)
+        })
+        .map(|()| listed);
+        let json = json.join().unwrap_or_else(|_| {
+            Err(anyhow::anyhow!(
+                "cannot write {} in {}: its writer panicked",
+                OutputFile::BlendshapesJson.name(),
+                dir.display()
+            ))
+        });
+        (csv, json)
+    });
+    manifest.extend(&csv?);
+    manifest.extend(&json?);
+    Ok(())
+}
+
+/// `blendshapes.json`: the trajectory with its syllables and pauses.
+fn write_blendshapes_json(
+    dir: &Path,
+    generated: &Generated,
+    utterance: &Utterance,
+    manifest: &mut Manifest,
+) -> anyhow::Result<()> {
     let json = BlendshapesJson {
         version: 1,
         method: generated.method.to_string(),

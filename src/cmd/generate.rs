@@ -7,6 +7,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
 
 use lipcore::generate::Method;
 
@@ -58,7 +59,25 @@ pub struct Args {
 /// Runs `lipbench generate`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let config = args.config.load()?;
-    let library = crate::load::library(args.visemes.as_deref())?;
+    let inputs = Inputs {
+        text: &args.text,
+        wav: args.wav.as_deref(),
+        timing: args.timing.as_deref(),
+    };
+    // The viseme library loads beside the front end (neither needs the other); its error, if
+    // both fail, is the one reported, as when it loaded first.
+    let (library, front) = std::thread::scope(|scope| {
+        let library = scope.spawn(|| crate::load::library(args.visemes.as_deref()));
+        let t = Instant::now();
+        let front = pipeline::front_end(inputs, &config).map(|f| (f, t.elapsed().as_secs_f64()));
+        let library = library.join().unwrap_or_else(|_| {
+            Err(anyhow::anyhow!(
+                "cannot load the viseme library: its loader panicked"
+            ))
+        });
+        (library, front)
+    });
+    let library = library?;
     for warning in library.warnings() {
         eprintln!("warning: {}", warning.message);
     }
@@ -71,20 +90,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if let Some(note) = note {
         eprintln!("note: {note}");
     }
+    let (front, front_end_s) = front?;
     let job = Job {
         name: "generate",
-        inputs: Inputs {
-            text: &args.text,
-            wav: args.wav.as_deref(),
-            timing: args.timing.as_deref(),
-        },
+        inputs,
         capture: args.capture.as_deref(),
         library: &library,
         model: model.as_ref(),
         method,
         config: &config,
     };
-    let result = job::execute(&job)?;
+    let result = job::execute_from(&job, front, front_end_s)?;
     for d in &result.front.utterance.diagnostics {
         eprintln!("warning: {}", d.message);
     }

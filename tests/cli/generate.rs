@@ -215,3 +215,47 @@ fn a_failed_run_leaves_earlier_outputs_untouched_and_never_overwrites_inputs() {
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The viseme library loads beside the front end: when both fail, the library's error is the
+/// one reported (as when it loaded first), and a front end's error alone still names its file.
+#[test]
+fn a_bad_viseme_library_is_reported_before_a_bad_wav() {
+    let dir = scratch("generate-library-first");
+    let bad_wav = dir.join("bad.wav");
+    std::fs::write(&bad_wav, b"RIFF\x10\x00\x00\x00WAVEfmt ").unwrap();
+    let missing = dir.join("no-such-visemes");
+    let out = dir.join("out");
+    let (_, stderr) = expect_exit(
+        &[
+            "generate",
+            "--text",
+            "你好",
+            "--wav",
+            s(&bad_wav),
+            "--visemes",
+            s(&missing),
+            "--out",
+            s(&out),
+        ],
+        2,
+    );
+    assert!(
+        stderr.contains("no-such-visemes") && !stderr.contains("bad.wav"),
+        "{stderr}"
+    );
+    let (_, stderr) = expect_exit(
+        &[
+            "generate",
+            "--text",
+            "你好",
+            "--wav",
+            s(&bad_wav),
+            "--out",
+            s(&out),
+        ],
+        2,
+    );
+    assert!(stderr.contains("bad.wav"), "{stderr}");
+    assert!(!out.join("blendshapes.csv").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
