@@ -217,7 +217,7 @@ fn a_failed_run_leaves_earlier_outputs_untouched_and_never_overwrites_inputs() {
 }
 
 /// The viseme library loads beside the front end: when both fail, the library's error is the
-/// one reported (as when it loaded first), and a front end's error alone still names its file.
+/// one reported, as when it loaded first (the front end's alone: the test above).
 #[test]
 fn a_bad_viseme_library_is_reported_before_a_bad_wav() {
     let dir = scratch("generate-library-first");
@@ -243,19 +243,6 @@ fn a_bad_viseme_library_is_reported_before_a_bad_wav() {
         stderr.contains("no-such-visemes") && !stderr.contains("bad.wav"),
         "{stderr}"
     );
-    let (_, stderr) = expect_exit(
-        &[
-            "generate",
-            "--text",
-            "你好",
-            "--wav",
-            s(&bad_wav),
-            "--out",
-            s(&out),
-        ],
-        2,
-    );
-    assert!(stderr.contains("bad.wav"), "{stderr}");
     assert!(!out.join("blendshapes.csv").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
