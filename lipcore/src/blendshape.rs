@@ -133,16 +133,18 @@ impl Channel {
     /// Parses a channel name in ARKit camelCase (`jawOpen`) or Live Link Face PascalCase
     /// (`JawOpen`). Other capitalisations are rejected, so a typo is not silently accepted.
     pub fn from_name(name: &str) -> Option<Channel> {
+        // The ARKit names are ASCII: bytes compare as characters (a header of 61 columns is
+        // looked up in every viseme file of the library at every start).
+        let n = name.as_bytes();
         Channel::ALL.into_iter().find(|channel| {
-            let arkit = channel.arkit_name();
-            name == arkit || {
-                let mut a = arkit.chars();
-                let mut n = name.chars();
-                match (a.next(), n.next()) {
-                    (Some(af), Some(nf)) => af.to_ascii_uppercase() == nf && a.eq(n),
+            let a = channel.arkit_name().as_bytes();
+            n.len() == a.len()
+                && match (n.split_first(), a.split_first()) {
+                    (Some((nf, nr)), Some((af, ar))) => {
+                        (nf == af || *nf == af.to_ascii_uppercase()) && nr == ar
+                    }
                     _ => false,
                 }
-            }
         })
     }
 
@@ -302,6 +304,8 @@ mod tests {
         assert_eq!(Channel::from_name("JAWOPEN"), None);
         assert_eq!(Channel::from_name(""), None);
         assert_eq!(Channel::from_name("EyeBlinkLeft"), None);
+        assert_eq!(Channel::from_name("ʲawOpen"), None);
+        assert_eq!(Channel::from_name("jawOpe"), None);
     }
 
     #[test]
