@@ -192,8 +192,10 @@
 //!   10–15 dB under the speech, these are quiet. `SP01_001` (every syllable scored) in white
 //!   noise at 15 and 10 dB SNR: 18.5 / 37 and 11.5 / 34 ms; in pink noise 18.5 / 59 and
 //!   18.5 / 47 ms. The SPPAS passages' phrase starts (white and pink noise at 15 dB, then at
-//!   10 dB): 5.8 / 25, 5.0 / 43, 10 / 890 and 5.0 / 30 ms, 2, 2, 6 and 1 of 33 more than
-//!   100 ms off; ends 9.6 / 78, 10 / 63, 23 / 312 and 12 / 46 ms. Two changes made these:
+//!   10 dB): 5.8 / 11, 5.0 / 43, 5.0 / 890 and 5.0 / 30 ms, 1, 2, 5 and 1 of 33 more than
+//!   100 ms off; ends 9.1 / 66, 10 / 63, 15 / 312 and 12 / 46 ms (5.8 / 25, 10 / 890 and 2,
+//!   6 off, ends 9.6 / 78 and 23 / 312 ms before a pause inside a word cost more,
+//!   [`SegmentationConfig::within_word_pause_cost`]). Two changes made the rest:
 //!   - The speech map reads the low band's SNR where steady noise lies within 30 dB of the
 //!     speech ([`Features::level_db`]). Before, white noise hid weak vowels from the whole
 //!     band's energy: `SP01_001`'s creaky last syllable at 10 dB stood 2–8 dB over the
@@ -241,7 +243,6 @@
 //!     read as one pause, and the comma's pause moved there, shifting the phrase between by
 //!     a syllable: a clearly voiced stretch between two strong ones with gaps shorter than
 //!     a pause on both sides is speech (`speech::inside_phrases`).
-//!
 //!
 //!   In noise: the band takes most of `SP01_001`'s weak `yi` and `li` (an `i` keeps little
 //!   under 300 Hz but its F0), and noise at 15 dB SNR hid them from the strong test, 7 dB
