@@ -263,9 +263,12 @@
 //!   and 205 / 815 ms before a pause inside a word cost more,
 //!   [`SegmentationConfig::within_word_pause_cost`]); telephone band 55 / 610 ms, and with
 //!   white or pink noise at 15 dB 40 / 1135 and 40 / 1160 ms. With the commas: 7.9 / 75 ms.
-//!   What is left is a global speaking rate against phrases that differ by a quarter (in
-//!   `f2_P7` 237 against 190 ms a syllable): a rate of its own for each stretch between
-//!   pauses is the next step.
+//!   The phrases' speaking rates differ by a quarter (in `f2_P7` 237 against 190 ms a
+//!   syllable), but a rate of its own for each stretch between pauses (its duration over its
+//!   clear valleys and gaps plus one, which counted the SPPAS phrases' syllables within 2–3)
+//!   did not help: halfway between it and the clip's rate, starts p90 750 → 610 ms and ends
+//!   815 → 1019 ms; all the way, 116 / 1190 ms. Lengthening the syllable before a pause the
+//!   text does not mark, as before its punctuation, changed little either way.
 //! - **Spontaneous telephone conversation is far off.** Twelve one-minute excerpts of one
 //!   side of Mandarin phone calls (8 kHz; 2,940 syllables; phone boundaries hand-corrected
 //!   from a forced aligner, from a study of aligning regional Mandarin; development only, not
