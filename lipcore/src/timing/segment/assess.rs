@@ -132,7 +132,7 @@ impl Assessment<'_> {
 
     /// Voiced runs of at least [`SegmentationConfig::min_voiced_s`] in frames `from..to`.
     fn nuclei_in(&self, from: usize, to: usize) -> usize {
-        let min = ((self.config.min_voiced_s / self.features.hop_s).round() as usize).max(1);
+        let min = self.features.frames(self.config.min_voiced_s);
         let v = self
             .features
             .voicing

@@ -176,7 +176,7 @@ fn sonorant_falls(
     let hop = features.hop_s;
     let low = &features.low_db;
     let high = &features.high_db;
-    let half = ((0.5 * config.sonorant_fall_s / hop).round() as usize).max(1);
+    let half = features.frames(0.5 * config.sonorant_fall_s);
     let ratio = |k: usize| match (high.get(k), low.get(k)) {
         (Some(h), Some(l)) => h - l,
         _ => f64::NAN,
@@ -317,6 +317,7 @@ fn valleys(
     let mut out: Vec<Candidate> = Vec::new();
     let low = &features.low_db;
     let high = &features.high_db;
+    let fade = features.frames(FADE_S);
     let slope = |v: &[f64], k: usize| match (v.get(k + 1), k.checked_sub(1).and_then(|j| v.get(j)))
     {
         (Some(a), Some(b)) => a - b,
@@ -363,7 +364,6 @@ fn valleys(
                 .min_by(|&a, &b| slope(low, a).total_cmp(&slope(low, b)))
                 .unwrap_or(k);
             let halfway = halfway_down(low, left, k).unwrap_or(steepest);
-            let fade = ((FADE_S / hop).round() as usize).max(1);
             let descent = if halfway >= steepest + fade {
                 halfway
             } else {
@@ -406,8 +406,8 @@ fn voicing_breaks(
 ) -> Vec<Candidate> {
     let hop = features.hop_s;
     let voiced = |k: usize| voiced_at(features, config, k);
-    let min_run = ((config.min_voiced_s / hop).round() as usize).max(1);
-    let min_break = ((config.min_voicing_break_s / hop).round() as usize).max(1);
+    let min_run = features.frames(config.min_voiced_s);
+    let min_break = features.frames(config.min_voicing_break_s);
     let ends = Ends::of(existing);
     let mut out = Vec::new();
     // Voiced runs of at least `min_run` frames, in order.

@@ -49,6 +49,13 @@ pub struct Features {
     pub steady_noise: bool,
 }
 
+impl Features {
+    /// A duration in frames, rounded, at least one.
+    pub(super) fn frames(&self, seconds: f64) -> usize {
+        ((seconds / self.hop_s).round() as usize).max(1)
+    }
+}
+
 /// The energy floor of the dB features (digital silence), dBFS.
 pub(super) const FLOOR_DB: f64 = -120.0;
 

@@ -50,7 +50,7 @@ fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize,
     }
     // A flicker under the edge shorter than `min_gap` does not cut a stretch: a weak
     // fricative under noise hangs on to the vowel after it before the core test.
-    let min_gap = ((config.min_gap_s / features.hop_s).round() as usize).max(1);
+    let min_gap = features.frames(config.min_gap_s);
     let mut joined: Vec<(usize, usize)> = Vec::with_capacity(regions.len());
     for r in regions {
         match joined.last_mut() {
@@ -67,7 +67,7 @@ fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize,
     // the local speech level and `weak_nucleus_over_floor_db` over the floor (babble and
     // breaths, which the strong test keeps out, do not reach that far over it); under steady
     // noise, which holds no other voice, `INSIDE_OVER_STEADY_FLOOR_DB` over it.
-    let min_voiced = ((config.min_voiced_s / features.hop_s).round() as usize).max(1);
+    let min_voiced = features.frames(config.min_voiced_s);
     let over_floor = if features.steady_noise {
         INSIDE_OVER_STEADY_FLOOR_DB
     } else {
@@ -82,7 +82,7 @@ fn loud_regions(features: &Features, config: &SegmentationConfig) -> Vec<(usize,
         v.iter().filter(|&&x| x >= config.voicing_threshold).count() >= min_voiced
             && (s..e).any(nucleus)
     };
-    let pause = ((config.pause_min_s / features.hop_s).round() as usize).max(1);
+    let pause = features.frames(config.pause_min_s);
     let keep = inside_phrases(&joined, &strong, clear_voiced, pause);
     let tight = joined
         .into_iter()
@@ -169,7 +169,7 @@ fn with_frication(
 /// floor for [`SegmentationConfig::min_speech_s`] or longer (a fricative lasts 50–150 ms; a
 /// click or a crackle of an old record is shorter).
 fn sustained_frication(features: &Features, config: &SegmentationConfig) -> Vec<bool> {
-    let min_run = ((config.min_speech_s / features.hop_s).round() as usize).max(1);
+    let min_run = features.frames(config.min_speech_s);
     let mut sustained = vec![false; features.high_snr_db.len()];
     let mut run_start = 0;
     for (k, &snr) in features
@@ -207,13 +207,14 @@ const QUIET_TAIL_UNDER_PEAK_DB: f64 = 35.0;
 const QUIET_TAIL_MIN_S: f64 = 0.1;
 
 /// Cuts each stretch after its last frame within [`QUIET_TAIL_UNDER_PEAK_DB`] of the local
-/// speech level when what follows lasts `min_tail` frames or more. In a quiet recording a
+/// speech level when what follows lasts [`QUIET_TAIL_MIN_S`] or more. In a quiet recording a
 /// breath taken after a phrase stands 10–20 dB over the floor and joins the vowel's decay
 /// into one stretch, and the phrase's last syllable ran on through it (the SPPAS passages,
 /// telephone band, phrase ends p90 285 → 110 ms); so does a room's reverberant tail (RT60
 /// 0.8 s, onsets p90 112 → 105 ms). A vowel's own decay falls that far in under 100 ms.
 /// Under noise within 35 dB of the speech nothing is cut.
-fn without_quiet_tails(stretches: &mut [(usize, usize)], features: &Features, min_tail: usize) {
+fn without_quiet_tails(stretches: &mut [(usize, usize)], features: &Features) {
+    let min_tail = features.frames(QUIET_TAIL_MIN_S);
     let loud = |k: usize| match (features.level_db.get(k), features.peak_db.get(k)) {
         (Some(e), Some(p)) => *e > p - QUIET_TAIL_UNDER_PEAK_DB,
         _ => false,
@@ -231,12 +232,11 @@ fn without_quiet_tails(stretches: &mut [(usize, usize)], features: &Features, mi
 const HOLD: f64 = 0.75;
 
 pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Option<SpeechMap> {
-    let frames = |s: f64| ((s / features.hop_s).round() as usize).max(1);
-    let min_speech = frames(config.min_speech_s);
-    let min_gap = frames(config.min_gap_s);
-    let min_voiced = frames(config.min_voiced_s);
-    let attach = frames(config.attach_s);
-    let pause = frames(config.pause_min_s);
+    let min_speech = features.frames(config.min_speech_s);
+    let min_gap = features.frames(config.min_gap_s);
+    let min_voiced = features.frames(config.min_voiced_s);
+    let attach = features.frames(config.attach_s);
+    let pause = features.frames(config.pause_min_s);
     // A dip under the edge that stays voiced is a weak stretch of speech (a nasal, a glide,
     // a vowel under noise), not silence: silence and stop closures are voiceless.
     let voiced_dip = |a: usize, b: usize| {
@@ -254,7 +254,7 @@ pub(super) fn speech_map(features: &Features, config: &SegmentationConfig) -> Op
         }
     }
     merged.retain(|&(s, e)| e - s >= min_speech);
-    without_quiet_tails(&mut merged, features, frames(QUIET_TAIL_MIN_S));
+    without_quiet_tails(&mut merged, features);
     // Speech holds voicing: a Mandarin syllable's nucleus is voiced. A stretch without is
     // speech only next to one with (a voiceless initial cut off by a closure, a devoiced
     // syllable); otherwise it is a breath, a click or noise.
@@ -354,7 +354,7 @@ fn outer_edges(
 ) -> Option<(usize, usize)> {
     let speech = without_background_ends(features, speech, voiced);
     let (&first, &last) = speech.first().zip(speech.last())?;
-    let slack = ((OUTER_SLACK_S / features.hop_s).round() as usize).max(1);
+    let slack = features.frames(OUTER_SLACK_S);
     let strong = |k: usize| match (
         features.level_db.get(k),
         features.floor_db.get(k),
@@ -415,8 +415,8 @@ fn with_weak_nuclei(
     first_strong: usize,
     last_strong: usize,
 ) -> (usize, usize) {
-    let reach = ((OUTER_REFERENCE_S / features.hop_s).round() as usize).max(1);
-    let flicker = ((WEAK_FLICKER_S / features.hop_s).round() as usize).max(1);
+    let reach = features.frames(OUTER_REFERENCE_S);
+    let flicker = features.frames(WEAK_FLICKER_S);
     let in_speech = |k: usize| speech.iter().any(|&(s, e)| s <= k && k < e);
     let over_floor = if features.steady_noise {
         OUTER_MARGIN_FACTOR * config.edge_margin_db
@@ -478,7 +478,7 @@ const WEAK_FLICKER_S: f64 = 0.01;
 /// The energy over the nucleus window ([`OUTER_NUCLEUS_S`]) centred on frame `k`, shrinking
 /// at the clip's ends, dBFS: how loud the sound is over a vowel's length.
 fn sustained_db(features: &Features, k: usize) -> f64 {
-    let half = ((OUTER_NUCLEUS_S / features.hop_s).round() as usize).max(1) / 2;
+    let half = features.frames(OUTER_NUCLEUS_S) / 2;
     let lo = k.saturating_sub(half);
     let hi = (k + half + 1).min(features.level_db.len());
     let window = features.level_db.get(lo..hi).unwrap_or_default();
@@ -513,7 +513,7 @@ fn without_background_ends<'a>(
             .map(|k| sustained_db(features, k))
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let reach = ((OUTER_REFERENCE_S / features.hop_s).round() as usize).max(1);
+    let reach = features.frames(OUTER_REFERENCE_S);
     let is_voiced = |i: usize| voiced.get(i) == Some(&true);
     // Whether stretch `i` is background against the voiced speech within `reach` of it,
     // after it (`after`) or before.
@@ -532,7 +532,7 @@ fn without_background_ends<'a>(
             .filter(|r| r.0 < to && r.1 > from)
             .map(|r| loudest(r.0.max(from), r.1.min(to)))
             .fold(f64::NEG_INFINITY, f64::max);
-        let clear = ((OUTER_CLEAR_VOICED_S / features.hop_s).round() as usize).max(1);
+        let clear = features.frames(OUTER_CLEAR_VOICED_S);
         let mut run = 0;
         let clearly_voiced = features.voicing.get(s..e).is_some_and(|v| {
             v.iter().any(|&x| {
