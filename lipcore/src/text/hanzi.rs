@@ -175,8 +175,7 @@ fn run_readings(
 ) -> Option<RunReadings> {
     let run = chars.get(start..start + defaults.len())?;
     let text: String = run.iter().collect();
-    let mut byte_at: Vec<usize> = text.char_indices().map(|(b, _)| b).collect();
-    byte_at.push(text.len());
+    let byte_at = polyphone::byte_offsets(&text);
 
     let segmentation = polyphone::segment(&text, &byte_at);
     let segments = &segmentation.segments;

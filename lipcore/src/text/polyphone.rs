@@ -502,9 +502,18 @@ pub(crate) struct Segmentation {
     pub(crate) segments: Vec<Segment>,
 }
 
+/// The byte offset of each character of `text`, and one past the end: the `byte_at` of
+/// [`segment`] and [`word_readings`].
+pub(crate) fn byte_offsets(text: &str) -> Vec<usize> {
+    text.char_indices()
+        .map(|(b, _)| b)
+        .chain(std::iter::once(text.len()))
+        .collect()
+}
+
 /// Segments `text` (a run of Han characters, all with a reading) by the unigram model (module
 /// documentation). `byte_at[i]` is the byte offset of character `i` in `text` (with one entry
-/// past the end).
+/// past the end, [`byte_offsets`]).
 pub(crate) fn segment(text: &str, byte_at: &[usize]) -> Segmentation {
     let dict = PhraseDictionary::get();
     let n = byte_at.len().saturating_sub(1);
@@ -560,9 +569,7 @@ pub(crate) fn word_continues(syllables: &[&Syllable]) -> Vec<bool> {
                 .iter()
                 .map(|s| s.text.as_str())
                 .collect();
-            let mut byte_at: Vec<usize> = text.char_indices().map(|(b, _)| b).collect();
-            byte_at.push(text.len());
-            for word in segment(&text, &byte_at).words {
+            for word in segment(&text, &byte_offsets(&text)).words {
                 for k in word.start..(word.start + word.len).saturating_sub(1) {
                     if let Some(flag) = out.get_mut(from + k) {
                         *flag = true;
@@ -1039,9 +1046,7 @@ mod tests {
     /// The words and the segments of `text`, as strings.
     fn seg(text: &str) -> (Vec<String>, Vec<String>) {
         let chars: Vec<char> = text.chars().collect();
-        let mut byte_at: Vec<usize> = text.char_indices().map(|(b, _)| b).collect();
-        byte_at.push(text.len());
-        let s = segment(text, &byte_at);
+        let s = segment(text, &byte_offsets(text));
         let strings = |segs: &[Segment]| -> Vec<String> {
             segs.iter()
                 .map(|s| chars[s.start..s.start + s.len].iter().collect())
