@@ -1166,34 +1166,65 @@ mod tests {
         noise_db: f64,
         noise_gain: impl Fn(f64) -> f64,
     ) -> (Audio, (f64, f64)) {
-        let rate = 16_000.0;
-        let syllables = [(0.5, 0.7, 0.0), (0.76, 0.96, 0.0), (1.02, 1.22, weak_db)];
-        let n = (1.72 * rate) as usize;
-        let mut noise = features::TestNoise::default();
-        let voice_rms = 0.1;
-        let noise_rms = voice_rms * 10f64.powf(noise_db / 20.0);
-        let samples = (0..n)
-            .map(|k| {
-                let t = k as f64 / rate;
-                let mut v = 0.0;
-                for &(a, b, db) in &syllables {
-                    if t >= a && t < b {
-                        let ramp = ((t - a).min(b - t) / 0.01).min(1.0);
-                        let w = 2.0 * std::f64::consts::PI * 125.0 * t;
-                        let voice: f64 = (1..=harmonics)
+        let weak = (1.02, 1.22);
+        let voices = Voices {
+            syllables: &[
+                (0.5, 0.7, 0.0),
+                (0.76, 0.96, 0.0),
+                (weak.0, weak.1, weak_db),
+            ],
+            breaths: &[],
+            harmonics,
+            noise_db,
+            duration_s: 1.72,
+        };
+        (voices.render(noise_gain), weak)
+    }
+
+    /// Synthetic speech at 16 kHz (deterministic): voiced syllables `(start, end, dB)` — a
+    /// 125 Hz voice of `harmonics` harmonics falling as 1/h, dB against the loud ones, with
+    /// 10 ms ramps — and unvoiced bursts (a breath: white noise, same convention), over white
+    /// noise `noise_db` under the loud syllables, for `duration_s`.
+    struct Voices<'a> {
+        syllables: &'a [(f64, f64, f64)],
+        breaths: &'a [(f64, f64, f64)],
+        harmonics: usize,
+        noise_db: f64,
+        duration_s: f64,
+    }
+
+    impl Voices<'_> {
+        /// The audio, the noise's level scaled over time by `noise_gain`.
+        fn render(&self, noise_gain: impl Fn(f64) -> f64) -> Audio {
+            let rate = 16_000.0;
+            let mut noise = features::TestNoise::default();
+            let voice_rms = 0.1;
+            let gain = |db: f64| 10f64.powf(db / 20.0);
+            let noise_rms = voice_rms * gain(self.noise_db);
+            let ramp = |t: f64, a: f64, b: f64| ((t - a).min(b - t) / 0.01).clamp(0.0, 1.0);
+            let within = |t: f64| move |s: &&(f64, f64, f64)| t >= s.0 && t < s.1;
+            let samples = (0..(self.duration_s * rate) as usize)
+                .map(|k| {
+                    let t = k as f64 / rate;
+                    let w = 2.0 * std::f64::consts::PI * 125.0 * t;
+                    let mut v = noise_gain(t) * noise_rms * noise.normal();
+                    for &(a, b, db) in self.syllables.iter().filter(within(t)) {
+                        let voice: f64 = (1..=self.harmonics)
                             .map(|h| (h as f64 * w).sin() / h as f64)
                             .sum();
-                        v += ramp * 10f64.powf(db / 20.0) * voice_rms * voice / 0.9;
+                        v += ramp(t, a, b) * gain(db) * voice_rms * voice / 0.9;
                     }
-                }
-                (v + noise_gain(t) * noise_rms * noise.normal()) as f32
-            })
-            .collect();
-        let audio = Audio {
-            sample_rate_hz: 16_000,
-            samples,
-        };
-        (audio, (syllables[2].0, syllables[2].1))
+                    for &(a, b, db) in self.breaths.iter().filter(within(t)) {
+                        v += ramp(t, a, b) * gain(db) * voice_rms * noise.normal();
+                    }
+                    v as f32
+                })
+                .collect();
+            Audio {
+                sample_rate_hz: 16_000,
+                samples,
+            }
+        }
     }
 
     /// A weak last vowel that white noise hides from the whole band but not from the low band
@@ -1244,48 +1275,40 @@ mod tests {
         assert!(!analyze(&fluctuating, &config).steady_noise);
     }
 
-    /// A quiet recording at 16 kHz: voiced syllables `(start, end, dB)` (a 125 Hz voice, ten
-    /// harmonics falling as 1/h, dB against the loud ones), unvoiced noise bursts (a breath:
-    /// white noise, same convention) and a steady noise floor `floor_db` under the loud
-    /// syllables, over `duration_s`.
+    /// A quiet recording: [`Voices`] of ten harmonics over a steady noise floor `floor_db`
+    /// under the loud syllables.
     fn quiet_recording(
         syllables: &[(f64, f64, f64)],
         breaths: &[(f64, f64, f64)],
         floor_db: f64,
         duration_s: f64,
     ) -> Audio {
-        let rate = 16_000.0;
-        let mut noise = features::TestNoise::default();
-        let voice_rms = 0.1;
-        let gain = |db: f64| 10f64.powf(db / 20.0);
-        let ramp = |t: f64, a: f64, b: f64| ((t - a).min(b - t) / 0.01).clamp(0.0, 1.0);
-        let samples = (0..(duration_s * rate) as usize)
-            .map(|k| {
-                let t = k as f64 / rate;
-                let w = 2.0 * std::f64::consts::PI * 125.0 * t;
-                let mut v = gain(floor_db) * voice_rms * noise.normal();
-                for &(a, b, db) in syllables.iter().filter(|s| t >= s.0 && t < s.1) {
-                    let voice: f64 = (1..=10).map(|h| (h as f64 * w).sin() / h as f64).sum();
-                    v += ramp(t, a, b) * gain(db) * voice_rms * voice / 0.9;
-                }
-                for &(a, b, db) in breaths.iter().filter(|s| t >= s.0 && t < s.1) {
-                    v += ramp(t, a, b) * gain(db) * voice_rms * noise.normal();
-                }
-                v as f32
-            })
-            .collect();
-        Audio {
-            sample_rate_hz: 16_000,
-            samples,
-        }
+        let voices = Voices {
+            syllables,
+            breaths,
+            harmonics: 10,
+            noise_db: floor_db,
+            duration_s,
+        };
+        voices.render(|_| 1.0)
     }
 
     /// The speech map's gaps, in seconds.
-    fn gaps_s(audio: &Audio, config: &SegmentationConfig) -> Vec<(f64, f64)> {
-        let features = analyze(audio, config);
-        let map = speech_map(&features, config).unwrap();
+    fn gaps_s(features: &Features, config: &SegmentationConfig) -> Vec<(f64, f64)> {
+        let map = speech_map(features, config).unwrap();
         let s = |k: usize| k as f64 * features.hop_s;
         map.gaps.iter().map(|&(a, b)| (s(a), s(b))).collect()
+    }
+
+    /// Asserts that `gaps` are `expected`, each end within `tolerance_s`.
+    fn assert_gaps(gaps: &[(f64, f64)], expected: &[(f64, f64)], tolerance_s: f64) {
+        assert_eq!(gaps.len(), expected.len(), "{gaps:?}");
+        for (gap, (from, to)) in gaps.iter().zip(expected) {
+            assert!(
+                (gap.0 - from).abs() < tolerance_s && (gap.1 - to).abs() < tolerance_s,
+                "{gaps:?}"
+            );
+        }
     }
 
     /// A weak syllable between two stop closures (22 dB under the loud ones, more than the
@@ -1300,14 +1323,8 @@ mod tests {
             -75.0,
             1.8,
         );
-        let gaps = gaps_s(&audio, &config);
-        assert_eq!(gaps.len(), 2, "{gaps:?}");
-        for (gap, (from, to)) in gaps.iter().zip([(0.75, 0.86), (0.98, 1.045)]) {
-            assert!(
-                (gap.0 - from).abs() < 0.02 && (gap.1 - to).abs() < 0.02,
-                "{gaps:?}"
-            );
-        }
+        let gaps = gaps_s(&analyze(&audio, &config), &config);
+        assert_gaps(&gaps, &[(0.75, 0.86), (0.98, 1.045)], 0.02);
     }
 
     /// A breath right after a phrase's last vowel, well over the floor of a quiet recording,
@@ -1326,7 +1343,7 @@ mod tests {
             -80.0,
             2.7,
         );
-        let gaps = gaps_s(&audio, &config);
+        let gaps = gaps_s(&analyze(&audio, &config), &config);
         let pause = gaps.iter().find(|g| g.1 - g.0 > 0.3);
         assert!(
             pause.is_some_and(|g| (g.0 - 1.0).abs() < 0.02 && (g.1 - 1.7).abs() < 0.02),
@@ -1363,22 +1380,9 @@ mod tests {
             peak_db: vec![-15.0; n],
             steady_noise,
         };
-        let gaps = |steady: bool| {
-            let map = speech_map(&features(steady), &config).unwrap();
-            map.gaps
-                .iter()
-                .map(|&(a, b)| (a as f64 * hop_s, b as f64 * hop_s))
-                .collect::<Vec<_>>()
-        };
-        let steady = gaps(true);
-        assert_eq!(steady.len(), 2, "{steady:?}");
-        for (gap, (from, to)) in steady.iter().zip([(0.75, 0.86), (0.98, 1.045)]) {
-            assert!(
-                (gap.0 - from).abs() < 0.01 && (gap.1 - to).abs() < 0.01,
-                "{steady:?}"
-            );
-        }
-        let fluctuating = gaps(false);
+        let steady = gaps_s(&features(true), &config);
+        assert_gaps(&steady, &[(0.75, 0.86), (0.98, 1.045)], 0.01);
+        let fluctuating = gaps_s(&features(false), &config);
         assert_eq!(fluctuating.len(), 1, "{fluctuating:?}");
     }
 }
