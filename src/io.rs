@@ -25,6 +25,17 @@ use anyhow::Context as _;
 /// `sox in.wav -r 16000 -c 1 out.wav`).
 pub const MAX_INPUT_BYTES: u64 = 1 << 30;
 
+/// The result of a scoped worker (a writer, a loader run beside other work), or, if it
+/// panicked (a bug, in lipbench or a dependency), an error with `message`.
+pub fn joined<T>(
+    worker: std::thread::ScopedJoinHandle<'_, anyhow::Result<T>>,
+    message: impl FnOnce() -> String,
+) -> anyhow::Result<T> {
+    worker
+        .join()
+        .unwrap_or_else(|_| Err(anyhow::anyhow!(message())))
+}
+
 /// What kind of file system object `meta` describes, in words.
 fn kind_of(meta: &fs::Metadata) -> &'static str {
     use std::os::unix::fs::FileTypeExt as _;

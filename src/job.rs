@@ -180,11 +180,11 @@ pub fn write_outputs(
         let recordings =
             run_dir::write_recordings(dir, Sources::of_job(result, name), &mut written)
                 .map(|()| (written, seconds(t)));
-        let files = files.join().unwrap_or_else(|_| {
-            Err(anyhow::anyhow!(
+        let files = crate::io::joined(files, || {
+            format!(
                 "cannot write the run's files in {}: their writer panicked",
                 dir.display()
-            ))
+            )
         });
         (files, recordings)
     });

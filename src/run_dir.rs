@@ -353,12 +353,12 @@ pub fn write_blendshapes(
             livelink::write_to(&generated.trajectory, out)
         })
         .map(|()| listed);
-        let json = json.join().unwrap_or_else(|_| {
-            Err(anyhow::anyhow!(
+        let json = crate::io::joined(json, || {
+            format!(
                 "cannot write {} in {}: its writer panicked",
                 OutputFile::BlendshapesJson.name(),
                 dir.display()
-            ))
+            )
         });
         (csv, json)
     });

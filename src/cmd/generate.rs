@@ -70,10 +70,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         let library = scope.spawn(|| crate::load::library(args.visemes.as_deref()));
         let t = Instant::now();
         let front = pipeline::front_end(inputs, &config).map(|f| (f, t.elapsed().as_secs_f64()));
-        let library = library.join().unwrap_or_else(|_| {
-            Err(anyhow::anyhow!(
-                "cannot load the viseme library: its loader panicked"
-            ))
+        let library = crate::io::joined(library, || {
+            "cannot load the viseme library: its loader panicked".to_string()
         });
         (library, front)
     });
