@@ -203,29 +203,60 @@ pub fn simulate_commands(
     execute(model, commands.clone(), config)
 }
 
+/// Frames the run hands to the camera's thread at once (two seconds at 60 FPS).
+const CAPTURE_BATCH_FRAMES: usize = 120;
+
 /// [`simulate_commands`] on commands it owns (and keeps in the run), with `config` validated
-/// by the caller; the commands are checked here. Memory peaks at the end of a run, with every
-/// frame record held: the step traces are released (with the actuator reports) before the
-/// achieved blendshapes are captured.
+/// by the caller; the commands are checked here.
+///
+/// Two threads: this one steps the twin; the second measures the camera's reference poses
+/// (three seconds of twin time, independent of the run) and then captures every frame's
+/// geometry as the run hands it over, so the achieved blendshapes are ready when the last step
+/// is. After the run, the actuators' reports (each one's lag search over its step traces) are
+/// shared between the two. No result depends on which thread finishes first.
 fn execute(
     model: &HeadModel,
     owned_commands: CommandTrajectory,
     config: &SimConfig,
 ) -> Result<SimRun, SimError> {
     check_commands(model, &owned_commands)?;
-    // The camera's reference settles (three seconds of twin time, independent of the run) run on
-    // a second core while the run steps; the outputs do not depend on which finishes first.
-    let (camera, stepped) = std::thread::scope(|scope| {
-        let camera = scope.spawn(|| VirtualCapture::of(model));
-        let stepped = step_run(model, &owned_commands, config);
-        let camera = camera.join().unwrap_or_else(|_| {
+    let (achieved, stepped) = std::thread::scope(|scope| {
+        let (to_camera, batches) = std::sync::mpsc::channel::<Vec<MouthGeometry>>();
+        let camera = scope.spawn(|| {
+            let camera = VirtualCapture::of(model)?;
+            let mut achieved = Trajectory::new(owned_commands.frame_rate_hz);
+            achieved.start_s = owned_commands.start_s;
+            achieved.frames.reserve_exact(owned_commands.frames.len());
+            for batch in batches {
+                achieved
+                    .frames
+                    .extend(batch.iter().map(|g| camera.capture(g)));
+            }
+            Ok(achieved)
+        });
+        // The frames go over in batches: a hand-over per frame woke the camera's thread 60
+        // times a simulated second, and the wake-ups cost the stepping thread 5 % of its time.
+        // A send fails only when the camera's thread has stopped on an error, which its join
+        // reports.
+        let mut batch = Vec::with_capacity(CAPTURE_BATCH_FRAMES);
+        let stepped = step_run(model, &owned_commands, config, |g| {
+            batch.push(g.clone());
+            if batch.len() == CAPTURE_BATCH_FRAMES {
+                let full = std::mem::replace(&mut batch, Vec::with_capacity(CAPTURE_BATCH_FRAMES));
+                let _ = to_camera.send(full);
+            }
+        });
+        if !batch.is_empty() {
+            let _ = to_camera.send(batch);
+        }
+        drop(to_camera);
+        let achieved = camera.join().unwrap_or_else(|_| {
             Err(SimError::Capture(
-                "the thread measuring the camera's reference poses panicked".into(),
+                "the thread capturing the twin's frames panicked".into(),
             ))
         });
-        (camera, stepped)
+        (achieved, stepped)
     });
-    let camera = camera?;
     let Stepped {
         mut act_stats,
         cable_stats,
@@ -234,11 +265,11 @@ fn execute(
         grid,
         signal,
     } = stepped?;
+    let achieved = achieved?;
     let commands = &owned_commands;
     set_frame_flags(&mut frames, &mut act_stats, &cable_stats, commands);
     let actuators = actuator_reports(model, config, &grid, &signal, act_stats);
     let cables = cable_reports(model, &grid, cable_stats);
-    let achieved = captured_blendshapes(&camera, &frames, &grid);
     let report = SimReport {
         version: REPORT_VERSION,
         model: model.name().to_string(),
@@ -284,6 +315,7 @@ fn step_run(
     model: &HeadModel,
     commands: &CommandTrajectory,
     config: &SimConfig,
+    mut on_frame: impl FnMut(&MouthGeometry),
 ) -> Result<Stepped, SimError> {
     let mut twin = Twin::new(model, config)?;
     let signal = HostSignal::new(model, commands, config.interpolate_frames);
@@ -324,7 +356,11 @@ fn step_run(
         twin.step(&delivered).map_err(on_timeline)?;
         recorder.step(n, t, &grid, &twin, &signal);
         if let Some((geometry, cables_now)) = pending {
+            let recorded = recorder.frames.len();
             recorder.frame(&grid, &twin, commands, geometry, &cables_now);
+            if let Some(frame) = recorder.frames.get(recorded) {
+                on_frame(&frame.geometry);
+            }
         }
     }
     let Recorder {
@@ -622,21 +658,6 @@ fn set_frame_flags(
     }
 }
 
-/// The achieved blendshapes: the virtual face capture of every frame's geometry.
-fn captured_blendshapes(
-    camera: &VirtualCapture,
-    frames: &[FrameRecord],
-    grid: &StepGrid,
-) -> Trajectory {
-    let mut achieved = Trajectory::new(grid.fps);
-    achieved.start_s = grid.start_s;
-    achieved.frames.reserve_exact(frames.len());
-    achieved
-        .frames
-        .extend(frames.iter().map(|f| camera.capture(&f.geometry)));
-    achieved
-}
-
 /// One report per actuator, model order.
 fn actuator_reports(
     model: &HeadModel,
@@ -650,46 +671,63 @@ fn actuator_reports(
     let max_lag = (config.max_lag_s * config.step_hz).round() as usize;
     let period = 1.0 / config.step_hz;
     let frame_period = 1.0 / grid.fps;
-    act_stats
+    let items: Vec<_> = act_stats
         .into_iter()
         .zip(model.actuators())
         .zip(&signal.tracks)
-        .map(|((stats, a), track)| {
-            // The command at every step, rebuilt exactly as the run sampled it (one actuator at
-            // a time: keeping it from the run would double the traces' memory).
-            let command_trace: Vec<f64> = (0..grid.total_steps)
-                .map(|n| track.at(grid.step_time_s(n)))
-                .collect();
-            let lag = lag_samples(&command_trace, &stats.position_trace, max_lag, lag_stride);
-            let range = a.command_max_rad - a.command_min_rad;
-            let rms = (stats.sq_error / steps_f).sqrt();
-            let (fractions, episodes, longest) = summarise(stats.flags, |limit| {
-                if limit.per_frame() {
-                    (
-                        grid.frame_count as f64,
-                        grid.start_s - 0.5 * frame_period,
-                        frame_period,
-                    )
-                } else {
-                    (steps_f, grid.start_s, period)
-                }
-            });
-            ActuatorReport {
-                name: a.name.clone(),
-                command_lead_s: a.command_lead_s,
-                fractions,
-                peaks: stats.peaks,
-                tracking: Tracking {
-                    rms_error_rad: rms,
-                    rms_error_normalised: rms / range,
-                    lag_ms: lag.map(|(l, _)| l * 1000.0 / config.step_hz),
-                    lag_correlation: lag.map(|(_, c)| c),
-                },
-                episodes,
-                longest,
+        .collect();
+    map_on_two(items, |((stats, a), track)| {
+        // The command at every step, rebuilt exactly as the run sampled it (one actuator at
+        // a time on each thread: keeping it from the run would double the traces' memory).
+        let command_trace: Vec<f64> = (0..grid.total_steps)
+            .map(|n| track.at(grid.step_time_s(n)))
+            .collect();
+        let lag = lag_samples(&command_trace, &stats.position_trace, max_lag, lag_stride);
+        let range = a.command_max_rad - a.command_min_rad;
+        let rms = (stats.sq_error / steps_f).sqrt();
+        let (fractions, episodes, longest) = summarise(stats.flags, |limit| {
+            if limit.per_frame() {
+                (
+                    grid.frame_count as f64,
+                    grid.start_s - 0.5 * frame_period,
+                    frame_period,
+                )
+            } else {
+                (steps_f, grid.start_s, period)
             }
-        })
-        .collect()
+        });
+        ActuatorReport {
+            name: a.name.clone(),
+            command_lead_s: a.command_lead_s,
+            fractions,
+            peaks: stats.peaks,
+            tracking: Tracking {
+                rms_error_rad: rms,
+                rms_error_normalised: rms / range,
+                lag_ms: lag.map(|(l, _)| l * 1000.0 / config.step_hz),
+                lag_correlation: lag.map(|(_, c)| c),
+            },
+            episodes,
+            longest,
+        }
+    })
+}
+
+/// `f` of every item, in the items' order: the first half on this thread, the second on another
+/// (the actuators' lag searches are independent and about equally long). A panic of either
+/// half is this thread's.
+fn map_on_two<T: Send, U: Send>(mut items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
+    let second = items.split_off(items.len() / 2);
+    let f = &f;
+    std::thread::scope(|scope| {
+        let other = scope.spawn(move || second.into_iter().map(f).collect::<Vec<U>>());
+        let mut out: Vec<U> = items.into_iter().map(f).collect();
+        match other.join() {
+            Ok(rest) => out.extend(rest),
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+        out
+    })
 }
 
 /// One report per cable, model order.
