@@ -17,6 +17,7 @@ use sim::model::HeadModel;
 use crate::check::{self, CheckResult, SkippedCheck, Verdict};
 use crate::config::PipelineConfig;
 use crate::pipeline::{self, Inputs};
+use crate::report::Plots;
 use crate::results::{self, JobResult, StageTimes};
 use crate::run_dir::{self, Manifest, RunDir};
 use crate::run_record::Sources;
@@ -245,9 +246,28 @@ pub fn run_scenario(
     } = check::evaluate(&scenario.checks, &result);
     let verdict = check::judge(&scenario.expect, &checks);
     let out = RunDir::open(dir, &scenario.inputs())?;
-    let mut written = write_outputs(&out, &scenario.name, &result, set)?;
-    written.manifest =
-        crate::report::write(dir, scenario, &result, &checks, &verdict, &written.manifest)?;
+    // The plots render beside the outputs' writers: they read the result alone.
+    let (written, plots) = std::thread::scope(|scope| {
+        let plots = scope.spawn(|| Ok(Plots::render(&scenario.name, &result)));
+        let written = write_outputs(&out, &scenario.name, &result, set);
+        let plots = crate::io::joined(plots, || {
+            format!(
+                "cannot plot the run in {}: the plotting thread panicked",
+                dir.display()
+            )
+        });
+        (written, plots)
+    });
+    let (mut written, plots) = (written?, plots?);
+    written.manifest = crate::report::write(
+        dir,
+        scenario,
+        &result,
+        &checks,
+        &verdict,
+        &plots,
+        &written.manifest,
+    )?;
     out.finish()?;
     Ok(ScenarioRun {
         result,

@@ -665,7 +665,24 @@ pub fn saturation_plot(name: &str, result: &JobResult) -> Option<String> {
     }))
 }
 
-/// Writes the plots, `report.json` and `report.md` into `dir`, atomically, beside the run's
+/// The run's plots, rendered (`OutputFile::PLOTS`' order): `jaw_open.svg`, and with a
+/// simulation `utilisation.svg` and `saturation.svg`. Rendering reads the result alone, so it
+/// can run beside the writing of the run's other files.
+#[derive(Debug, Clone)]
+pub struct Plots([Option<String>; 3]);
+
+impl Plots {
+    /// Renders the plots of `result` for the scenario `name`.
+    pub fn render(name: &str, result: &JobResult) -> Plots {
+        Plots([
+            Some(jaw_open_plot(name, result)),
+            utilisation_plot(name, result),
+            saturation_plot(name, result),
+        ])
+    }
+}
+
+/// Writes `plots`, `report.json` and `report.md` into `dir`, atomically, beside the run's
 /// outputs listed in `outputs`. Returns every file of the run: the report's, the plots, then
 /// `outputs` — the list `report.json` gives.
 pub fn write(
@@ -674,15 +691,11 @@ pub fn write(
     result: &JobResult,
     checks: &[CheckResult],
     verdict: &Verdict,
+    Plots(plots): &Plots,
     outputs: &Manifest,
 ) -> anyhow::Result<Manifest> {
-    let plots = [
-        Some(jaw_open_plot(&scenario.name, result)),
-        utilisation_plot(&scenario.name, result),
-        saturation_plot(&scenario.name, result),
-    ];
     let mut plotted = Manifest::default();
-    for (file, svg) in OutputFile::PLOTS.into_iter().zip(&plots) {
+    for (file, svg) in OutputFile::PLOTS.into_iter().zip(plots) {
         if let Some(svg) = svg {
             run_dir::write(dir, file, svg.as_bytes(), &mut plotted)?;
         }
