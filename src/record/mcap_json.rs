@@ -32,6 +32,7 @@ use std::collections::{BTreeMap, BinaryHeap};
 use std::fs::File;
 use std::io::{BufWriter, Read as _, Seek as _, SeekFrom, Write as _};
 use std::path::Path;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 use lipcore::blendshape::{Channel, Pose};
 use lipcore::trajectory::Trajectory;
@@ -44,6 +45,8 @@ use super::{
     RunRecord, SKULL_FRAME_ID, nanos, schemas, sec_nsec,
 };
 use crate::io::FsError;
+
+mod scene;
 
 /// Line thicknesses in the Foxglove scene, metres (world units).
 const SKULL_THICKNESS_M: f64 = 0.0008;
@@ -260,12 +263,13 @@ fn canonical_summary_at(bytes: &mut [u8], base: u64) -> Result<(), String> {
     Ok(())
 }
 
-/// One channel of an MCAP file being written: its id and next sequence number (a `Cell`, so
-/// the messages scheduled for a topic can share it while the file is written).
+/// One channel of an MCAP file being written: its id and next sequence number (an atomic, so
+/// the messages scheduled for a topic can share it while the file is written, also from the
+/// thread that encodes them; only the writing thread counts it up).
 pub(crate) struct Topic {
     pub(crate) name: &'static str,
     id: u16,
-    sequence: std::cell::Cell<u32>,
+    sequence: AtomicU32,
 }
 
 impl Topic {
@@ -292,7 +296,7 @@ impl Topic {
         Ok(Topic {
             name,
             id,
-            sequence: std::cell::Cell::new(0),
+            sequence: AtomicU32::new(0),
         })
     }
 
@@ -326,7 +330,7 @@ impl Topic {
         w.write_to_known_channel(
             &mcap::records::MessageHeader {
                 channel_id: self.id,
-                sequence: self.sequence.get(),
+                sequence: self.sequence.load(Ordering::Relaxed),
                 log_time: time_ns,
                 publish_time: time_ns,
             },
@@ -336,7 +340,7 @@ impl Topic {
             path: path.to_path_buf(),
             source,
         })?;
-        self.sequence.set(self.sequence.get().wrapping_add(1));
+        self.sequence.fetch_add(1, Ordering::Relaxed);
         Ok(())
     }
 }
@@ -402,29 +406,77 @@ fn lip_sources<'r>(run: &RunRecord<'r>) -> Vec<(&'static str, &'r Trajectory)> {
     .collect()
 }
 
+/// Encoded messages of at most about this many bytes go to the writing thread at once.
+const ENCODED_BATCH_BYTES: usize = 256 * 1024;
+
+/// Encoded messages on their way to the writer: their topic, time and bytes in `bytes`.
+#[derive(Default)]
+struct Encoded<'t> {
+    bytes: Vec<u8>,
+    messages: Vec<(&'t Topic, f64, std::ops::Range<usize>)>,
+}
+
+/// Writes every message of `run` in the file's order. A second thread encodes them (JSON) while
+/// this one writes them (compression, indexes); the messages reach the file in the same order,
+/// so its bytes do not depend on the threads. The first error in the file's order is returned:
+/// a write error stops the encoder, an encoding error ends the messages written before it.
 fn write_messages(w: &mut McapWriter, path: &Path, run: &RunRecord<'_>) -> Result<(), RecordError> {
     write_run_metadata(w, path, run)?;
     let events = super::events(run);
     let topics = Topics::open(w, path, run, !events.is_empty())?;
-    let messages = schedule(run, &topics, &events);
     let names: Vec<&str> = run
         .actuators
         .series
         .iter()
         .map(|a| a.name.as_str())
         .collect();
-    let mut buf = Vec::with_capacity(64 * 1024);
-    for message in messages {
-        buf.clear();
-        encode_message(run, &names, &message, &mut buf).map_err(|e| RecordError::Encode {
-            path: path.to_path_buf(),
-            topic: message.topic.name.to_string(),
-            index: message.index,
-            message: e.to_string(),
-        })?;
-        message.topic.write(w, path, message.time_s, &buf)?;
-    }
-    Ok(())
+    let (topics, events, names) = (&topics, &events, &names);
+    std::thread::scope(|scope| {
+        // Two batches in flight at most: the encoder runs ahead of the writer by that much.
+        let (to_writer, batches) = std::sync::mpsc::sync_channel::<Encoded<'_>>(2);
+        let encoder = scope.spawn(move || -> Result<(), RecordError> {
+            let mut batch = Encoded::default();
+            for message in schedule(run, topics, events) {
+                let start = batch.bytes.len();
+                encode_message(run, names, &message, &mut batch.bytes).map_err(|e| {
+                    RecordError::Encode {
+                        path: path.to_path_buf(),
+                        topic: message.topic.name.to_string(),
+                        index: message.index,
+                        message: e.to_string(),
+                    }
+                })?;
+                let end = batch.bytes.len();
+                batch
+                    .messages
+                    .push((message.topic, message.time_s, start..end));
+                if end >= ENCODED_BATCH_BYTES && to_writer.send(std::mem::take(&mut batch)).is_err()
+                {
+                    // The writer stopped on an error, which it reports.
+                    return Ok(());
+                }
+            }
+            if !batch.messages.is_empty() {
+                let _ = to_writer.send(batch);
+            }
+            Ok(())
+        });
+        let written = batches.into_iter().try_for_each(|batch| {
+            batch
+                .messages
+                .iter()
+                .try_for_each(|(topic, time_s, range)| {
+                    let data = batch.bytes.get(range.clone()).unwrap_or_default();
+                    topic.write(w, path, *time_s, data)
+                })
+        });
+        let encoded = encoder.join().unwrap_or_else(|_| {
+            Err(RecordError::Panicked {
+                path: path.to_path_buf(),
+            })
+        });
+        written.and(encoded)
+    })
 }
 
 /// The file's metadata record: the run's name, lipbench's version, the skull frame.
@@ -727,7 +779,10 @@ fn encode_message(
                 line: 0,
             },
         ),
-        Payload::Mouth(m, frame) => serde_json::to_writer(buf, &scene_update(m, frame)),
+        Payload::Mouth(m, frame) => {
+            scene::encode(m, frame, buf);
+            Ok(())
+        }
         &Payload::Skull(m) => {
             let mut skull = Entity::new(timestamp, "skull");
             skull.lines.push(Line::strip(
@@ -1050,10 +1105,12 @@ struct SceneUpdate<'a> {
     entities: Vec<Entity<'a>>,
 }
 
-/// One frame of the moving mouth as a scene: lines for the jaw, the upper and lower lips, the
+/// One frame of the moving mouth as a scene (`scene::encode` writes its JSON directly; this is
+/// its reference): lines for the jaw, the upper and lower lips, the
 /// cables (a LINE_LIST coloured per cable by tension) and the four-bar linkage (when the frame
 /// has one), and a sphere per anchor. The static skull is on its own topic, once: after a seek
 /// Foxglove replays the latest message of every topic, so it stays visible.
+#[cfg(test)]
 fn scene_update<'a>(mouth: &'a MouthAnimation<'_>, frame: &'a MouthFrame) -> SceneUpdate<'a> {
     // One entity for the whole moving mouth: the primitives share frame and time, and each
     // entity costs ~300 bytes of fixed fields per frame.
