@@ -257,6 +257,8 @@ fn execute(
         });
         (achieved, stepped)
     });
+    // The capture's error first, as when the reference settled before the run's was looked at.
+    let achieved = achieved?;
     let Stepped {
         mut act_stats,
         cable_stats,
@@ -265,7 +267,6 @@ fn execute(
         grid,
         signal,
     } = stepped?;
-    let achieved = achieved?;
     let commands = &owned_commands;
     set_frame_flags(&mut frames, &mut act_stats, &cable_stats, commands);
     let actuators = actuator_reports(model, config, &grid, &signal, act_stats);
