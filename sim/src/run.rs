@@ -213,7 +213,9 @@ const CAPTURE_BATCH_FRAMES: usize = 120;
 /// (three seconds of twin time, independent of the run) and then captures every frame's
 /// geometry as the run hands it over, so the achieved blendshapes are ready when the last step
 /// is. After the run, the actuators' reports (each one's lag search over its step traces) are
-/// shared between the two. No result depends on which thread finishes first.
+/// shared between the two. No result depends on which thread finishes first. Memory peaks at
+/// the end of the run, with every frame record, the step traces and the achieved blendshapes
+/// held, and two command traces rebuilt at once for the lag searches.
 fn execute(
     model: &HeadModel,
     owned_commands: CommandTrajectory,
