@@ -470,11 +470,7 @@ fn write_messages(w: &mut McapWriter, path: &Path, run: &RunRecord<'_>) -> Resul
                     topic.write(w, path, *time_s, data)
                 })
         });
-        let encoded = encoder.join().unwrap_or_else(|_| {
-            Err(RecordError::Panicked {
-                path: path.to_path_buf(),
-            })
-        });
+        let encoded = super::joined(encoder, path);
         written.and(encoded)
     })
 }

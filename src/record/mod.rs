@@ -508,18 +508,15 @@ pub fn write_all(dir: &Path, run: &RunRecord<'_>) -> Result<Written, RecordError
     let rrd = dir.join(RRD_FILE);
     let mcap = dir.join(MCAP_FILE);
     let ros2_mcap = (!run.actuators.series.is_empty()).then(|| dir.join(ROS2_MCAP_FILE));
-    let panicked = |path: &Path| RecordError::Panicked {
-        path: path.to_path_buf(),
-    };
     let (rrd_result, mcap_result, ros2_result) = std::thread::scope(|scope| {
         let mcap_thread = scope.spawn(|| mcap_json::write_unchecked(&mcap, run));
         let ros2_thread = ros2_mcap
             .as_deref()
             .map(|path| (path, scope.spawn(move || ros2::write_unchecked(path, run))));
         let rrd_result = rrd::write_unchecked(&rrd, run);
-        let mcap_result = mcap_thread.join().unwrap_or_else(|_| Err(panicked(&mcap)));
+        let mcap_result = joined(mcap_thread, &mcap);
         let ros2_result = match ros2_thread {
-            Some((path, thread)) => thread.join().unwrap_or_else(|_| Err(panicked(path))),
+            Some((path, thread)) => joined(thread, path),
             None => Ok(()),
         };
         (rrd_result, mcap_result, ros2_result)
@@ -531,6 +528,19 @@ pub fn write_all(dir: &Path, run: &RunRecord<'_>) -> Result<Written, RecordError
         rrd,
         mcap,
         ros2_mcap,
+    })
+}
+
+/// The result of a scoped thread writing (or encoding for) the file at `path`, or, if it
+/// panicked, [`RecordError::Panicked`] naming the file.
+fn joined<T>(
+    worker: std::thread::ScopedJoinHandle<'_, Result<T, RecordError>>,
+    path: &Path,
+) -> Result<T, RecordError> {
+    worker.join().unwrap_or_else(|_| {
+        Err(RecordError::Panicked {
+            path: path.to_path_buf(),
+        })
     })
 }
 
