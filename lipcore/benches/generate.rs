@@ -18,7 +18,9 @@
 //!   bytes, `audio::rms_envelope` on the 60 FPS frame grid, and `generate::generate` by method
 //!   D: the target's figure;
 //! - `30 s passage: WAV decode + RMS only`;
-//! - `method X, 30 s passage: generation only` for each method, with the envelope precomputed.
+//! - `method X, 30 s passage: generation only` for each method, with the envelope precomputed;
+//! - `30 s passage: Live Link CSV of method D` — `livelink::write_to` of method D's trajectory
+//!   (1,800 rows of 61 columns) into a `String`: `blendshapes.csv`'s text.
 //!
 //! Run: `cargo bench -p lipcore --bench generate`. × real time = 30 s / the reported time.
 
@@ -142,6 +144,16 @@ fn bench(c: &mut Criterion) {
     let audio = decode_wav(WAV_NAME, &wav).unwrap();
     let n_frames = frame_count(utterance.duration_s, d.frame_rate_hz);
     let energy = rms_envelope(&audio, d.frame_rate_hz, d.energy.window_s, n_frames);
+    let trajectory = generate(&utterance, &library, Some(&energy), &d)
+        .expect("generates")
+        .trajectory;
+    c.bench_function("30 s passage: Live Link CSV of method D", |b| {
+        b.iter(|| {
+            let mut text = String::with_capacity(1 << 21);
+            lipcore::livelink::write_to(black_box(&trajectory), &mut text).expect("writes");
+            text
+        })
+    });
     for method in Method::ALL {
         let config = GenerationConfig {
             method,

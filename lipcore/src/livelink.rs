@@ -795,13 +795,14 @@ pub fn write_poses_to(
         .iter()
         .map(|c| Channel::from_name(c))
         .collect();
+    let count = format!(",{}", LIVE_LINK_COLUMNS.len());
     for (i, pose) in poses.into_iter().enumerate() {
         let pose = pose?;
         let t = i as f64 / frame_rate_hz;
         // Always a 60 FPS timecode, as Live Link Face writes and [`parse`] reads by default: a
         // 30 Hz trajectory once wrote `FF` at 30 FPS and read back at half its duration.
         out.write_str(&format_timecode(t, ParseOptions::default().timecode_fps))?;
-        write!(out, ",{}", LIVE_LINK_COLUMNS.len())?;
+        out.write_str(&count)?;
         for channel in &lip_at {
             match channel {
                 Some(c) => {

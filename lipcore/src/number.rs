@@ -47,11 +47,17 @@ pub fn write_f64(out: &mut impl Write, value: f64) -> fmt::Result {
         // zmij always writes a decimal exponent; `Display` is the fallback all the same.
         Err(_) => return write!(out, "{value}"),
     };
+    let digits = whole.len() + fraction.len();
+    let point = i64::try_from(whole.len()).unwrap_or(i64::MAX) + exponent;
+    let mut text = Positional::default();
+    if text.lay_out(negative, whole, fraction, point) {
+        // One write of the whole number: a sink that is a buffered file pays per call.
+        return out.write_str(text.as_str());
+    }
+    // Longer than the buffer (a magnitude under 1e-40 or over 1e40): piece by piece.
     if negative {
         out.write_char('-')?;
     }
-    let digits = whole.len() + fraction.len();
-    let point = i64::try_from(whole.len()).unwrap_or(i64::MAX) + exponent;
     let all = || whole.chars().chain(fraction.chars());
     if point <= 0 {
         out.write_str("0.")?;
@@ -74,6 +80,89 @@ pub fn write_f64(out: &mut impl Write, value: f64) -> fmt::Result {
         }
     }
     Ok(())
+}
+
+/// Bytes of [`Positional`]'s buffer: a sign, `0.`, 40 zeros and 17 digits fit.
+const POSITIONAL_BYTES: usize = 64;
+
+/// A number's positional text, laid out on the stack.
+struct Positional {
+    bytes: [u8; POSITIONAL_BYTES],
+    len: usize,
+}
+
+impl Default for Positional {
+    fn default() -> Positional {
+        Positional {
+            bytes: [0; POSITIONAL_BYTES],
+            len: 0,
+        }
+    }
+}
+
+impl Positional {
+    /// Appends `more`; false (and nothing appended) when it does not fit.
+    fn push(&mut self, more: &[u8]) -> bool {
+        let end = self.len + more.len();
+        match self.bytes.get_mut(self.len..end) {
+            Some(room) => {
+                room.copy_from_slice(more);
+                self.len = end;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Appends `n` zeros; false when they do not fit.
+    fn push_zeros(&mut self, n: u64) -> bool {
+        const ZEROS: [u8; POSITIONAL_BYTES] = [b'0'; POSITIONAL_BYTES];
+        usize::try_from(n)
+            .ok()
+            .and_then(|n| ZEROS.get(..n))
+            .is_some_and(|z| self.push(z))
+    }
+
+    /// `Display`'s layout of the digits `whole` and `fraction` (`d.ddd` as zmij writes them)
+    /// with the decimal point after the `point`-th digit (before the first when `point` ≤ 0);
+    /// false when the text does not fit.
+    fn lay_out(&mut self, negative: bool, whole: &str, fraction: &str, point: i64) -> bool {
+        let digits = whole.len() + fraction.len();
+        let (whole, fraction) = (whole.as_bytes(), fraction.as_bytes());
+        (!negative || self.push(b"-"))
+            && if point <= 0 {
+                self.push(b"0.")
+                    && self.push_zeros(point.unsigned_abs())
+                    && self.push(whole)
+                    && self.push(fraction)
+            } else if point as u64 >= digits as u64 {
+                self.push(whole)
+                    && self.push(fraction)
+                    && self.push_zeros(point as u64 - digits as u64)
+            } else {
+                let start = self.len;
+                self.push(whole) && self.push(fraction) && self.insert_point(start + point as usize)
+            }
+    }
+
+    /// Inserts `.` before byte `at` (at most the length); false when it does not fit.
+    fn insert_point(&mut self, at: usize) -> bool {
+        if at > self.len || self.len >= POSITIONAL_BYTES {
+            return false;
+        }
+        self.bytes.copy_within(at..self.len, at + 1);
+        match self.bytes.get_mut(at) {
+            Some(b) => *b = b'.',
+            None => return false,
+        }
+        self.len += 1;
+        true
+    }
+
+    /// The text laid out (ASCII).
+    fn as_str(&self) -> &str {
+        std::str::from_utf8(self.bytes.get(..self.len).unwrap_or_default()).unwrap_or_default()
+    }
 }
 
 /// `n` zeros.
@@ -193,5 +282,38 @@ mod tests {
             let v = v * 10f64.powi(scale);
             prop_assert_eq!(as_display(v), Ok(()));
         }
+
+        /// Magnitudes whose text fits the stack buffer and those just past it (a sign, `0.`
+        /// or not, up to 17 digits and the zeros of the exponent), both signs.
+        #[test]
+        fn writes_what_display_writes_either_side_of_the_buffer(
+            v in 1.0f64..10.0,
+            digits in 0i32..17,
+            scale in -70i32..70,
+            negative in any::<bool>(),
+        ) {
+            let v = (v * 10f64.powi(digits)).round() / 10f64.powi(digits);
+            let v = if negative { -v } else { v } * 10f64.powi(scale);
+            prop_assert_eq!(as_display(v), Ok(()));
+        }
+    }
+
+    #[test]
+    fn long_numbers_fall_back_to_writing_piece_by_piece() {
+        // 62 bytes fit the buffer; 65 do not.
+        for v in [
+            -1.234_567_890_123_456_7e-43,
+            1.234_567_890_123_456_7e-46,
+            -1.234_567_890_123_456_7e-46,
+            1.234_567_890_123_456_7e-47,
+            1e63,
+            1e64,
+            -1e64,
+            1.234_567_890_123_456_7e62,
+        ] {
+            assert_eq!(shortest(v), format!("{v}"), "{v:e}");
+        }
+        assert_eq!(shortest(-1.234_567_890_123_456_7e-43).len(), 62);
+        assert_eq!(shortest(1.234_567_890_123_456_7e-47).len(), 65);
     }
 }
