@@ -20,7 +20,8 @@
 //! - `30 s passage: WAV decode + RMS only`;
 //! - `method X, 30 s passage: generation only` for each method, with the envelope precomputed;
 //! - `30 s passage: Live Link CSV of method D` — `livelink::write_to` of method D's trajectory
-//!   (1,800 rows of 61 columns) into a `String`: `blendshapes.csv`'s text.
+//!   (1,800 rows of 61 columns) into a `String`: `blendshapes.csv`'s text; the same `, buffered
+//!   writer`, through a `BufWriter` as the application writes its CSVs.
 //!
 //! Run: `cargo bench -p lipcore --bench generate`. × real time = 30 s / the reported time.
 
@@ -154,6 +155,18 @@ fn bench(c: &mut Criterion) {
             text
         })
     });
+    // The same through an `io::Write` buffer, as the application writes its files (one
+    // `write_all` per `write_str`): what a piece-by-piece writer pays per call shows here.
+    c.bench_function(
+        "30 s passage: Live Link CSV of method D, buffered writer",
+        |b| {
+            b.iter(|| {
+                let mut sink = IoText(std::io::BufWriter::with_capacity(1 << 16, std::io::sink()));
+                lipcore::livelink::write_to(black_box(&trajectory), &mut sink).expect("writes");
+                sink
+            })
+        },
+    );
     for method in Method::ALL {
         let config = GenerationConfig {
             method,
@@ -168,3 +181,13 @@ fn bench(c: &mut Criterion) {
 
 criterion_group!(benches, bench);
 criterion_main!(benches);
+
+/// A [`std::fmt::Write`] over an [`std::io::Write`], one `write_all` per piece (the
+/// application's `TextSink`).
+struct IoText<W: std::io::Write>(W);
+
+impl<W: std::io::Write> std::fmt::Write for IoText<W> {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        self.0.write_all(s.as_bytes()).map_err(|_| std::fmt::Error)
+    }
+}
