@@ -49,10 +49,10 @@ pub fn write_f64(out: &mut impl Write, value: f64) -> fmt::Result {
     };
     let digits = whole.len() + fraction.len();
     let point = i64::try_from(whole.len()).unwrap_or(i64::MAX) + exponent;
-    let mut text = Positional::default();
-    if text.lay_out(negative, whole, fraction, point) {
+    let mut laid_out = Positional::default();
+    if laid_out.lay_out(negative, whole, fraction, point) {
         // One write of the whole number: a sink that is a buffered file pays per call.
-        return out.write_str(text.as_str());
+        return out.write_str(laid_out.as_str());
     }
     // Longer than the buffer (a magnitude under 1e-40 or over 1e40): piece by piece.
     if negative {
