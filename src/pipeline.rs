@@ -89,8 +89,22 @@ pub fn front_end(inputs: Inputs<'_>, config: &PipelineConfig) -> anyhow::Result<
              time (about two hours of speech: split it)"
         );
     }
-    let transcript = text::read(inputs.text, &config.text).context("cannot read the text")?;
-    let audio = inputs.wav.map(read_wav).transpose()?;
+    // The WAV is read and decoded beside the text (neither needs the other); the text's error,
+    // if both fail, is the one reported, as when it was read first.
+    let (transcript, audio) = std::thread::scope(|scope| {
+        let audio = inputs
+            .wav
+            .map(|wav| (wav, scope.spawn(move || read_wav(wav))));
+        let transcript = text::read(inputs.text, &config.text).context("cannot read the text");
+        let audio = audio.map(|(wav, reader)| {
+            crate::io::joined(reader, || {
+                format!("cannot read {}: its reader panicked", wav.display())
+            })
+        });
+        (transcript, audio)
+    });
+    let transcript = transcript?;
+    let audio = audio.transpose()?;
     let wav_name = inputs.wav.map(|p| p.display().to_string());
     let source_audio = match (&audio, &wav_name) {
         (Some(audio), Some(name)) => Some(SourceAudio {

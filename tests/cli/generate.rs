@@ -246,3 +246,48 @@ fn a_bad_viseme_library_is_reported_before_a_bad_wav() {
     assert!(!out.join("blendshapes.csv").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The WAV is read beside the text: when both are bad, the text's error is the one reported,
+/// as when the text was read first.
+#[test]
+fn a_bad_text_is_reported_before_a_bad_wav() {
+    let dir = scratch("generate-text-first");
+    let bad_wav = dir.join("bad.wav");
+    std::fs::write(&bad_wav, b"RIFF\x10\x00\x00\x00WAVEfmt ").unwrap();
+    let out = dir.join("out");
+    let (_, stderr) = expect_exit(
+        &[
+            "generate",
+            "--text",
+            "。",
+            "--wav",
+            s(&bad_wav),
+            "--out",
+            s(&out),
+        ],
+        2,
+    );
+    assert!(
+        stderr.contains("cannot read the text") && !stderr.contains("bad.wav"),
+        "{stderr}"
+    );
+    // The WAV's own error is still reported when the text is good.
+    let (_, stderr) = expect_exit(
+        &[
+            "generate",
+            "--text",
+            "你好",
+            "--wav",
+            s(&bad_wav),
+            "--out",
+            s(&out),
+        ],
+        2,
+    );
+    assert!(
+        stderr.contains("bad.wav: not a readable WAV file"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
