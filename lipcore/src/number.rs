@@ -47,7 +47,6 @@ pub fn write_f64(out: &mut impl Write, value: f64) -> fmt::Result {
         // zmij always writes a decimal exponent; `Display` is the fallback all the same.
         Err(_) => return write!(out, "{value}"),
     };
-    let digits = whole.len() + fraction.len();
     let point = i64::try_from(whole.len()).unwrap_or(i64::MAX) + exponent;
     let mut laid_out = Positional::default();
     if laid_out.lay_out(negative, whole, fraction, point) {
@@ -55,6 +54,7 @@ pub fn write_f64(out: &mut impl Write, value: f64) -> fmt::Result {
         return out.write_str(laid_out.as_str());
     }
     // Longer than the buffer (a magnitude under 1e-40 or over 1e40): piece by piece.
+    let digits = whole.len() + fraction.len();
     if negative {
         out.write_char('-')?;
     }
@@ -116,10 +116,9 @@ impl Positional {
 
     /// Appends `n` zeros; false when they do not fit.
     fn push_zeros(&mut self, n: u64) -> bool {
-        const ZEROS: [u8; POSITIONAL_BYTES] = [b'0'; POSITIONAL_BYTES];
         usize::try_from(n)
             .ok()
-            .and_then(|n| ZEROS.get(..n))
+            .and_then(|n| ZEROS.as_bytes().get(..n))
             .is_some_and(|z| self.push(z))
     }
 
@@ -165,9 +164,11 @@ impl Positional {
     }
 }
 
+/// 64 zeros, the run [`zeros`] writes at a time and [`Positional::push_zeros`] copies from.
+const ZEROS: &str = "0000000000000000000000000000000000000000000000000000000000000000";
+
 /// `n` zeros.
 fn zeros(out: &mut impl Write, mut n: u64) -> fmt::Result {
-    const ZEROS: &str = "0000000000000000000000000000000000000000000000000000000000000000";
     while n > 0 {
         let take = n.min(ZEROS.len() as u64);
         out.write_str(&ZEROS[..take as usize])?;
