@@ -174,20 +174,8 @@ fn a_failed_run_leaves_earlier_outputs_untouched_and_never_overwrites_inputs() {
         0,
     );
     let before = std::fs::read(dir.join("blendshapes.csv")).unwrap();
-    let bad_wav = dir.join("bad.wav");
-    std::fs::write(&bad_wav, b"RIFF\x10\x00\x00\x00WAVEfmt ").unwrap();
-    let (_, stderr) = expect_exit(
-        &[
-            "generate",
-            "--text",
-            "你好",
-            "--wav",
-            s(&bad_wav),
-            "--out",
-            s(&dir),
-        ],
-        2,
-    );
+    let bad_wav = truncated_wav(&dir);
+    let stderr = generate_from_wav("你好", &bad_wav, &dir);
     assert!(stderr.contains("bad.wav"), "{stderr}");
     assert_eq!(std::fs::read(dir.join("blendshapes.csv")).unwrap(), before);
     // The capture given is an output's name in --out: refused before anything is written.
@@ -221,8 +209,7 @@ fn a_failed_run_leaves_earlier_outputs_untouched_and_never_overwrites_inputs() {
 #[test]
 fn a_bad_viseme_library_is_reported_before_a_bad_wav() {
     let dir = scratch("generate-library-first");
-    let bad_wav = dir.join("bad.wav");
-    std::fs::write(&bad_wav, b"RIFF\x10\x00\x00\x00WAVEfmt ").unwrap();
+    let bad_wav = truncated_wav(&dir);
     let missing = dir.join("no-such-visemes");
     let out = dir.join("out");
     let (_, stderr) = expect_exit(
@@ -252,42 +239,33 @@ fn a_bad_viseme_library_is_reported_before_a_bad_wav() {
 #[test]
 fn a_bad_text_is_reported_before_a_bad_wav() {
     let dir = scratch("generate-text-first");
-    let bad_wav = dir.join("bad.wav");
-    std::fs::write(&bad_wav, b"RIFF\x10\x00\x00\x00WAVEfmt ").unwrap();
+    let bad_wav = truncated_wav(&dir);
     let out = dir.join("out");
-    let (_, stderr) = expect_exit(
-        &[
-            "generate",
-            "--text",
-            "。",
-            "--wav",
-            s(&bad_wav),
-            "--out",
-            s(&out),
-        ],
-        2,
-    );
+    let stderr = generate_from_wav("。", &bad_wav, &out);
     assert!(
         stderr.contains("cannot read the text") && !stderr.contains("bad.wav"),
         "{stderr}"
     );
     // The WAV's own error is still reported when the text is good.
-    let (_, stderr) = expect_exit(
-        &[
-            "generate",
-            "--text",
-            "你好",
-            "--wav",
-            s(&bad_wav),
-            "--out",
-            s(&out),
-        ],
-        2,
-    );
+    let stderr = generate_from_wav("你好", &bad_wav, &out);
     assert!(
         stderr.contains("bad.wav: not a readable WAV file"),
         "{stderr}"
     );
     assert!(!out.exists());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A WAV file cut off inside its header, `bad.wav` in `dir`.
+fn truncated_wav(dir: &std::path::Path) -> std::path::PathBuf {
+    let path = dir.join("bad.wav");
+    std::fs::write(&path, b"RIFF\x10\x00\x00\x00WAVEfmt ").unwrap();
+    path
+}
+
+/// `lipbench generate --text TEXT --wav WAV --out OUT`, expected to refuse its input (exit 2);
+/// returns its stderr.
+fn generate_from_wav(text: &str, wav: &std::path::Path, out: &std::path::Path) -> String {
+    let args = ["generate", "--text", text, "--wav", s(wav), "--out", s(out)];
+    expect_exit(&args, 2).1
 }
