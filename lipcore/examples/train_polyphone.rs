@@ -24,7 +24,8 @@
 //! (features, learner, constants) is chosen on these folds, never on the held-out part.
 //! `CV5=1`: five folds over all of dev (each trained on the other four; fold 4 is the held-out
 //! part), pooled: the honest estimate for the model trained on all of dev, reported, not tuned
-//! on. `MISSES=1` prints the folds' misses (`char gold model system line`). `EPOCHS`, `UM`
+//! on. `DUMP=FILE` appends every test example's candidates and scores to FILE (for
+//! `tools/polyphone/ensemble.py`). `MISSES=1` prints the folds' misses (`char gold model system line`). `EPOCHS`, `UM`
 //! (update margin) and `CM` (context margin) override the constants; `LEARNER=logistic` trains
 //! an L2-regularised multinomial logistic model on the same features instead (AdaGrad; `L2`,
 //! `ETA`, `LR_EPOCHS`, `LR_UNIT`), tried and not adopted: 96.38 % against the perceptron's
@@ -69,7 +70,7 @@ fn predict<'a>(cands: &[&'a str], ex: &TrainingExample, w: impl Fn(u32) -> f64) 
 
 /// The same, keeping the system reading unless the best beats it by `margin`, and, for a
 /// character with `mixed` training readings, unless the best also beats it without the bias
-/// (as `disambig::apply`).
+/// (the model-alone rule, as `disambig::apply` had it before the BiLSTM).
 fn predict_with<'a>(
     cands: &[&'a str],
     ex: &TrainingExample,
@@ -151,7 +152,7 @@ fn main() -> ExitCode {
         .collect();
     let (cands, weights) = fit(&fit_set, epochs_setting(), true);
     let quantised: HashMap<u32, f64> = weights.iter().map(|&(k, q)| (k, f64::from(q))).collect();
-    let margin = lipcore::text::disambig::MARGIN;
+    let margin = MARGIN;
     let (ts, tm, _) = score(&fit_set, &cands, &quantised, margin, true, false);
     let what = match held_fold {
         Some(f) => format!("k % 5 != {f}"),
@@ -218,12 +219,20 @@ fn update_margin() -> f64 {
         .unwrap_or(UPDATE_MARGIN)
 }
 
-/// `disambig::CONTEXT_MARGIN`, or `CM` in the environment (for cross-validation).
+/// The model-alone decision rule this example scores (`lipcore` itself now weighs the
+/// perceptron against the BiLSTM, see `disambig.rs`): the system reading stays unless the best
+/// candidate beats it by `MARGIN` perceptron units, and, for a character with more than one
+/// training reading, unless the context (all features but the bias) favours it by more than
+/// `CONTEXT_MARGIN`.
+const MARGIN: f64 = 0.0;
+const CONTEXT_MARGIN: f64 = 1.0;
+
+/// `CONTEXT_MARGIN`, or `CM` in the environment (for cross-validation).
 fn context_margin() -> f64 {
     std::env::var("CM")
         .ok()
         .and_then(|e| e.parse().ok())
-        .unwrap_or(lipcore::text::disambig::CONTEXT_MARGIN)
+        .unwrap_or(CONTEXT_MARGIN)
 }
 
 fn epochs_setting() -> usize {
@@ -497,6 +506,9 @@ fn cross_validate(set: &[&Example], folds: usize, epochs: usize) {
                 *sum += gold.map_or(6.9, |g| -(g - top - z.ln()));
             }
         }
+        if let Ok(path) = std::env::var("DUMP") {
+            dump(&path, &test, &cands, &q);
+        }
         let mut line = format!("fold {fold} ({}):", test.len());
         for (i, &margin) in margins.iter().enumerate() {
             for (j, mixed) in [false, true].into_iter().enumerate() {
@@ -506,7 +518,7 @@ fn cross_validate(set: &[&Example], folds: usize, epochs: usize) {
                     t.0 += s / folds as f64;
                     t.1 += m / folds as f64;
                 }
-                if margin == lipcore::text::disambig::MARGIN && mixed {
+                if margin == MARGIN && mixed {
                     right += m * test.len() as f64 / 100.0;
                     right_toneless += l * test.len() as f64 / 100.0;
                     n += test.len();
@@ -534,4 +546,49 @@ fn cross_validate(set: &[&Example], folds: usize, epochs: usize) {
         100.0 * right / n.max(1) as f64,
         100.0 * right_toneless / n.max(1) as f64
     );
+}
+
+/// Appends each test example's decision to `path` (`DUMP=path`), one line each: line number,
+/// character, gold reading, the model-alone decision, the system reading, whether the model
+/// decides, and every candidate with its score in perceptron units (`hang2:1.5 xing2:-0.25`).
+/// `tools/polyphone/ensemble.py` weighs these against g2pM's BiLSTM.
+fn dump(path: &str, test: &[&Example], cands: &Candidates, q: &HashMap<u32, f64>) {
+    use std::fmt::Write as _;
+    let mut text = String::new();
+    for e in test {
+        let c = candidates_of(cands, e);
+        let mixed = cands.get(&e.ex.ch).is_some_and(|v| v.len() > 1);
+        let w = |k: u32| q.get(&k).copied().unwrap_or(0.0);
+        let pred = if e.ex.decides() {
+            predict_with(&c, &e.ex, w, MARGIN * SCALE, mixed)
+        } else {
+            e.ex.system_reading()
+        };
+        let scores: Vec<String> = c
+            .iter()
+            .map(|r| {
+                let s: f64 = e.ex.keys(r).iter().map(|&k| w(k)).sum();
+                format!("{r}:{}", s / SCALE)
+            })
+            .collect();
+        let _ = writeln!(
+            text,
+            "{}\t{}\t{}\t{}\t{}\t{}\t{}",
+            e.k,
+            e.ex.ch,
+            e.gold,
+            pred,
+            e.ex.system_reading(),
+            e.ex.decides(),
+            scores.join(" ")
+        );
+    }
+    let written = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .and_then(|mut f| std::io::Write::write_all(&mut f, text.as_bytes()));
+    if let Err(e) = written {
+        eprintln!("error: cannot append to {path}: {e}");
+    }
 }

@@ -753,3 +753,16 @@ fn benchmark_passage_reads_cleanly() {
     assert!(han >= 1000, "{han} Han characters");
     assert_eq!(t.syllables().count() - numerals, han - merged);
 }
+
+/// The BiLSTM's second opinion: the surname 缪 (miào), which the perceptron alone read miù
+/// (stop 31); and the phrase dictionary's words stay the perceptron's, though the BiLSTM, from
+/// CPP's sample where 的 is only ever de, is sure of de5 in each.
+#[test]
+fn the_bilstm_second_opinion_and_what_it_may_not_override() {
+    check(
+        "那时，缪先生表明反对内战。",
+        "na4 shi2 , miao4 xian1 sheng1 biao3 ming2 fan3 dui4 nei4 zhan4 .",
+    );
+    check("他的确很好。", "ta1 di2 que4 hen3 hao3 .");
+    check("目的地还很远。", "mu4 di4 di4 hai2 hen3 yuan3 .");
+}

@@ -1,5 +1,6 @@
 //! A learned polyphone disambiguator: an averaged perceptron over the context of each
-//! polyphonic character, applied after the dictionary and the context rules of [`polyphone`].
+//! polyphonic character, with a character BiLSTM's second opinion, applied after the dictionary
+//! and the context rules of [`polyphone`].
 //!
 //! # What it decides
 //! For each character the model knows (the characters of its training data with more than one
@@ -27,14 +28,26 @@
 //! give), whether the candidate *is* the system reading, by where that came from, and whether it
 //! has the system reading's syllable.
 //!
+//! # A second opinion
+//! The perceptron learns from CPP's development split (9,900 sentences, about 16 per
+//! character). g2pM's character BiLSTM ([`bilstm`](super::bilstm)) learned from its training
+//! split (79,000) and misses other sentences: of the dev split's lines, the two models miss 288
+//! and 261, only 98 of them both. Each candidate's score is the mean of the two models'
+//! log-probabilities (this model's softmax at [`TEMPERATURE`] over its own candidates, the
+//! BiLSTM's over all the candidates; a model that does not weigh a candidate gives it
+//! [`FLOOR`]). The candidates are this model's, the readings the `pinyin` crate's data gives
+//! the character, and the BiLSTM's own best reading there. Two exceptions keep this model
+//! alone: the characters of [`RULED`] (the context rules decide them), and a reading from a
+//! phrase-dictionary word (的确 dí, 目的地 dì: CPP's sample reads 的 only as de, and the
+//! BiLSTM is sure of it).
+//!
 //! # Accuracy
-//! On the CPP benchmark's dev split (the marked polyphone of each sentence, toneful), model
-//! alone (`train_polyphone`, 儿 excluded): 97.08 % (toneless 98.59 %) in 5-fold
-//! cross-validation over all of dev (96.76 % without the phrase-list feature); the whole front
-//! end 97.05 % (98.56 %) in the same folds, 97.22 % on the held-out fifth; 96.60 % on the
-//! four inner folds of the training part that chose the design (96.37 % without). The shipped
-//! model is trained on all of dev (`tools/polyphone/README.md` has the whole front end's
-//! figures).
+//! On the CPP benchmark's dev split (the marked polyphone of each sentence, toneful), the whole
+//! front end in 5-fold cross-validation (this model trained on four fifths, the BiLSTM as
+//! shipped: it never saw dev sentences in training, though g2pM's authors chose its checkpoint
+//! on dev): **97.60 %** (toneless 98.85 %), against 97.05 % (98.56 %) for this model alone;
+//! the BiLSTM alone reads 97.37 %. The shipped model is trained on all of dev
+//! (`tools/polyphone/README.md` has the figures and what was tried).
 //!
 //! # The data
 //! `lipcore/data/polyphone_model.bin`, written by `lipcore/examples/train_polyphone.rs`
@@ -46,14 +59,16 @@
 //! in `data/LICENSE-phrase-readings.txt`): sorted 32-bit hashes of (phrase, place, reading),
 //! binary-searched in place.
 //!
+//! The BiLSTM's weights are `data/g2pm_bilstm.bin` (see [`bilstm`](super::bilstm)).
+//!
 //! The confidence of a decision is the softmax probability of the chosen candidate over all
-//! candidates (scores in perceptron units); it and the alternatives are what
-//! [`Choice`] reports.
+//! candidates (of the combined scores); it and the alternatives are what [`Choice`] reports.
 
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
 use super::Reading;
+use super::bilstm::{CharLstm, Encoded, sentence_around};
 use super::polyphone::{PhraseDictionary, Segment};
 
 const MODEL: &[u8] = include_bytes!("../../data/polyphone_model.bin");
@@ -115,11 +130,6 @@ const RULED: &[char] = &[
     '盛', '为', '传',
 ];
 
-/// The model changes the system reading only when the best candidate beats it by at least
-/// this many perceptron units (`train_polyphone` prints the held-out accuracy at several
-/// margins; this one keeps the everyday corpus of `tests/polyphones.rs` as it was).
-pub const MARGIN: f64 = 0.0;
-
 /// Decisions less confident than this are reported as ambiguous (with
 /// [`TextConfig::ambiguity_diagnostics`](super::TextConfig::ambiguity_diagnostics)).
 pub const AMBIGUOUS: f64 = 0.8;
@@ -148,12 +158,6 @@ impl Choice {
     }
 }
 
-/// For a character with more than one reading in training, the context (all features but the
-/// bias) must favour the new reading over the system one by more than this many perceptron
-/// units: the training data samples each reading of such a character about equally, so its
-/// prior there is not its prior in running text.
-pub const CONTEXT_MARGIN: f64 = 1.0;
-
 /// Whether a phrase-dictionary word's reading is kept whatever the model says.
 const PROTECT_DICT: bool = false;
 
@@ -180,8 +184,11 @@ impl Source {
 
 /// A run as the disambiguator sees it.
 pub(crate) struct RunView<'a> {
-    /// The whole text.
+    /// The whole text (its characters width-folded).
     pub(crate) text: &'a [char],
+    /// The whole text as written (the same characters before width folding): what the
+    /// BiLSTM reads, as it was trained on.
+    pub(crate) raw: &'a [char],
     /// Index of the run's first character in `text`.
     pub(crate) run_start: usize,
     /// The run's words (the unigram segmentation).
@@ -521,14 +528,6 @@ impl Model {
     }
 
     /// The score of the context features alone: what the characters and words around say.
-    fn context_score(&self, features: &Features, candidate: &str) -> i32 {
-        features
-            .context_keys(candidate)
-            .iter()
-            .map(|&k| self.weight(k))
-            .sum()
-    }
-
     fn score(&self, features: &Features, candidate: &str) -> i32 {
         features
             .keys(candidate)
@@ -538,9 +537,31 @@ impl Model {
     }
 }
 
+/// The weight of this model's log-probabilities in a decision; the BiLSTM's
+/// ([`bilstm`](super::bilstm)) get the rest. Equal weights (a product of the two models'
+/// probabilities): on the CPP dev split, this model from 5-fold cross-validation and the
+/// BiLSTM as shipped, 97.08 and 97.37 % alone, 97.78 % together (0.3–0.7 all gave
+/// 97.6–97.8 %; `tools/polyphone/README.md`).
+const OWN_WEIGHT: f64 = 0.5;
+
+/// The log-probability a model gives a candidate it does not weigh: for this model a reading
+/// only the `pinyin` crate's data gives the character, for the BiLSTM a reading it has no
+/// class for.
+const FLOOR: f64 = -7.0;
+
+/// A candidate reading: its spelling, the reading, and this model's score if it weighs it.
+type Candidate = (String, Reading, Option<i32>);
+
 /// Decides the characters of a run that the model knows; returns the decisions where more than
-/// one reading was weighed.
-pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice> {
+/// one reading was weighed. Each candidate's score is the weighted sum of the two models'
+/// log-probabilities ([`OWN_WEIGHT`]); ties keep the system reading, then the candidate order.
+/// `sentence` caches the BiLSTM's encoding of the sentence around the run across the runs of
+/// one text.
+pub(crate) fn apply(
+    view: &RunView<'_>,
+    readings: &mut [Reading],
+    sentence: &mut Option<Encoded>,
+) -> Vec<Choice> {
     let model = Model::get();
     let mut choices = Vec::new();
     if model.keys.is_empty() {
@@ -550,6 +571,7 @@ pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice>
         .text
         .get(view.run_start..view.run_start + readings.len())
         .unwrap_or_default();
+    let unit = model.scale * TEMPERATURE;
     for (i, &c) in run.iter().enumerate() {
         if c == '儿' {
             continue;
@@ -566,59 +588,104 @@ pub(crate) fn apply(view: &RunView<'_>, readings: &mut [Reading]) -> Vec<Choice>
         let Some(features) = features(view, readings, i).filter(Features::decides) else {
             continue;
         };
-        let mut scored: Vec<(String, Reading, i32)> = candidates
+        let Some(&sys) = readings.get(i) else {
+            continue;
+        };
+        let mut scored: Vec<Candidate> = candidates
             .iter()
-            .map(|(s, r)| (s.clone(), *r, model.score(&features, s)))
+            .map(|(s, r)| (s.clone(), *r, Some(model.score(&features, s))))
             .collect();
-        if !scored.iter().any(|(s, _, _)| s == features.sys())
-            && let Some(&sys) = readings.get(i)
-        {
+        if !scored.iter().any(|(s, _, _)| s == features.sys()) {
             let s = features.sys().to_string();
             let score = model.score(&features, &s);
-            scored.push((s, sys, score));
+            scored.push((s, sys, Some(score)));
+        }
+        // More candidates, which only the BiLSTM weighs: the readings the `pinyin` crate's
+        // data gives the character, and the BiLSTM's own best reading of it here.
+        let at = view.run_start + i;
+        // The network is decoded the first time a character needs it, not before.
+        let net = (features.source != Source::Dict)
+            .then(CharLstm::get)
+            .flatten();
+        let encoded = net.and_then(|net| {
+            if !sentence.as_ref().is_some_and(|e| e.covers(at)) {
+                let (start, len) =
+                    sentence_around(view.raw, view.run_start, view.run_start + run.len());
+                *sentence = Some(net.encode(view.raw, start, len));
+            }
+            Some((net, sentence.as_ref()?))
+        });
+        let best_of_net = encoded
+            .and_then(|(net, e)| net.best(e, at))
+            .and_then(|s| Reading::parse(s).map(|r| (s, r)));
+        let extras = super::polyphone::char_readings(c)
+            .into_iter()
+            .map(|r| (r.syllable.pinyin(r.tone), r))
+            .chain(best_of_net.map(|(s, r)| (s.to_string(), r)));
+        for (s, r) in extras {
+            if !scored.iter().any(|(t, _, _)| *t == s) {
+                scored.push((s, r, None));
+            }
         }
         if scored.len() < 2 {
             continue;
         }
-        // Best first; ties keep the system reading, then the candidate order.
-        scored.sort_by(|a, b| {
-            b.2.cmp(&a.2)
-                .then_with(|| (b.0 == features.sys()).cmp(&(a.0 == features.sys())))
-        });
-        // The system reading stays unless beaten by the margin.
-        if let Some(sys_at) = scored.iter().position(|(s, _, _)| s == features.sys())
-            && let (Some(best), Some(sys)) = (scored.first(), scored.get(sys_at))
-            && best.0 != sys.0
-            && (f64::from(best.2 - sys.2) < MARGIN * model.scale
-                || (candidates.len() > 1
-                    && f64::from(
-                        model.context_score(&features, &best.0)
-                            - model.context_score(&features, &sys.0),
-                    ) <= CONTEXT_MARGIN * model.scale))
-        {
-            let sys = scored.remove(sys_at);
-            scored.insert(0, sys);
-        }
-        let Some(best) = scored.first() else { continue };
-        if let Some(r) = readings.get_mut(i) {
-            *r = best.1;
-        }
-        let unit = model.scale * TEMPERATURE;
-        let top = f64::from(best.2) / unit;
-        let exps: Vec<f64> = scored
+        // This model's log-probabilities among the candidates it weighs.
+        let own_top = scored
             .iter()
-            .map(|(_, _, s)| (f64::from(*s) / unit - top).exp())
+            .filter_map(|(_, _, s)| *s)
+            .max()
+            .map_or(0.0, f64::from);
+        let own_z: f64 = scored
+            .iter()
+            .filter_map(|(_, _, s)| *s)
+            .map(|s| ((f64::from(s) - own_top) / unit).exp())
+            .sum();
+        let own =
+            |s: Option<i32>| s.map_or(FLOOR, |s| (f64::from(s) - own_top) / unit - own_z.ln());
+        let spellings: Vec<&str> = scored.iter().map(|(s, _, _)| s.as_str()).collect();
+        // Without the BiLSTM's opinion (a phrase-dictionary word's reading), this model decides
+        // alone.
+        let (own_weight, theirs): (f64, Vec<f64>) = match encoded {
+            Some((net, e)) => (
+                OWN_WEIGHT,
+                net.log_probs(e, at, &spellings)
+                    .into_iter()
+                    .map(|l| l.unwrap_or(FLOOR))
+                    .collect(),
+            ),
+            None => (1.0, vec![0.0; scored.len()]),
+        };
+        let mut ranked: Vec<(Candidate, f64)> = scored
+            .into_iter()
+            .zip(theirs)
+            .map(|(cand, l)| {
+                let total = own_weight * own(cand.2) + (1.0 - own_weight) * l;
+                (cand, total)
+            })
             .collect();
+        // Best first; ties keep the system reading, then the candidate order (a stable sort).
+        ranked.sort_by(|a, b| {
+            b.1.total_cmp(&a.1)
+                .then_with(|| (b.0.0 == features.sys()).cmp(&(a.0.0 == features.sys())))
+        });
+        let Some(((best, best_reading, _), top)) = ranked.first() else {
+            continue;
+        };
+        if let Some(r) = readings.get_mut(i) {
+            *r = *best_reading;
+        }
+        let exps: Vec<f64> = ranked.iter().map(|(_, l)| (l - top).exp()).collect();
         let total: f64 = exps.iter().sum();
         choices.push(Choice {
             index: i,
-            reading: best.0.clone(),
+            reading: best.clone(),
             confidence: exps.first().copied().unwrap_or(1.0) / total,
-            alternatives: scored
+            alternatives: ranked
                 .iter()
                 .zip(&exps)
                 .skip(1)
-                .map(|((s, _, _), e)| (s.clone(), e / total))
+                .map(|(((s, _, _), _), e)| (s.clone(), e / total))
                 .collect(),
         });
     }

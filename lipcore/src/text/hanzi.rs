@@ -3,6 +3,7 @@
 
 use pinyin::ToPinyin;
 
+use super::bilstm::Encoded;
 use super::disambig::{self, RunView};
 use super::polyphone::{self, Context};
 use super::{
@@ -102,8 +103,10 @@ fn override_at(chars: &[char], i: usize) -> Option<(Reading, usize)> {
 }
 
 /// Reads the whole text as Hanzi.
-pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) {
+pub(crate) fn read(chars: &[char], raw: &[char], config: &TextConfig, out: &mut Output) {
     let mut i = 0;
+    // The disambiguator's BiLSTM encoding of the current sentence, shared by its runs.
+    let mut sentence = None;
     while let Some(&c) = chars.get(i) {
         if let Some((reading, after)) = override_at(chars, i) {
             // The reading the text gives the character: its own syllable, as written.
@@ -124,7 +127,7 @@ pub(crate) fn read(chars: &[char], config: &TextConfig, out: &mut Output) {
                 defaults.push(reading);
                 end += 1;
             }
-            read_run(chars, i, &defaults, config, out);
+            read_run(chars, raw, i, &defaults, config, &mut sentence, out);
             i = end;
         } else if latin::is_latin_letter(c) {
             i = latin::read(chars, i, out);
@@ -229,6 +232,7 @@ pub(crate) fn training_example(chars: &[char], target: usize) -> Option<disambig
     let r = run_readings(chars, start, &defaults, &config)?;
     let view = RunView {
         text: chars,
+        raw: chars,
         run_start: start,
         words: &r.segmentation.words,
         segments: &r.segmentation.segments,
@@ -240,9 +244,11 @@ pub(crate) fn training_example(chars: &[char], target: usize) -> Option<disambig
 /// Reads the run of readable Han characters at `start`, whose default readings are `defaults`.
 fn read_run(
     chars: &[char],
+    raw: &[char],
     start: usize,
     defaults: &[Reading],
     config: &TextConfig,
+    sentence: &mut Option<Encoded>,
     out: &mut Output,
 ) {
     let Some(run) = chars.get(start..start + defaults.len()) else {
@@ -258,12 +264,13 @@ fn read_run(
     if config.context_rules {
         let view = RunView {
             text: chars,
+            raw,
             run_start: start,
             words: &segmentation.words,
             segments: &segmentation.segments,
             defaults,
         };
-        let choices = disambig::apply(&view, &mut readings);
+        let choices = disambig::apply(&view, &mut readings, sentence);
         if config.ambiguity_diagnostics {
             for choice in choices
                 .iter()

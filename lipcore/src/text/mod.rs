@@ -65,6 +65,7 @@
 //! (`include_bytes!`, built at compile time) and read in place; no I/O, no clock; the same text
 //! and config give the same transcript.
 
+mod bilstm;
 pub mod disambig;
 pub mod english;
 pub mod erhua;
@@ -185,7 +186,7 @@ pub fn read(text: &str, config: &TextConfig) -> Result<Transcript, TextError> {
     let chars: Vec<char> = original.iter().map(|&c| normalize::fold_width(c)).collect();
     let mut out = Output::default();
     if chars.iter().any(|&c| hanzi::is_han(c)) {
-        hanzi::read(&chars, config, &mut out);
+        hanzi::read(&chars, &original, config, &mut out);
     } else {
         pinyin::read(&chars, config, &mut out)?;
     }

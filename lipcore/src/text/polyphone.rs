@@ -80,7 +80,7 @@ use crate::syllable::Syllable;
 use std::borrow::Cow;
 use std::sync::OnceLock;
 
-use pinyin::ToPinyin;
+use pinyin::{ToPinyin, ToPinyinMulti};
 
 use super::Reading;
 use super::lexicon_table::{self, ENTRY, HEADER, MAGIC};
@@ -483,6 +483,29 @@ pub(crate) fn char_default(c: char) -> Option<Reading> {
         syllable,
         tone: Some(tone),
     })
+}
+
+/// Every reading the `pinyin` crate gives character `c` (its heteronyms), in the crate's order.
+pub(crate) fn char_readings(c: char) -> Vec<Reading> {
+    let Some(multi) = c.to_pinyin_multi() else {
+        return Vec::new();
+    };
+    multi
+        .into_iter()
+        .filter_map(|p| {
+            let tone = p
+                .with_tone_num_end()
+                .chars()
+                .last()
+                .and_then(Tone::from_digit)
+                .unwrap_or(Tone::Neutral);
+            let syllable = PlainSyllable::parse(p.plain()).ok()?;
+            Some(Reading {
+                syllable,
+                tone: Some(tone),
+            })
+        })
+        .collect()
 }
 
 /// One word of a segmentation: `len` characters from `start` of the run.
