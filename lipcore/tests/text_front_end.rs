@@ -766,3 +766,29 @@ fn the_bilstm_second_opinion_and_what_it_may_not_override() {
     check("他的确很好。", "ta1 di2 que4 hen3 hao3 .");
     check("目的地还很远。", "mu4 di4 di4 hai2 hen3 yuan3 .");
 }
+
+/// Surnames read as surnames after 姓 and before a title, and not where the character is a
+/// verb or inside a word.
+#[test]
+fn surnames_before_titles_and_after_xing() {
+    let first = |text: &str, at: usize| -> String {
+        let t = read(text, &TextConfig::default()).unwrap();
+        t.syllables().nth(at).map(|s| s.pinyin.clone()).unwrap()
+    };
+    for (text, at, reading) in [
+        ("单先生是我们的老师。", 0, "shan4"),
+        ("区女士明天去广州。", 0, "ou1"),
+        ("仇先生是一位画家。", 0, "qiu2"),
+        ("曾老师讲得很好。", 0, "zeng1"),
+        ("我跟解先生一起吃饭。", 2, "xie4"),
+        ("查先生写了很多武侠小说。", 0, "zha1"),
+        ("他姓单。", 2, "shan4"),
+        ("她姓查，叫查小红。", 2, "zha1"),
+        // Not surnames: the verb 查 after 来, 单 inside 名单, 曾 with no title.
+        ("我们来查老师的作业。", 3, "cha2"),
+        ("这份名单先生看过了吗？", 3, "dan1"),
+        ("他曾经去过北京。", 1, "ceng2"),
+    ] {
+        assert_eq!(first(text, at), reading, "{text} syllable {at}");
+    }
+}

@@ -271,6 +271,7 @@ fn read_run(
             defaults,
         };
         let choices = disambig::apply(&view, &mut readings, sentence);
+        polyphone::apply_surnames(chars, start, &segmentation.segments, &mut readings);
         if config.ambiguity_diagnostics {
             for choice in choices
                 .iter()

@@ -985,6 +985,89 @@ impl<'a> Neighbourhood<'a> {
     }
 }
 
+/// Surnames whose reading is not the character's everyday one (单 shàn, 曾 zēng, 区 ōu, …),
+/// each with its surname reading, and whether the character is also a common verb (查, 解,
+/// 盖, …), which asks for more context before a title ([`apply_surnames`]).
+const SURNAMES: &[(char, &str, Tone, bool)] = &[
+    ('单', "shan", Tone::Fourth, false),
+    ('区', "ou", Tone::First, false),
+    ('仇', "qiu", Tone::Second, false),
+    ('曾', "zeng", Tone::First, false),
+    ('朴', "piao", Tone::Second, false),
+    ('缪', "miao", Tone::Fourth, false),
+    ('覃', "qin", Tone::Second, false),
+    ('翟', "zhai", Tone::Second, false),
+    ('繁', "po", Tone::Second, false),
+    ('秘', "bi", Tone::Fourth, false),
+    ('华', "hua", Tone::Fourth, false),
+    ('纪', "ji", Tone::Third, false),
+    ('牟', "mou", Tone::Second, false),
+    ('隗', "wei", Tone::Third, false),
+    ('乜', "nie", Tone::Fourth, false),
+    ('查', "zha", Tone::First, true),
+    ('解', "xie", Tone::Fourth, true),
+    ('盖', "ge", Tone::Third, true),
+    ('种', "chong", Tone::Second, true),
+    ('过', "guo", Tone::First, true),
+    ('任', "ren", Tone::Second, true),
+    ('召', "shao", Tone::Fourth, true),
+    ('宁', "ning", Tone::Fourth, true),
+    ('折', "she", Tone::Second, true),
+];
+
+/// Titles and forms of address that follow a surname: 曾先生, 单老师, 区女士.
+const TITLES: &[&str] = &[
+    "先生", "女士", "小姐", "太太", "同学", "师傅", "老师", "教授", "博士", "医生", "律师", "经理",
+    "主任", "院长", "校长", "局长", "部长", "总统", "总理", "书记", "阿姨", "叔叔",
+];
+
+/// What may come before a surname that is also a verb, for it to be read as the surname before
+/// a title: the start of the run (after punctuation or at the text's start), or a word that
+/// introduces a person (和查先生, 是解老师, 请查先生来).
+const BEFORE_PERSON: &[char] = &[
+    '和', '跟', '与', '同', '向', '对', '给', '请', '问', '让', '被', '叫', '是', '找', '见', '由',
+];
+
+/// Reads a surname as a surname where the text says it is one: after 姓 (他姓单, 姓曾的), and
+/// before a title (曾先生, 单老师) when the character stands alone (not inside a longer word of
+/// the segmentation: 名单先生 keeps dān). A surname that is also a verb needs the start of the
+/// run or a word of [`BEFORE_PERSON`] before it as well (查先生写了… zhā, but 来查老师的作业
+/// chá). Applied after the disambiguator: both learned models read these as the everyday
+/// character (CPP's sentences name people by their full names, rarely by surname and title).
+pub(crate) fn apply_surnames(
+    text: &[char],
+    run_start: usize,
+    segments: &[Segment],
+    readings: &mut [Reading],
+) {
+    for seg in segments.iter().filter(|s| s.len == 1) {
+        let at = run_start + seg.start;
+        let Some(&(_, spelling, tone, verb)) = text
+            .get(at)
+            .and_then(|c| SURNAMES.iter().find(|(s, ..)| s == c))
+        else {
+            continue;
+        };
+        let prev = at.checked_sub(1).and_then(|p| text.get(p)).copied();
+        let after_xing = prev == Some('姓');
+        let before_title = TITLES.iter().any(|t| {
+            let t: Vec<char> = t.chars().collect();
+            text.get(at + 1..at + 1 + t.len()) == Some(t.as_slice())
+        });
+        let person_context =
+            !verb || seg.start == 0 || prev.is_some_and(|p| BEFORE_PERSON.contains(&p));
+        if (after_xing || (before_title && person_context))
+            && let (Some(r), Ok(syllable)) =
+                (readings.get_mut(seg.start), PlainSyllable::parse(spelling))
+        {
+            *r = Reading {
+                syllable,
+                tone: Some(tone),
+            };
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
