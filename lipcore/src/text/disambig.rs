@@ -1,6 +1,6 @@
 //! A learned polyphone disambiguator: an averaged perceptron over the context of each
 //! polyphonic character, with a character BiLSTM's second opinion, applied after the dictionary
-//! and the context rules of [`polyphone`].
+//! and the context rules of [`polyphone`](super::polyphone).
 //!
 //! # What it decides
 //! For each character the model knows (the characters of its training data with more than one
@@ -30,14 +30,14 @@
 //!
 //! # A second opinion
 //! The perceptron learns from CPP's development split (9,900 sentences, about 16 per
-//! character). g2pM's character BiLSTM ([`bilstm`](super::bilstm)) learned from its training
+//! character). g2pM's character BiLSTM (`text::bilstm`, private) learned from its training
 //! split (79,000) and misses other sentences: of the dev split's lines, the two models miss 288
 //! and 261, only 98 of them both. Each candidate's score is the mean of the two models'
-//! log-probabilities (this model's softmax at [`TEMPERATURE`] over its own candidates, the
+//! log-probabilities (this model's softmax at `TEMPERATURE` over its own candidates, the
 //! BiLSTM's over all the candidates; a model that does not weigh a candidate gives it
-//! [`FLOOR`]). The candidates are this model's, the readings the `pinyin` crate's data gives
+//! `FLOOR`). The candidates are this model's, the readings the `pinyin` crate's data gives
 //! the character, and the BiLSTM's own best reading there. Two exceptions keep this model
-//! alone: the characters of [`RULED`] (the context rules decide them), and a reading from a
+//! alone: the characters of `RULED` (the context rules decide them), and a reading from a
 //! phrase-dictionary word (的确 dí, 目的地 dì: CPP's sample reads 的 only as de, and the
 //! BiLSTM is sure of it).
 //!
@@ -59,7 +59,7 @@
 //! in `data/LICENSE-phrase-readings.txt`): sorted 32-bit hashes of (phrase, place, reading),
 //! binary-searched in place.
 //!
-//! The BiLSTM's weights are `data/g2pm_bilstm.bin` (see [`bilstm`](super::bilstm)).
+//! The BiLSTM's weights are `data/g2pm_bilstm.bin` (see `text::bilstm`).
 //!
 //! The confidence of a decision is the softmax probability of the chosen candidate over all
 //! candidates (of the combined scores); it and the alternatives are what [`Choice`] reports.
@@ -538,7 +538,7 @@ impl Model {
 }
 
 /// The weight of this model's log-probabilities in a decision; the BiLSTM's
-/// ([`bilstm`](super::bilstm)) get the rest. Equal weights (a product of the two models'
+/// (`text::bilstm`, private) get the rest. Equal weights (a product of the two models'
 /// probabilities): on the CPP dev split, this model from 5-fold cross-validation and the
 /// BiLSTM as shipped, 97.08 and 97.37 % alone, 97.78 % together (0.3–0.7 all gave
 /// 97.6–97.8 %; `tools/polyphone/README.md`).

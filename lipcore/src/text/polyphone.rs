@@ -68,6 +68,9 @@
 //! | 削 剥 嚼 系 盛 | free and followed by a syllable: the reading of the character as a verb of its own (削 xiāo, 剥 bāo, 嚼 jiáo, 系 jì, 盛 chéng, the last not after a degree word); in compounds the dictionary or the default reads them (削减 xuē, 盛开 shèng) |
 //! | X一X, X了X | the second X reads like the first (数一数, 想了想) |
 //!
+//! After the disambiguator, `apply_surnames` reads 24 surnames as surnames after 姓 and
+//! before a title (曾先生 zēng, 单老师 shàn), which neither learned model reads so.
+//!
 //! The rules are grammatical, not lexical: each names the construction it reads, and none is
 //! keyed to a particular sentence. With the unigram segmentation, the 地 rule lost its
 //! stand-in for segmentation (it fired only with two characters before it in the run) and its
