@@ -15,8 +15,9 @@
 //! `data/LICENSE-g2pm-bilstm.txt`. Embedded with `include_bytes!`, decoded into `f32` arrays
 //! the first time a sentence needs it (not at start-up: text without a polyphone the model
 //! decides never touches it), the weight matrices transposed so that every step is a run of
-//! contiguous multiply–adds. Arithmetic is `f32` in a fixed order: the same sentence gives
-//! the same bits.
+//! contiguous multiply–adds; each character's input projection is computed the first time it
+//! is read and kept. Arithmetic is `f32` in a fixed order: the same sentence gives the same
+//! bits.
 
 use std::sync::OnceLock;
 
@@ -84,7 +85,7 @@ fn u32_at(b: &[u8], at: usize) -> Option<usize> {
     Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?) as usize)
 }
 
-/// `rows × cols` little-endian `f32`s from `data` at `*at`, advancing it.
+/// `n` little-endian `f32`s from `data` at `*at`, advancing it.
 fn floats(data: &[u8], at: &mut usize, n: usize) -> Option<Vec<f32>> {
     let bytes = data.get(*at..*at + 4 * n)?;
     *at += 4 * n;

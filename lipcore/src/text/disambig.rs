@@ -32,7 +32,7 @@
 //! The perceptron learns from CPP's development split (9,900 sentences, about 16 per
 //! character). g2pM's character BiLSTM (`text::bilstm`, private) learned from its training
 //! split (79,000) and misses other sentences: of the dev split's lines, the two models miss 288
-//! and 261, only 98 of them both. Each candidate's score is the mean of the two models'
+//! and 259, only 98 of them both. Each candidate's score is the mean of the two models'
 //! log-probabilities (this model's softmax at `TEMPERATURE` over its own candidates, the
 //! BiLSTM's over all the candidates; a model that does not weigh a candidate gives it
 //! `FLOOR`). The candidates are this model's, the readings the `pinyin` crate's data gives
@@ -527,7 +527,7 @@ impl Model {
         0
     }
 
-    /// The score of the context features alone: what the characters and words around say.
+    /// The score of `candidate`: the sum of its features' weights (perceptron units × scale).
     fn score(&self, features: &Features, candidate: &str) -> i32 {
         features
             .keys(candidate)
@@ -539,9 +539,10 @@ impl Model {
 
 /// The weight of this model's log-probabilities in a decision; the BiLSTM's
 /// (`text::bilstm`, private) get the rest. Equal weights (a product of the two models'
-/// probabilities): on the CPP dev split, this model from 5-fold cross-validation and the
-/// BiLSTM as shipped, 97.08 and 97.37 % alone, 97.78 % together (0.3–0.7 all gave
-/// 97.6–97.8 %; `tools/polyphone/README.md`).
+/// probabilities), the best on the training part's folds: on the CPP dev split, this model
+/// from 5-fold cross-validation and the BiLSTM as shipped read 97.08 and 97.37 % alone, 97.79 %
+/// together, and every weight from 0.3 to 0.7 gave 97.6–97.8 % (`tools/polyphone/ensemble.py`,
+/// with CC-CEDICT's candidates; the whole front end with its own, 97.60 %).
 const OWN_WEIGHT: f64 = 0.5;
 
 /// The log-probability a model gives a candidate it does not weigh: for this model a reading
