@@ -219,20 +219,19 @@ fn update_margin() -> f64 {
         .unwrap_or(UPDATE_MARGIN)
 }
 
-/// The model-alone decision rule this example scores (`lipcore` itself now weighs the
-/// perceptron against the BiLSTM, see `disambig.rs`): the system reading stays unless the best
-/// candidate beats it by `MARGIN` perceptron units, and, for a character with more than one
-/// training reading, unless the context (all features but the bias) favours it by more than
-/// `CONTEXT_MARGIN`.
+/// The model-alone decision rule this example scores (`lipcore` itself weighs the perceptron
+/// against the BiLSTM, and uses this rule only where the perceptron decides alone, see
+/// `disambig.rs`): the system reading stays unless the best candidate beats it by `MARGIN`
+/// perceptron units, and, for a character with more than one training reading, unless the
+/// context (all features but the bias) favours it by more than `disambig::CONTEXT_MARGIN`.
 const MARGIN: f64 = 0.0;
-const CONTEXT_MARGIN: f64 = 1.0;
 
-/// `CONTEXT_MARGIN`, or `CM` in the environment (for cross-validation).
+/// `disambig::CONTEXT_MARGIN`, or `CM` in the environment (for cross-validation).
 fn context_margin() -> f64 {
     std::env::var("CM")
         .ok()
         .and_then(|e| e.parse().ok())
-        .unwrap_or(CONTEXT_MARGIN)
+        .unwrap_or(lipcore::text::disambig::CONTEXT_MARGIN)
 }
 
 fn epochs_setting() -> usize {

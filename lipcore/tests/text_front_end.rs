@@ -756,7 +756,8 @@ fn benchmark_passage_reads_cleanly() {
 
 /// The BiLSTM's second opinion: the surname 缪 (miào), which the perceptron alone read miù
 /// (stop 31); and the phrase dictionary's words stay the perceptron's, though the BiLSTM, from
-/// CPP's sample where 的 is only ever de, is sure of de5 in each.
+/// CPP's sample where 的 is only ever de, is sure of de5 in each, and the perceptron alone keeps
+/// its old rule there.
 #[test]
 fn the_bilstm_second_opinion_and_what_it_may_not_override() {
     check(
@@ -765,6 +766,12 @@ fn the_bilstm_second_opinion_and_what_it_may_not_override() {
     );
     check("他的确很好。", "ta1 di2 que4 hen3 hao3 .");
     check("目的地还很远。", "mu4 di4 di4 hai2 hen3 yuan3 .");
+    // Where the perceptron decides alone it keeps its context-margin rule: the bias of CPP's
+    // balanced sample says chā, the context does not.
+    check(
+        "他的成绩比我差一点。",
+        "ta1 de5 cheng2 ji4 bi3 wo3 cha4 yi4 dian3 .",
+    );
 }
 
 /// Surnames read as surnames after 姓 and before a title, and not where the character is a

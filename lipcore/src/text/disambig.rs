@@ -45,7 +45,7 @@
 //! On the CPP benchmark's dev split (the marked polyphone of each sentence, toneful), the whole
 //! front end in 5-fold cross-validation (this model trained on four fifths, the BiLSTM as
 //! shipped: it never saw dev sentences in training, though g2pM's authors chose its checkpoint
-//! on dev): **97.60 %** (toneless 98.85 %), against 97.05 % (98.56 %) for this model alone;
+//! on dev): **97.62 %** (toneless 98.86 %), against 97.05 % (98.56 %) for this model alone;
 //! the BiLSTM alone reads 97.37 %. The shipped model is trained on all of dev
 //! (`tools/polyphone/README.md` has the figures and what was tried).
 //!
@@ -157,6 +157,13 @@ impl Choice {
         )
     }
 }
+
+/// For a character with more than one reading in training, when this model decides alone (a
+/// phrase-dictionary word's reading), the context (all features but the bias) must favour the
+/// new reading over the system one by more than this many perceptron units: the training data
+/// samples each reading of such a character about equally, so its prior there is not its prior
+/// in running text.
+pub const CONTEXT_MARGIN: f64 = 1.0;
 
 /// Whether a phrase-dictionary word's reading is kept whatever the model says.
 const PROTECT_DICT: bool = false;
@@ -527,6 +534,15 @@ impl Model {
         0
     }
 
+    /// The score of the context features alone: what the characters and words around say.
+    fn context_score(&self, features: &Features, candidate: &str) -> i32 {
+        features
+            .context_keys(candidate)
+            .iter()
+            .map(|&k| self.weight(k))
+            .sum()
+    }
+
     /// The score of `candidate`: the sum of its features' weights (perceptron units × scale).
     fn score(&self, features: &Features, candidate: &str) -> i32 {
         features
@@ -542,7 +558,7 @@ impl Model {
 /// probabilities), the best on the training part's folds: on the CPP dev split, this model
 /// from 5-fold cross-validation and the BiLSTM as shipped read 97.08 and 97.37 % alone, 97.79 %
 /// together, and every weight from 0.3 to 0.7 gave 97.6–97.8 % (`tools/polyphone/ensemble.py`,
-/// with CC-CEDICT's candidates; the whole front end with its own, 97.60 %).
+/// with CC-CEDICT's candidates; the whole front end with its own, 97.62 %).
 const OWN_WEIGHT: f64 = 0.5;
 
 /// The log-probability a model gives a candidate it does not weigh: for this model a reading
@@ -670,6 +686,21 @@ pub(crate) fn apply(
             b.1.total_cmp(&a.1)
                 .then_with(|| (b.0.0 == features.sys()).cmp(&(a.0.0 == features.sys())))
         });
+        // Alone, this model keeps its old rule: for a character with more than one training
+        // reading, the context (all features but the bias) must favour the best over the
+        // system reading by more than CONTEXT_MARGIN (比我差一点 chà, where the bias says chā).
+        if own_weight == 1.0
+            && candidates.len() > 1
+            && let Some(sys_at) = ranked.iter().position(|(c, _)| c.0 == features.sys())
+            && let (Some((best, _)), Some((sys, _))) = (ranked.first(), ranked.get(sys_at))
+            && best.0 != sys.0
+            && f64::from(
+                model.context_score(&features, &best.0) - model.context_score(&features, &sys.0),
+            ) <= CONTEXT_MARGIN * model.scale
+        {
+            let sys = ranked.remove(sys_at);
+            ranked.insert(0, sys);
+        }
         let Some(((best, best_reading, _), top)) = ranked.first() else {
             continue;
         };
