@@ -120,14 +120,41 @@ fn accumulate(acc: &mut [f32], x: &[f32], m: &[f32]) {
     }
 }
 
-fn sigmoid(x: f32) -> f32 {
-    1.0 / (1.0 + (-x).exp())
+/// `e^x` in plain `f32` arithmetic (Cephes' `expf`: `2^n · e^r` with `n = round(x / ln 2)`,
+/// `e^r` by a polynomial; within 2 ulp of `f32::exp`), so that a loop of it vectorises; the
+/// library's `expf` is a call per value, and the gates' exponentials were the reader's largest
+/// cost. `x` is clamped to ±87, where `e^x` is still a normal `f32`.
+fn exp(x: f32) -> f32 {
+    // Adding and subtracting 1.5 · 2^23 rounds to the nearest integer.
+    const ROUND: f32 = 12_582_912.0;
+    // The exponent's bits come from the same rounding trick below, not an `as` cast (whose
+    // saturation keeps the loop scalar).
+    let x = x.clamp(-87.0, 87.0);
+    let n = (x * std::f32::consts::LOG2_E + ROUND) - ROUND;
+    // ln 2 in two parts, so that r = x − n ln 2 keeps its low bits.
+    let r = x - n * 0.693_359_4 + n * 2.121_944_4e-4;
+    let p = 1.987_569_2e-4_f32;
+    let p = p * r + 1.398_2e-3;
+    let p = p * r + 8.333_452e-3;
+    let p = p * r + 4.166_579_6e-2;
+    let p = p * r + 0.166_666_65;
+    let p = p * r + 0.5;
+    let y = p * r * r + r + 1.0;
+    // 2^n from the exponent bits: n + 127 (in 1…253 here) is the low mantissa bits of
+    // 1.5 · 2^23 + n + 127.
+    let biased = (n + (127.0 + ROUND))
+        .to_bits()
+        .wrapping_sub(ROUND.to_bits());
+    y * f32::from_bits(biased << 23)
 }
 
-/// tanh through `exp` (`1 − 2 / (e^{2x} + 1)`, within 1e-7 of `f32::tanh`, which costs three
-/// times as much: it was a third of the reader's time).
+fn sigmoid(x: f32) -> f32 {
+    1.0 / (1.0 + exp(-x))
+}
+
+/// tanh through `exp` (`1 − 2 / (e^{2x} + 1)`; `f32::tanh` cost three times as much).
 fn tanh(x: f32) -> f32 {
-    1.0 - 2.0 / ((2.0 * x).exp() + 1.0)
+    1.0 - 2.0 / (exp(2.0 * x) + 1.0)
 }
 
 impl CharLstm {
@@ -269,19 +296,24 @@ impl CharLstm {
                 None => gates.copy_from_slice(&dir.bias),
             }
             accumulate(&mut gates, &state, &dir.whh_t);
-            let (i_f, g_o) = gates.split_at(2 * h);
+            // Gates i, f, g, o (PyTorch's order); each loop runs over H contiguous values.
+            let (i_f, g_o) = gates.split_at_mut(2 * h);
+            let (gg, og) = g_o.split_at_mut(h);
+            for v in i_f.iter_mut() {
+                *v = sigmoid(*v);
+            }
+            for v in og.iter_mut() {
+                *v = sigmoid(*v);
+            }
+            for v in gg.iter_mut() {
+                *v = tanh(*v);
+            }
             let (ig, fg) = i_f.split_at(h);
-            let (gg, og) = g_o.split_at(h);
-            for k in 0..h {
-                let (Some(&i), Some(&f), Some(&g), Some(&o)) =
-                    (ig.get(k), fg.get(k), gg.get(k), og.get(k))
-                else {
-                    continue;
-                };
-                if let (Some(c), Some(s)) = (cell.get_mut(k), state.get_mut(k)) {
-                    *c = sigmoid(f) * *c + sigmoid(i) * tanh(g);
-                    *s = sigmoid(o) * tanh(*c);
-                }
+            for (((c, &i), &f), &g) in cell.iter_mut().zip(ig).zip(fg.iter()).zip(gg.iter()) {
+                *c = f * *c + i * g;
+            }
+            for ((s, &c), &o) in state.iter_mut().zip(&cell).zip(og.iter()) {
+                *s = o * tanh(c);
             }
             // Characters are tokens 1..n-1; character t-1's slot.
             if (1..n - 1).contains(&t)
@@ -438,6 +470,24 @@ mod tests {
         let long: Vec<char> = std::iter::repeat_n('甲', 2000).collect();
         let (s, l) = sentence_around(&long, 1000, 1002);
         assert!(l <= MAX_SENTENCE && s <= 1000 && s + l >= 1002);
+    }
+
+    #[test]
+    fn exp_is_within_two_ulp_of_the_library_and_clamps() {
+        let mut x = -87.0f32;
+        while x <= 87.0 {
+            let (a, b) = (exp(x), x.exp());
+            assert!(
+                (a - b).abs() <= 2.5 * f32::EPSILON * b,
+                "exp({x}) = {a}, library {b}"
+            );
+            x += 0.013;
+        }
+        assert_eq!(exp(0.0), 1.0);
+        assert!(exp(-1e4) > 0.0 && exp(1e4).is_finite());
+        assert!(exp(f32::NEG_INFINITY) > 0.0 && exp(f32::INFINITY).is_finite());
+        assert!((sigmoid(0.0) - 0.5).abs() < 1e-7 && (tanh(0.0)).abs() < 1e-7);
+        assert!((tanh(0.5) - 0.5f32.tanh()).abs() < 1e-6 && (tanh(-20.0) + 1.0).abs() < 1e-6);
     }
 
     #[test]
