@@ -1,4 +1,4 @@
-//! Boundary candidates: gaps, valleys, voicing changes and evenly spaced fallbacks.
+//! Boundary candidates: gaps, valleys, voicing changes, evenly spaced fallbacks and splits.
 
 use super::SegmentationConfig;
 use super::features::{Features, percentile};
@@ -23,6 +23,9 @@ pub(super) enum Evidence {
     SonorantFall,
     /// No evidence: a fallback position.
     Fallback,
+    /// No evidence: the middle of a stretch between two candidates, for a syllable the audio
+    /// hides there (a weak initial under noise); using it costs something.
+    Split,
 }
 
 /// A place a syllable boundary may go.
@@ -154,7 +157,42 @@ pub(super) fn candidates(
     out.extend(fallbacks);
     out.extend(sonorant);
     out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    let splits = splits(&out, time(map.start), time(map.end), mean_s, config);
+    out.extend(splits);
+    out.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
     out
+}
+
+/// A split candidate in the middle of every stretch between neighbouring candidates (and the
+/// speech's edges) at least [`SegmentationConfig::split_min_fraction`] mean syllables long:
+/// where the audio shows no boundary but a syllable may still end, as when a weak initial
+/// sinks under noise and two syllables share one visible nucleus. Using one costs
+/// [`SegmentationConfig::split_cost`]; swallowing one costs nothing.
+fn splits(
+    out: &[Candidate],
+    start_s: f64,
+    end_s: f64,
+    mean_s: f64,
+    config: &SegmentationConfig,
+) -> Vec<Candidate> {
+    let min_s = config.split_min_fraction * mean_s;
+    let mut splits = Vec::new();
+    let mut previous = start_s;
+    let bounds = out
+        .iter()
+        .map(|c| (c.end_s.min(c.coda_end_s), c.gap_end_s.max(c.coda_end_s)))
+        .chain(std::iter::once((end_s, end_s)));
+    for (end_s, restart_s) in bounds {
+        if end_s - previous >= min_s {
+            splits.push(Candidate::at(
+                0.5 * (previous + end_s),
+                Evidence::Split,
+                0.0,
+            ));
+        }
+        previous = previous.max(restart_s);
+    }
+    splits
 }
 
 /// Where a nasal or liquid onset (m n l r) may begin between two vowels without a valley of

@@ -79,6 +79,13 @@
 //!    - every voiceless break between two voiced nuclei (a voiceless initial), placed where
 //!      the voicing stops, where no gap or valley already marks it;
 //!    - evenly spaced fallbacks in stretches with none, so any syllable count can be placed;
+//!    - a split in the middle of every stretch between candidates
+//!      [`SegmentationConfig::split_min_fraction`] mean syllables long or longer, which costs
+//!      [`SegmentationConfig::split_cost`] to use: where a weak initial sinks under noise, two
+//!      syllables share one visible nucleus, and without a place between them the programme
+//!      would push the phrase's last syllables across its pause into the next phrase and
+//!      shift every syllable after by one (SPPAS `f2_P7` in white noise at 10 dB,
+//!      `examples/timing_real.rs`: its phrase onsets' p90 495 → 40 ms);
 //!    - for a nasal or liquid onset (m n l r) between vowels, which in fast speech often
 //!      leaves no valley of the low band (a nasal murmur is as loud there as the vowel), the
 //!      steepest point of a fall of the high band against the low band
@@ -119,12 +126,14 @@
 //!   the speech map read the low band's SNR, [`Features::level_db`]: a few of the set's clips
 //!   carry a steady noise floor within 30 dB of the speech).
 //! - The same 481 syllables degraded (`tests/timing_robustness.rs`, generated in the test):
-//!   white noise at 20 / 10 / 5 dB SNR 5.5 / 19, 3.9 / 24, 4.1 / 73 ms; pink 3.0 / 15,
-//!   3.6 / 20, 4.0 / 45 ms (white at 5 dB 4.1 / 78 ms before a weak syllable between two
+//!   white noise at 20 / 10 / 5 dB SNR 5.5 / 19, 3.9 / 24, 4.0 / 64 ms; pink 3.0 / 15,
+//!   3.6 / 20, 4.0 / 40 ms (at 5 dB white 4.1 / 73 and pink 4.0 / 45 ms before the split
+//!   candidates; white at 5 dB 4.1 / 78 ms before a weak syllable between two
 //!   closures was kept under steady noise, `speech::inside_phrases`, 65 ms before a pause
 //!   inside a word cost more, [`SegmentationConfig::within_word_pause_cost`]); babble
 //!   (four or five other clips of the set summed) 4.2 / 29, 6.0 / 46, 64 / 288 ms (69 / 286
-//!   before that cost); a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 77 ms, 0.8 s
+//!   before that cost); a room of RT60 0.3 s 19 / 62 ms, 0.5 s 23 / 78 ms (77 before the
+//!   splits), 0.8 s
 //!   27 / 105 ms (23 / 78 and 27 / 112 ms before a quiet tail after the speech was cut,
 //!   `speech::without_quiet_tails`); telephone band at 8 kHz 5.0 / 16 ms; a breath or
 //!   clicks before the first syllable 4.5 / 9.3 and 4.4 / 9.4 ms (no syllable placed in them); a −18 → 0 dB level
@@ -192,10 +201,15 @@
 //!   10–15 dB under the speech, these are quiet. `SP01_001` (every syllable scored) in white
 //!   noise at 15 and 10 dB SNR: 18.5 / 37 and 11.5 / 34 ms; in pink noise 18.5 / 59 and
 //!   18.5 / 47 ms. The SPPAS passages' phrase starts (white and pink noise at 15 dB, then at
-//!   10 dB): 5.8 / 11, 5.0 / 43, 5.0 / 890 and 5.0 / 30 ms, 1, 2, 5 and 1 of 33 more than
-//!   100 ms off; ends 9.1 / 66, 10 / 63, 15 / 312 and 12 / 46 ms (5.8 / 25, 10 / 890 and 2,
-//!   6 off, ends 9.6 / 78 and 23 / 312 ms before a pause inside a word cost more,
-//!   [`SegmentationConfig::within_word_pause_cost`]). Two changes made the rest:
+//!   10 dB): 5.0 / 10, 5.0 / 15, 5.0 / 50 and 5.0 / 30 ms; ends 8.0 / 55, 10 / 51,
+//!   15 / 46 and 10 / 37 ms. Before the split candidates
+//!   ([`SegmentationConfig::split_min_fraction`]) the starts were 5.8 / 11, 5.0 / 43,
+//!   5.0 / 890 and 5.0 / 30 ms, 1, 2, 5 and 1 of 33 more than 100 ms off, and the ends
+//!   9.1 / 66, 10 / 63, 15 / 312 and 12 / 46 ms: in `f2_P7` and `f5_P9` a weak initial under
+//!   the noise left a phrase one boundary short, and its last syllables were pushed across
+//!   the pause (SP01_001 and the clean clips do not move). Before that, 5.8 / 25, 10 / 890
+//!   and 2, 6 off, ends 9.6 / 78 and 23 / 312 ms before a pause inside a word cost more
+//!   ([`SegmentationConfig::within_word_pause_cost`]). Two changes made the rest:
 //!   - The speech map reads the low band's SNR where steady noise lies within 30 dB of the
 //!     speech ([`Features::level_db`]). Before, white noise hid weak vowels from the whole
 //!     band's energy: `SP01_001`'s creaky last syllable at 10 dB stood 2–8 dB over the
@@ -259,7 +273,8 @@
 //!   corpora give transcripts): the pauses are found where they are, but which syllable
 //!   ends each phrase is the duration prior's and the candidates' to decide, and both are
 //!   weak there: a phrase's long last syllable read as two, a slow phrase given too few
-//!   syllables, and the shift ran on. Phrase starts 25 / 750 ms, ends 42 / 815 ms (250 / 1103
+//!   syllables, and the shift ran on. Phrase starts 21 / 800 ms, ends 42 / 400 ms (25 / 750
+//!   and 42 / 815 ms before the split candidates; 250 / 1103
 //!   and 205 / 815 ms before a pause inside a word cost more,
 //!   [`SegmentationConfig::within_word_pause_cost`]); telephone band 55 / 610 ms, and with
 //!   white or pink noise at 15 dB 40 / 1135 and 40 / 1160 ms. With the commas: 7.9 / 75 ms.
@@ -431,6 +446,16 @@ pub struct SegmentationConfig {
     pub max_duration_factor: f64,
     /// Fallback candidates are spaced at this fraction of the mean syllable duration.
     pub fallback_spacing_fraction: f64,
+    /// A stretch between two neighbouring candidates at least this fraction of the mean
+    /// syllable duration long gets a split candidate at its middle: a place for a boundary
+    /// the audio hides there (a weak initial under noise), so that a phrase whose syllables
+    /// outnumber its visible boundaries is not pushed across its pause into the next one.
+    /// Set on the real development clips in noise (`examples/timing_real.rs`); 0.6–0.8 give
+    /// the same figures, 1.0 loses part of the gain.
+    pub split_min_fraction: f64,
+    /// What a boundary at a split candidate costs (it has no evidence). 1–3 give the same
+    /// development figures.
+    pub split_cost: f64,
     /// A boundary may be placed this fraction of the syllable count away from where the mean
     /// rate puts it (the programme's band) …
     pub band_fraction: f64,
@@ -540,6 +565,8 @@ impl Default for SegmentationConfig {
             min_duration_fraction: 0.2,
             max_duration_factor: 3.5,
             fallback_spacing_fraction: 0.75,
+            split_min_fraction: 0.8,
+            split_cost: 2.0,
             band_fraction: 0.25,
             band_min_syllables: 12.0,
             band_max_syllables: 40.0,
@@ -578,6 +605,7 @@ impl SegmentationConfig {
             ("min_duration_fraction", self.min_duration_fraction),
             ("max_duration_factor", self.max_duration_factor),
             ("fallback_spacing_fraction", self.fallback_spacing_fraction),
+            ("split_min_fraction", self.split_min_fraction),
             ("band_fraction", self.band_fraction),
             ("band_min_syllables", self.band_min_syllables),
             ("band_max_syllables", self.band_max_syllables),
@@ -604,6 +632,7 @@ impl SegmentationConfig {
             ("missing_pause_cost", self.missing_pause_cost),
             ("unexpected_pause_cost", self.unexpected_pause_cost),
             ("within_word_pause_cost", self.within_word_pause_cost),
+            ("split_cost", self.split_cost),
             ("min_voiced_s", self.min_voiced_s),
             ("attach_s", self.attach_s),
             ("floor_bias_db", self.floor_bias_db),
@@ -741,6 +770,11 @@ fn placement(
         }
         (_, true) => (false, config.missing_pause_cost),
         (_, false) => (false, 0.0),
+    };
+    let cost = if c.evidence == Evidence::Split {
+        cost + config.split_cost
+    } else {
+        cost
     };
     Placement {
         end_s,
@@ -1273,6 +1307,45 @@ mod tests {
             0.15 + (2.0 * std::f64::consts::PI * 3.0 * t).sin().abs()
         });
         assert!(!analyze(&fluctuating, &config).steady_noise);
+    }
+
+    /// A phrase with one boundary fewer in the audio than its text needs (two syllables in
+    /// one long vowel, as when a weak initial sinks under noise) keeps its syllables before
+    /// its comma: a split candidate in the long vowel takes the missing boundary, where
+    /// before the phrase's last syllable was pushed across the pause into the next phrase
+    /// (SPPAS `f2_P7` in noise, `examples/timing_real.rs`).
+    #[test]
+    fn a_phrase_one_boundary_short_keeps_its_syllables_before_its_pause() {
+        let syllables = [
+            (0.5, 0.7, 0.0),
+            (0.76, 1.06, 0.0),
+            (1.56, 1.76, 0.0),
+            (1.82, 2.02, 0.0),
+        ];
+        let audio = quiet_recording(&syllables, &[], -50.0, 2.5);
+        let mut text = vec![plan(false); 5];
+        text[2].pause_after = true;
+        let run = |config: &SegmentationConfig| segment(&audio, &text, config).unwrap();
+        let seg = run(&SegmentationConfig::default());
+        assert!(seg.missing_pauses.is_empty(), "{seg:?}");
+        let (end, start) = (seg.spans[2].1, seg.spans[3].0);
+        assert!(
+            (end - 1.06).abs() < 0.03 && (start - 1.56).abs() < 0.03,
+            "the comma's pause is 1.06–1.56 s, the programme put it at {end:.3}–{start:.3} s"
+        );
+        // The long vowel is shared, not given to one syllable.
+        let (a, b) = (seg.spans[1], seg.spans[2]);
+        assert!(a.1 - a.0 > 0.08 && b.1 - b.0 > 0.08, "{a:?} {b:?}");
+        // Without splits the same audio shifts the phrase (the failure this guards).
+        let without = SegmentationConfig {
+            split_min_fraction: 100.0,
+            ..SegmentationConfig::default()
+        };
+        let shifted = run(&without);
+        assert!(
+            (shifted.spans[3].0 - 1.56).abs() > 0.1 || !shifted.missing_pauses.is_empty(),
+            "{shifted:?}"
+        );
     }
 
     /// A quiet recording: [`Voices`] of ten harmonics over a steady noise floor `floor_db`
