@@ -474,9 +474,21 @@ impl PhraseDictionary {
 /// A character's default reading from the `pinyin` crate (its first reading), or `None` if the
 /// crate has none.
 pub(crate) fn char_default(c: char) -> Option<Reading> {
-    let p = c.to_pinyin()?;
-    let numbered = p.with_tone_num_end();
-    let tone = numbered
+    c.to_pinyin().and_then(reading_of)
+}
+
+/// Every reading the `pinyin` crate gives character `c` (its heteronyms), in the crate's order.
+pub(crate) fn char_readings(c: char) -> Vec<Reading> {
+    let Some(multi) = c.to_pinyin_multi() else {
+        return Vec::new();
+    };
+    multi.into_iter().filter_map(reading_of).collect()
+}
+
+/// One of the `pinyin` crate's readings as ours (no tone digit: the neutral tone).
+fn reading_of(p: pinyin::Pinyin) -> Option<Reading> {
+    let tone = p
+        .with_tone_num_end()
         .chars()
         .last()
         .and_then(Tone::from_digit)
@@ -486,29 +498,6 @@ pub(crate) fn char_default(c: char) -> Option<Reading> {
         syllable,
         tone: Some(tone),
     })
-}
-
-/// Every reading the `pinyin` crate gives character `c` (its heteronyms), in the crate's order.
-pub(crate) fn char_readings(c: char) -> Vec<Reading> {
-    let Some(multi) = c.to_pinyin_multi() else {
-        return Vec::new();
-    };
-    multi
-        .into_iter()
-        .filter_map(|p| {
-            let tone = p
-                .with_tone_num_end()
-                .chars()
-                .last()
-                .and_then(Tone::from_digit)
-                .unwrap_or(Tone::Neutral);
-            let syllable = PlainSyllable::parse(p.plain()).ok()?;
-            Some(Reading {
-                syllable,
-                tone: Some(tone),
-            })
-        })
-        .collect()
 }
 
 /// One word of a segmentation: `len` characters from `start` of the run.
