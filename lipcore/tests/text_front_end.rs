@@ -799,3 +799,35 @@ fn surnames_before_titles_and_after_xing() {
         assert_eq!(first(text, at), reading, "{text} syllable {at}");
     }
 }
+
+/// A reading the surname rule sets after the disambiguator decided is the one read, and no
+/// ambiguity diagnostic names the disambiguator's overruled reading (缪先生 said "read miu4"
+/// while reading miào).
+#[test]
+fn a_surname_overruling_the_disambiguator_leaves_no_stale_diagnostic() {
+    let on = TextConfig {
+        ambiguity_diagnostics: true,
+        ..TextConfig::default()
+    };
+    let t = read("缪先生来了。", &on).unwrap();
+    assert_eq!(
+        t.syllables().next().map(|s| s.pinyin.as_str()),
+        Some("miao4")
+    );
+    assert!(
+        t.diagnostics
+            .iter()
+            .all(|d| !d.message.contains("read miu4")),
+        "{:?}",
+        t.diagnostics
+    );
+    // A decision the rule leaves alone is still reported.
+    let t = read("这种菌类的孢子很薄。", &on).unwrap();
+    assert!(
+        t.diagnostics
+            .iter()
+            .any(|d| d.message.starts_with("ambiguous reading of 薄")),
+        "{:?}",
+        t.diagnostics
+    );
+}

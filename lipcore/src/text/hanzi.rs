@@ -273,9 +273,16 @@ fn read_run(
         let choices = disambig::apply(&view, &mut readings, sentence);
         polyphone::apply_surnames(chars, start, &segmentation.segments, &mut readings);
         if config.ambiguity_diagnostics {
+            // A decision the surname rule overruled is no longer the reading (nor ambiguous).
+            let still_read = |c: &&disambig::Choice| {
+                readings
+                    .get(c.index)
+                    .is_some_and(|r| r.syllable.pinyin(r.tone) == c.reading)
+            };
             for choice in choices
                 .iter()
                 .filter(|c| c.confidence < disambig::AMBIGUOUS)
+                .filter(still_read)
             {
                 if let Some(&c) = run.get(choice.index) {
                     let position = start + choice.index;
