@@ -343,8 +343,9 @@ impl CharLstm {
     }
 
     /// The dense layer's output for the character at text position `at` of an encoded
-    /// sentence, or `None` outside it.
-    fn dense_at(&self, encoded: &Encoded, at: usize) -> Option<Vec<f32>> {
+    /// sentence, or `None` outside it: what [`CharLstm::best`] and [`CharLstm::log_probs`]
+    /// read, computed once per character.
+    pub(crate) fn dense_at(&self, encoded: &Encoded, at: usize) -> Option<Dense> {
         let h2 = 2 * self.hidden;
         let state = at
             .checked_sub(encoded.start)
@@ -355,22 +356,21 @@ impl CharLstm {
         for x in &mut dense {
             *x = x.max(0.0);
         }
-        Some(dense)
+        Some(Dense(dense))
     }
 
     /// The logit of class `k` from a dense output.
-    fn logit(&self, dense: &[f32], k: usize) -> Option<f32> {
+    fn logit(&self, dense: &Dense, k: usize) -> Option<f32> {
         let row = self.out.get(k * self.dense..(k + 1) * self.dense)?;
-        let dot: f32 = row.iter().zip(dense).map(|(w, x)| w * x).sum();
+        let dot: f32 = row.iter().zip(&dense.0).map(|(w, x)| w * x).sum();
         Some(dot + self.out_bias.get(k).copied().unwrap_or(0.0))
     }
 
-    /// The reading the network rates highest, among all its classes, for the character at text
-    /// position `at` of an encoded sentence (ties to the lower class index).
-    pub(crate) fn best(&self, encoded: &Encoded, at: usize) -> Option<&'static str> {
-        let dense = self.dense_at(encoded, at)?;
+    /// The reading the network rates highest, among all its classes, for a character's dense
+    /// output (ties to the lower class index).
+    pub(crate) fn best(&self, dense: &Dense) -> Option<&'static str> {
         let mut logits = self.out_bias.clone();
-        accumulate(&mut logits, &dense, &self.out_t);
+        accumulate(&mut logits, &dense.0, &self.out_t);
         let mut best: Option<(usize, f32)> = None;
         for (k, &l) in logits.iter().enumerate() {
             if best.is_none_or(|(_, b)| l > b) {
@@ -381,21 +381,16 @@ impl CharLstm {
         self.classes.iter().find(|&&(_, i)| i == k).map(|&(r, _)| r)
     }
 
-    /// The log-probabilities of `readings` for the character at text position `at` of an
-    /// encoded sentence, normalised over those the network knows; `None` for a reading it
-    /// does not have (and for all if `at` is outside the sentence).
-    pub(crate) fn log_probs(
-        &self,
-        encoded: &Encoded,
-        at: usize,
-        readings: &[&str],
-    ) -> Vec<Option<f64>> {
-        let Some(dense) = self.dense_at(encoded, at) else {
+    /// The log-probabilities of `readings` for a character's dense output, normalised over
+    /// those the network knows; `None` for a reading it does not have (and for all without a
+    /// dense output).
+    pub(crate) fn log_probs(&self, dense: Option<&Dense>, readings: &[&str]) -> Vec<Option<f64>> {
+        let Some(dense) = dense else {
             return vec![None; readings.len()];
         };
         let logits: Vec<Option<f64>> = readings
             .iter()
-            .map(|r| self.logit(&dense, self.class(r)?).map(f64::from))
+            .map(|r| self.logit(dense, self.class(r)?).map(f64::from))
             .collect();
         let top = logits
             .iter()
@@ -407,6 +402,9 @@ impl CharLstm {
         logits.into_iter().map(|l| l.map(|l| l - log_z)).collect()
     }
 }
+
+/// The dense layer's output (ReLU) at one character of an encoded sentence.
+pub(crate) struct Dense(Vec<f32>);
 
 /// The sentence around text positions `start..end` (a run): from after the last sentence end
 /// before it to the first sentence end after it (inclusive), at most [`MAX_SENTENCE`]
@@ -450,7 +448,7 @@ mod tests {
         let read = |at: usize| {
             let (s, l) = sentence_around(&text, at, at + 1);
             let enc = net.encode(&text, s, l);
-            let lp = net.log_probs(&enc, at, &["hang2", "xing2"]);
+            let lp = net.log_probs(net.dense_at(&enc, at).as_ref(), &["hang2", "xing2"]);
             (lp[0].unwrap(), lp[1].unwrap())
         };
         let (h, x) = read(3);

@@ -624,16 +624,18 @@ pub(crate) fn apply(
         let net = (features.source != Source::Dict)
             .then(CharLstm::get)
             .flatten();
+        // The network and its dense output at this character (read by both uses below).
         let encoded = net.and_then(|net| {
             if !sentence.as_ref().is_some_and(|e| e.covers(at)) {
                 let (start, len) =
                     sentence_around(view.raw, view.run_start, view.run_start + run.len());
                 *sentence = Some(net.encode(view.raw, start, len));
             }
-            Some((net, sentence.as_ref()?))
+            Some((net, net.dense_at(sentence.as_ref()?, at)))
         });
         let best_of_net = encoded
-            .and_then(|(net, e)| net.best(e, at))
+            .as_ref()
+            .and_then(|(net, d)| net.best(d.as_ref()?))
             .and_then(|s| Reading::parse(s).map(|r| (s, r)));
         let extras = super::polyphone::char_readings(c)
             .into_iter()
@@ -664,9 +666,9 @@ pub(crate) fn apply(
         // Without the BiLSTM's opinion (a phrase-dictionary word's reading), this model decides
         // alone.
         let (own_weight, theirs): (f64, Vec<f64>) = match encoded {
-            Some((net, e)) => (
+            Some((net, dense)) => (
                 OWN_WEIGHT,
-                net.log_probs(e, at, &spellings)
+                net.log_probs(dense.as_ref(), &spellings)
                     .into_iter()
                     .map(|l| l.unwrap_or(FLOOR))
                     .collect(),
