@@ -176,23 +176,11 @@ fn splits(
     config: &SegmentationConfig,
 ) -> Vec<Candidate> {
     let min_s = config.split_min_fraction * mean_s;
-    let mut splits = Vec::new();
-    let mut previous = start_s;
-    let bounds = out
-        .iter()
-        .map(|c| (c.end_s.min(c.coda_end_s), c.gap_end_s.max(c.coda_end_s)))
-        .chain(std::iter::once((end_s, end_s)));
-    for (end_s, restart_s) in bounds {
-        if end_s - previous >= min_s {
-            splits.push(Candidate::at(
-                0.5 * (previous + end_s),
-                Evidence::Split,
-                0.0,
-            ));
-        }
-        previous = previous.max(restart_s);
-    }
-    splits
+    stretches(out, start_s, end_s)
+        .into_iter()
+        .filter(|&(from, to)| to - from >= min_s)
+        .map(|(from, to)| Candidate::at(0.5 * (from + to), Evidence::Split, 0.0))
+        .collect()
 }
 
 /// Where a nasal or liquid onset (m n l r) may begin between two vowels without a valley of
@@ -485,6 +473,22 @@ fn voicing_breaks(
     out
 }
 
+/// The stretches of speech without a candidate, `(from, to)` seconds: from `start_s`, or where
+/// the previous candidate lets the next syllable start, to where the next candidate (or
+/// `end_s`) lets the syllable before it end. `out` sorted by position.
+fn stretches(out: &[Candidate], start_s: f64, end_s: f64) -> Vec<(f64, f64)> {
+    let mut previous = start_s;
+    out.iter()
+        .map(|c| (c.end_s.min(c.coda_end_s), c.gap_end_s.max(c.coda_end_s)))
+        .chain(std::iter::once((end_s, end_s)))
+        .map(|(end_s, restart_s)| {
+            let stretch = (previous, end_s);
+            previous = previous.max(restart_s);
+            stretch
+        })
+        .collect()
+}
+
 /// Evenly spaced fallback candidates where there is no candidate for a while.
 fn fallbacks(
     out: &[Candidate],
@@ -496,20 +500,13 @@ fn fallbacks(
 ) -> Vec<Candidate> {
     let spacing = (config.fallback_spacing_fraction * mean_s).max(hop);
     let mut fallbacks = Vec::new();
-    let mut previous = start_s;
-    let bounds: Vec<(f64, f64)> = out
-        .iter()
-        .map(|c| (c.end_s.min(c.coda_end_s), c.gap_end_s.max(c.coda_end_s)))
-        .chain(std::iter::once((end_s, end_s)))
-        .collect();
-    for (end_s, restart_s) in bounds {
-        let span = end_s - previous;
+    for (from, to) in stretches(out, start_s, end_s) {
+        let span = to - from;
         let count = (span / spacing).floor() as usize;
         for m in 1..count {
-            let t = previous + span * m as f64 / count as f64;
+            let t = from + span * m as f64 / count as f64;
             fallbacks.push(Candidate::at(t, Evidence::Fallback, 0.0));
         }
-        previous = previous.max(restart_s);
     }
     fallbacks
 }
