@@ -1043,8 +1043,9 @@ pub(crate) fn apply_surnames(
         let prev = at.checked_sub(1).and_then(|p| text.get(p)).copied();
         let after_xing = prev == Some('姓');
         let before_title = TITLES.iter().any(|t| {
-            let t: Vec<char> = t.chars().collect();
-            text.get(at + 1..at + 1 + t.len()) == Some(t.as_slice())
+            t.chars()
+                .enumerate()
+                .all(|(k, c)| text.get(at + 1 + k) == Some(&c))
         });
         let person_context =
             !verb || seg.start == 0 || prev.is_some_and(|p| BEFORE_PERSON.contains(&p));
